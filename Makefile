@@ -1,0 +1,59 @@
+# walkerd — two commands: `make demo` and `make test` (see README).
+# Everything else is a convenience target over CMake/CTest.
+
+BUILD     ?= build
+JOBS      ?= $(shell nproc)
+CMAKE_ARGS ?=
+CONFIG    ?= config/walkerd.toml
+# Debian's interpreter: it sees python3-matplotlib (a pyenv python3 first on PATH does not).
+PYTHON    ?= /usr/bin/python3
+DEMO_DIR  ?= $(BUILD)/demo
+
+.PHONY: all deps configure build test unit lint format demo asan clean train bench
+
+all: build
+
+deps:
+	@tools/install-deps.sh
+
+$(BUILD)/CMakeCache.txt:
+	cmake -S . -B $(BUILD) -G Ninja -DCMAKE_BUILD_TYPE=Release -DCMAKE_EXPORT_COMPILE_COMMANDS=ON $(CMAKE_ARGS)
+
+configure: deps $(BUILD)/CMakeCache.txt
+
+build: configure
+	cmake --build $(BUILD) -j $(JOBS)
+
+# The whole suite: set-up, build, lint, then every test through ctest.
+test: build
+	@$(MAKE) --no-print-directory lint
+	ctest --test-dir $(BUILD) --output-on-failure -j $(JOBS) --timeout 600
+
+unit: build
+	ctest --test-dir $(BUILD) --output-on-failure -j $(JOBS)
+
+lint: configure
+	@tools/lint.sh $(BUILD)
+
+format:
+	@tools/lint.sh --fix $(BUILD)
+
+# 60 simulated seconds on the elliptic path with a speed-incoordination event.
+demo: build
+	@mkdir -p $(DEMO_DIR)
+	$(BUILD)/bin/walkerctl scenario fall --config $(CONFIG) --seconds 60 --seed 1 \
+	  --telemetry $(DEMO_DIR)/run.csv
+	$(PYTHON) tools/plot_run.py $(DEMO_DIR)/run.csv -o $(DEMO_DIR)/run.png
+	@echo "demo: telemetry $(DEMO_DIR)/run.csv, plot $(DEMO_DIR)/run.png"
+
+# Address + undefined-behaviour sanitizers over the whole suite.
+asan: deps
+	cmake -S . -B build-asan -G Ninja -DCMAKE_BUILD_TYPE=RelWithDebInfo -DWALKER_SANITIZE=ON
+	cmake --build build-asan -j $(JOBS)
+	ctest --test-dir build-asan --output-on-failure -j $(JOBS) --timeout 1200
+
+bench: build
+	$(BUILD)/bin/walker-bench
+
+clean:
+	rm -rf $(BUILD) build-asan

@@ -1,0 +1,7 @@
+# walker_app: configuration files (TOML), telemetry files, scenario set-up shared by the CLIs.
+file(GLOB_RECURSE WALKER_APP_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cpp)
+add_library(walker_app STATIC ${WALKER_APP_SOURCES})
+target_include_directories(walker_app PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
+target_link_libraries(walker_app PUBLIC walker_core walker_hal tomlplusplus::tomlplusplus
+                                        nlohmann_json::nlohmann_json spdlog::spdlog)
+walker_target_defaults(walker_app)

@@ -1,0 +1,66 @@
+#pragma once
+// The daemon's and simulator's configuration (config/walkerd.toml documents every key).
+// Defaults here equal the shipped file; a test keeps them equal.
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "walker/app/config_reader.hpp"
+#include "walker/control/force_limits.hpp"
+#include "walker/control/tracking_controller.hpp"
+#include "walker/model/robot_params.hpp"
+#include "walker/path/path.hpp"
+#include "walker/sim/simulated_walker.hpp"
+
+namespace walker::app {
+
+struct LoopConfig {
+  double rate_hz = 100.0;  // SPEC §2: 50–1000 Hz
+};
+
+struct PathConfig {
+  std::string kind = "ellipse";  // ellipse | line | polyline | csv
+  // ellipse (paper 000 eq. 35)
+  double semi_x_m = 20.0;
+  double semi_y_m = 10.0;
+  double pace = 4.0;
+  double heading_rad = 0.7853981633974483;
+  Vec2 centre_m = Vec2::Zero();
+  // line
+  Vec2 start_m = Vec2::Zero();
+  double direction_rad = 0.0;
+  double speed_mps = 0.3;
+  double length_m = 10.0;
+  // polyline: waypoints [x, y, θ], walked at speed_mps
+  std::vector<Vec3> waypoints;
+  // csv: columns t_s, x_m, y_m, theta_rad (a header line is allowed)
+  std::string file;
+};
+
+/// How the simulated plant differs from the controller's model ([robot]): the controller must
+/// never see its own model (SPEC §3).
+struct MismatchConfig {
+  double mass_scale = 1.0;  // robot and patient mass
+  double inertia_scale = 1.0;
+  double cog_offset_scale = 1.0;  // r₀
+  double cog_direction_offset_rad = 0.0;
+};
+
+struct WalkerConfig {
+  model::RobotParams robot;
+  control::ForceLimits limits;
+  LoopConfig loop;
+  PathConfig path;
+  control::TrackingGains tracking;
+  MismatchConfig mismatch;
+  sim::SimParams sim;  // sim.plant.body is derived from robot + mismatch by loadConfig
+};
+
+/// Reads and validates a configuration document; throws ConfigError listing every problem.
+WalkerConfig readConfig(const toml::table& root, const std::string& source);
+/// Loads `path` (and the "key=value" overrides, applied in order) into a WalkerConfig.
+WalkerConfig loadConfig(const std::string& path, const std::vector<std::string>& overrides = {});
+/// The prescribed path of the configuration; throws ConfigError for an unusable path.
+std::unique_ptr<path::Path> makePath(const PathConfig& cfg);
+
+}  // namespace walker::app

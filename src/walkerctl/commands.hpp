@@ -1,0 +1,18 @@
+#pragma once
+// walkerctl sub-commands: each file registers one with CLI11 and sets `run` to its action
+// when selected. Exit codes: 0 success, 1 runtime failure, 2 bad usage, input or configuration.
+#include <functional>
+
+#include <CLI/CLI.hpp>
+
+namespace walker::ctl {
+
+using Action = std::function<int()>;
+
+inline constexpr int kExitOk = 0;
+inline constexpr int kExitFailure = 1;
+inline constexpr int kExitUsage = 2;
+
+void addScenarioCommand(CLI::App& app, Action& run);
+
+}  // namespace walker::ctl

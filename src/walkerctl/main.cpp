@@ -1,0 +1,24 @@
+// walkerctl: diagnostics and tools for walkerd (SPEC §1 user (c)).
+#include <exception>
+#include <iostream>
+
+#include "commands.hpp"
+
+int main(int argc, char** argv) {
+  CLI::App app{"walkerctl — diagnostics and tools for the walkerd walker controller"};
+  app.require_subcommand(1);
+  walker::ctl::Action run;
+  walker::ctl::addScenarioCommand(app, run);
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::ParseError& e) {
+    const int rc = app.exit(e);
+    return rc == 0 ? walker::ctl::kExitOk : walker::ctl::kExitUsage;
+  }
+  try {
+    return run ? run() : walker::ctl::kExitUsage;
+  } catch (const std::exception& e) {
+    std::cerr << "walkerctl: " << e.what() << "\n";
+    return walker::ctl::kExitFailure;
+  }
+}

@@ -1,0 +1,165 @@
+// walkerctl scenario NAME: closed-loop runs on the in-process simulated walker.
+#include <cstdio>
+#include <iostream>
+#include <memory>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include <nlohmann/json.hpp>
+
+#include "commands.hpp"
+#include "walker/app/csv_telemetry.hpp"
+#include "walker/app/scenario.hpp"
+
+namespace walker::ctl {
+
+namespace {
+
+struct Options {
+  std::string name;
+  std::string config = "config/walkerd.toml";
+  double seconds = 60.0;
+  std::optional<std::uint64_t> seed;
+  int seeds = 1;
+  std::string controller = "tracking";
+  std::string telemetry;
+  std::vector<std::string> overrides;
+  bool json = false;
+};
+
+nlohmann::json toJson(const app::ScenarioRun& r) {
+  const sim::RunSummary& s = r.summary;
+  auto num = [](double v) { return std::isfinite(v) ? nlohmann::json(v) : nlohmann::json(); };
+  nlohmann::json j;
+  j["scenario"] = r.scenario;
+  j["controller"] = r.controller;
+  j["seed"] = r.seed;
+  j["simulated_s"] = s.duration_s;
+  j["cycles"] = s.cycles;
+  j["completed"] = s.completed;
+  if (!s.completed) j["error"] = s.error;
+  j["true_cog_offset_m"] = r.true_cog_offset_m;
+  j["incoordination"] = {{"kind", sim::toString(s.event.kind)},
+                         {"onset_s", num(s.event.onset_s)},
+                         {"fraction", s.event.fraction},
+                         {"duration_s", s.event.ramp_s}};
+  j["fell"] = s.fall.fell;
+  j["fall_onset_s"] = num(s.fall.onset_s);
+  j["impact_s"] = num(s.fall.impact_s);
+  j["settle_s"] = s.settle_s;
+  j["rms_position_error_m"] = s.rms_position_error_m;
+  j["max_position_error_m"] = s.max_position_error_m;
+  j["rms_velocity_error"] = {s.rms_velocity_error.x(), s.rms_velocity_error.y(),
+                             s.rms_velocity_error.z()};
+  j["max_displacement_m"] = s.max_displacement_m;
+  j["max_force_n"] = s.max_force_n;
+  j["max_force_rate_nps"] = s.max_force_rate_nps;
+  j["controller_faults"] = s.invalid_outputs;
+  return j;
+}
+
+void printText(const app::ScenarioRun& r) {
+  const sim::RunSummary& s = r.summary;
+  std::printf("scenario %s, controller %s, seed %llu: %.1f s simulated (%ld cycles)\n",
+              r.scenario.c_str(), r.controller.c_str(), static_cast<unsigned long long>(r.seed),
+              s.duration_s, s.cycles);
+  if (!s.completed) std::printf("  SIMULATION STOPPED: %s\n", s.error.c_str());
+  if (s.event.kind == sim::IncoordinationKind::kNone) {
+    std::printf("  incoordination: none\n");
+  } else {
+    std::printf("  incoordination: %s at %.2f s (achievable speed to %.0f %% over %.2f s)\n",
+                sim::toString(s.event.kind), s.event.onset_s, 100.0 * s.event.fraction,
+                s.event.ramp_s);
+  }
+  if (s.fall.fell) {
+    std::printf("  patient: FELL - balance lost at %.2f s, impact at %.2f s\n", s.fall.onset_s,
+                s.fall.impact_s);
+  } else {
+    std::printf("  patient: did not fall (max displacement from the support point %.3f m)\n",
+                s.max_displacement_m);
+  }
+  std::printf(
+      "  tracking after %.0f s: RMS position error %.4f m (max %.4f m); RMS velocity "
+      "error x %.4f, y %.4f m/s, th %.4f rad/s\n",
+      s.settle_s, s.rms_position_error_m, s.max_position_error_m, s.rms_velocity_error.x(),
+      s.rms_velocity_error.y(), s.rms_velocity_error.z());
+  std::printf(
+      "  forces: max |f| %.1f N, max |df/dt| %.0f N/s; controller faults %ld; true COG "
+      "offset %.3f m\n",
+      s.max_force_n, s.max_force_rate_nps, s.invalid_outputs, r.true_cog_offset_m);
+}
+
+int runCommand(const Options& o) {
+  const app::ScenarioDefinition& def = app::findScenario(o.name);
+  std::vector<std::string> overrides = def.overrides;
+  overrides.insert(overrides.end(), o.overrides.begin(), o.overrides.end());
+  app::WalkerConfig config = app::loadConfig(o.config, overrides);
+  const std::uint64_t first = o.seed.value_or(config.sim.seed);
+
+  std::vector<app::ScenarioRun> runs;
+  int fell = 0;
+  for (int i = 0; i < o.seeds; ++i) {
+    config.sim.seed = first + static_cast<std::uint64_t>(i);
+    std::unique_ptr<app::CsvTelemetryWriter> writer;
+    if (!o.telemetry.empty()) writer = std::make_unique<app::CsvTelemetryWriter>(o.telemetry);
+    runs.push_back(app::runScenario(config, o.name, o.controller, o.seconds, writer.get()));
+    if (writer) writer->close();
+    fell += runs.back().summary.fall.fell ? 1 : 0;
+    if (!o.json) printText(runs.back());
+  }
+  bool all_completed = true;
+  for (const auto& r : runs)
+    all_completed = all_completed && r.summary.completed;
+  if (o.json) {
+    if (runs.size() == 1) {
+      std::cout << toJson(runs.front()).dump(2) << "\n";
+    } else {
+      nlohmann::json j;
+      j["runs"] = nlohmann::json::array();
+      for (const auto& r : runs)
+        j["runs"].push_back(toJson(r));
+      j["fell"] = fell;
+      j["of"] = runs.size();
+      std::cout << j.dump(2) << "\n";
+    }
+  } else if (runs.size() > 1) {
+    std::printf("patient fell in %d of %zu runs\n", fell, runs.size());
+  }
+  return all_completed ? kExitOk : kExitFailure;
+}
+
+}  // namespace
+
+void addScenarioCommand(CLI::App& app, Action& run) {
+  auto o = std::make_shared<Options>();
+  CLI::App* cmd = app.add_subcommand(
+      "scenario", "Run a closed-loop scenario on the in-process simulated walker");
+  std::string names;
+  for (const auto& s : app::scenarios())
+    names += "\n  " + s.name + ": " + s.description;
+  cmd->add_option("name", o->name, "Scenario:" + names)->required();
+  cmd->add_option("--config", o->config, "Configuration file")->capture_default_str();
+  cmd->add_option("--seconds", o->seconds, "Simulated duration")
+      ->check(CLI::Range(0.01, 1e6))
+      ->capture_default_str();
+  cmd->add_option("--seed", o->seed, "Random seed (default: sim.seed of the configuration)");
+  cmd->add_option("--seeds", o->seeds, "Run this many consecutive seeds and count the falls")
+      ->check(CLI::Range(1, 100000));
+  cmd->add_option("--controller", o->controller, "Wheel controller")->capture_default_str();
+  cmd->add_option("--telemetry", o->telemetry, "Write per-cycle telemetry CSV here");
+  cmd->add_option("--set", o->overrides, "Override a configuration key: key=value (TOML value)");
+  cmd->add_flag("--json", o->json, "Print the summary as JSON");
+  cmd->callback([o, &run] {
+    run = [o] {
+      try {
+        return runCommand(*o);
+      } catch (const app::ConfigError& e) {
+        std::cerr << "walkerctl scenario: " << e.what() << "\n";
+        return kExitUsage;
+      }
+    };
+  });
+}
+
+}  // namespace walker::ctl

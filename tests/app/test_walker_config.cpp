@@ -1,0 +1,124 @@
+// Configuration: the shipped file equals the defaults; every bad value is refused by name.
+#include "walker/app/walker_config.hpp"
+
+#include <gtest/gtest.h>
+
+#include <string>
+
+#include "walker/app/csv_telemetry.hpp"
+#include "walker/app/scenario.hpp"
+
+namespace walker::app {
+namespace {
+
+const std::string kShipped = std::string(WALKER_SOURCE_DIR) + "/config/walkerd.toml";
+
+std::string errorOf(const std::string& toml_text) {
+  try {
+    readConfig(parseToml(toml_text, "test.toml"), "test.toml");
+  } catch (const ConfigError& e) {
+    return e.what();
+  }
+  return "accepted";
+}
+
+struct Recorder final : telemetry::TelemetrySink {
+  void publish(const telemetry::TelemetryRecord& r) override { rows += telemetryCsvRow(r) + "\n"; }
+  std::string rows;
+};
+
+TEST(WalkerConfig, ShippedFileEqualsTheBuiltInDefaults) {
+  const WalkerConfig shipped = loadConfig(kShipped);
+  const WalkerConfig defaults = readConfig(toml::table{}, "<defaults>");
+  EXPECT_EQ(shipped.robot.robot_mass_kg, defaults.robot.robot_mass_kg);
+  EXPECT_EQ(shipped.robot.cog_direction_rad, defaults.robot.cog_direction_rad);
+  EXPECT_EQ(shipped.limits.max_force_n, defaults.limits.max_force_n);
+  EXPECT_EQ(shipped.sim.sensors.imu.gyro_density_rps, defaults.sim.sensors.imu.gyro_density_rps);
+  EXPECT_EQ(shipped.sim.patient.gait.yaw_oscillation_rad,
+            defaults.sim.patient.gait.yaw_oscillation_rad);
+  // Everything at once: the same closed loop under both gives the same bytes of telemetry.
+  Recorder a, b;
+  WalkerConfig sa = shipped, sb = defaults;
+  sa.sim.incoordination.enabled = sb.sim.incoordination.enabled = true;
+  sa.sim.incoordination.earliest_s = sb.sim.incoordination.earliest_s = 1.0;
+  sa.sim.incoordination.latest_s = sb.sim.incoordination.latest_s = 2.0;
+  runScenario(sa, "x", "tracking", 5.0, &a);
+  runScenario(sb, "x", "tracking", 5.0, &b);
+  EXPECT_EQ(a.rows, b.rows);
+}
+
+TEST(WalkerConfig, NegativeMassIsRefusedNamingTheKey) {
+  EXPECT_NE(errorOf("[robot]\nrobot_mass_kg = -3.0\n").find("robot.robot_mass_kg"),
+            std::string::npos);
+}
+
+TEST(WalkerConfig, ZeroWheelDistanceIsRefusedNamingTheKey) {
+  EXPECT_NE(errorOf("[robot]\nwheel_distance_m = 0.0\n").find("robot.wheel_distance_m"),
+            std::string::npos);
+}
+
+TEST(WalkerConfig, NonFiniteNumbersAreRefusedNamingTheKey) {
+  const std::string e = errorOf("[robot]\ninertia_kgm2 = nan\n[limits]\nmax_force_n = inf\n");
+  EXPECT_NE(e.find("robot.inertia_kgm2: must be a finite number"), std::string::npos) << e;
+  EXPECT_NE(e.find("limits.max_force_n: must be a finite number"), std::string::npos) << e;
+}
+
+TEST(WalkerConfig, UnknownKeysAndSectionsAreRefused) {
+  const std::string e = errorOf("[robot]\nmass = 3.0\n[robto]\nx = 1\n");
+  EXPECT_NE(e.find("robot.mass: unknown key"), std::string::npos) << e;
+  EXPECT_NE(e.find("robto.x: unknown key"), std::string::npos) << e;
+}
+
+TEST(WalkerConfig, WrongTypesAndRangesAreRefusedWithTheLine) {
+  const std::string e = errorOf("[loop]\nrate_hz = \"fast\"\n[sim]\nbase_rate_hz = 2.5\n");
+  EXPECT_NE(e.find("loop.rate_hz: must be a number (line 2)"), std::string::npos) << e;
+  EXPECT_NE(e.find("sim.base_rate_hz: must be an integer"), std::string::npos) << e;
+  EXPECT_NE(errorOf("[loop]\nrate_hz = 10\n").find("loop.rate_hz: must be >= 50"),
+            std::string::npos);
+  EXPECT_NE(errorOf("[sim.patient]\nsupport_radius_m = -1\n").find("sim.patient.support_radius_m"),
+            std::string::npos);
+  EXPECT_NE(errorOf("[path]\nkind = \"spiral\"\n").find("path.kind: must be one of"),
+            std::string::npos);
+  EXPECT_NE(errorOf("[controller.tracking]\nkp = [1, 2]\n").find("controller.tracking.kp"),
+            std::string::npos);
+}
+
+TEST(WalkerConfig, AMismatchThatMakesThePlantUnphysicalIsRefused) {
+  EXPECT_NE(errorOf("[sim.plant]\ncog_offset_scale = 10.0\n").find("sim.plant.cog_offset_m"),
+            std::string::npos);
+}
+
+TEST(WalkerConfig, MissingFileAndSyntaxErrorsAreClear) {
+  try {
+    loadConfig("/nonexistent/walkerd.toml");
+    FAIL();
+  } catch (const ConfigError& e) {
+    EXPECT_NE(std::string(e.what()).find("/nonexistent/walkerd.toml: cannot open"),
+              std::string::npos);
+  }
+  EXPECT_NE(errorOf("[robot\nx=1").find("test.toml:1:"), std::string::npos);
+}
+
+TEST(WalkerConfig, OverridesApplyDottedKeys) {
+  toml::table t = parseToml("[robot]\nrobot_mass_kg = 50.0\n", "t");
+  applyOverride(t, "robot.patient_mass_kg=70.5");
+  applyOverride(t, "sim.plant.mass_scale=1.2");
+  const WalkerConfig c = readConfig(t, "t");
+  EXPECT_EQ(c.robot.robot_mass_kg, 50.0);
+  EXPECT_EQ(c.robot.patient_mass_kg, 70.5);
+  EXPECT_DOUBLE_EQ(c.sim.plant.body.robot_mass_kg, 60.0);  // mismatch applied to the plant
+  EXPECT_THROW(applyOverride(t, "no_equals_sign"), ConfigError);
+}
+
+TEST(WalkerConfig, PathKindsBuildTheirPaths) {
+  WalkerConfig c = readConfig(toml::table{}, "d");
+  EXPECT_NEAR(makePath(c.path)->at(0).pose.x(), 20.0, 1e-12);
+  c.path.kind = "line";
+  EXPECT_NEAR(makePath(c.path)->duration(), 10.0 / 0.3, 1e-9);
+  c.path.kind = "csv";
+  c.path.file = "/nonexistent.csv";
+  EXPECT_THROW(makePath(c.path), ConfigError);
+}
+
+}  // namespace
+}  // namespace walker::app
