@@ -33,6 +33,7 @@ add_subdirectory(hal)
 # Application glue shared by the executables: config files, telemetry files, CLI helpers.
 add_subdirectory(src/app)
 add_subdirectory(src/walkerctl)
+add_subdirectory(bench)
 
 enable_testing()
 add_subdirectory(tests)
