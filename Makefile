@@ -8,6 +8,8 @@ CONFIG    ?= config/walkerd.toml
 # Debian's interpreter: it sees python3-matplotlib (a pyenv python3 first on PATH does not).
 PYTHON    ?= /usr/bin/python3
 DEMO_DIR  ?= $(BUILD)/demo
+# Seed 2 draws a fatigue event (legs give out for good); seed 1 a stumble the patient recovers.
+SEED      ?= 2
 
 .PHONY: all deps configure build test unit lint format demo asan clean train bench
 
@@ -41,7 +43,7 @@ format:
 # 60 simulated seconds on the elliptic path with a speed-incoordination event.
 demo: build
 	@mkdir -p $(DEMO_DIR)
-	$(BUILD)/bin/walkerctl scenario fall --config $(CONFIG) --seconds 60 --seed 1 \
+	$(BUILD)/bin/walkerctl scenario fall --config $(CONFIG) --seconds 60 --seed $(SEED) \
 	  --telemetry $(DEMO_DIR)/run.csv
 	$(PYTHON) tools/plot_run.py $(DEMO_DIR)/run.csv -o $(DEMO_DIR)/run.png
 	@echo "demo: telemetry $(DEMO_DIR)/run.csv, plot $(DEMO_DIR)/run.png"
