@@ -1,6 +1,8 @@
 #!/usr/bin/env bash
 # Installs the Debian packages walkerd builds and tests with, only those missing.
 # Usage: tools/install-deps.sh [--with-training]   (training adds python3-torch, ~600 MiB)
+#        tools/install-deps.sh --with-qp-fixtures  (CVXOPT + SciPy for tools/gen_qp_fixtures.py;
+#        `make test` reads the committed fixtures and never needs them)
 set -euo pipefail
 
 packages=(
@@ -12,6 +14,9 @@ packages=(
 )
 if [[ "${1:-}" == "--with-training" ]]; then
   packages+=(python3-torch)
+fi
+if [[ "${1:-}" == "--with-qp-fixtures" ]]; then
+  packages+=(python3-cvxopt python3-scipy)
 fi
 
 missing=()
