@@ -16,7 +16,7 @@ const std::vector<ScenarioDefinition>& scenarios() {
        "a patient who can walk that fast",
        {"path.kind=\"ellipse\"", "path.ellipse.pace=1.0", "sim.initial_pose=[20.0, 0.0, 0.0]",
         "sim.initial_velocity=[0.0, 1.0, 0.0]", "sim.patient.max_speed_mps=2.5",
-        "sim.incoordination.enabled=false"}},
+        "sim.incoordination.enabled=false", "mpc.max_velocity=[2.5, 2.5, 1.0]"}},
   };
   return list;
 }
@@ -31,7 +31,7 @@ const ScenarioDefinition& findScenario(const std::string& name) {
 }
 
 std::vector<std::string> controllerNames() {
-  return {"tracking"};
+  return {"tracking", "mpc"};
 }
 
 std::unique_ptr<control::WheelController> makeController(const std::string& name,
@@ -39,6 +39,8 @@ std::unique_ptr<control::WheelController> makeController(const std::string& name
                                                          const WalkerConfig& config) {
   if (name == "tracking")
     return std::make_unique<control::TrackingController>(model, config.tracking, config.limits);
+  if (name == "mpc")
+    return std::make_unique<control::MpcController>(model, config.mpc, config.limits);
   std::string known;
   for (const auto& n : controllerNames())
     known += (known.empty() ? "" : ", ") + n;
@@ -47,10 +49,14 @@ std::unique_ptr<control::WheelController> makeController(const std::string& name
 
 ScenarioRun runScenario(const WalkerConfig& config, const std::string& scenario,
                         const std::string& controller, double seconds,
-                        telemetry::TelemetrySink* sink) {
+                        telemetry::TelemetrySink* sink, control::MpcQpObserver* qp_observer) {
   const model::RobotModel model(config.robot);
   auto ctrl = makeController(controller, model, config);
   auto path = makePath(config.path);
+  if (auto* mpc = dynamic_cast<control::MpcController*>(ctrl.get())) {
+    mpc->setPath(path.get());
+    mpc->setQpObserver(qp_observer);
+  }
   sim::SimulatedWalker walker(config.sim);
   sim::ClosedLoop loop(walker, *ctrl, *path, config.loop.rate_hz);
   ScenarioRun run;

@@ -52,6 +52,20 @@ void readTracking(ConfigReader& r, control::TrackingGains& g) {
   check(r, "controller.tracking", g.validate());
 }
 
+void readMpc(ConfigReader& r, control::MpcParams& m) {
+  r.integer("mpc.prediction_horizon", m.prediction_horizon, 1, control::kMpcMaxPredictionHorizon);
+  r.integer("mpc.control_horizon", m.control_horizon, 1, control::kMpcMaxControlHorizon);
+  r.vec3("mpc.velocity_weight", m.velocity_weight);
+  r.number("mpc.force_rate_weight", m.force_rate_weight, Range::positive());
+  r.number("mpc.slack_weight", m.slack_weight, Range::positive());
+  r.number("mpc.max_slack", m.max_slack, Range::nonNegative());
+  r.vec3("mpc.max_velocity", m.max_velocity);
+  r.vec3("mpc.kp", m.kp);
+  r.integer("mpc.max_iterations", m.max_iterations, 1, 100000);
+  r.boolean("mpc.warm_start", m.warm_start);
+  check(r, "mpc", m.validate());
+}
+
 void readMismatch(ConfigReader& r, MismatchConfig& m) {
   r.number("sim.plant.mass_scale", m.mass_scale, Range::closed(0.1, 10.0));
   r.number("sim.plant.inertia_scale", m.inertia_scale, Range::closed(0.1, 10.0));
@@ -145,6 +159,7 @@ WalkerConfig readConfig(const toml::table& root, const std::string& source) {
   r.number("loop.rate_hz", c.loop.rate_hz, Range::closed(50.0, 1000.0));
   readPath(r, c.path);
   readTracking(r, c.tracking);
+  readMpc(r, c.mpc);
   readMismatch(r, c.mismatch);
   readSim(r, c.sim);
 

@@ -26,7 +26,7 @@ const std::vector<ScenarioDefinition>& scenarios();
 /// Throws ConfigError for an unknown name.
 const ScenarioDefinition& findScenario(const std::string& name);
 
-/// Controllers selectable by name: "tracking". Throws ConfigError for an unknown name.
+/// Controllers selectable by name: "tracking", "mpc". Throws ConfigError for an unknown name.
 std::unique_ptr<control::WheelController> makeController(const std::string& name,
                                                          const model::RobotModel& model,
                                                          const WalkerConfig& config);
@@ -41,9 +41,11 @@ struct ScenarioRun {
 };
 
 /// Runs one closed loop for `seconds` with `config` (already carrying the scenario's
-/// overrides). Records go to `sink` when given.
+/// overrides). Records go to `sink` when given; every QP an "mpc" controller solves goes to
+/// `qp_observer` when given (a dumping run is not real-time).
 ScenarioRun runScenario(const WalkerConfig& config, const std::string& scenario,
                         const std::string& controller, double seconds,
-                        telemetry::TelemetrySink* sink);
+                        telemetry::TelemetrySink* sink,
+                        control::MpcQpObserver* qp_observer = nullptr);
 
 }  // namespace walker::app

@@ -7,6 +7,7 @@
 
 #include "walker/app/config_reader.hpp"
 #include "walker/control/force_limits.hpp"
+#include "walker/control/mpc_controller.hpp"
 #include "walker/control/tracking_controller.hpp"
 #include "walker/model/robot_params.hpp"
 #include "walker/path/path.hpp"
@@ -52,6 +53,7 @@ struct WalkerConfig {
   LoopConfig loop;
   PathConfig path;
   control::TrackingGains tracking;
+  control::MpcParams mpc;
   MismatchConfig mismatch;
   sim::SimParams sim;  // sim.plant.body is derived from robot + mismatch by loadConfig
 };
