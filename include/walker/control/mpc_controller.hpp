@@ -57,7 +57,7 @@ struct MpcParams {
   int control_horizon = 10;                      // N_c ≤ N_p; Δu = 0 afterwards
   Vec3 velocity_weight = Vec3::Constant(1.0e4);  // D: (m/s)⁻², (m/s)⁻², (rad/s)⁻²
   double force_rate_weight = 1.0;                // R per wheel: N⁻² per step
-  double slack_weight = 1.0e6;                   // ρ
+  double slack_weight = 1.0e9;                   // ρ: makes ε a last resort (docs/qp.md)
   double max_slack = 1.0;                        // ε_max (m/s, rad/s)
   Vec3 max_velocity = Vec3::Constant(1.0);       // v_max: m/s, m/s, rad/s
   Vec3 kp = Vec3::Constant(1.0);                 // 1/s, position error → velocity reference
