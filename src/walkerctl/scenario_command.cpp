@@ -10,6 +10,8 @@
 
 #include "commands.hpp"
 #include "walker/app/csv_telemetry.hpp"
+#include "walker/app/qp_dump.hpp"
+#include "walker/app/qp_json.hpp"
 #include "walker/app/scenario.hpp"
 
 namespace walker::ctl {
@@ -24,6 +26,7 @@ struct Options {
   int seeds = 1;
   std::string controller = "tracking";
   std::string telemetry;
+  std::string dump_qp;
   std::vector<std::string> overrides;
   bool json = false;
 };
@@ -103,7 +106,14 @@ int runCommand(const Options& o) {
     config.sim.seed = first + static_cast<std::uint64_t>(i);
     std::unique_ptr<app::CsvTelemetryWriter> writer;
     if (!o.telemetry.empty()) writer = std::make_unique<app::CsvTelemetryWriter>(o.telemetry);
-    runs.push_back(app::runScenario(config, o.name, o.controller, o.seconds, writer.get()));
+    std::unique_ptr<app::QpDumpWriter> dump;
+    if (!o.dump_qp.empty()) {
+      if (o.controller != "mpc") throw app::ConfigError("--dump-qp needs --controller mpc");
+      dump = std::make_unique<app::QpDumpWriter>(
+          o.seeds > 1 ? o.dump_qp + "/seed_" + std::to_string(config.sim.seed) : o.dump_qp);
+    }
+    runs.push_back(
+        app::runScenario(config, o.name, o.controller, o.seconds, writer.get(), dump.get()));
     if (writer) writer->close();
     fell += runs.back().summary.fall.fell ? 1 : 0;
     if (!o.json) printText(runs.back());
@@ -148,6 +158,8 @@ void addScenarioCommand(CLI::App& app, Action& run) {
       ->check(CLI::Range(1, 100000));
   cmd->add_option("--controller", o->controller, "Wheel controller")->capture_default_str();
   cmd->add_option("--telemetry", o->telemetry, "Write per-cycle telemetry CSV here");
+  cmd->add_option("--dump-qp", o->dump_qp,
+                  "Write every QP the mpc controller solves to DIR/qp_NNNNNN.json (not real-time)");
   cmd->add_option("--set", o->overrides, "Override a configuration key: key=value (TOML value)");
   cmd->add_flag("--json", o->json, "Print the summary as JSON");
   cmd->callback([o, &run] {
@@ -157,6 +169,9 @@ void addScenarioCommand(CLI::App& app, Action& run) {
       } catch (const app::ConfigError& e) {
         std::cerr << "walkerctl scenario: " << e.what() << "\n";
         return kExitUsage;
+      } catch (const app::QpJsonError& e) {
+        std::cerr << "walkerctl scenario: " << e.what() << "\n";
+        return kExitFailure;
       }
     };
   });

@@ -30,3 +30,34 @@ add_test(NAME cli.plot_run_writes_png
            /usr/bin/python3 ${PROJECT_SOURCE_DIR}/tools/plot_run.py plot_test.csv -o plot_test.png \
            && test -s plot_test.png"
          WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR})
+
+# walkerctl qp-solve (issue 3): the SPEC §6 JSON format, statuses and exit codes.
+set(QPDATA ${PROJECT_SOURCE_DIR}/tests/data/qp)
+add_test(NAME cli.qp_solve_projection
+         COMMAND ${EXPECT} 0 "x 1 0.25 0.75" -- ${CTL} qp-solve ${QPDATA}/projection.json)
+add_test(NAME cli.qp_solve_json_output
+         COMMAND ${EXPECT} 0 "\"status\": \"optimal\"" -- ${CTL} qp-solve
+                 ${QPDATA}/projection.json --json)
+add_test(NAME cli.qp_solve_infeasible_exits_1
+         COMMAND ${EXPECT} 1 "status infeasible" -- ${CTL} qp-solve ${QPDATA}/infeasible.json)
+add_test(NAME cli.qp_solve_indefinite_is_reported
+         COMMAND ${EXPECT} 2 "status not_convex" -- ${CTL} qp-solve ${QPDATA}/indefinite.json)
+add_test(NAME cli.qp_solve_malformed_json_names_the_position
+         COMMAND ${EXPECT} 2 "malformed.json: .*parse error at line 2, column 6" -- ${CTL}
+                 qp-solve ${QPDATA}/malformed.json)
+add_test(NAME cli.qp_solve_missing_file_exits_2
+         COMMAND ${EXPECT} 2 "nonexistent.json: cannot open" -- ${CTL} qp-solve
+                 /nonexistent.json)
+add_test(NAME cli.scenario_mpc_ellipse
+         COMMAND ${EXPECT} 0 "\"controller_faults\": 0" -- ${CTL} scenario ellipse --config
+                 ${CFG} --controller mpc --seconds 10 --json)
+add_test(NAME cli.scenario_dump_qp_is_solvable_again
+         COMMAND sh -c "rm -rf dump_qp && ${CTL} scenario ellipse --config ${CFG} \
+           --controller mpc --seconds 0.5 --dump-qp dump_qp >/dev/null && \
+           test $(ls dump_qp | wc -l) -eq 50 && ${CTL} qp-solve --warm dump_qp/qp_000049.json"
+         WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR})
+set_tests_properties(cli.scenario_dump_qp_is_solvable_again PROPERTIES
+                     PASS_REGULAR_EXPRESSION "status optimal")
+add_test(NAME cli.scenario_dump_qp_needs_mpc
+         COMMAND ${EXPECT} 2 "--dump-qp needs --controller mpc" -- ${CTL} scenario ellipse
+                 --config ${CFG} --seconds 1 --dump-qp dump_unused)
