@@ -118,6 +118,11 @@ class MpcController final : public WheelController {
   int variables() const noexcept { return nv_; }
   int constraints() const noexcept { return nc_rows_; }
   void setQpObserver(MpcQpObserver* observer) noexcept { observer_ = observer; }
+  /// The QP of the last update() and the (shifted) warm start its solve began from.
+  qp::QpView lastQp() const noexcept { return problem_->view(); }
+  std::span<const qp::ActiveConstraint> lastWarmStart() const noexcept {
+    return {shifted_.data(), static_cast<std::size_t>(shifted_count_)};
+  }
 
  private:
   bool buildReference(const ControllerInput& in) noexcept;

@@ -167,7 +167,11 @@ class ActiveSetQp {
   double row_norm2_ = 0.0;
 
   std::array<double, kC> y_{};
-  std::array<double, MMax> row_norm_{};
+  std::array<double, MMax> ax_{};   // A·x of the last check
+  std::array<double, MMax> axu_{};  // A·x_u
+  std::array<double, MMax> viol_{};  // row violations of the last check
+  std::array<double, NMax> inv_diag_{};  // 1 / Lᵢᵢ
+  double last_violation_ = 0.0;
   std::array<ActiveConstraint, NMax> final_{};
   int final_count_ = 0;
   std::array<ActiveConstraint, NMax> warm_{};

@@ -8,11 +8,25 @@
 
 namespace walker::qp::detail {
 
+/// Inner product with four independent partial sums: the compiler may pair them into SIMD
+/// lanes without -ffast-math, and short products (most here are < 41) avoid Eigen's set-up.
 inline double dot(const double* a, const double* b, int n) noexcept {
-  return n <= 0 ? 0.0 : ConstVectorMap(a, n).dot(ConstVectorMap(b, n));
+  double s0 = 0.0, s1 = 0.0, s2 = 0.0, s3 = 0.0;
+  int i = 0;
+  for (; i + 4 <= n; i += 4) {
+    s0 += a[i] * b[i];
+    s1 += a[i + 1] * b[i + 1];
+    s2 += a[i + 2] * b[i + 2];
+    s3 += a[i + 3] * b[i + 3];
+  }
+  for (; i < n; ++i)
+    s0 += a[i] * b[i];
+  return (s0 + s1) + (s2 + s3);
 }
+/// y += alpha·x (independent lanes: vectorised as it is).
 inline void axpy(double alpha, const double* x, double* y, int n) noexcept {
-  if (n > 0) VectorMap(y, n) += alpha * ConstVectorMap(x, n);
+  for (int i = 0; i < n; ++i)
+    y[i] += alpha * x[i];
 }
 /// Steps shorter than this make no progress in the dual: they count towards Bland's rule.
 inline constexpr double kZeroStep = 1e-14;
@@ -40,56 +54,62 @@ QpStatus ActiveSetQp<NMax, MMax>::validate(int& offending) const noexcept {
       qp_.g == nullptr || qp_.lb == nullptr || qp_.ub == nullptr ||
       (qp_.m > 0 && (qp_.A == nullptr || qp_.lbA == nullptr || qp_.ubA == nullptr)))
     return QpStatus::kInvalidInput;
+  // H: finite diagonal, and symmetric (the factorisation reads the lower triangle, so an
+  // asymmetric H is a caller's bug); the comparison is written so that NaN or ±∞ off the
+  // diagonal fails it too. Non-finite entries of A are found by solve() through A·x_u.
   for (int i = 0; i < n_; ++i) {
     offending = i;
-    if (!std::isfinite(qp_.g[i])) return QpStatus::kInvalidInput;
-    for (int j = 0; j <= i; ++j) {
+    if (!std::isfinite(qp_.g[i]) || !std::isfinite(qp_.H[i * n_ + i]))
+      return QpStatus::kInvalidInput;
+    for (int j = 0; j < i; ++j) {
       const double hij = qp_.H[i * n_ + j];
       const double hji = qp_.H[j * n_ + i];
-      if (!std::isfinite(hij) || !std::isfinite(hji)) return QpStatus::kInvalidInput;
-      // The factorisation reads the lower triangle; an asymmetric H is a caller's bug.
-      if (std::abs(hij - hji) > 1e-10 * std::max(std::abs(hij), std::abs(hji)))
+      if (!(std::abs(hij - hji) <= 1e-10 * (std::abs(hij) + std::abs(hji))))
         return QpStatus::kInvalidInput;
     }
   }
   for (int i = 0; i < n_ + m_; ++i) {
     offending = i;
-    if (i >= n_) {
-      const double* a = qp_.A + static_cast<std::size_t>(i - n_) * n_;
-      for (int j = 0; j < n_; ++j)
-        if (!std::isfinite(a[j])) return QpStatus::kInvalidInput;
-    }
     const double lo = lower(i);
     const double up = upper(i);
     if (std::isnan(lo) || std::isnan(up) || lo == kInf || up == -kInf)
       return QpStatus::kInvalidInput;
   }
-  for (int i = 0; i < n_ + m_; ++i) {
-    offending = i;
-    if (lower(i) > upper(i)) return QpStatus::kInfeasible;
-  }
   offending = -1;
+  for (int i = 0; i < n_ + m_; ++i) {
+    if (lower(i) > upper(i)) {
+      offending = i;
+      return QpStatus::kInfeasible;
+    }
+  }
   return QpStatus::kOptimal;
 }
 
 template <int NMax, int MMax>
 bool ActiveSetQp<NMax, MMax>::factorHessian(int& offending) noexcept {
-  // Cholesky H = LLᵀ, left-looking by rows so that every inner product runs over contiguous
-  // row prefixes. A pivot below pivot_tolerance · max Hᵢᵢ means H is not positive definite.
+  // Cholesky H = LLᵀ, right-looking: after each pivot the trailing rows are updated by
+  // independent contiguous axpys (no division or dot product on the critical path). A pivot
+  // below pivot_tolerance · max Hᵢᵢ means H is not positive definite.
+  const std::size_t n = n_;
   double max_diag = 0.0;
-  for (int i = 0; i < n_; ++i)
-    max_diag = std::max(max_diag, qp_.H[i * n_ + i]);
-  for (int j = 0; j < n_; ++j) {
-    double* lj = &l_[static_cast<std::size_t>(j) * n_];
-    for (int k = 0; k < j; ++k)
-      lj[k] = (qp_.H[j * n_ + k] - detail::dot(lj, &l_[static_cast<std::size_t>(k) * n_], k)) /
-              l_[static_cast<std::size_t>(k) * n_ + k];
-    const double pivot = qp_.H[j * n_ + j] - detail::dot(lj, lj, j);
+  for (std::size_t i = 0; i < n; ++i) {
+    std::copy_n(qp_.H + i * n, i + 1, &l_[i * n]);
+    max_diag = std::max(max_diag, qp_.H[i * n + i]);
+  }
+  double* col = work2_.data();
+  for (std::size_t j = 0; j < n; ++j) {
+    const double pivot = l_[j * n + j];
     if (!(pivot > pivot_tolerance_ * max_diag) || !(max_diag > 0.0)) {
-      offending = j;
+      offending = static_cast<int>(j);
       return false;
     }
-    lj[j] = std::sqrt(pivot);
+    const double ljj = std::sqrt(pivot);
+    l_[j * n + j] = ljj;
+    inv_diag_[j] = 1.0 / ljj;
+    for (std::size_t i = j + 1; i < n; ++i)
+      col[i] = (l_[i * n + j] *= inv_diag_[j]);
+    for (std::size_t i = j + 1; i < n; ++i)
+      detail::axpy(-col[i], col + j + 1, &l_[i * n + j + 1], static_cast<int>(i - j));
   }
   return true;
 }
@@ -102,7 +122,7 @@ void ActiveSetQp<NMax, MMax>::forwardL(const double* b, double* y, int first) co
   for (int i = first; i < n_; ++i) {
     const double* li = &l_[static_cast<std::size_t>(i) * n_];
     const double bi = b != nullptr ? b[i] : (i == first ? 1.0 : 0.0);
-    y[i] = (bi - detail::dot(li + first, y + first, i - first)) / li[i];
+    y[i] = (bi - detail::dot(li + first, y + first, i - first)) * inv_diag_[i];
   }
 }
 
@@ -110,9 +130,8 @@ template <int NMax, int MMax>
 void ActiveSetQp<NMax, MMax>::backwardLt(double* y) const noexcept {
   // Lᵀ w = y in place, column-oriented so that it reads rows of the row-major L.
   for (int i = n_ - 1; i >= 0; --i) {
-    const double* li = &l_[static_cast<std::size_t>(i) * n_];
-    y[i] /= li[i];
-    detail::axpy(-y[i], li, y, i);
+    y[i] *= inv_diag_[i];
+    detail::axpy(-y[i], &l_[static_cast<std::size_t>(i) * n_], y, i);
   }
 }
 
@@ -162,7 +181,7 @@ typename ActiveSetQp<NMax, MMax>::Append ActiveSetQp<NMax, MMax>::tryAppend(
   eq_[q_] = equality;
   lam_[q_] = lambda;
   const double bound = side > 0 ? upper(index) : lower(index);
-  rhs_[q_] = side * (bound - value(index, xu_.data()));
+  rhs_[q_] = side * (bound - (index < n_ ? xu_[index] : axu_[index - n_]));
   start_[q_] = row_start_;
   member_[index] = side;
   ++q_;
@@ -241,7 +260,7 @@ int ActiveSetQp<NMax, MMax>::mostViolated(double& violation, std::int8_t& side,
   int best = -1;
   double best_score = 0.0;
   violation = 0.0;
-  auto consider = [&](int i, double ax, double norm) {
+  auto consider = [&](int i, double ax) {
     if (member_[i] != 0) return;
     const double lo = lower(i);
     const double up = upper(i);
@@ -251,19 +270,37 @@ int ActiveSetQp<NMax, MMax>::mostViolated(double& violation, std::int8_t& side,
     if (!(v > 0.0)) return;
     violation = std::max(violation, v);
     const double bound = vu >= vl ? up : lo;
-    const double scale = std::max(1.0, std::abs(bound));
-    if (v <= primal_tolerance_ * scale) return;
-    const double score = v / norm;
-    if (best < 0 || (!bland && score > best_score)) {
+    if (v <= primal_tolerance_ * std::max(1.0, std::abs(bound))) return;
+    if (best >= 0 && bland) return;
+    // Violations are compared as distances to the hyperplanes (÷‖aᵢ‖): on random problems
+    // that takes a third fewer working-set changes than raw violations, half as many when
+    // rows are badly scaled (docs/qp.md). Norms are computed only for violated rows.
+    double score = v;
+    if (i >= n_) {
+      const double* a = qp_.A + static_cast<std::size_t>(i - n_) * n_;
+      score /= std::max(std::sqrt(detail::dot(a, a, n_)), 1e-300);
+    }
+    if (best < 0 || score > best_score) {
       best = i;
       best_score = score;
       side = vu >= vl ? std::int8_t{1} : std::int8_t{-1};
     }
   };
   for (int i = 0; i < n_; ++i)
-    consider(i, x_[i], 1.0);
-  for (int r = 0; r < m_; ++r)
-    consider(n_ + r, detail::dot(qp_.A + static_cast<std::size_t>(r) * n_, x_.data(), n_), row_norm_[r]);
+    consider(i, x_[i]);
+  if (m_ > 0) {
+    VectorMap ax(ax_.data(), m_);
+    if (q_ == 0)
+      ax = VectorMap(axu_.data(), m_);  // x = x_u: computed with the validation
+    else
+      ax.noalias() = qp_.constraints() * ConstVectorMap(x_.data(), n_);
+    // One vectorised pass finds the violated rows; only those are looked at closely.
+    VectorMap v(viol_.data(), m_);
+    v = (ax.array() - ConstVectorMap(qp_.ubA, m_).array())
+            .max(ConstVectorMap(qp_.lbA, m_).array() - ax.array());
+    for (int r = 0; r < m_; ++r)
+      if (viol_[r] > 0.0) consider(n_ + r, ax_[r]);
+  }
   return best;
 }
 
@@ -294,14 +331,24 @@ QpResult ActiveSetQp<NMax, MMax>::solve(const QpView& qp, const QpOptions& optio
   backwardLt(xu_.data());
   for (int i = 0; i < n_; ++i)
     xu_[i] = -xu_[i];
-  std::fill_n(member_.begin(), n_ + m_, std::int8_t{0});
-  // Violations are compared as distances to the hyperplanes (÷‖aᵢ‖): on random problems that
-  // takes a third fewer working-set changes than raw violations, twice fewer when rows are
-  // badly scaled (docs/qp.md).
-  for (int row = 0; row < m_; ++row) {
-    const double* a = qp_.A + static_cast<std::size_t>(row) * n_;
-    row_norm_[row] = std::max(std::sqrt(detail::dot(a, a, n_)), 1e-300);
+  // A·x_u, which also finds non-finite entries of A for free: ±∞·x or NaN·x can only sum to
+  // ±∞ or NaN, never to a finite row value.
+  if (m_ > 0) {
+    VectorMap(axu_.data(), m_).noalias() = qp_.constraints() * ConstVectorMap(xu_.data(), n_);
+    if (!std::isfinite((VectorMap(axu_.data(), m_).array() * 0.0).sum())) {
+      for (int row = 0; row < m_; ++row)
+        if (!std::isfinite(axu_[row])) {
+          r.status = QpStatus::kInvalidInput;
+          r.offending_index = n_ + row;
+          break;
+        }
+      std::fill_n(y_.begin(), n_ + m_, 0.0);
+      std::fill_n(x_.begin(), n_, 0.0);
+      warm_count_ = 0;
+      return r;
+    }
   }
+  std::fill_n(member_.begin(), n_ + m_, std::int8_t{0});
 
   if (options.warm_start) {
     for (int w = 0; w < warm_count_ && q_ < n_; ++w) {
@@ -380,6 +427,7 @@ QpResult ActiveSetQp<NMax, MMax>::solve(const QpView& qp, const QpOptions& optio
     double violation = 0.0;
     std::int8_t side = 1;
     const int k = mostViolated(violation, side, bland);
+    last_violation_ = violation;
     if (violation < best_violation) {
       best_violation = violation;
       std::copy_n(x_.begin(), n_, best_x_.begin());
@@ -454,15 +502,25 @@ void ActiveSetQp<NMax, MMax>::finish(QpResult& r, const QpOptions& o) noexcept {
         detail::axpy(y_[n_ + row], qp_.A + static_cast<std::size_t>(row) * n_, hx, n_);
     for (int i = 0; i < n_; ++i)
       k.stationarity = std::max(k.stationarity, std::abs(hx[i]));
-    for (int i = 0; i < n_ + m_; ++i) {
+    // Constraints outside W were measured by the last check at this very x (optimal); an
+    // iterate-capped solve returns another x and is measured afresh.
+    if (r.status == QpStatus::kOptimal) {
+      k.primal = last_violation_;
+    } else {
+      for (int i = 0; i < n_ + m_; ++i) {
+        const double ax = value(i, x_.data());
+        k.primal = std::max({k.primal, ax - upper(i), lower(i) - ax});
+      }
+    }
+    for (int p = 0; p < q_; ++p) {
+      const int i = idx_[p];
       const double ax = value(i, x_.data());
       k.primal = std::max({k.primal, ax - upper(i), lower(i) - ax});
-      if (y_[i] > 0.0) k.complementarity = std::max(k.complementarity, y_[i] * (upper(i) - ax));
-      if (y_[i] < 0.0) k.complementarity = std::max(k.complementarity, -y_[i] * (ax - lower(i)));
+      const double slack = side_[p] > 0 ? upper(i) - ax : ax - lower(i);
+      k.complementarity = std::max(k.complementarity, std::abs(lam_[p] * slack));
     }
     for (int p = 0; p < q_; ++p)
       if (!eq_[p]) k.dual = std::max(k.dual, -lam_[p]);
-    k.complementarity = std::abs(k.complementarity);
   }
   if (r.status == QpStatus::kOptimal) {
     setWarmStart(workingSet());

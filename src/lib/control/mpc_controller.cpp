@@ -272,13 +272,12 @@ ControllerOutput MpcController::update(const ControllerInput& in) noexcept {
   qp::QpOptions options;
   options.max_iterations = params_.max_iterations;
   options.warm_start = params_.warm_start;
+  shifted_count_ = 0;
   if (params_.warm_start) shiftWarmStart();
   const qp::QpView view = problem_->view();
   diag_.qp = solver_->solve(view, options);
   diag_.solved = true;
-  if (observer_ != nullptr)
-    observer_->onQp(view, {shifted_.data(), static_cast<std::size_t>(shifted_count_)}, diag_.qp,
-                    solver_->x());
+  if (observer_ != nullptr) observer_->onQp(view, lastWarmStart(), diag_.qp, solver_->x());
   if (diag_.qp.status != qp::QpStatus::kOptimal) {
     diag_.slack = 0.0;
     return {last_, ControlStatus::kSolverFailed};  // hold u(k−1) (SPEC §6)

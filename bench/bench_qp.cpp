@@ -1,0 +1,175 @@
+// The active-set QP solver on the MPC's own QPs: warm vs cold along a closed-loop sequence
+// (with and without velocity noise), the heavily constrained cold instance, and the replay
+// of any recorded sequence (`walker-bench --qp-sequence DIR`, files from `--dump-qp DIR`).
+// Every figure is per solve: median and p99 over the sequence, in µs.
+#include <benchmark/benchmark.h>
+
+#include <algorithm>
+#include <chrono>
+#include <filesystem>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "bench_support.hpp"
+#include "walker/app/qp_json.hpp"
+#include "walker/app/walker_config.hpp"
+#include "walker/control/mpc_controller.hpp"
+#include "walker/qp/active_set_qp.hpp"
+#include "walker/sim/closed_loop.hpp"
+
+namespace walker::bench {
+
+namespace {
+
+using Clock = std::chrono::steady_clock;
+
+void report(benchmark::State& state, const char* prefix, const Samples& s) {
+  state.counters[std::string(prefix) + "p50_us"] = s.percentile(50);
+  state.counters[std::string(prefix) + "p99_us"] = s.percentile(99);
+  state.counters[std::string(prefix) + "max_us"] = s.percentile(100);
+}
+
+/// Closed loop on the ellipse, mass +20 %, r₀ doubled; camera velocity noise σ from the arg
+/// (‰ m/s: 2 = the default sensor, 5 and 20 = the disturbances). Cycles 5–15 s.
+void BM_QpClosedLoop(benchmark::State& state) {
+  const double sigma = static_cast<double>(state.range(0)) * 1e-3;
+  std::vector<std::string> o = mismatchOverrides();
+  o.push_back("sim.sensors.camera_velocity_noise_mps=" + std::to_string(sigma));
+  for (auto _ : state) {
+    const LoopTimes t = timeClosedLoop(o, 15.0, 5.0);
+    state.SetIterationTime(t.warm.mean() * 1e-6);
+    state.counters["n"] = t.n;
+    state.counters["m"] = t.m;
+    state.counters["solves"] = static_cast<double>(t.warm.us.size());
+    report(state, "warm_", t.warm);
+    report(state, "cold_", t.cold);
+    state.counters["warm_iter"] = t.warm_iterations;
+    state.counters["cold_iter"] = t.cold_iterations;
+    state.counters["max_warm_iter"] = t.max_warm_iterations;
+    state.counters["active_mean"] = t.mean_active;
+    state.counters["active_max"] = t.max_active;
+    state.counters["failures"] = static_cast<double>(t.failures);
+  }
+}
+BENCHMARK(BM_QpClosedLoop)
+    ->Arg(2)
+    ->Arg(5)
+    ->Arg(20)
+    ->Iterations(1)
+    ->UseManualTime()
+    ->Unit(benchmark::kMicrosecond);
+
+/// Copies the QP with the most active constraints the controller meets while it brakes the
+/// walker from 1 m/s to the path's 0.25 m/s (the paper's start at the default pace).
+struct HeavyInstance final : control::MpcQpObserver {
+  void onQp(const qp::QpView& p, std::span<const qp::ActiveConstraint>, const qp::QpResult& r,
+            const qp::ConstVectorMap&) override {
+    if (r.status != qp::QpStatus::kOptimal || r.active <= active) return;
+    active = r.active;
+    qp = app::qpFromJson(app::qpToJson(p));
+  }
+  int active = -1;
+  app::JsonQp qp;
+};
+
+const HeavyInstance& heavyInstance() {
+  static const HeavyInstance instance = [] {
+    toml::table root;
+    for (const char* o : {"sim.initial_velocity=[0.0, 1.0, 0.0]", "sim.plant.mass_scale=1.2",
+                          "sim.plant.cog_offset_scale=2.0"})
+      app::applyOverride(root, o);
+    const app::WalkerConfig config = app::readConfig(root, "<bench>");
+    const model::RobotModel model(config.robot);
+    control::MpcController mpc(model, config.mpc, config.limits);
+    auto path = app::makePath(config.path);
+    mpc.setPath(path.get());
+    HeavyInstance h;
+    mpc.setQpObserver(&h);
+    sim::SimulatedWalker walker(config.sim);
+    sim::ClosedLoop loop(walker, mpc, *path, config.loop.rate_hz);
+    loop.run(1.0);
+    return h;
+  }();
+  return instance;
+}
+
+void BM_QpColdHeavilyConstrained(benchmark::State& state) {
+  const HeavyInstance& h = heavyInstance();
+  auto solver = std::make_unique<qp::WalkerQp>();
+  qp::QpOptions o;
+  o.warm_start = false;
+  Samples s;
+  qp::QpResult r;
+  for (auto _ : state) {
+    const auto t0 = Clock::now();
+    r = solver->solve(h.qp.view(), o);
+    const double us = std::chrono::duration<double, std::micro>(Clock::now() - t0).count();
+    s.add(us);
+    state.SetIterationTime(us * 1e-6);
+  }
+  state.counters["n"] = h.qp.n;
+  state.counters["m"] = h.qp.m;
+  state.counters["active"] = r.active;
+  state.counters["iterations"] = r.iterations;
+  state.counters["optimal"] = r.status == qp::QpStatus::kOptimal ? 1 : 0;
+  report(state, "", s);
+}
+BENCHMARK(BM_QpColdHeavilyConstrained)->UseManualTime()->Unit(benchmark::kMicrosecond);
+
+/// `--qp-sequence DIR`: every *.json of DIR in name order, solved in sequence; warm starts
+/// from the file's "working_set" (the controller's own warm start) when it has one, else from
+/// the previous solve's final set.
+void BM_QpSequenceReplay(benchmark::State& state, const std::vector<app::JsonQp>* qps,
+                         bool warm) {
+  auto solver = std::make_unique<qp::WalkerQp>();
+  qp::QpOptions o;
+  o.warm_start = warm;
+  o.max_iterations = 1000;
+  Samples s;
+  double iterations = 0.0;
+  long not_optimal = 0;
+  for (auto _ : state) {
+    solver->clearWarmStart();
+    double total = 0.0;
+    for (const app::JsonQp& q : *qps) {
+      if (warm && !q.working_set.empty()) solver->setWarmStart(q.working_set);
+      const auto t0 = Clock::now();
+      const qp::QpResult r = solver->solve(q.view(), o);
+      const double us = std::chrono::duration<double, std::micro>(Clock::now() - t0).count();
+      s.add(us);
+      total += us;
+      iterations += r.iterations;
+      not_optimal += r.status == qp::QpStatus::kOptimal ? 0 : 1;
+    }
+    state.SetIterationTime(total * 1e-6 / static_cast<double>(qps->size()));
+  }
+  state.counters["qps"] = static_cast<double>(qps->size());
+  state.counters["n"] = qps->front().n;
+  state.counters["m"] = qps->front().m;
+  state.counters["iter_mean"] = iterations / static_cast<double>(s.us.size());
+  state.counters["not_optimal"] = static_cast<double>(not_optimal);
+  report(state, "", s);
+}
+
+}  // namespace
+
+/// Called by main.cpp when --qp-sequence DIR was given.
+void registerQpSequence(const std::string& dir) {
+  std::vector<std::string> files;
+  for (const auto& e : std::filesystem::directory_iterator(dir))
+    if (e.path().extension() == ".json") files.push_back(e.path().string());
+  std::sort(files.begin(), files.end());
+  static std::vector<app::JsonQp> qps;
+  for (const auto& f : files)
+    qps.push_back(app::qpFromJson(app::loadJsonFile(f)));
+  if (qps.empty()) throw app::QpJsonError(dir + ": no *.json QP files");
+  for (const bool warm : {true, false})
+    benchmark::RegisterBenchmark(warm ? "BM_QpSequenceReplay/warm" : "BM_QpSequenceReplay/cold",
+                                 BM_QpSequenceReplay, &qps, warm)
+        ->Iterations(3)
+        ->UseManualTime()
+        ->Unit(benchmark::kMicrosecond);
+}
+
+}  // namespace walker::bench
