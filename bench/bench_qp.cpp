@@ -6,6 +6,7 @@
 
 #include <algorithm>
 #include <chrono>
+#include <cmath>
 #include <filesystem>
 #include <memory>
 #include <string>
@@ -30,12 +31,17 @@ void report(benchmark::State& state, const char* prefix, const Samples& s) {
   state.counters[std::string(prefix) + "max_us"] = s.percentile(100);
 }
 
-/// Closed loop on the ellipse, mass +20 %, r₀ doubled; camera velocity noise σ from the arg
-/// (‰ m/s: 2 = the default sensor, 5 and 20 = the disturbances). Cycles 5–15 s.
+/// Closed loop on the ellipse, mass +20 %, r₀ doubled; camera velocity noise σ from the first
+/// arg (‰ m/s: 2 = the default sensor, 5 and 20 = the disturbances); the second arg
+/// is log₁₀ of the velocity weight D (4 = the default; 6 makes the controller react to the
+/// noise hard enough to hit the force-rate bounds: many active-set changes). Cycles 5–15 s.
 void BM_QpClosedLoop(benchmark::State& state) {
   const double sigma = static_cast<double>(state.range(0)) * 1e-3;
+  const double weight = std::pow(10.0, static_cast<double>(state.range(1)));
   std::vector<std::string> o = mismatchOverrides();
   o.push_back("sim.sensors.camera_velocity_noise_mps=" + std::to_string(sigma));
+  o.push_back("mpc.velocity_weight=[" + std::to_string(weight) + ", " + std::to_string(weight) +
+              ", " + std::to_string(weight) + "]");
   for (auto _ : state) {
     const LoopTimes t = timeClosedLoop(o, 15.0, 5.0);
     state.SetIterationTime(t.warm.mean() * 1e-6);
@@ -53,9 +59,12 @@ void BM_QpClosedLoop(benchmark::State& state) {
   }
 }
 BENCHMARK(BM_QpClosedLoop)
-    ->Arg(2)
-    ->Arg(5)
-    ->Arg(20)
+    ->Args({2, 4})
+    ->Args({5, 4})
+    ->Args({20, 4})
+    ->Args({2, 6})
+    ->Args({5, 6})
+    ->Args({20, 6})
     ->Iterations(1)
     ->UseManualTime()
     ->Unit(benchmark::kMicrosecond);

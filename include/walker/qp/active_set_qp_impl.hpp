@@ -360,6 +360,11 @@ QpResult ActiveSetQp<NMax, MMax>::solve(const QpView& qp, const QpOptions& optio
       const bool equality = lower(e.index) == upper(e.index);
       const double lambda = equality ? e.multiplier : std::max(0.0, e.multiplier);
       if (!std::isfinite(lambda)) continue;
+      // A constraint the unconstrained minimiser already satisfies on that side is a poor
+      // guess: entering it would only cost a removal later.
+      const double at_xu = e.index < n_ ? xu_[e.index] : axu_[e.index - n_];
+      if (!equality && (e.side > 0 ? at_xu <= upper(e.index) : at_xu >= lower(e.index)))
+        continue;
       prepareRow(e.index, e.side);
       tryAppend(e.index, e.side, equality, lambda);  // a dependent row is simply left out
     }
