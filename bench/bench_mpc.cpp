@@ -57,7 +57,11 @@ void BM_MpcGrowth(benchmark::State& state) {
   }
 }
 BENCHMARK(BM_MpcGrowth)
-    ->ArgsProduct({{5, 10, 20, 40}, {15, 30, 60}})
+    ->Apply([](benchmark::internal::Benchmark* b) {
+      for (const int np : {15, 30, 60})
+        for (const int nc : {5, 10, 20, 40})
+          if (nc <= np) b->Args({nc, np});  // N_c > N_p has no meaning (paper: N_p > N_c)
+    })
     ->Iterations(1)
     ->UseManualTime()
     ->Unit(benchmark::kMicrosecond);
