@@ -129,8 +129,7 @@ BENCHMARK(BM_QpColdHeavilyConstrained)->UseManualTime()->Unit(benchmark::kMicros
 /// `--qp-sequence DIR`: every *.json of DIR in name order, solved in sequence; warm starts
 /// from the file's "working_set" (the controller's own warm start) when it has one, else from
 /// the previous solve's final set.
-void BM_QpSequenceReplay(benchmark::State& state, const std::vector<app::JsonQp>* qps,
-                         bool warm) {
+void BM_QpSequenceReplay(benchmark::State& state, const std::vector<app::JsonQp>* qps, bool warm) {
   auto solver = std::make_unique<qp::WalkerQp>();
   qp::QpOptions o;
   o.warm_start = warm;

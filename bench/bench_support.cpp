@@ -103,8 +103,7 @@ std::vector<std::string> mismatchOverrides() {
           "sim.incoordination.enabled=false"};
 }
 
-LoopTimes timeClosedLoop(const std::vector<std::string>& overrides, double seconds,
-                         double from_s) {
+LoopTimes timeClosedLoop(const std::vector<std::string>& overrides, double seconds, double from_s) {
   toml::table root;
   for (const auto& o : overrides)
     app::applyOverride(root, o);

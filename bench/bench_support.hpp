@@ -30,8 +30,7 @@ struct LoopTimes {
 
 /// Runs the MPC on the simulated walker (default configuration + `overrides`, ellipse at the
 /// default pace unless overridden) for `seconds`; times every cycle from `from_s` on.
-LoopTimes timeClosedLoop(const std::vector<std::string>& overrides, double seconds,
-                         double from_s);
+LoopTimes timeClosedLoop(const std::vector<std::string>& overrides, double seconds, double from_s);
 
 /// The acceptance conditions of issue 3: mass +20 %, COG offset doubled.
 std::vector<std::string> mismatchOverrides();

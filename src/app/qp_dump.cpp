@@ -15,8 +15,7 @@ QpDumpWriter::QpDumpWriter(std::string dir) : dir_(std::move(dir)) {
     throw QpJsonError(dir_ + ": cannot create the dump directory");
 }
 
-void QpDumpWriter::onQp(const qp::QpView& problem,
-                        std::span<const qp::ActiveConstraint> warm_start,
+void QpDumpWriter::onQp(const qp::QpView& problem, std::span<const qp::ActiveConstraint> warm_start,
                         const qp::QpResult& result, const qp::ConstVectorMap& solution) {
   nlohmann::json j = qpToJson(problem, warm_start);
   j["result"] = resultToJson(result, solution);

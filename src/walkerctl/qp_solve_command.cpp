@@ -58,9 +58,8 @@ int runCommand(const Options& o) {
     std::printf("objective %.17g\nx", r.objective);
     for (int i = 0; i < q.n; ++i)
       std::printf(" %.17g", solver->x()[i]);
-    std::printf(
-        "\nKKT residual: stationarity %.2e, primal %.2e, dual %.2e, complementarity %.2e\n",
-        r.kkt.stationarity, r.kkt.primal, r.kkt.dual, r.kkt.complementarity);
+    std::printf("\nKKT residual: stationarity %.2e, primal %.2e, dual %.2e, complementarity %.2e\n",
+                r.kkt.stationarity, r.kkt.primal, r.kkt.dual, r.kkt.complementarity);
   }
   return exitCode(r.status);
 }

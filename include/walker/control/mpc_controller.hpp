@@ -74,10 +74,10 @@ enum class ReferenceSource : std::uint8_t {
 
 /// What the last update() did (telemetry, tests, benchmarks).
 struct MpcDiagnostics {
-  qp::QpResult qp;                       // status, iterations, objective, KKT residual
-  double slack = 0.0;                    // ε* (how far the speed limit was softened)
+  qp::QpResult qp;                         // status, iterations, objective, KKT residual
+  double slack = 0.0;                      // ε* (how far the speed limit was softened)
   Vec3 predicted_velocity = Vec3::Zero();  // ξ_r(k+1) + Φ₁: the planned velocity
-  bool solved = false;                   // false: no QP was solved (invalid input)
+  bool solved = false;                     // false: no QP was solved (invalid input)
 };
 
 /// Sees every QP the controller solves, off the real-time contract (a dump is I/O): only
@@ -93,8 +93,7 @@ class MpcController final : public WheelController {
  public:
   /// Throws std::invalid_argument naming the field when `params` or `limits` are unusable.
   /// Allocates the QP storage (~1.6 MB) here, never later.
-  MpcController(const model::RobotModel& model, const MpcParams& params,
-                const ForceLimits& limits);
+  MpcController(const model::RobotModel& model, const MpcParams& params, const ForceLimits& limits);
   ~MpcController() override;
   MpcController(const MpcController&) = delete;
   MpcController& operator=(const MpcController&) = delete;
@@ -143,10 +142,10 @@ class MpcController final : public WheelController {
 
   std::unique_ptr<qp::WalkerQpProblem> problem_;
   std::unique_ptr<qp::WalkerQp> solver_;
-  std::array<Vec3, kMpcMaxPredictionHorizon + 1> ref_{};  // ξ_r(k+i), i = 0..N_p
-  std::array<Vec4, kMpcMaxPredictionHorizon> ur_{};       // u_r(k+i), i = 0..N_p−1
-  std::array<Mat34, kMpcMaxPredictionHorizon> g_{};       // CP^sQ = Σ_{l≤s} Ã^l B̃
-  std::array<Mat34, kMpcMaxPredictionHorizon> dg_{};      // D·CP^sQ
+  std::array<Vec3, kMpcMaxPredictionHorizon + 1> ref_{};   // ξ_r(k+i), i = 0..N_p
+  std::array<Vec4, kMpcMaxPredictionHorizon> ur_{};        // u_r(k+i), i = 0..N_p−1
+  std::array<Mat34, kMpcMaxPredictionHorizon> g_{};        // CP^sQ = Σ_{l≤s} Ã^l B̃
+  std::array<Mat34, kMpcMaxPredictionHorizon> dg_{};       // D·CP^sQ
   std::array<Vec3, kMpcMaxPredictionHorizon + 1> free_{};  // Φ₀: prediction with ΔU = 0
   std::array<qp::ActiveConstraint, qp::kWalkerMaxVariables> shifted_{};
   int shifted_count_ = 0;

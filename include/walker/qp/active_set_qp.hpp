@@ -37,14 +37,14 @@ enum class QpStatus : std::uint8_t {
 const char* toString(QpStatus s) noexcept;
 
 struct QpOptions {
-  int max_iterations = 200;         // working-set changes (additions + removals)
-  double primal_tolerance = 1e-9;   // constraint violation accepted, × max(1, |bound|)
-  double dual_tolerance = 1e-12;    // λ* above −this counts as ≥ 0
+  int max_iterations = 200;        // working-set changes (additions + removals)
+  double primal_tolerance = 1e-9;  // constraint violation accepted, × max(1, |bound|)
+  double dual_tolerance = 1e-12;   // λ* above −this counts as ≥ 0
   double singular_tolerance = 1e-12;  // a new row is dependent when its LDLᵀ pivot ≤ this·‖n‖²
-  double pivot_tolerance = 1e-14;   // Cholesky pivot ≤ this·max Hᵢᵢ: not positive definite
-  int degenerate_steps = 4;         // zero-length steps in a row before Bland's rule takes over
-  bool warm_start = true;           // start from the working set of setWarmStart()/last solve
-  bool compute_kkt = true;          // fill QpResult::kkt (costs about one H·x)
+  double pivot_tolerance = 1e-14;  // Cholesky pivot ≤ this·max Hᵢᵢ: not positive definite
+  int degenerate_steps = 4;        // zero-length steps in a row before Bland's rule takes over
+  bool warm_start = true;          // start from the working set of setWarmStart()/last solve
+  bool compute_kkt = true;         // fill QpResult::kkt (costs about one H·x)
 };
 
 /// KKT conditions of the result, each as a max-norm: Hx + g + Σ yᵢaᵢ = 0 (stationarity),
@@ -63,9 +63,9 @@ struct QpResult {
   int iterations = 0;
   double objective = 0.0;  // ½xᵀHx + gᵀx at x
   KktResidual kkt;
-  int active = 0;               // size of the final working set
-  int offending_index = -1;     // for infeasible / invalid_input / not_convex: which entry
-  bool bland = false;           // the anti-cycling rule was needed
+  int active = 0;            // size of the final working set
+  int offending_index = -1;  // for infeasible / invalid_input / not_convex: which entry
+  bool bland = false;        // the anti-cycling rule was needed
 };
 
 /// One member of a working set: constraint `index` (0..n−1 the bounds of x, n..n+m−1 the rows
@@ -120,14 +120,14 @@ class ActiveSetQp {
   QpStatus validate(int& offending) const noexcept;
   bool factorHessian(int& offending) noexcept;
   void forwardL(const double* b, double* y, int first) const noexcept;  // L y = b, b[<first] = 0
-  void backwardLt(double* y) const noexcept;                              // Lᵀ y ← y
+  void backwardLt(double* y) const noexcept;                            // Lᵀ y ← y
   // Working set.
   enum class Append : std::uint8_t { kAppended, kDependent };
   void prepareRow(int index, std::int8_t side) noexcept;  // fills row_, row_start_, row_norm2_
   Append tryAppend(int index, std::int8_t side, bool equality, double lambda) noexcept;
   void removeAt(int pos) noexcept;
   void solveGram(const double* rhs, double* out) const noexcept;  // (LDLᵀ)⁻¹ rhs
-  void primalFromDual() noexcept;                                  // u, x from λ
+  void primalFromDual() noexcept;                                 // u, x from λ
   int mostViolated(double& violation, std::int8_t& side, bool bland) noexcept;
   void finish(QpResult& r, const QpOptions& o) noexcept;
 
@@ -154,7 +154,7 @@ class ActiveSetQp {
   std::array<double, NMax> lam_{};
   std::array<double, NMax> lam_star_{};
   std::array<double, NMax> rhs_{};
-  std::array<int, NMax> start_{};  // first structurally non-zero entry of the row
+  std::array<int, NMax> start_{};   // first structurally non-zero entry of the row
   std::array<double, kNN> rows_{};  // nᵢ = σᵢ L⁻¹aᵢ, stride n
   std::array<double, kNN> ld_{};    // unit lower L of LDLᵀ = N_W N_Wᵀ, stride n
   std::array<double, NMax> d_{};
@@ -167,9 +167,9 @@ class ActiveSetQp {
   double row_norm2_ = 0.0;
 
   std::array<double, kC> y_{};
-  std::array<double, MMax> ax_{};   // A·x of the last check
-  std::array<double, MMax> axu_{};  // A·x_u
-  std::array<double, MMax> viol_{};  // row violations of the last check
+  std::array<double, MMax> ax_{};        // A·x of the last check
+  std::array<double, MMax> axu_{};       // A·x_u
+  std::array<double, MMax> viol_{};      // row violations of the last check
   std::array<double, NMax> inv_diag_{};  // 1 / Lᵢᵢ
   double last_violation_ = 0.0;
   std::array<ActiveConstraint, NMax> final_{};

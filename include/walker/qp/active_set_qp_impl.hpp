@@ -363,8 +363,7 @@ QpResult ActiveSetQp<NMax, MMax>::solve(const QpView& qp, const QpOptions& optio
       // A constraint the unconstrained minimiser already satisfies on that side is a poor
       // guess: entering it would only cost a removal later.
       const double at_xu = e.index < n_ ? xu_[e.index] : axu_[e.index - n_];
-      if (!equality && (e.side > 0 ? at_xu <= upper(e.index) : at_xu >= lower(e.index)))
-        continue;
+      if (!equality && (e.side > 0 ? at_xu <= upper(e.index) : at_xu >= lower(e.index))) continue;
       prepareRow(e.index, e.side);
       tryAppend(e.index, e.side, equality, lambda);  // a dependent row is simply left out
     }

@@ -67,8 +67,8 @@ class QpProblem {
   VectorMap ubA() noexcept { return {uba_.data(), m_}; }
 
   QpView view() const noexcept {
-    return {n_, m_, h_.data(), g_.data(), lb_.data(), ub_.data(), a_.data(), lba_.data(),
-            uba_.data()};
+    return {n_,         m_,        h_.data(),   g_.data(),  lb_.data(),
+            ub_.data(), a_.data(), lba_.data(), uba_.data()};
   }
 
  private:

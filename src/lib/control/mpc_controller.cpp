@@ -187,8 +187,10 @@ void MpcController::buildQp(const ControllerInput& in) noexcept {
       const int j = np_ - 1 - s;
       if (j <= nc_ - 1 - delta) {
         const Eigen::Matrix4d b = 2.0 * acc;
-        H.block<4, 4>(4 * j, 4 * (j + delta)) = b;
-        if (delta > 0) H.block<4, 4>(4 * (j + delta), 4 * j) = b.transpose();
+        const Eigen::Index row = Eigen::Index{4} * j;
+        const Eigen::Index col = Eigen::Index{4} * (j + delta);
+        H.block<4, 4>(row, col) = b;
+        if (delta > 0) H.block<4, 4>(col, row) = b.transpose();
       }
     }
   }
@@ -202,7 +204,7 @@ void MpcController::buildQp(const ControllerInput& in) noexcept {
     Vec4 gj = Vec4::Zero();
     for (int s = 0; s + j + 1 <= np_; ++s)
       gj.noalias() += dg_[s].transpose() * free_[s + j + 1];
-    g.segment<4>(4 * j) = 2.0 * gj;
+    g.segment<4>(Eigen::Index{4} * j) = 2.0 * gj;
   }
   g[nv_ - 1] = 0.0;
 
@@ -261,8 +263,8 @@ void MpcController::shiftWarmStart() noexcept {
 }
 
 ControllerOutput MpcController::update(const ControllerInput& in) noexcept {
-  const bool finite = in.pose.allFinite() && in.velocity.allFinite() &&
-                      std::isfinite(in.t_s) && std::isfinite(in.dt_s) && in.dt_s > 0.0 &&
+  const bool finite = in.pose.allFinite() && in.velocity.allFinite() && std::isfinite(in.t_s) &&
+                      std::isfinite(in.dt_s) && in.dt_s > 0.0 &&
                       (source_ == ReferenceSource::kExternal ||
                        (in.desired.pose.allFinite() && in.desired.velocity.allFinite() &&
                         in.desired.acceleration.allFinite()));
