@@ -69,16 +69,22 @@ BENCHMARK(BM_QpClosedLoop)
     ->UseManualTime()
     ->Unit(benchmark::kMicrosecond);
 
-/// Copies the QP with the most active constraints the controller meets while it brakes the
-/// walker from 1 m/s to the path's 0.25 m/s (the paper's start at the default pace).
+/// Copies the QP with the most active bounds the controller meets while it brakes the walker
+/// from 1 m/s to the path's 0.25 m/s (the paper's start at the default pace): the first cycle,
+/// where every force step sits at its rate limit.
 struct HeavyInstance final : control::MpcQpObserver {
   void onQp(const qp::QpView& p, std::span<const qp::ActiveConstraint>, const qp::QpResult& r,
             const qp::ConstVectorMap&) override {
-    if (r.status != qp::QpStatus::kOptimal || r.active <= active) return;
-    active = r.active;
+    if (r.status != qp::QpStatus::kOptimal) return;
+    int b = 0;
+    for (const qp::ActiveConstraint& e : solver_view->workingSet())
+      b += e.index < p.n ? 1 : 0;
+    if (b <= bounds) return;
+    bounds = b;
     qp = app::qpFromJson(app::qpToJson(p));
   }
-  int active = -1;
+  const qp::WalkerQp* solver_view = nullptr;
+  int bounds = -1;
   app::JsonQp qp;
 };
 
@@ -94,6 +100,7 @@ const HeavyInstance& heavyInstance() {
     auto path = app::makePath(config.path);
     mpc.setPath(path.get());
     HeavyInstance h;
+    h.solver_view = &mpc.solver();
     mpc.setQpObserver(&h);
     sim::SimulatedWalker walker(config.sim);
     sim::ClosedLoop loop(walker, mpc, *path, config.loop.rate_hz);
@@ -120,6 +127,7 @@ void BM_QpColdHeavilyConstrained(benchmark::State& state) {
   state.counters["n"] = h.qp.n;
   state.counters["m"] = h.qp.m;
   state.counters["active"] = r.active;
+  state.counters["active_bounds"] = h.bounds;
   state.counters["iterations"] = r.iterations;
   state.counters["optimal"] = r.status == qp::QpStatus::kOptimal ? 1 : 0;
   report(state, "", s);

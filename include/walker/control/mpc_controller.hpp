@@ -117,7 +117,8 @@ class MpcController final : public WheelController {
   int variables() const noexcept { return nv_; }
   int constraints() const noexcept { return nc_rows_; }
   void setQpObserver(MpcQpObserver* observer) noexcept { observer_ = observer; }
-  /// The QP of the last update() and the (shifted) warm start its solve began from.
+  /// The solver, its QP of the last update() and the (shifted) warm start it began from.
+  const qp::WalkerQp& solver() const noexcept { return *solver_; }
   qp::QpView lastQp() const noexcept { return problem_->view(); }
   std::span<const qp::ActiveConstraint> lastWarmStart() const noexcept {
     return {shifted_.data(), static_cast<std::size_t>(shifted_count_)};

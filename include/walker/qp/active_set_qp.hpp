@@ -170,6 +170,7 @@ class ActiveSetQp {
   std::array<double, MMax> ax_{};        // A·x of the last check
   std::array<double, MMax> axu_{};       // A·x_u
   std::array<double, MMax> viol_{};      // row violations of the last check
+  std::array<double, MMax> row_norm_{};  // ‖aᵢ‖ of the rows, −1 until a check needs it
   std::array<double, NMax> inv_diag_{};  // 1 / Lᵢᵢ
   double last_violation_ = 0.0;
   std::array<ActiveConstraint, NMax> final_{};

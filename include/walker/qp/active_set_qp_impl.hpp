@@ -274,11 +274,15 @@ int ActiveSetQp<NMax, MMax>::mostViolated(double& violation, std::int8_t& side,
     if (best >= 0 && bland) return;
     // Violations are compared as distances to the hyperplanes (÷‖aᵢ‖): on random problems
     // that takes a third fewer working-set changes than raw violations, half as many when
-    // rows are badly scaled (docs/qp.md). Norms are computed only for violated rows.
+    // rows are badly scaled (docs/qp.md). A norm is computed once, when its row is violated.
     double score = v;
     if (i >= n_) {
-      const double* a = qp_.A + static_cast<std::size_t>(i - n_) * n_;
-      score /= std::max(std::sqrt(detail::dot(a, a, n_)), 1e-300);
+      double& norm = row_norm_[i - n_];
+      if (norm < 0.0) {
+        const double* a = qp_.A + static_cast<std::size_t>(i - n_) * n_;
+        norm = std::max(std::sqrt(detail::dot(a, a, n_)), 1e-300);
+      }
+      score /= norm;
     }
     if (best < 0 || score > best_score) {
       best = i;
@@ -349,6 +353,7 @@ QpResult ActiveSetQp<NMax, MMax>::solve(const QpView& qp, const QpOptions& optio
     }
   }
   std::fill_n(member_.begin(), n_ + m_, std::int8_t{0});
+  std::fill_n(row_norm_.begin(), m_, -1.0);
 
   if (options.warm_start) {
     for (int w = 0; w < warm_count_ && q_ < n_; ++w) {
