@@ -69,9 +69,10 @@ BENCHMARK(BM_QpClosedLoop)
     ->UseManualTime()
     ->Unit(benchmark::kMicrosecond);
 
-/// Copies the QP with the most active bounds the controller meets while it brakes the walker
-/// from 1 m/s to the path's 0.25 m/s (the paper's start at the default pace): the first cycle,
-/// where every force step sits at its rate limit.
+/// Copies, from the first second of a braking start (1 m/s down to the path's 0.25 m/s, the
+/// paper's start at the default pace), the QP with the most active bounds (the first cycle:
+/// every force step at its rate limit) or, with `by_bounds` false, the most active
+/// constraints of any kind (a few cycles later: the force limits bind along the horizon).
 struct HeavyInstance final : control::MpcQpObserver {
   void onQp(const qp::QpView& p, std::span<const qp::ActiveConstraint>, const qp::QpResult& r,
             const qp::ConstVectorMap&) override {
@@ -79,17 +80,21 @@ struct HeavyInstance final : control::MpcQpObserver {
     int b = 0;
     for (const qp::ActiveConstraint& e : solver_view->workingSet())
       b += e.index < p.n ? 1 : 0;
-    if (b <= bounds) return;
+    const int key = by_bounds ? b : r.active;
+    if (key <= best) return;
+    best = key;
     bounds = b;
     qp = app::qpFromJson(app::qpToJson(p));
   }
+  bool by_bounds = true;
   const qp::WalkerQp* solver_view = nullptr;
+  int best = -1;
   int bounds = -1;
   app::JsonQp qp;
 };
 
-const HeavyInstance& heavyInstance() {
-  static const HeavyInstance instance = [] {
+HeavyInstance heavyInstance(bool by_bounds) {
+  {
     toml::table root;
     for (const char* o : {"sim.initial_velocity=[0.0, 1.0, 0.0]", "sim.plant.mass_scale=1.2",
                           "sim.plant.cog_offset_scale=2.0"})
@@ -100,18 +105,19 @@ const HeavyInstance& heavyInstance() {
     auto path = app::makePath(config.path);
     mpc.setPath(path.get());
     HeavyInstance h;
+    h.by_bounds = by_bounds;
     h.solver_view = &mpc.solver();
     mpc.setQpObserver(&h);
     sim::SimulatedWalker walker(config.sim);
     sim::ClosedLoop loop(walker, mpc, *path, config.loop.rate_hz);
     loop.run(1.0);
     return h;
-  }();
-  return instance;
+  }
 }
 
+/// Arg 1: the instance with the most active bounds; arg 0: the most active constraints.
 void BM_QpColdHeavilyConstrained(benchmark::State& state) {
-  const HeavyInstance& h = heavyInstance();
+  const HeavyInstance h = heavyInstance(state.range(0) != 0);
   auto solver = std::make_unique<qp::WalkerQp>();
   qp::QpOptions o;
   o.warm_start = false;
@@ -132,7 +138,11 @@ void BM_QpColdHeavilyConstrained(benchmark::State& state) {
   state.counters["optimal"] = r.status == qp::QpStatus::kOptimal ? 1 : 0;
   report(state, "", s);
 }
-BENCHMARK(BM_QpColdHeavilyConstrained)->UseManualTime()->Unit(benchmark::kMicrosecond);
+BENCHMARK(BM_QpColdHeavilyConstrained)
+    ->Arg(1)
+    ->Arg(0)
+    ->UseManualTime()
+    ->Unit(benchmark::kMicrosecond);
 
 /// `--qp-sequence DIR`: every *.json of DIR in name order, solved in sequence; warm starts
 /// from the file's "working_set" (the controller's own warm start) when it has one, else from
