@@ -14,8 +14,6 @@
 
 #include "bench_support.hpp"
 #include "walker/app/qp_json.hpp"
-#include "walker/app/walker_config.hpp"
-#include "walker/control/mpc_controller.hpp"
 #include "walker/qp/active_set_qp.hpp"
 #include "walker/sim/closed_loop.hpp"
 
@@ -94,25 +92,15 @@ struct HeavyInstance final : control::MpcQpObserver {
 };
 
 HeavyInstance heavyInstance(bool by_bounds) {
-  {
-    toml::table root;
-    for (const char* o : {"sim.initial_velocity=[0.0, 1.0, 0.0]", "sim.plant.mass_scale=1.2",
-                          "sim.plant.cog_offset_scale=2.0"})
-      app::applyOverride(root, o);
-    const app::WalkerConfig config = app::readConfig(root, "<bench>");
-    const model::RobotModel model(config.robot);
-    control::MpcController mpc(model, config.mpc, config.limits);
-    auto path = app::makePath(config.path);
-    mpc.setPath(path.get());
-    HeavyInstance h;
-    h.by_bounds = by_bounds;
-    h.solver_view = &mpc.solver();
-    mpc.setQpObserver(&h);
-    sim::SimulatedWalker walker(config.sim);
-    sim::ClosedLoop loop(walker, mpc, *path, config.loop.rate_hz);
-    loop.run(1.0);
-    return h;
-  }
+  MpcRig rig({"sim.initial_velocity=[0.0, 1.0, 0.0]", "sim.plant.mass_scale=1.2",
+              "sim.plant.cog_offset_scale=2.0"});
+  HeavyInstance h;
+  h.by_bounds = by_bounds;
+  h.solver_view = &rig.mpc.solver();
+  rig.mpc.setQpObserver(&h);
+  sim::ClosedLoop loop(rig.walker, rig.mpc, *rig.path, rig.config.loop.rate_hz);
+  loop.run(1.0);
+  return h;
 }
 
 /// Arg 1: the instance with the most active bounds; arg 0: the most active constraints.

@@ -6,8 +6,6 @@
 #include <memory>
 #include <numeric>
 
-#include "walker/app/walker_config.hpp"
-#include "walker/control/mpc_controller.hpp"
 #include "walker/sim/closed_loop.hpp"
 
 namespace walker::bench {
@@ -103,20 +101,32 @@ std::vector<std::string> mismatchOverrides() {
           "sim.incoordination.enabled=false"};
 }
 
-LoopTimes timeClosedLoop(const std::vector<std::string>& overrides, double seconds, double from_s) {
+namespace {
+
+app::WalkerConfig configWith(const std::vector<std::string>& overrides) {
   toml::table root;
   for (const auto& o : overrides)
     app::applyOverride(root, o);
-  const app::WalkerConfig config = app::readConfig(root, "<bench>");
-  const model::RobotModel model(config.robot);
-  control::MpcController mpc(model, config.mpc, config.limits);
-  auto path = app::makePath(config.path);
+  return app::readConfig(root, "<bench>");
+}
+
+}  // namespace
+
+MpcRig::MpcRig(const std::vector<std::string>& overrides)
+    : config(configWith(overrides)),
+      model(config.robot),
+      mpc(model, config.mpc, config.limits),
+      path(app::makePath(config.path)),
+      walker(config.sim) {
   mpc.setPath(path.get());
-  sim::SimulatedWalker walker(config.sim);
+}
+
+LoopTimes timeClosedLoop(const std::vector<std::string>& overrides, double seconds, double from_s) {
+  MpcRig rig(overrides);
   LoopTimes out;
   Resolver resolver(out);
-  TimedMpc timed(mpc, resolver, out, from_s);
-  sim::ClosedLoop loop(walker, timed, *path, config.loop.rate_hz);
+  TimedMpc timed(rig.mpc, resolver, out, from_s);
+  sim::ClosedLoop loop(rig.walker, timed, *rig.path, rig.config.loop.rate_hz);
   loop.run(seconds);
   if (resolver.count > 0) {
     out.warm_iterations = resolver.warm_iterations / static_cast<double>(resolver.count);

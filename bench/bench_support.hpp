@@ -1,10 +1,25 @@
 #pragma once
 // Shared by bench_qp.cpp and bench_mpc.cpp: per-call timing samples (median, p99) and the
 // closed-loop recorder that times the MPC and its QPs where they happen, in the simulator.
+#include <memory>
 #include <string>
 #include <vector>
 
+#include "walker/app/walker_config.hpp"
+#include "walker/control/mpc_controller.hpp"
+#include "walker/sim/simulated_walker.hpp"
+
 namespace walker::bench {
+
+/// The MPC on the simulated walker, configured by the defaults plus "key=value" overrides.
+struct MpcRig {
+  explicit MpcRig(const std::vector<std::string>& overrides);
+  app::WalkerConfig config;
+  model::RobotModel model;
+  control::MpcController mpc;
+  std::unique_ptr<path::Path> path;
+  sim::SimulatedWalker walker;
+};
 
 struct Samples {
   std::vector<double> us;
