@@ -41,7 +41,7 @@ struct QpOptions {
   double primal_tolerance = 1e-9;  // constraint violation accepted, × max(1, |bound|)
   double dual_tolerance = 1e-12;   // λ* above −this counts as ≥ 0
   double singular_tolerance = 1e-12;  // a new row is dependent when its LDLᵀ pivot ≤ this·‖n‖²
-  double pivot_tolerance = 1e-14;  // Cholesky pivot ≤ this·max Hᵢᵢ: not positive definite
+  double pivot_tolerance = 1e-14;  // Cholesky pivot ≤ this·Hⱼⱼ: not positive definite
   int degenerate_steps = 4;        // zero-length steps in a row before Bland's rule takes over
   bool warm_start = true;          // start from the working set of setWarmStart()/last solve
   bool compute_kkt = true;         // fill QpResult::kkt (costs about one H·x)

@@ -89,17 +89,17 @@ template <int NMax, int MMax>
 bool ActiveSetQp<NMax, MMax>::factorHessian(int& offending) noexcept {
   // Cholesky H = LLᵀ, right-looking: after each pivot the trailing rows are updated by
   // independent contiguous axpys (no division or dot product on the critical path). A pivot
-  // below pivot_tolerance · max Hᵢᵢ means H is not positive definite.
+  // at or below pivot_tolerance · Hⱼⱼ (its own diagonal, so that the test does not depend on
+  // how the variables are scaled: the MPC's slack has H ≈ 2·10⁹ beside force steps at ≈ 2)
+  // means H is not positive definite.
   const std::size_t n = n_;
-  double max_diag = 0.0;
-  for (std::size_t i = 0; i < n; ++i) {
+  for (std::size_t i = 0; i < n; ++i)
     std::copy_n(qp_.H + i * n, i + 1, &l_[i * n]);
-    max_diag = std::max(max_diag, qp_.H[i * n + i]);
-  }
   double* col = work2_.data();
   for (std::size_t j = 0; j < n; ++j) {
     const double pivot = l_[j * n + j];
-    if (!(pivot > pivot_tolerance_ * max_diag) || !(max_diag > 0.0)) {
+    const double diag = qp_.H[j * n + j];
+    if (!(diag > 0.0) || !(pivot > pivot_tolerance_ * diag)) {
       offending = static_cast<int>(j);
       return false;
     }
