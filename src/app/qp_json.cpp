@@ -96,6 +96,7 @@ JsonQp qpFromJson(const json& j) {
   if (q.ubA.empty()) q.ubA.assign(q.m, qp::kInf);
   if (j.contains("working_set")) {
     const json& w = j.at("working_set");
+    if (!w.is_array()) throw QpJsonError("working_set must be an array");
     for (std::size_t i = 0; i < w.size(); ++i) {
       const std::string where = "working_set[" + std::to_string(i) + "]";
       if (!w[i].is_array() || w[i].size() != 3 || !w[i][0].is_number_integer() ||
