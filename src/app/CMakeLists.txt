@@ -5,3 +5,5 @@ target_include_directories(walker_app PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include
 target_link_libraries(walker_app PUBLIC walker_core walker_hal tomlplusplus::tomlplusplus
                                         nlohmann_json::nlohmann_json spdlog::spdlog)
 walker_target_defaults(walker_app)
+# `walkerctl scenario active --plot` runs tools/plot_active.py (WALKER_TOOLS_DIR overrides).
+target_compile_definitions(walker_app PRIVATE WALKER_TOOLS_DIR="${PROJECT_SOURCE_DIR}/tools")

@@ -1,5 +1,7 @@
 #include "walker/app/scenario.hpp"
 
+#include "walker/control/ilc_controller.hpp"
+
 namespace walker::app {
 
 const std::vector<ScenarioDefinition>& scenarios() {
@@ -17,6 +19,14 @@ const std::vector<ScenarioDefinition>& scenarios() {
        {"path.kind=\"ellipse\"", "path.ellipse.pace=1.0", "sim.initial_pose=[20.0, 0.0, 0.0]",
         "sim.initial_velocity=[0.0, 1.0, 0.0]", "sim.patient.max_speed_mps=2.5",
         "sim.incoordination.enabled=false"}},
+      {"active",
+       "active training (paper 001 §4): the patient leads on x_d = y_d = t + 2e^(-0.5t), "
+       "theta_d = pi/4 from X(0) = [3, 4, 0.9], V(0) = 0, with an uncertain COG offset; "
+       "--iterations K repetitions of the velocity decision + iterative learning control",
+       {"path.kind=\"training\"", "sim.initial_pose=[3.0, 4.0, 0.9]",
+        "sim.initial_velocity=[0.0, 0.0, 0.0]", "sim.randomize_cog=true",
+        "sim.patient.leading=true", "sim.patient.max_speed_mps=2.0",
+        "sim.incoordination.enabled=false"}},
   };
   return list;
 }
@@ -31,7 +41,7 @@ const ScenarioDefinition& findScenario(const std::string& name) {
 }
 
 std::vector<std::string> controllerNames() {
-  return {"tracking"};
+  return {"tracking", "ilc"};
 }
 
 std::unique_ptr<control::WheelController> makeController(const std::string& name,
@@ -39,6 +49,10 @@ std::unique_ptr<control::WheelController> makeController(const std::string& name
                                                          const WalkerConfig& config) {
   if (name == "tracking")
     return std::make_unique<control::TrackingController>(model, config.tracking, config.limits);
+  if (name == "ilc")  // active training (paper 001): velocity decision + learning control
+    return std::make_unique<control::IlcController>(
+        model, activeTrainingParams(config.active, config.loop.rate_hz, config.sim.seed),
+        config.limits);
   std::string known;
   for (const auto& n : controllerNames())
     known += (known.empty() ? "" : ", ") + n;
@@ -51,7 +65,7 @@ ScenarioRun runScenario(const WalkerConfig& config, const std::string& scenario,
   const model::RobotModel model(config.robot);
   auto ctrl = makeController(controller, model, config);
   auto path = makePath(config.path);
-  sim::SimulatedWalker walker(config.sim);
+  sim::SimulatedWalker walker(config.sim, path.get());  // the path a leading patient walks
   sim::ClosedLoop loop(walker, *ctrl, *path, config.loop.rate_hz);
   ScenarioRun run;
   run.scenario = scenario;

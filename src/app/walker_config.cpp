@@ -3,6 +3,8 @@
 #include <fstream>
 #include <sstream>
 
+#include "walker/path/training_path.hpp"
+
 namespace walker::app {
 
 namespace {
@@ -28,7 +30,7 @@ void readLimits(ConfigReader& r, control::ForceLimits& l) {
 }
 
 void readPath(ConfigReader& r, PathConfig& p) {
-  r.string("path.kind", p.kind, {"ellipse", "line", "polyline", "csv"});
+  r.string("path.kind", p.kind, {"ellipse", "line", "polyline", "csv", "training"});
   r.number("path.ellipse.semi_x_m", p.semi_x_m, Range::positive());
   r.number("path.ellipse.semi_y_m", p.semi_y_m, Range::positive());
   r.number("path.ellipse.pace", p.pace, Range::positive());
@@ -41,6 +43,10 @@ void readPath(ConfigReader& r, PathConfig& p) {
   r.number("path.speed_mps", p.speed_mps, Range::positive());
   r.vec3List("path.polyline.waypoints", p.waypoints);
   r.string("path.csv.file", p.file);
+  r.vec2("path.training.start_m", p.training_start_m);
+  r.vec2("path.training.final_velocity_mps", p.training_velocity_mps);
+  r.number("path.training.rate_per_s", p.training_rate_per_s, Range::positive());
+  r.number("path.training.heading_rad", p.training_heading_rad);
   if (p.kind == "polyline" && p.waypoints.size() < 2)
     r.fail("path.polyline.waypoints: a polyline needs at least 2 waypoints");
   if (p.kind == "csv" && p.file.empty()) r.fail("path.csv.file: required when path.kind = \"csv\"");
@@ -73,6 +79,7 @@ void readPatient(ConfigReader& r, sim::PatientParams& p) {
   r.number(s + "lean_per_m", p.lean_per_m, Range::nonNegative());
   r.number(s + "chest_height_m", p.chest_height_m);
   r.number(s + "impact_angle_rad", p.impact_angle_rad);
+  r.boolean(s + "leading", p.leading);
   sim::GaitParams& g = p.gait;
   r.number(s + "gait.step_frequency_hz", g.step_frequency_hz);
   r.number(s + "gait.speed_oscillation", g.speed_oscillation, Range::closed(0.0, 1.0));
@@ -147,6 +154,7 @@ WalkerConfig readConfig(const toml::table& root, const std::string& source) {
   readTracking(r, c.tracking);
   readMismatch(r, c.mismatch);
   readSim(r, c.sim);
+  readActive(r, c.active, c.loop.rate_hz);
 
   // The plant is the controller's model with the configured mismatch applied.
   model::RobotParams& body = c.sim.plant.body;
@@ -182,6 +190,10 @@ std::unique_ptr<path::Path> makePath(const PathConfig& cfg) {
       return std::make_unique<path::LinePath>(cfg.start_m, cfg.direction_rad, cfg.speed_mps,
                                               cfg.length_m, cfg.heading_rad);
     if (cfg.kind == "polyline") return path::SampledPath::polyline(cfg.waypoints, cfg.speed_mps);
+    if (cfg.kind == "training")
+      return std::make_unique<path::TrainingPath>(cfg.training_start_m, cfg.training_velocity_mps,
+                                                  cfg.training_rate_per_s,
+                                                  cfg.training_heading_rad);
     if (cfg.kind == "csv") {
       std::ifstream in(cfg.file);
       if (!in) throw ConfigError(cfg.file + ": cannot open path file");

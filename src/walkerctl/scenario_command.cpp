@@ -1,5 +1,6 @@
 // walkerctl scenario NAME: closed-loop runs on the in-process simulated walker.
 #include <cstdio>
+#include <filesystem>
 #include <iostream>
 #include <memory>
 #include <optional>
@@ -9,6 +10,7 @@
 #include <nlohmann/json.hpp>
 
 #include "commands.hpp"
+#include "walker/app/active_training.hpp"
 #include "walker/app/csv_telemetry.hpp"
 #include "walker/app/scenario.hpp"
 
@@ -26,6 +28,12 @@ struct Options {
   std::string telemetry;
   std::vector<std::string> overrides;
   bool json = false;
+  // scenario active (paper 001): repetitions, plots, side-by-side controller, learning file
+  int iterations = 10;
+  std::string plot;
+  std::string compare;
+  std::string learning;
+  bool controller_given = false;
 };
 
 nlohmann::json toJson(const app::ScenarioRun& r) {
@@ -90,11 +98,82 @@ void printText(const app::ScenarioRun& r) {
       s.max_force_n, s.max_force_rate_nps, s.invalid_outputs, r.true_cog_offset_m);
 }
 
+nlohmann::json activeJson(const app::ActiveSession& s) {
+  nlohmann::json list = nlohmann::json::array();
+  for (const auto& it : s.iterations)
+    list.push_back({{"k", it.k},
+                    {"rms_position_error_m", it.rms_position_error_m},
+                    {"rms_velocity_error_mps", it.rms_velocity_error_mps},
+                    {"max_force_n", it.max_force_n}});
+  return list;
+}
+
+void printActive(const app::ActiveSession& s, double settle_s, double decision_settle_s) {
+  std::printf("active training, controller %s, seed %llu, true COG offset %.3f m\n",
+              s.controller.c_str(), static_cast<unsigned long long>(s.seed), s.true_cog_offset_m);
+  std::printf("   k  rms pos after %.0fs (m)  max (m)  rms pos all (m)  rms vel vs patient (m/s)  "
+              "max |f| (N)  in step after %.0fs (est / true)  saturated\n",
+              settle_s, decision_settle_s);
+  for (const auto& it : s.iterations) {
+    std::printf("  %2d  %21.4f  %7.4f  %15.4f  %24.4f  %11.1f  %14.1f %% / %5.1f %%  %8.1f %%%s\n",
+                it.k, it.rms_position_error_m, it.max_position_error_m,
+                it.rms_position_error_all_m, it.rms_velocity_error_mps, it.max_force_n,
+                100.0 * it.in_step_fraction, 100.0 * it.in_step_true_fraction,
+                100.0 * it.saturated_fraction, it.completed ? "" : "  SIMULATION STOPPED");
+    if (!it.completed) std::printf("      %s\n", it.error.c_str());
+  }
+}
+
+int runActive(const Options& o, const app::WalkerConfig& config) {
+  app::ActiveOptions a;
+  a.iterations = o.iterations;
+  a.controller = o.controller_given ? o.controller : "ilc";
+  a.learning_file = o.learning;
+  a.telemetry_dir = o.plot;
+  if (!o.plot.empty()) std::filesystem::create_directories(o.plot);
+  const std::string file = o.learning.empty() ? config.active.learning_file : o.learning;
+  a.notice = [](const std::string& m) { std::fprintf(stderr, "walkerctl scenario: %s\n", m.c_str()); };
+  a.progress = [&](const app::ActiveIteration& it) {
+    std::fprintf(stderr, "walkerctl scenario: repetition %d done%s\n", it.k,
+                 it.learned && !file.empty() ? (", learning saved to " + file).c_str() : "");
+  };
+  const app::ActiveSession session = app::runActiveTraining(config, a);
+  std::optional<app::ActiveSession> other;
+  if (!o.compare.empty()) {
+    app::ActiveOptions b = a;
+    b.controller = o.compare;
+    b.learning_file.clear();
+    app::WalkerConfig plain = config;
+    plain.active.learning_file.clear();  // the comparison neither reads nor writes the learning
+    b.notice = nullptr;
+    b.progress = nullptr;
+    other = app::runActiveTraining(plain, b);
+  }
+  if (o.json) {
+    nlohmann::json j;
+    j["iterations"] = activeJson(session);
+    if (other) j["compare"] = {{"controller", other->controller}, {"iterations", activeJson(*other)}};
+    std::cout << j.dump(2) << "\n";
+  } else {
+    printActive(session, config.active.settle_s, config.active.decision_settle_s);
+    if (other) printActive(*other, config.active.settle_s, config.active.decision_settle_s);
+  }
+  if (!o.plot.empty() && app::plotActiveTraining(o.plot) != 0) {
+    std::cerr << "walkerctl scenario: plotting into " << o.plot << " failed\n";
+    return kExitFailure;
+  }
+  bool completed = true;
+  for (const auto& it : session.iterations)
+    completed = completed && it.completed;
+  return completed ? kExitOk : kExitFailure;
+}
+
 int runCommand(const Options& o) {
   const app::ScenarioDefinition& def = app::findScenario(o.name);
   std::vector<std::string> overrides = def.overrides;
   overrides.insert(overrides.end(), o.overrides.begin(), o.overrides.end());
   app::WalkerConfig config = app::loadConfig(o.config, overrides);
+  if (o.name == "active") return runActive(o, config);
   const std::uint64_t first = o.seed.value_or(config.sim.seed);
 
   std::vector<app::ScenarioRun> runs;
@@ -150,7 +229,18 @@ void addScenarioCommand(CLI::App& app, Action& run) {
   cmd->add_option("--telemetry", o->telemetry, "Write per-cycle telemetry CSV here");
   cmd->add_option("--set", o->overrides, "Override a configuration key: key=value (TOML value)");
   cmd->add_flag("--json", o->json, "Print the summary as JSON");
-  cmd->callback([o, &run] {
+  cmd->add_option("--iterations", o->iterations,
+                  "active: repetitions of the training path to run (learning carries over)")
+      ->check(CLI::Range(1, 100000))
+      ->capture_default_str();
+  cmd->add_option("--plot", o->plot,
+                  "active: write per-repetition CSV and paper 001 Fig. 1-5 plots into DIR");
+  cmd->add_option("--compare", o->compare,
+                  "active: run this controller on the same repetitions too, side by side");
+  cmd->add_option("--learning", o->learning,
+                  "active: learning file to resume from and save to (default active.learning_file)");
+  cmd->callback([o, &run, cmd] {
+    o->controller_given = cmd->get_option("--controller")->count() > 0;
     run = [o] {
       try {
         return runCommand(*o);

@@ -14,6 +14,12 @@
 // than the recovery time, balance is lost — the trunk pitches over as an inverted pendulum in
 // the direction it was tilting, and the impact (|acc| peak) is recorded when it reaches the
 // ground. Both instants are ground truth for the fall predictor.
+//
+// Leading (active training, paper 001): the patient walks a given path by himself — the same
+// walking dynamics, gait and trunk, but heading for the path's point instead of the walker's
+// support point and facing the path's heading — and the walker has to keep up. A leading
+// patient walks on his own legs: the walker's distance neither tilts his trunk nor makes him
+// fall in this model (the displacement is still computed and reported).
 #include <cstdint>
 #include <limits>
 #include <string>
@@ -22,6 +28,10 @@
 
 #include "walker/model/types.hpp"
 #include "walker/sim/incoordination.hpp"
+
+namespace walker::path {
+class Path;
+}  // namespace walker::path
 
 namespace walker::sim {
 
@@ -49,6 +59,7 @@ struct PatientParams {
   double lean_per_m = 1.0;         // extra tilt towards the walker per metre of lag
   double chest_height_m = 1.3;     // feet to chest IMU: the fall pendulum's length
   double impact_angle_rad = 1.4;   // trunk tilt (~80°) at which the chest hits the ground
+  bool leading = false;            // walk a path by himself (active training) instead of following
   GaitParams gait;
   std::string validate() const;
 };
@@ -66,6 +77,7 @@ struct PatientState {
   Vec3 trunk_rate_body = Vec3::Zero();                           // angular rate, body frame
   double yaw = 0.0;                                              // mean trunk yaw
   double yaw_rate = 0.0;
+  double mean_yaw_rate = 0.0;  // yaw rate without the stride's oscillation
   double gait_phase = 0.0;           // stride phase in [0, 1)
   double speed_limit_mps = 0.0;      // achievable speed now
   Vec2 displacement = Vec2::Zero();  // trunk − support point
@@ -80,9 +92,12 @@ struct FallRecord {
 
 class Patient {
  public:
-  /// Starts standing at the support point of a walker at `walker_pose` moving at `walker_vel`.
+  /// Starts standing at the support point of a walker at `walker_pose` moving at `walker_vel`;
+  /// a leading patient (params.leading) starts at the start of `lead` instead and walks it.
+  /// Throws std::invalid_argument when params.leading is set and `lead` is null. `lead` must
+  /// outlive the patient.
   Patient(const PatientParams& params, const IncoordinationEvent& event, const Vec3& walker_pose,
-          const Vec3& walker_vel);
+          const Vec3& walker_vel, const path::Path* lead = nullptr);
 
   /// Advances by dt_s to time t_s (end of the step) given the walker's true pose and velocity.
   void step(double t_s, double dt_s, const Vec3& walker_pose, const Vec3& walker_vel) noexcept;
@@ -94,6 +109,9 @@ class Patient {
   Vec2 supportPoint(const Vec3& pose) const noexcept;
   /// Patient velocity as an IR sensor would see it: trunk vx, vy and yaw rate (world).
   Vec3 measuredVelocity() const noexcept;
+  /// The walking velocity without the gait's oscillation: mean vx, vy and yaw rate (world);
+  /// ground truth for how well the walker keeps pace with the patient.
+  Vec3 walkingVelocity() const noexcept;
 
  private:
   void walk(double t, double dt, const Vec3& walker_pose, const Vec3& walker_vel) noexcept;
@@ -102,6 +120,7 @@ class Patient {
   void updateRate(const Eigen::Matrix3d& previous, double dt) noexcept;
 
   PatientParams params_;
+  const path::Path* lead_;  // the path a leading patient walks; null while following
   IncoordinationEvent event_;
   PatientState state_;
   FallRecord fall_;

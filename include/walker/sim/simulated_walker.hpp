@@ -38,8 +38,9 @@ struct SimParams {
 
 class SimulatedWalker {
  public:
-  /// Throws std::invalid_argument (naming the field) for invalid parameters.
-  explicit SimulatedWalker(const SimParams& params);
+  /// Throws std::invalid_argument (naming the field) for invalid parameters. `patient_path` is
+  /// the path a leading patient (params.patient.leading) walks; it must outlive the walker.
+  explicit SimulatedWalker(const SimParams& params, const path::Path* patient_path = nullptr);
 
   std::int64_t nowNs() const noexcept { return tick_ * tick_ns_; }
   double nowS() const noexcept { return static_cast<double>(nowNs()) * 1e-9; }

@@ -4,7 +4,9 @@
 #include <cmath>
 #include <numbers>
 #include <sstream>
+#include <stdexcept>
 
+#include "walker/path/path.hpp"
 #include "walker/util/angle.hpp"
 
 namespace walker::sim {
@@ -60,11 +62,20 @@ std::string PatientParams::validate() const {
 }
 
 Patient::Patient(const PatientParams& params, const IncoordinationEvent& event,
-                 const Vec3& walker_pose, const Vec3& walker_vel)
-    : params_(params), event_(event) {
-  state_.mean_position = supportPoint(walker_pose);
-  state_.mean_velocity = walker_vel.head<2>();
-  state_.yaw = walker_pose.z();
+                 const Vec3& walker_pose, const Vec3& walker_vel, const path::Path* lead)
+    : params_(params), lead_(params.leading ? lead : nullptr), event_(event) {
+  if (params.leading && lead == nullptr)
+    throw std::invalid_argument("sim.patient.leading: a leading patient needs the path to walk");
+  if (lead_ != nullptr) {
+    const path::PathSample start = lead_->at(0.0);
+    state_.mean_position = start.pose.head<2>();
+    state_.mean_velocity = start.velocity.head<2>();
+    state_.yaw = start.pose.z();
+  } else {
+    state_.mean_position = supportPoint(walker_pose);
+    state_.mean_velocity = walker_vel.head<2>();
+    state_.yaw = walker_pose.z();
+  }
   state_.trunk_position << state_.mean_position, params_.chest_height_m;
   state_.trunk_velocity << state_.mean_velocity, 0.0;
   state_.speed_limit_mps = params_.max_speed_mps;
@@ -79,6 +90,10 @@ Vec2 Patient::supportPoint(const Vec3& pose) const noexcept {
 
 Vec3 Patient::measuredVelocity() const noexcept {
   return {state_.trunk_velocity.x(), state_.trunk_velocity.y(), state_.yaw_rate};
+}
+
+Vec3 Patient::walkingVelocity() const noexcept {
+  return {state_.mean_velocity.x(), state_.mean_velocity.y(), state_.mean_yaw_rate};
 }
 
 void Patient::step(double t, double dt, const Vec3& walker_pose, const Vec3& walker_vel) noexcept {
@@ -104,6 +119,18 @@ void Patient::walk(double t, double dt, const Vec3& walker_pose, const Vec3& wal
   const Vec2 support = supportPoint(walker_pose);
   const Vec2 arm = rotate(walker_pose.z(), params_.support_point_body);
   const Vec2 support_vel = walker_vel.head<2>() + walker_vel.z() * Vec2(-arm.y(), arm.x());
+  // Where the patient heads for: the support point while following, the path while leading.
+  Vec2 target = support;
+  Vec2 target_vel = support_vel;
+  double target_yaw = walker_pose.z();
+  double target_yaw_rate = walker_vel.z();
+  if (lead_ != nullptr) {
+    const path::PathSample d = lead_->at(t);
+    target = d.pose.head<2>();
+    target_vel = d.velocity.head<2>();
+    target_yaw = d.pose.z();
+    target_yaw_rate = d.velocity.z();
+  }
 
   // Achievable speed: the legs' limit, lowered by incoordination relative to the onset speed.
   double limit = params_.max_speed_mps;
@@ -113,7 +140,7 @@ void Patient::walk(double t, double dt, const Vec3& walker_pose, const Vec3& wal
   }
   s.speed_limit_mps = limit;
 
-  Vec2 intended = support_vel + params_.follow_gain_per_s * (support - s.mean_position);
+  Vec2 intended = target_vel + params_.follow_gain_per_s * (target - s.mean_position);
   if (intended.norm() > limit) intended *= limit / intended.norm();
   Vec2 accel = (intended - s.mean_velocity) / params_.response_time_s;
   if (accel.norm() > params_.max_accel_mps2) accel *= params_.max_accel_mps2 / accel.norm();
@@ -147,27 +174,30 @@ void Patient::walk(double t, double dt, const Vec3& walker_pose, const Vec3& wal
   s.trunk_acceleration << accel - fwd * w_step * w_step * u - lat * w_stride * w_stride * n,
       -z_amp * w_step * w_step * std::sin(step_arg);
 
-  // Trunk yaw follows the walker heading, plus the stride's yaw oscillation.
+  // Trunk yaw follows the walker heading (or the path's), plus the stride's yaw oscillation.
   const double yaw_mean_rate =
-      walker_vel.z() + params_.yaw_gain_per_s * util::wrapAngle(walker_pose.z() - s.yaw);
+      target_yaw_rate + params_.yaw_gain_per_s * util::wrapAngle(target_yaw - s.yaw);
   s.yaw += yaw_mean_rate * dt;
+  s.mean_yaw_rate = yaw_mean_rate;
   const double yaw_osc = g.yaw_oscillation_rad * w * std::cos(stride_arg);
   s.yaw_rate = yaw_mean_rate - g.yaw_oscillation_rad * w * w_stride * std::sin(stride_arg);
 
   // Trunk tilt: nominal lean + stumble + pitch oscillation forward, roll sway sideways, and a
-  // tilt towards the walker as the patient lags behind the support point.
+  // tilt towards the walker as the patient lags behind the support point (not while leading:
+  // the patient is then not pulled along by the frame).
   const Vec2 d = s.trunk_position.head<2>() - support;
+  const Vec2 pull = lead_ != nullptr ? Vec2(Vec2::Zero()) : Vec2(params_.lean_per_m * d);
   const double yaw = s.yaw + yaw_osc;
   const Vec2 fwd_dir(std::cos(yaw), std::sin(yaw));
   const Vec2 left_dir(-fwd_dir.y(), fwd_dir.x());
   const double pitch =
       params_.lean_rad + event_.stumblePitch(t) + g.pitch_oscillation_rad * w * std::cos(step_arg);
-  const Vec2 tilt = pitch * fwd_dir + g.roll_oscillation_rad * w * std::sin(stride_arg) * left_dir -
-                    params_.lean_per_m * d;
+  const Vec2 tilt =
+      pitch * fwd_dir + g.roll_oscillation_rad * w * std::sin(stride_arg) * left_dir - pull;
   s.trunk_rotation = trunkRotation(yaw, tilt);
 
   s.outside_s = d.norm() > params_.support_radius_m ? s.outside_s + dt : 0.0;
-  if (s.outside_s > params_.recovery_time_s) {
+  if (s.outside_s > params_.recovery_time_s && lead_ == nullptr) {
     fall_dir_ = tilt.norm() > 1e-9 ? Vec2(tilt.normalized()) : motion_dir_;
     alpha_ = std::max(tilt.norm(), 0.02);
     fall_yaw_ = yaw;
@@ -204,6 +234,7 @@ void Patient::fallOver(double t, double dt) noexcept {
         l * (-alpha_acc * sa - alpha_rate_ * alpha_rate_ * ca);
     s.trunk_rotation = trunkRotation(fall_yaw_, alpha_ * fall_dir_);
     s.yaw_rate = 0.0;
+    s.mean_yaw_rate = 0.0;
     if (alpha_ >= params_.impact_angle_rad) {
       s.phase = PatientState::Phase::kFallen;
       fall_.impact_s = t;

@@ -67,7 +67,7 @@ SimParams SimulatedWalker::resolve(const SimParams& in, util::Rng& rng) {
   return p;
 }
 
-SimulatedWalker::SimulatedWalker(const SimParams& params)
+SimulatedWalker::SimulatedWalker(const SimParams& params, const path::Path* patient_path)
     : rng_(params.seed),
       params_(resolve(params, rng_)),
       plant_(params_.plant, params_.initial),
@@ -77,7 +77,7 @@ SimulatedWalker::SimulatedWalker(const SimParams& params)
             util::Rng r = rng_.fork(kEvent);
             return IncoordinationEvent::draw(params_.incoordination, r);
           }(),
-          params_.initial.pose, params_.initial.velocity),
+          params_.initial.pose, params_.initial.velocity, patient_path),
       imu_(params_.sensors.imu, rng_.fork(kImu)),
       camera_rng_(rng_.fork(kCamera)),
       ir_rng_(rng_.fork(kIr)),

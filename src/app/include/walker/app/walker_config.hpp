@@ -5,6 +5,7 @@
 #include <string>
 #include <vector>
 
+#include "walker/app/active_config.hpp"
 #include "walker/app/config_reader.hpp"
 #include "walker/control/force_limits.hpp"
 #include "walker/control/tracking_controller.hpp"
@@ -35,6 +36,11 @@ struct PathConfig {
   std::vector<Vec3> waypoints;
   // csv: columns t_s, x_m, y_m, theta_rad (a header line is allowed)
   std::string file;
+  // training (paper 001 §4): x_d = start + v (t + (e^{−λt} − 1)/λ), θ_d constant
+  Vec2 training_start_m = Vec2(2.0, 2.0);
+  Vec2 training_velocity_mps = Vec2(1.0, 1.0);
+  double training_rate_per_s = 0.5;
+  double training_heading_rad = 0.7853981633974483;
 };
 
 /// How the simulated plant differs from the controller's model ([robot]): the controller must
@@ -54,6 +60,7 @@ struct WalkerConfig {
   control::TrackingGains tracking;
   MismatchConfig mismatch;
   sim::SimParams sim;  // sim.plant.body is derived from robot + mismatch by loadConfig
+  ActiveConfig active;
 };
 
 /// Reads and validates a configuration document; throws ConfigError listing every problem.

@@ -1,0 +1,219 @@
+#include "walker/app/ilc_store.hpp"
+
+#include <fcntl.h>
+#include <sys/stat.h>
+#include <unistd.h>
+
+#include <array>
+#include <cerrno>
+#include <cmath>
+#include <cstring>
+#include <fstream>
+#include <iterator>
+#include <stdexcept>
+#include <vector>
+
+namespace walker::app {
+
+namespace {
+
+constexpr std::array<char, 8> kMagic = {'W', 'K', 'I', 'L', 'C', '\r', '\n', '\x1a'};
+constexpr std::uint32_t kVersion = 1;
+constexpr std::size_t kHeaderBytes = 32;
+constexpr std::size_t kQEntries = kDof * control::kSpeedStates * control::kSpeedActions;
+
+std::size_t fileBytes(std::size_t samples) {
+  return kHeaderBytes + 8 * (3 * samples + kQEntries) + 4;
+}
+
+void putU32(std::vector<unsigned char>& out, std::uint32_t v) {
+  for (int i = 0; i < 4; ++i)
+    out.push_back(static_cast<unsigned char>(v >> (8 * i)));
+}
+void putU64(std::vector<unsigned char>& out, std::uint64_t v) {
+  for (int i = 0; i < 8; ++i)
+    out.push_back(static_cast<unsigned char>(v >> (8 * i)));
+}
+void putF64(std::vector<unsigned char>& out, double d) {
+  std::uint64_t v = 0;
+  std::memcpy(&v, &d, sizeof v);
+  putU64(out, v);
+}
+
+std::uint64_t getU64(const unsigned char* p) {
+  std::uint64_t v = 0;
+  for (int i = 7; i >= 0; --i)
+    v = (v << 8) | p[i];
+  return v;
+}
+std::uint32_t getU32(const unsigned char* p) {
+  return static_cast<std::uint32_t>(p[0]) | static_cast<std::uint32_t>(p[1]) << 8 |
+         static_cast<std::uint32_t>(p[2]) << 16 | static_cast<std::uint32_t>(p[3]) << 24;
+}
+double getF64(const unsigned char* p) {
+  const std::uint64_t v = getU64(p);
+  double d = 0.0;
+  std::memcpy(&d, &v, sizeof d);
+  return d;
+}
+
+[[noreturn]] void fail(const std::string& file, const std::string& step) {
+  throw std::runtime_error(file + ": cannot save the learning (" + step +
+                           "): " + std::strerror(errno));
+}
+
+std::string directoryOf(const std::string& file) {
+  const auto slash = file.find_last_of('/');
+  if (slash == std::string::npos) return ".";
+  return slash == 0 ? "/" : file.substr(0, slash);
+}
+
+}  // namespace
+
+std::uint32_t crc32(const void* data, std::size_t size, std::uint32_t crc) noexcept {
+  const auto* p = static_cast<const unsigned char*>(data);
+  crc = ~crc;
+  for (std::size_t i = 0; i < size; ++i) {
+    crc ^= p[i];
+    for (int b = 0; b < 8; ++b)
+      crc = (crc >> 1) ^ (0xEDB88320U & (0U - (crc & 1U)));
+  }
+  return ~crc;
+}
+
+LearningIdentity learningIdentity(const path::Path& path, std::size_t samples, double period_s) {
+  LearningIdentity id;
+  id.samples = static_cast<std::uint32_t>(samples);
+  id.period_ns = static_cast<std::uint64_t>(std::llround(period_s * 1e9));
+  std::vector<unsigned char> poses;
+  poses.reserve(samples * 24);
+  for (std::size_t i = 0; i < samples; ++i) {
+    const Vec3 pose = path.at(static_cast<double>(i) * period_s).pose;
+    for (int a = 0; a < 3; ++a)
+      putF64(poses, pose[a]);
+  }
+  id.path_crc = crc32(poses.data(), poses.size());
+  return id;
+}
+
+void saveLearning(const std::string& file, const control::ActiveLearning& learning,
+                  const LearningIdentity& identity) {
+  std::vector<unsigned char> bytes;
+  bytes.reserve(fileBytes(learning.samples));
+  bytes.insert(bytes.end(), kMagic.begin(), kMagic.end());
+  putU32(bytes, kVersion);
+  putU32(bytes, static_cast<std::uint32_t>(learning.samples));
+  putU32(bytes, learning.repetitions);
+  putU32(bytes, identity.path_crc);
+  putU64(bytes, identity.period_ns);
+  for (std::size_t i = 0; i < learning.samples; ++i)
+    for (int a = 0; a < 3; ++a)
+      putF64(bytes, learning.eta[i][a]);
+  for (const auto& table : learning.q)
+    for (const auto& row : table)
+      for (double v : row)
+        putF64(bytes, v);
+  putU32(bytes, crc32(bytes.data(), bytes.size()));
+
+  const std::string tmp = file + ".tmp";
+  const int fd = ::open(tmp.c_str(), O_WRONLY | O_CREAT | O_TRUNC | O_CLOEXEC, 0644);
+  if (fd < 0) fail(tmp, "create");
+  std::size_t done = 0;
+  while (done < bytes.size()) {
+    const ssize_t n = ::write(fd, bytes.data() + done, bytes.size() - done);
+    if (n < 0 && errno == EINTR) continue;
+    if (n <= 0) {
+      const int e = errno;
+      ::close(fd);
+      errno = e;
+      fail(tmp, "write");
+    }
+    done += static_cast<std::size_t>(n);
+  }
+  if (::fsync(fd) != 0) {
+    const int e = errno;
+    ::close(fd);
+    errno = e;
+    fail(tmp, "fsync");
+  }
+  if (::close(fd) != 0) fail(tmp, "close");
+  if (::rename(tmp.c_str(), file.c_str()) != 0) fail(file, "rename");
+  // The rename is durable only once the directory entry is on disk.
+  const int dir = ::open(directoryOf(file).c_str(), O_RDONLY | O_DIRECTORY | O_CLOEXEC);
+  if (dir < 0) fail(file, "open its directory");
+  const bool synced = ::fsync(dir) == 0;
+  const int e = errno;
+  ::close(dir);
+  errno = e;
+  if (!synced) fail(file, "fsync its directory");
+}
+
+LoadedLearning loadLearning(const std::string& file, const LearningIdentity& expected) {
+  LoadedLearning out;
+  struct stat st {};
+  if (::stat(file.c_str(), &st) != 0 && errno == ENOENT) return out;  // no learning yet
+  std::ifstream in(file, std::ios::binary);
+  if (!in) {
+    out.status = LoadedLearning::Status::kRefused;
+    out.message = "cannot open it";
+    return out;
+  }
+  const std::vector<unsigned char> bytes((std::istreambuf_iterator<char>(in)),
+                                         std::istreambuf_iterator<char>());
+  out.status = LoadedLearning::Status::kRefused;
+  if (bytes.size() < kHeaderBytes + 4 ||
+      !std::equal(kMagic.begin(), kMagic.end(), reinterpret_cast<const char*>(bytes.data()))) {
+    out.message = "it is not a walkerd learning file";
+    return out;
+  }
+  const std::uint32_t version = getU32(&bytes[8]);
+  if (version != kVersion) {
+    out.message = "it has format version " + std::to_string(version) + ", this build reads " +
+                  std::to_string(kVersion);
+    return out;
+  }
+  const std::uint32_t samples = getU32(&bytes[12]);
+  if (samples > control::kIlcMaxSamples || bytes.size() != fileBytes(samples)) {
+    out.message = "it is truncated or has trailing bytes (" + std::to_string(bytes.size()) +
+                  " bytes for " + std::to_string(samples) + " samples)";
+    return out;
+  }
+  const std::size_t body = bytes.size() - 4;
+  if (crc32(bytes.data(), body) != getU32(&bytes[body])) {
+    out.message = "its CRC-32 does not match: the file is corrupt";
+    return out;
+  }
+  if (samples != expected.samples) {
+    out.message = "it was learned on a repetition of " + std::to_string(samples) +
+                  " samples, this one has " + std::to_string(expected.samples) +
+                  " (another active.repetition_s or loop.rate_hz)";
+    return out;
+  }
+  if (getU64(&bytes[24]) != expected.period_ns) {
+    out.message = "it was learned at a loop period of " + std::to_string(getU64(&bytes[24])) +
+                  " ns, this loop runs at " + std::to_string(expected.period_ns) + " ns";
+    return out;
+  }
+  if (getU32(&bytes[20]) != expected.path_crc) {
+    out.message = "it was learned on another training path";
+    return out;
+  }
+  auto learning = std::make_unique<control::ActiveLearning>();
+  learning->samples = samples;
+  learning->repetitions = getU32(&bytes[16]);
+  const unsigned char* p = &bytes[kHeaderBytes];
+  for (std::size_t i = 0; i < samples; ++i)
+    for (int a = 0; a < 3; ++a, p += 8)
+      learning->eta[i][a] = getF64(p);
+  for (auto& table : learning->q)
+    for (auto& row : table)
+      for (double& v : row) {
+        v = getF64(p);
+        p += 8;
+      }
+  out.status = LoadedLearning::Status::kLoaded;
+  out.learning = std::move(learning);
+  return out;
+}
+
+}  // namespace walker::app
