@@ -27,6 +27,15 @@ const std::vector<ScenarioDefinition>& scenarios() {
         "sim.initial_velocity=[0.0, 0.0, 0.0]", "sim.randomize_cog=true",
         "sim.patient.leading=true", "sim.patient.max_speed_mps=2.0",
         "sim.incoordination.enabled=false"}},
+      {"active-paper",
+       "the active scenario with paper 001 Table 1's gains (omega 25, R1 diag(35, 45, 24), "
+       "R2 diag(3.8, 5, 7)) and sigma = e^t: what they do to a walker with 60 N wheels",
+       {"path.kind=\"training\"", "sim.initial_pose=[3.0, 4.0, 0.9]",
+        "sim.initial_velocity=[0.0, 0.0, 0.0]", "sim.randomize_cog=true",
+        "sim.patient.leading=true", "sim.patient.max_speed_mps=2.0",
+        "sim.incoordination.enabled=false", "active.ilc.omega=25.0",
+        "active.ilc.r1=[35.0, 45.0, 24.0]", "active.ilc.r2=[3.8, 5.0, 7.0]",
+        "active.ilc.delta_z=0.05", "active.ilc.sigma_max=1e9"}},
   };
   return list;
 }

@@ -80,6 +80,7 @@ void readPatient(ConfigReader& r, sim::PatientParams& p) {
   r.number(s + "chest_height_m", p.chest_height_m);
   r.number(s + "impact_angle_rad", p.impact_angle_rad);
   r.boolean(s + "leading", p.leading);
+  r.number(s + "lead_pace", p.lead_pace);
   sim::GaitParams& g = p.gait;
   r.number(s + "gait.step_frequency_hz", g.step_frequency_hz);
   r.number(s + "gait.speed_oscillation", g.speed_oscillation, Range::closed(0.0, 1.0));

@@ -98,8 +98,9 @@ void printText(const app::ScenarioRun& r) {
       s.max_force_n, s.max_force_rate_nps, s.invalid_outputs, r.true_cog_offset_m);
 }
 
-nlohmann::json activeJson(const app::ActiveSession& s) {
-  nlohmann::json list = nlohmann::json::array();
+// The keys in the order of the documented format (ordered_json keeps insertion order).
+nlohmann::ordered_json activeJson(const app::ActiveSession& s) {
+  nlohmann::ordered_json list = nlohmann::ordered_json::array();
   for (const auto& it : s.iterations)
     list.push_back({{"k", it.k},
                     {"rms_position_error_m", it.rms_position_error_m},
@@ -130,6 +131,10 @@ int runActive(const Options& o, const app::WalkerConfig& config) {
   a.controller = o.controller_given ? o.controller : "ilc";
   a.learning_file = o.learning;
   a.telemetry_dir = o.plot;
+  if (!o.compare.empty()) {  // an unknown name is refused before anything runs
+    const model::RobotModel model(config.robot);
+    app::makeController(o.compare, model, config);
+  }
   if (!o.plot.empty()) std::filesystem::create_directories(o.plot);
   const std::string file = o.learning.empty() ? config.active.learning_file : o.learning;
   a.notice = [](const std::string& m) { std::fprintf(stderr, "walkerctl scenario: %s\n", m.c_str()); };
@@ -150,7 +155,7 @@ int runActive(const Options& o, const app::WalkerConfig& config) {
     other = app::runActiveTraining(plain, b);
   }
   if (o.json) {
-    nlohmann::json j;
+    nlohmann::ordered_json j;
     j["iterations"] = activeJson(session);
     if (other) j["compare"] = {{"controller", other->controller}, {"iterations", activeJson(*other)}};
     std::cout << j.dump(2) << "\n";
@@ -173,7 +178,7 @@ int runCommand(const Options& o) {
   std::vector<std::string> overrides = def.overrides;
   overrides.insert(overrides.end(), o.overrides.begin(), o.overrides.end());
   app::WalkerConfig config = app::loadConfig(o.config, overrides);
-  if (o.name == "active") return runActive(o, config);
+  if (o.name.rfind("active", 0) == 0) return runActive(o, config);  // active, active-paper
   const std::uint64_t first = o.seed.value_or(config.sim.seed);
 
   std::vector<app::ScenarioRun> runs;

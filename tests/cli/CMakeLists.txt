@@ -30,3 +30,32 @@ add_test(NAME cli.plot_run_writes_png
            /usr/bin/python3 ${PROJECT_SOURCE_DIR}/tools/plot_run.py plot_test.csv -o plot_test.png \
            && test -s plot_test.png"
          WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR})
+
+# Active training (issue 7): the documented --json form, SIGKILL between repetitions, a learning
+# file from another repetition length, the paper's figures, and bad input.
+set(CHECK_ACTIVE ${CMAKE_CURRENT_SOURCE_DIR}/check_active.py)
+add_test(NAME cli.scenario_active_json_has_the_documented_form
+         COMMAND /usr/bin/python3 ${CHECK_ACTIVE} json ${CTL} ${CFG})
+add_test(NAME cli.scenario_active_sigkill_between_repetitions_loses_no_learning
+         COMMAND /usr/bin/python3 ${CHECK_ACTIVE} kill ${CTL} ${CFG}
+                 ${CMAKE_CURRENT_BINARY_DIR}/active_kill)
+add_test(NAME cli.scenario_active_refuses_a_learning_file_from_another_length
+         COMMAND sh -c "rm -f other.ilc other.ilc.refused && \
+           ${CTL} scenario active --config ${CFG} --iterations 1 --learning other.ilc \
+             --set active.repetition_s=10.0 >/dev/null 2>&1 && \
+           ${EXPECT} 0 'other.ilc refused: it was learned on a repetition of 1000 samples, this one has 2000' \
+             -- ${CTL} scenario active --config ${CFG} --iterations 1 --learning other.ilc"
+         WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR})
+add_test(NAME cli.scenario_active_plot_draws_paper_figures_1_to_5
+         COMMAND sh -c "rm -rf active_plot && \
+           ${CTL} scenario active --config ${CFG} --iterations 3 --compare tracking \
+             --plot active_plot >/dev/null && \
+           for f in fig1_path fig2_convergence fig3_velocity_x fig4_velocity_y \
+             fig5_velocity_theta; do test -s active_plot/$f.png || exit 1; done"
+         WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR})
+add_test(NAME cli.scenario_active_unknown_compare_controller_exits_2
+         COMMAND ${EXPECT} 2 "unknown controller \"mpc\"" -- ${CTL} scenario active
+                 --config ${CFG} --iterations 1 --compare mpc)
+add_test(NAME cli.scenario_active_zero_iterations_exits_2
+         COMMAND ${EXPECT} 2 "iterations" -- ${CTL} scenario active --config ${CFG}
+                 --iterations 0)

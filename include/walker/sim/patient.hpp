@@ -17,7 +17,8 @@
 //
 // Leading (active training, paper 001): the patient walks a given path by himself — the same
 // walking dynamics, gait and trunk, but heading for the path's point instead of the walker's
-// support point and facing the path's heading — and the walker has to keep up. A leading
+// support point and facing the path's heading — and the walker has to keep up; at `lead_pace`
+// he takes the path's shape at his own speed (0.8: 20 % slower than prescribed). A leading
 // patient walks on his own legs: the walker's distance neither tilts his trunk nor makes him
 // fall in this model (the displacement is still computed and reported).
 #include <cstdint>
@@ -60,6 +61,7 @@ struct PatientParams {
   double chest_height_m = 1.3;     // feet to chest IMU: the fall pendulum's length
   double impact_angle_rad = 1.4;   // trunk tilt (~80°) at which the chest hits the ground
   bool leading = false;            // walk a path by himself (active training) instead of following
+  double lead_pace = 1.0;          // leading: walk the path at this fraction of its timing
   GaitParams gait;
   std::string validate() const;
 };

@@ -17,7 +17,7 @@ TrainingPath::TrainingPath(const Vec2& start, const Vec2& final_velocity, double
 
 PathSample TrainingPath::at(double t) const noexcept {
   PathSample out;
-  if (!(t > 0.0)) {  // before the start (and for NaN): standing at the start
+  if (!(t >= 0.0)) {  // before the start (and for NaN): standing at the start
     out.pose << start_, heading_;
     return out;
   }

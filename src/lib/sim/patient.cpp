@@ -52,6 +52,7 @@ std::string PatientParams::validate() const {
   positive("response_time_s", response_time_s);
   positive("yaw_gain_per_s", yaw_gain_per_s);
   positive("chest_height_m", chest_height_m);
+  positive("lead_pace", lead_pace);
   positive("impact_angle_rad", impact_angle_rad);
   positive("gait.step_frequency_hz", gait.step_frequency_hz);
   positive("gait.full_speed_mps", gait.full_speed_mps);
@@ -125,11 +126,12 @@ void Patient::walk(double t, double dt, const Vec3& walker_pose, const Vec3& wal
   double target_yaw = walker_pose.z();
   double target_yaw_rate = walker_vel.z();
   if (lead_ != nullptr) {
-    const path::PathSample d = lead_->at(t);
+    const double pace = params_.lead_pace;
+    const path::PathSample d = lead_->at(pace * t);
     target = d.pose.head<2>();
-    target_vel = d.velocity.head<2>();
+    target_vel = pace * d.velocity.head<2>();
     target_yaw = d.pose.z();
-    target_yaw_rate = d.velocity.z();
+    target_yaw_rate = pace * d.velocity.z();
   }
 
   // Achievable speed: the legs' limit, lowered by incoordination relative to the onset speed.
