@@ -39,8 +39,7 @@ void readActive(ConfigReader& r, ActiveConfig& c, double rate_hz) {
   const control::ActiveTrainingParams p = activeTrainingParams(c, rate_hz, 0);
   if (p.samples > control::kIlcMaxSamples)
     r.fail("active.repetition_s: " + std::to_string(p.samples) + " loop periods at loop.rate_hz " +
-           "exceed the learning memory of " + std::to_string(control::kIlcMaxSamples) +
-           " samples");
+           "exceed the learning memory of " + std::to_string(control::kIlcMaxSamples) + " samples");
   if (p.patient_velocity_window > control::WalkingVelocityFilter::kMaxWindow)
     r.fail("active.decision.patient_velocity_window_s: " +
            std::to_string(p.patient_velocity_window) + " loop periods exceed the filter's " +

@@ -70,8 +70,8 @@ class IterationRecorder final : public telemetry::TelemetrySink {
       saturated_ += c.saturated ? 1 : 0;
       if (r.t_s >= cfg_.decision_settle_s) {
         const Vec3 tau = cfg_.decision.tolerance;
-        const auto in_est = ((c.decided_velocity - c.patient_velocity).cwiseAbs().array() <=
-                             tau.array());
+        const auto in_est =
+            ((c.decided_velocity - c.patient_velocity).cwiseAbs().array() <= tau.array());
         const auto in_true =
             ((c.decided_velocity - walking).cwiseAbs().array() <= tau.array()).all();
         for (int i = 0; i < kDof; ++i)
@@ -84,8 +84,8 @@ class IterationRecorder final : public telemetry::TelemetrySink {
     }
     if (csv_ == nullptr) return;
     std::string row = telemetryCsvRow(r);
-    const std::array<const Vec3*, 6> extra = {&walking, &c.patient_velocity, &c.decided_velocity,
-                                              &c.e1, &c.z, &c.eta};
+    const std::array<const Vec3*, 6> extra = {
+        &walking, &c.patient_velocity, &c.decided_velocity, &c.e1, &c.z, &c.eta};
     for (const Vec3* v : extra)
       for (int i = 0; i < kDof; ++i)
         appendNumber(row, (*v)[i]);
@@ -97,7 +97,9 @@ class IterationRecorder final : public telemetry::TelemetrySink {
 
   /// Fills the figures of `it` and closes the CSV file (throws if it could not be written).
   void finish(ActiveIteration& it) {
-    auto rms = [](double sum, long n) { return n > 0 ? std::sqrt(sum / static_cast<double>(n)) : 0.0; };
+    auto rms = [](double sum, long n) {
+      return n > 0 ? std::sqrt(sum / static_cast<double>(n)) : 0.0;
+    };
     it.rms_position_error_all_m = rms(sum_pos2_all_, n_all_);
     it.rms_velocity_error_mps = rms(sum_vel2_, n_settled_);
     it.max_displacement_m = max_displacement_;
@@ -228,8 +230,8 @@ ActiveSession runActiveTraining(const WalkerConfig& config, const ActiveOptions&
 
 int plotActiveTraining(const std::string& dir) {
   const char* env = std::getenv("WALKER_TOOLS_DIR");
-  const std::string script = std::string(env != nullptr ? env : WALKER_TOOLS_DIR) +
-                             "/plot_active.py";
+  const std::string script =
+      std::string(env != nullptr ? env : WALKER_TOOLS_DIR) + "/plot_active.py";
   const std::string python = "/usr/bin/python3";
   std::string script_arg = script;
   std::string dir_arg = dir;

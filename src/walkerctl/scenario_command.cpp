@@ -1,4 +1,5 @@
 // walkerctl scenario NAME: closed-loop runs on the in-process simulated walker.
+#include <cmath>
 #include <cstdio>
 #include <filesystem>
 #include <iostream>
@@ -109,23 +110,39 @@ nlohmann::ordered_json activeJson(const app::ActiveSession& s) {
   return list;
 }
 
+/// A percentage, or "-" where the controller has no such figure (no velocity decision).
+std::string percent(double fraction) {
+  if (std::isnan(fraction)) return "-";
+  char buf[16];
+  std::snprintf(buf, sizeof buf, "%.1f", 100.0 * fraction);
+  return buf;
+}
+
 void printActive(const app::ActiveSession& s, double settle_s, double decision_settle_s) {
   std::printf("active training, controller %s, seed %llu, true COG offset %.3f m\n",
               s.controller.c_str(), static_cast<unsigned long long>(s.seed), s.true_cog_offset_m);
-  std::printf("   k  rms pos after %.0fs (m)  max (m)  rms pos all (m)  rms vel vs patient (m/s)  "
-              "max |f| (N)  in step after %.0fs (est / true)  saturated\n",
-              settle_s, decision_settle_s);
+  std::printf(
+      "  errors after %.0f s (all: the whole repetition); in step: decided velocity within "
+      "tau_v of the patient's after %.0f s, all axes (est: as the walker measures him, "
+      "true: the simulator's), and per axis x/y/th (est), in %%\n",
+      settle_s, decision_settle_s);
+  std::printf(
+      "   k  rms pos (m)  max pos (m)  rms pos all (m)  rms vel vs patient (m/s)  max |f| (N)"
+      "  in step est/true  x/y/th  saturated %%\n");
   for (const auto& it : s.iterations) {
-    std::printf("  %2d  %21.4f  %7.4f  %15.4f  %24.4f  %11.1f  %14.1f %% / %5.1f %%  %8.1f %%%s\n",
-                it.k, it.rms_position_error_m, it.max_position_error_m,
-                it.rms_position_error_all_m, it.rms_velocity_error_mps, it.max_force_n,
-                100.0 * it.in_step_fraction, 100.0 * it.in_step_true_fraction,
-                100.0 * it.saturated_fraction, it.completed ? "" : "  SIMULATION STOPPED");
+    const std::string axes = percent(it.in_step_axis.x()) + "/" + percent(it.in_step_axis.y()) +
+                             "/" + percent(it.in_step_axis.z());
+    std::printf("  %2d  %11.4f  %11.4f  %15.4f  %24.4f  %11.1f  %8s/%-5s  %s  %s%s\n", it.k,
+                it.rms_position_error_m, it.max_position_error_m, it.rms_position_error_all_m,
+                it.rms_velocity_error_mps, it.max_force_n, percent(it.in_step_fraction).c_str(),
+                percent(it.in_step_true_fraction).c_str(), axes.c_str(),
+                percent(it.saturated_fraction).c_str(), it.completed ? "" : "  SIMULATION STOPPED");
     if (!it.completed) std::printf("      %s\n", it.error.c_str());
   }
 }
 
-int runActive(const Options& o, const app::WalkerConfig& config) {
+int runActive(const Options& o, app::WalkerConfig config) {
+  if (o.seed) config.sim.seed = *o.seed;
   app::ActiveOptions a;
   a.iterations = o.iterations;
   a.controller = o.controller_given ? o.controller : "ilc";
@@ -137,7 +154,9 @@ int runActive(const Options& o, const app::WalkerConfig& config) {
   }
   if (!o.plot.empty()) std::filesystem::create_directories(o.plot);
   const std::string file = o.learning.empty() ? config.active.learning_file : o.learning;
-  a.notice = [](const std::string& m) { std::fprintf(stderr, "walkerctl scenario: %s\n", m.c_str()); };
+  a.notice = [](const std::string& m) {
+    std::fprintf(stderr, "walkerctl scenario: %s\n", m.c_str());
+  };
   a.progress = [&](const app::ActiveIteration& it) {
     std::fprintf(stderr, "walkerctl scenario: repetition %d done%s\n", it.k,
                  it.learned && !file.empty() ? (", learning saved to " + file).c_str() : "");
@@ -157,7 +176,8 @@ int runActive(const Options& o, const app::WalkerConfig& config) {
   if (o.json) {
     nlohmann::ordered_json j;
     j["iterations"] = activeJson(session);
-    if (other) j["compare"] = {{"controller", other->controller}, {"iterations", activeJson(*other)}};
+    if (other)
+      j["compare"] = {{"controller", other->controller}, {"iterations", activeJson(*other)}};
     std::cout << j.dump(2) << "\n";
   } else {
     printActive(session, config.active.settle_s, config.active.decision_settle_s);
@@ -242,8 +262,9 @@ void addScenarioCommand(CLI::App& app, Action& run) {
                   "active: write per-repetition CSV and paper 001 Fig. 1-5 plots into DIR");
   cmd->add_option("--compare", o->compare,
                   "active: run this controller on the same repetitions too, side by side");
-  cmd->add_option("--learning", o->learning,
-                  "active: learning file to resume from and save to (default active.learning_file)");
+  cmd->add_option(
+      "--learning", o->learning,
+      "active: learning file to resume from and save to (default active.learning_file)");
   cmd->callback([o, &run, cmd] {
     o->controller_given = cmd->get_option("--controller")->count() > 0;
     run = [o] {

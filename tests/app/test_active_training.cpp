@@ -61,7 +61,8 @@ TEST(ActiveTraining, PapersCaseStaysInStepAndWithinTheWheelLimits) {
     EXPECT_LT(it.rms_position_error_m, 0.012) << it.k;
     EXPECT_LT(it.rms_velocity_error_mps, 0.012) << it.k;
   }
-  EXPECT_GT(s.true_cog_offset_m, 0.02 - 1e-12);  // the offset was drawn, and is unknown to the model
+  EXPECT_GT(s.true_cog_offset_m,
+            0.02 - 1e-12);  // the offset was drawn, and is unknown to the model
   EXPECT_LT(s.true_cog_offset_m, 0.08 + 1e-12);
 }
 

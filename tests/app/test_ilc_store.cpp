@@ -25,9 +25,10 @@ const path::TrainingPath kPath(Vec2(2.0, 2.0), Vec2(1.0, 1.0), 0.5, std::numbers
 class LearningFile : public ::testing::Test {
  protected:
   void SetUp() override {
-    dir_ = fs::temp_directory_path() /
-           ("walker_ilc_store_" + std::to_string(::testing::UnitTest::GetInstance()->random_seed()) +
-            "_" + ::testing::UnitTest::GetInstance()->current_test_info()->name());
+    dir_ =
+        fs::temp_directory_path() /
+        ("walker_ilc_store_" + std::to_string(::testing::UnitTest::GetInstance()->random_seed()) +
+         "_" + ::testing::UnitTest::GetInstance()->current_test_info()->name());
     fs::remove_all(dir_);
     fs::create_directories(dir_);
     file_ = (dir_ / "session.ilc").string();
@@ -125,7 +126,8 @@ TEST_F(LearningFile, AnotherLoopPeriodOrPathIsRefused) {
 
 TEST_F(LearningFile, SomethingElseOrAnotherVersionIsRefused) {
   write({'h', 'e', 'l', 'l', 'o'});
-  EXPECT_NE(loadLearning(file_, id_).message.find("not a walkerd learning file"), std::string::npos);
+  EXPECT_NE(loadLearning(file_, id_).message.find("not a walkerd learning file"),
+            std::string::npos);
   saveLearning(file_, *learning_, id_);
   std::vector<char> b = bytes();
   b[8] = 2;  // version 2

@@ -72,7 +72,7 @@ TEST(IlcController, LearnsARepeatableDisturbanceOverRepetitions) {
   for (int k = 0; k < 6; ++k)
     rms.push_back(repetition(*ctrl, 10.0));
   RecordProperty("rms_by_repetition_m", ::testing::PrintToString(rms));
-  EXPECT_GT(rms[0], 0.005);  // the feedback alone leaves the disturbance's error …
+  EXPECT_GT(rms[0], 0.005);         // the feedback alone leaves the disturbance's error …
   EXPECT_LT(rms[4], 0.1 * rms[0]);  // … which learning removes (eq. 10, ϑ z_k)
   for (std::size_t k = 1; k < rms.size(); ++k)
     EXPECT_LE(rms[k], rms[k - 1] * 1.0001) << k;
@@ -149,12 +149,24 @@ TEST(IlcController, NonFiniteMeasurementFaultsRampsToZeroForceAndLatches) {
     ctrl->reset(Vec4::Constant(45.0));  // the wheels were pushing hard
     ControllerInput in = onPath(0.0);
     switch (field) {
-      case 0: in.pose.x() = nan; break;
-      case 1: in.velocity.z() = INFINITY; break;
-      case 2: in.patient_velocity.y() = nan; break;
-      case 3: in.desired.pose.z() = nan; break;
-      case 4: in.desired.acceleration.x() = -INFINITY; break;
-      default: in.t_s = nan; break;
+      case 0:
+        in.pose.x() = nan;
+        break;
+      case 1:
+        in.velocity.z() = INFINITY;
+        break;
+      case 2:
+        in.patient_velocity.y() = nan;
+        break;
+      case 3:
+        in.desired.pose.z() = nan;
+        break;
+      case 4:
+        in.desired.acceleration.x() = -INFINITY;
+        break;
+      default:
+        in.t_s = nan;
+        break;
     }
     ControllerOutput out = ctrl->update(in);
     EXPECT_EQ(out.status, ControlStatus::kInvalidInput) << field;

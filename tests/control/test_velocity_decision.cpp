@@ -64,9 +64,9 @@ TEST(VelocityDecision, MatchedStateEndsTheEpisodeAndHoldsTheSetPoint) {  // pape
   VelocityDecision d(greedyOnly(), 1);
   ASSERT_TRUE(d.setQ(preferring(SpeedState::kSlower, SpeedAction::kSpeedUp, 10.0)));
   d.restart(Vec3::Zero());
-  d.decide(Vec3::Constant(0.03));                // s₁ → a₁, v = 0.01
+  d.decide(Vec3::Constant(0.03));                 // s₁ → a₁, v = 0.01
   const Vec3 v = d.decide(Vec3::Constant(0.03));  // |0.01 − 0.03| ≤ τ: s₂, terminal
-  EXPECT_NEAR(v.x(), 0.01, 1e-15);                 // held, not explored
+  EXPECT_NEAR(v.x(), 0.01, 1e-15);                // held, not explored
   // Terminal update: no successor, Q(s₁, a₁) += α [100 − Q(s₁, a₁)].
   EXPECT_NEAR(d.q()[0][0][0], 10.0 + 0.55 * (100.0 - 10.0), 1e-12);
   for (int i = 0; i < 1000; ++i)

@@ -38,7 +38,7 @@ TEST(WalkingVelocityFilter, RemovesTheGaitOfOneStrideExactly) {
 TEST(WalkingVelocityFilter, HasNoLagOnThePrescribedPart) {
   WalkingVelocityFilter f(kWindow);
   for (int i = 0; i < 500; ++i) {
-    const Vec3 prescribed = Vec3::Constant(0.002 * i);  // a ramp
+    const Vec3 prescribed = Vec3::Constant(0.002 * i);      // a ramp
     const Vec3 patient = prescribed - Vec3::Constant(0.1);  // 0.1 m/s slower, throughout
     const Vec3 est = f.update(patient, prescribed);
     EXPECT_NEAR(est.x(), patient.x(), 1e-12) << i;

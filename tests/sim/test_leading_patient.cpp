@@ -56,9 +56,9 @@ TEST(LeadingPatient, WalksAtHisOwnPace) {
 
 TEST(LeadingPatient, DoesNotFallWhenTheWalkerIsFarAway) {
   Patient patient(leading(), {}, Vec3::Zero(), Vec3::Zero(), &kPath);
-  walk(patient, 20.0, Vec3(-10.0, -10.0, 0.0));  // 25 m behind him, for 20 s
+  walk(patient, 20.0, Vec3(-10.0, -10.0, 0.0));          // 25 m behind him, for 20 s
   EXPECT_GT(patient.state().displacement.norm(), 20.0);  // reported …
-  EXPECT_FALSE(patient.fall().fell);                      // … but not a fall
+  EXPECT_FALSE(patient.fall().fell);                     // … but not a fall
   EXPECT_EQ(patient.state().phase, PatientState::Phase::kWalking);
 }
 

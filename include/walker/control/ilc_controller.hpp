@@ -65,14 +65,14 @@ double smoothSigSlope(double e, double varpi, double delta) noexcept;
 /// here ask at most the walker's 1 m/s per metre of error and keep the z loop at ≈ 8 1/s, an
 /// order below the 100 Hz sample rate.
 struct IlcParams {
-  double omega = 0.5;            // ω, m/s²: above the bound of η − η̂ that eq. 13 needs
+  double omega = 0.5;             // ω, m/s²: above the bound of η − η̂ that eq. 13 needs
   Vec3 r1 = Vec3(1.0, 1.0, 1.0);  // R₁ (1/s at |e| = 1 m)
   Vec3 r2 = Vec3(1.0, 1.0, 1.0);  // R₂
-  double varpi = 0.8;            // ϖ ∈ (0, 1); δ = (1 + ϖ)/2 = 0.9 (Table 1)
-  double learning_gain = 6.0;    // ϑ, 1/s (Table 1)
+  double varpi = 0.8;             // ϖ ∈ (0, 1); δ = (1 + ϖ)/2 = 0.9 (Table 1)
+  double learning_gain = 6.0;     // ϑ, 1/s (Table 1)
   // Regularisation (see the header comment).
-  double delta_e = 0.05;         // δ of sig(e₁)^ϖ, m
-  double delta_z = 0.5;          // δ_z of z/‖z‖, z/‖z‖² and sig(z)^ϖ, m/s
+  double delta_e = 0.05;  // δ of sig(e₁)^ϖ, m
+  double delta_z = 0.5;   // δ_z of z/‖z‖, z/‖z‖² and sig(z)^ϖ, m/s
   // σ = min(eᵗ, σ_max). Off by default: the term's gain near z = 0 is σ e₁(0)ᵀe₁(0)/δ_z², and
   // the paper's start has e₁(0)ᵀe₁(0) = 5 m², so even σ = e⁰ = 1 is 20 1/s on top of the rest.
   double sigma_max = 0.0;
@@ -94,8 +94,8 @@ struct ActiveTrainingParams {
 
 /// What active training has learned: persisted after every repetition (src/app/ilc_store).
 struct ActiveLearning {
-  std::size_t samples = 0;       // of the repetition it was learned on
-  std::uint32_t repetitions = 0; // completed
+  std::size_t samples = 0;               // of the repetition it was learned on
+  std::uint32_t repetitions = 0;         // completed
   std::array<Vec3, kIlcMaxSamples> eta;  // η̂ at t = i T, i < samples
   AxisQTables q{};
   ActiveLearning() { eta.fill(Vec3::Zero()); }
@@ -132,10 +132,10 @@ class IlcController final : public WheelController {
     Vec3 decided_velocity = Vec3::Zero();  // V
     Vec3 e1 = Vec3::Zero();
     Vec3 z = Vec3::Zero();
-    Vec3 eta = Vec3::Zero();  // η̂_k used this cycle
+    Vec3 eta = Vec3::Zero();    // η̂_k used this cycle
     bool saturated = false;     // the forces were scaled down to the force limit
     bool rate_limited = false;  // the change of the forces was scaled to the rate limit
-    bool learned = false;     // η̂ was updated at this sample
+    bool learned = false;       // η̂ was updated at this sample
   };
   const Cycle& lastCycle() const noexcept { return cycle_; }
   const ActiveTrainingParams& params() const noexcept { return params_; }
@@ -152,7 +152,7 @@ class IlcController final : public WheelController {
   std::array<Vec3, kIlcMaxSamples> current_;  // η̂_k, written during the repetition
   AxisQTables q_at_start_{};
   Vec4 last_ = Vec4::Zero();
-  Vec3 e1_start_ = Vec3::Zero();  // e₁(0) of this repetition
+  Vec3 e1_start_ = Vec3::Zero();         // e₁(0) of this repetition
   Vec3 prescribed_last_ = Vec3::Zero();  // ẋ_d of the last cycle
   bool started_ = false;
   bool faulted_ = false;

@@ -37,8 +37,8 @@
 
 namespace walker::control {
 
-enum class SpeedState : std::uint8_t { kSlower = 0, kMatched = 1, kFaster = 2 };      // s₁ s₂ s₃
-enum class SpeedAction : std::uint8_t { kSpeedUp = 0, kKeep = 1, kSlowDown = 2 };     // a₁ a₂ a₃
+enum class SpeedState : std::uint8_t { kSlower = 0, kMatched = 1, kFaster = 2 };   // s₁ s₂ s₃
+enum class SpeedAction : std::uint8_t { kSpeedUp = 0, kKeep = 1, kSlowDown = 2 };  // a₁ a₂ a₃
 
 inline constexpr std::size_t kSpeedStates = 3;
 inline constexpr std::size_t kSpeedActions = 3;

@@ -79,7 +79,7 @@ struct PatientState {
   Vec3 trunk_rate_body = Vec3::Zero();                           // angular rate, body frame
   double yaw = 0.0;                                              // mean trunk yaw
   double yaw_rate = 0.0;
-  double mean_yaw_rate = 0.0;  // yaw rate without the stride's oscillation
+  double mean_yaw_rate = 0.0;        // yaw rate without the stride's oscillation
   double gait_phase = 0.0;           // stride phase in [0, 1)
   double speed_limit_mps = 0.0;      // achievable speed now
   Vec2 displacement = Vec2::Zero();  // trunk − support point

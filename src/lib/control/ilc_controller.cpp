@@ -112,7 +112,7 @@ ControllerOutput IlcController::update(const ControllerInput& in) noexcept {
   const Vec3 e1_dot = in.velocity - in.desired.velocity;
   if (!started_) {
     started_ = true;
-    e1_start_ = e1;  // e₁(0): the σ term's weight for this repetition
+    e1_start_ = e1;                  // e₁(0): the σ term's weight for this repetition
     decision_.restart(in.velocity);  // V(0): the robot's velocity (0 in the paper's case)
     prescribed_last_ = in.desired.velocity;
   }

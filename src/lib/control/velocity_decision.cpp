@@ -65,8 +65,7 @@ std::string VelocityDecisionParams::validate() const {
 
 VelocityDecision::VelocityDecision(const VelocityDecisionParams& params, std::uint64_t seed)
     : params_(params), rng_(seed) {
-  if (auto e = params.validate(); !e.empty())
-    throw std::invalid_argument("active.decision." + e);
+  if (auto e = params.validate(); !e.empty()) throw std::invalid_argument("active.decision." + e);
   for (auto& table : q_)
     for (auto& row : table)
       row.fill(0.0);

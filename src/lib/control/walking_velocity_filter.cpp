@@ -7,9 +7,9 @@ namespace walker::control {
 
 WalkingVelocityFilter::WalkingVelocityFilter(std::size_t window) : window_(window) {
   if (window > kMaxWindow)
-    throw std::invalid_argument("active.decision.patient_velocity_window_s: " +
-                                std::to_string(window) + " samples exceed the filter's " +
-                                std::to_string(kMaxWindow));
+    throw std::invalid_argument(
+        "active.decision.patient_velocity_window_s: " + std::to_string(window) +
+        " samples exceed the filter's " + std::to_string(kMaxWindow));
   residuals_.fill(Vec3::Zero());
 }
 

@@ -11,16 +11,16 @@ namespace walker::app {
 struct ActiveConfig {
   double repetition_s = 20.0;  // one training repetition: the length of η̂'s memory
   double settle_s = 5.0;       // error figures skip the approach to the path (SPEC §11 figures)
-  double decision_settle_s = 2.0;         // the decision's in-step figure skips this much
+  double decision_settle_s = 2.0;           // the decision's in-step figure skips this much
   double patient_velocity_window_s = 1.05;  // one stride at a 1.9 Hz cadence; 0 = raw IR
   std::string learning_file;                // "" = learning is not persisted
   control::IlcParams ilc;
   control::VelocityDecisionParams decision;
 };
 
-/// Reads [active] into `out` (keys named in messages), validating through ConfigReader; a
+/// Reads [active] into `c` (keys named in messages), validating through ConfigReader; a
 /// repetition must fit the learning memory at the loop rate `rate_hz`.
-void readActive(ConfigReader& r, ActiveConfig& out, double rate_hz);
+void readActive(ConfigReader& r, ActiveConfig& c, double rate_hz);
 
 /// The controller's parameters for a loop period and seed.
 control::ActiveTrainingParams activeTrainingParams(const ActiveConfig& cfg, double rate_hz,

@@ -22,18 +22,18 @@ struct ActiveIteration {
   int k = 0;
   bool completed = true;  // false: the simulation stopped with `error`
   std::string error;
-  bool learned = false;                // the controller kept this repetition's learning
-  double rms_position_error_m = 0.0;   // planar |p − p_d| after active.settle_s
-  double max_position_error_m = 0.0;   // the same, largest
-  double rms_velocity_error_mps = 0.0; // planar |v − v_patient| after active.settle_s, against
-                                       // the patient's (simulated, true) walking velocity
-  double max_force_n = 0.0;            // largest |fᵢ| commanded in the repetition
+  bool learned = false;                   // the controller kept this repetition's learning
+  double rms_position_error_m = 0.0;      // planar |p − p_d| after active.settle_s
+  double max_position_error_m = 0.0;      // the same, largest
+  double rms_velocity_error_mps = 0.0;    // planar |v − v_patient| after active.settle_s, against
+                                          // the patient's (simulated, true) walking velocity
+  double max_force_n = 0.0;               // largest |fᵢ| commanded in the repetition
   double rms_position_error_all_m = 0.0;  // over the whole repetition, the approach included
   double max_displacement_m = 0.0;        // patient from the support point, after settle_s
   // ILC only (NaN otherwise), after active.decision_settle_s:
   double in_step_fraction = std::numeric_limits<double>::quiet_NaN();  // |V − V̂| ≤ τ_v, all axes
   Vec3 in_step_axis = Vec3::Constant(std::numeric_limits<double>::quiet_NaN());
-  double in_step_true_fraction = std::numeric_limits<double>::quiet_NaN();  // against the truth
+  double in_step_true_fraction = std::numeric_limits<double>::quiet_NaN();     // against the truth
   double patient_estimate_rms_mps = std::numeric_limits<double>::quiet_NaN();  // |V̂ − V_true|
   double saturated_fraction = std::numeric_limits<double>::quiet_NaN();
 };
@@ -41,8 +41,8 @@ struct ActiveIteration {
 struct ActiveOptions {
   int iterations = 10;
   std::string controller = "ilc";
-  std::string learning_file;   // overrides active.learning_file when not empty
-  std::string telemetry_dir;   // one CSV per repetition (CONTROLLER_KK.csv) when not empty
+  std::string learning_file;  // overrides active.learning_file when not empty
+  std::string telemetry_dir;  // one CSV per repetition (CONTROLLER_KK.csv) when not empty
   std::function<void(const ActiveIteration&)> progress;  // after each repetition (and its save)
   std::function<void(const std::string&)> notice;        // learning file loaded / refused
 };
