@@ -67,7 +67,7 @@ TEST(ActiveTraining, PapersCaseStaysInStepAndWithinTheWheelLimits) {
 }
 
 TEST(ActiveTraining, LearningRemovesAnUnmodelledLoadAfterTheFirstRepetition) {
-  // Starting on the path, with a patient 30 % heavier and wheels rubbing 7× harder than the
+  // Starting on the path, with a patient 30 % heavier and wheels rubbing 7.5× harder than the
   // model knows: the feedback alone leaves centimetres, the learning takes most of it away.
   const std::vector<std::string> heavy = {"sim.initial_pose=[2.0, 2.0, 0.7853981633974483]",
                                           "sim.plant.mass_scale=1.3",
