@@ -4,6 +4,29 @@
 
 namespace walker::app {
 
+namespace {
+/// Paper 001 §4's simulation case: the training path, X(0) = [3, 4, 0.9], V(0) = 0, the uncertain
+/// COG offset, a leading patient who can walk the path's √2 m/s.
+std::vector<std::string> activeOverrides() {
+  return {"path.kind=\"training\"",
+          "sim.initial_pose=[3.0, 4.0, 0.9]",
+          "sim.initial_velocity=[0.0, 0.0, 0.0]",
+          "sim.randomize_cog=true",
+          "sim.patient.leading=true",
+          "sim.patient.max_speed_mps=2.0",
+          "sim.incoordination.enabled=false"};
+}
+
+/// The same case with Table 1's gains and σ = eᵗ (no cap within a repetition).
+std::vector<std::string> activePaperOverrides() {
+  std::vector<std::string> o = activeOverrides();
+  o.insert(o.end(), {"active.ilc.omega=25.0", "active.ilc.r1=[35.0, 45.0, 24.0]",
+                     "active.ilc.r2=[3.8, 5.0, 7.0]", "active.ilc.delta_z=0.05",
+                     "active.ilc.sigma_max=1e9"});
+  return o;
+}
+}  // namespace
+
 const std::vector<ScenarioDefinition>& scenarios() {
   static const std::vector<ScenarioDefinition> list = {
       {"ellipse",
@@ -23,19 +46,11 @@ const std::vector<ScenarioDefinition>& scenarios() {
        "active training (paper 001 §4): the patient leads on x_d = y_d = t + 2e^(-0.5t), "
        "theta_d = pi/4 from X(0) = [3, 4, 0.9], V(0) = 0, with an uncertain COG offset; "
        "--iterations K repetitions of the velocity decision + iterative learning control",
-       {"path.kind=\"training\"", "sim.initial_pose=[3.0, 4.0, 0.9]",
-        "sim.initial_velocity=[0.0, 0.0, 0.0]", "sim.randomize_cog=true",
-        "sim.patient.leading=true", "sim.patient.max_speed_mps=2.0",
-        "sim.incoordination.enabled=false"}},
+       activeOverrides()},
       {"active-paper",
        "the active scenario with paper 001 Table 1's gains (omega 25, R1 diag(35, 45, 24), "
        "R2 diag(3.8, 5, 7)) and sigma = e^t: what they do to a walker with 60 N wheels",
-       {"path.kind=\"training\"", "sim.initial_pose=[3.0, 4.0, 0.9]",
-        "sim.initial_velocity=[0.0, 0.0, 0.0]", "sim.randomize_cog=true",
-        "sim.patient.leading=true", "sim.patient.max_speed_mps=2.0",
-        "sim.incoordination.enabled=false", "active.ilc.omega=25.0",
-        "active.ilc.r1=[35.0, 45.0, 24.0]", "active.ilc.r2=[3.8, 5.0, 7.0]",
-        "active.ilc.delta_z=0.05", "active.ilc.sigma_max=1e9"}},
+       activePaperOverrides()},
   };
   return list;
 }
