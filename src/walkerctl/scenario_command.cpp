@@ -1,5 +1,7 @@
 // walkerctl scenario NAME: closed-loop runs on the in-process simulated walker.
+#include <cmath>
 #include <cstdio>
+#include <filesystem>
 #include <iostream>
 #include <memory>
 #include <optional>
@@ -9,6 +11,7 @@
 #include <nlohmann/json.hpp>
 
 #include "commands.hpp"
+#include "walker/app/active_training.hpp"
 #include "walker/app/csv_telemetry.hpp"
 #include "walker/app/qp_dump.hpp"
 #include "walker/app/qp_json.hpp"
@@ -29,6 +32,12 @@ struct Options {
   std::string dump_qp;
   std::vector<std::string> overrides;
   bool json = false;
+  // scenario active (paper 001): repetitions, plots, side-by-side controller, learning file
+  int iterations = 10;
+  std::string plot;
+  std::string compare;
+  std::string learning;
+  bool controller_given = false;
 };
 
 nlohmann::json toJson(const app::ScenarioRun& r) {
@@ -93,11 +102,106 @@ void printText(const app::ScenarioRun& r) {
       s.max_force_n, s.max_force_rate_nps, s.invalid_outputs, r.true_cog_offset_m);
 }
 
+// The keys in the order of the documented format (ordered_json keeps insertion order).
+nlohmann::ordered_json activeJson(const app::ActiveSession& s) {
+  nlohmann::ordered_json list = nlohmann::ordered_json::array();
+  for (const auto& it : s.iterations)
+    list.push_back({{"k", it.k},
+                    {"rms_position_error_m", it.rms_position_error_m},
+                    {"rms_velocity_error_mps", it.rms_velocity_error_mps},
+                    {"max_force_n", it.max_force_n}});
+  return list;
+}
+
+/// A percentage, or "-" where the controller has no such figure (no velocity decision).
+std::string percent(double fraction) {
+  if (std::isnan(fraction)) return "-";
+  char buf[16];
+  std::snprintf(buf, sizeof buf, "%.1f", 100.0 * fraction);
+  return buf;
+}
+
+void printActive(const app::ActiveSession& s, double settle_s, double decision_settle_s) {
+  std::printf("active training, controller %s, seed %llu, true COG offset %.3f m\n",
+              s.controller.c_str(), static_cast<unsigned long long>(s.seed), s.true_cog_offset_m);
+  std::printf(
+      "  errors after %.0f s (all: the whole repetition); in step: decided velocity within "
+      "tau_v of the patient's after %.0f s, all axes (est: as the walker measures him, "
+      "true: the simulator's), and per axis x/y/th (est), in %%\n",
+      settle_s, decision_settle_s);
+  std::printf(
+      "   k  rms pos (m)  max pos (m)  rms pos all (m)  rms vel vs patient (m/s)  max |f| (N)"
+      "  in step est/true  x/y/th  saturated %%\n");
+  for (const auto& it : s.iterations) {
+    const std::string axes = percent(it.in_step_axis.x()) + "/" + percent(it.in_step_axis.y()) +
+                             "/" + percent(it.in_step_axis.z());
+    std::printf("  %2d  %11.4f  %11.4f  %15.4f  %24.4f  %11.1f  %8s/%-5s  %s  %s%s\n", it.k,
+                it.rms_position_error_m, it.max_position_error_m, it.rms_position_error_all_m,
+                it.rms_velocity_error_mps, it.max_force_n, percent(it.in_step_fraction).c_str(),
+                percent(it.in_step_true_fraction).c_str(), axes.c_str(),
+                percent(it.saturated_fraction).c_str(), it.completed ? "" : "  SIMULATION STOPPED");
+    if (!it.completed) std::printf("      %s\n", it.error.c_str());
+  }
+}
+
+int runActive(const Options& o, app::WalkerConfig config) {
+  if (o.seed) config.sim.seed = *o.seed;
+  app::ActiveOptions a;
+  a.iterations = o.iterations;
+  a.controller = o.controller_given ? o.controller : "ilc";
+  a.learning_file = o.learning;
+  a.telemetry_dir = o.plot;
+  if (!o.compare.empty()) {  // an unknown name is refused before anything runs
+    const model::RobotModel model(config.robot);
+    app::makeController(o.compare, model, config);
+  }
+  if (!o.plot.empty()) std::filesystem::create_directories(o.plot);
+  const std::string file = o.learning.empty() ? config.active.learning_file : o.learning;
+  a.notice = [](const std::string& m) {
+    std::fprintf(stderr, "walkerctl scenario: %s\n", m.c_str());
+  };
+  a.progress = [&](const app::ActiveIteration& it) {
+    std::fprintf(stderr, "walkerctl scenario: repetition %d done%s\n", it.k,
+                 it.learned && !file.empty() ? (", learning saved to " + file).c_str() : "");
+  };
+  const app::ActiveSession session = app::runActiveTraining(config, a);
+  std::optional<app::ActiveSession> other;
+  if (!o.compare.empty()) {
+    app::ActiveOptions b = a;
+    b.controller = o.compare;
+    b.learning_file.clear();
+    app::WalkerConfig plain = config;
+    plain.active.learning_file.clear();  // the comparison neither reads nor writes the learning
+    b.notice = nullptr;
+    b.progress = nullptr;
+    other = app::runActiveTraining(plain, b);
+  }
+  if (o.json) {
+    nlohmann::ordered_json j;
+    j["iterations"] = activeJson(session);
+    if (other)
+      j["compare"] = {{"controller", other->controller}, {"iterations", activeJson(*other)}};
+    std::cout << j.dump(2) << "\n";
+  } else {
+    printActive(session, config.active.settle_s, config.active.decision_settle_s);
+    if (other) printActive(*other, config.active.settle_s, config.active.decision_settle_s);
+  }
+  if (!o.plot.empty() && app::plotActiveTraining(o.plot) != 0) {
+    std::cerr << "walkerctl scenario: plotting into " << o.plot << " failed\n";
+    return kExitFailure;
+  }
+  bool completed = true;
+  for (const auto& it : session.iterations)
+    completed = completed && it.completed;
+  return completed ? kExitOk : kExitFailure;
+}
+
 int runCommand(const Options& o) {
   const app::ScenarioDefinition& def = app::findScenario(o.name);
   std::vector<std::string> overrides = def.overrides;
   overrides.insert(overrides.end(), o.overrides.begin(), o.overrides.end());
   app::WalkerConfig config = app::loadConfig(o.config, overrides);
+  if (o.name.rfind("active", 0) == 0) return runActive(o, config);  // active, active-paper
   const std::uint64_t first = o.seed.value_or(config.sim.seed);
 
   std::vector<app::ScenarioRun> runs;
@@ -162,7 +266,19 @@ void addScenarioCommand(CLI::App& app, Action& run) {
                   "Write every QP the mpc controller solves to DIR/qp_NNNNNN.json (not real-time)");
   cmd->add_option("--set", o->overrides, "Override a configuration key: key=value (TOML value)");
   cmd->add_flag("--json", o->json, "Print the summary as JSON");
-  cmd->callback([o, &run] {
+  cmd->add_option("--iterations", o->iterations,
+                  "active: repetitions of the training path to run (learning carries over)")
+      ->check(CLI::Range(1, 100000))
+      ->capture_default_str();
+  cmd->add_option("--plot", o->plot,
+                  "active: write per-repetition CSV and paper 001 Fig. 1-5 plots into DIR");
+  cmd->add_option("--compare", o->compare,
+                  "active: run this controller on the same repetitions too, side by side");
+  cmd->add_option(
+      "--learning", o->learning,
+      "active: learning file to resume from and save to (default active.learning_file)");
+  cmd->callback([o, &run, cmd] {
+    o->controller_given = cmd->get_option("--controller")->count() > 0;
     run = [o] {
       try {
         return runCommand(*o);
