@@ -23,6 +23,12 @@ struct TelemetryRecord {
   Vec2 patient_position = Vec2::Zero();
   Vec3 patient_velocity = Vec3::Zero();           // true trunk vx, vy, yaw rate
   Vec3 patient_velocity_measured = Vec3::Zero();  // IR sensor
+  // Chest IMU decimated to the loop rate: mean of the samples of the cycle (body frame FLU), so
+  // consumers at the loop rate (PSR) see an anti-aliased rate; attitude of the newest sample.
+  Vec3 imu_accel = Vec3::Zero();  // specific force, m/s²
+  Vec3 imu_gyro = Vec3::Zero();   // angular rate, rad/s
+  Vec3 imu_angle = Vec3::Zero();  // roll, pitch, yaw (rad) from the IMU's attitude filter
+  Vec3 imu_gyro_world = Vec3::Zero();  // angular rate rotated to the world frame (PSR input)
   double displacement_m = 0.0;                    // |patient trunk − support point|
   double patient_speed_limit_mps = 0.0;
   std::uint8_t patient_phase = 0;  // sim::PatientState::Phase
@@ -59,6 +65,10 @@ void visitFields(const TelemetryRecord& r, Visitor&& v) {
   v("patient_y", r.patient_position.y());
   vec3("patient_vx", "patient_vy", "patient_vth", r.patient_velocity);
   vec3("patient_meas_vx", "patient_meas_vy", "patient_meas_vth", r.patient_velocity_measured);
+  vec3("imu_ax", "imu_ay", "imu_az", r.imu_accel);
+  vec3("imu_gx", "imu_gy", "imu_gz", r.imu_gyro);
+  vec3("imu_roll", "imu_pitch", "imu_yaw", r.imu_angle);
+  vec3("imu_wx", "imu_wy", "imu_wz", r.imu_gyro_world);
   v("displacement_m", r.displacement_m);
   v("patient_speed_limit_mps", r.patient_speed_limit_mps);
   v("patient_phase", static_cast<double>(r.patient_phase));

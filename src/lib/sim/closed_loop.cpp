@@ -5,6 +5,7 @@
 #include <stdexcept>
 
 #include "walker/control/mode.hpp"
+#include "walker/predict/psr_velocity_predictor.hpp"
 
 namespace walker::sim {
 
@@ -32,6 +33,10 @@ RunSummary ClosedLoop::run(double seconds, telemetry::TelemetrySink* sink) {
   walker_.takePatientSpeed(speed);
   controller_.reset(walker_.plant().state().force);
   Vec4 last_command = walker_.plant().state().force;
+  Vec3 imu_accel = Vec3::Zero();
+  Vec3 imu_gyro = Vec3::Zero();
+  Vec3 imu_angle = Vec3::Zero();
+  Vec3 imu_gyro_world = Vec3::Zero();
 
   double sum_pos2 = 0.0;
   Vec3 sum_vel2 = Vec3::Zero();
@@ -41,9 +46,24 @@ RunSummary ClosedLoop::run(double seconds, telemetry::TelemetrySink* sink) {
     const double t = walker_.nowS();
     walker_.takePose(pose);  // keep the previous sample when none arrived this cycle
     walker_.takePatientSpeed(speed);
+    // The fall predictor consumes these samples in a later stage of the loop; the telemetry
+    // (and the PSR predictor, SPEC §2 step 4) gets them decimated to the loop rate.
     msg::ImuSample imu{};
+    Vec3 accel_sum = Vec3::Zero();
+    Vec3 gyro_sum = Vec3::Zero();
+    Vec3 gyro_world_sum = Vec3::Zero();
+    int imu_count = 0;
     while (walker_.popImu(imu)) {
-      // The fall predictor consumes these in a later stage of the loop.
+      accel_sum += imu.accel_mps2;
+      gyro_sum += imu.gyro_rps;
+      gyro_world_sum += predict::worldAngularRate(imu.gyro_rps, imu.angle_rad);
+      imu_angle = imu.angle_rad;
+      ++imu_count;
+    }
+    if (imu_count > 0) {  // else the previous cycle's values are kept (zero-order hold)
+      imu_accel = accel_sum / static_cast<double>(imu_count);
+      imu_gyro = gyro_sum / static_cast<double>(imu_count);
+      imu_gyro_world = gyro_world_sum / static_cast<double>(imu_count);
     }
 
     control::ControllerInput in;
@@ -88,6 +108,10 @@ RunSummary ClosedLoop::run(double seconds, telemetry::TelemetrySink* sink) {
       r.patient_position = ps.trunk_position.head<2>();
       r.patient_velocity = walker_.patient().measuredVelocity();
       r.patient_velocity_measured = speed.velocity;
+      r.imu_accel = imu_accel;
+      r.imu_gyro = imu_gyro;
+      r.imu_angle = imu_angle;
+      r.imu_gyro_world = imu_gyro_world;
       r.displacement_m = ps.displacement.norm();
       r.patient_speed_limit_mps = ps.speed_limit_mps;
       r.patient_phase = static_cast<std::uint8_t>(ps.phase);

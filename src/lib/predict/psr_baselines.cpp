@@ -1,0 +1,80 @@
+#include "walker/predict/psr_baselines.hpp"
+
+#include <algorithm>
+#include <cmath>
+
+#include <Eigen/Cholesky>
+#include <Eigen/Core>
+
+namespace walker::predict {
+
+void persistenceForecast(std::span<const double> y, std::span<double> out) noexcept {
+  std::fill(out.begin(), out.end(), y.empty() ? 0.0 : y.back());
+}
+
+bool constantVelocityForecast(std::span<const double> y, int samples,
+                              std::span<double> out) noexcept {
+  const auto m = static_cast<std::size_t>(std::max(samples, 2));
+  if (y.size() < m) {
+    persistenceForecast(y, out);
+    return false;
+  }
+  // Line a + b·t through t = 0 … m−1 (the newest at m−1), centred at t̄ = (m−1)/2.
+  const std::span<const double> w = y.last(m);
+  const double t_mean = 0.5 * static_cast<double>(m - 1);
+  double y_mean = 0.0;
+  for (const double v : w)
+    y_mean += v;
+  y_mean /= static_cast<double>(m);
+  double sty = 0.0;
+  double stt = 0.0;
+  for (std::size_t i = 0; i < m; ++i) {
+    const double t = static_cast<double>(i) - t_mean;
+    sty += t * (w[i] - y_mean);
+    stt += t * t;
+  }
+  const double slope = sty / stt;
+  for (std::size_t h = 0; h < out.size(); ++h)
+    out[h] = y_mean + slope * (static_cast<double>(m - 1 + h + 1) - t_mean);
+  return true;
+}
+
+bool ar2Forecast(std::span<const double> y, std::span<double> out) noexcept {
+  const std::size_t n = y.size();
+  if (n < 8) {
+    persistenceForecast(y, out);
+    return false;
+  }
+  // Normal equations of y(i) = a₁ y(i−1) + a₂ y(i−2) + c, centred on the window mean so that
+  // the intercept does not spoil the conditioning.
+  double mean = 0.0;
+  for (const double v : y)
+    mean += v;
+  mean /= static_cast<double>(n);
+  Eigen::Matrix3d a = Eigen::Matrix3d::Zero();
+  Eigen::Vector3d b = Eigen::Vector3d::Zero();
+  for (std::size_t i = 2; i < n; ++i) {
+    const Eigen::Vector3d r(y[i - 1] - mean, y[i - 2] - mean, 1.0);
+    a.noalias() += r * r.transpose();
+    b.noalias() += r * (y[i] - mean);
+  }
+  const Eigen::LDLT<Eigen::Matrix3d> ldlt(a);
+  const double d_min = ldlt.vectorD().cwiseAbs().minCoeff();
+  const double d_max = ldlt.vectorD().cwiseAbs().maxCoeff();
+  if (ldlt.info() != Eigen::Success || !(d_min > 1e-12 * d_max)) {
+    persistenceForecast(y, out);
+    return false;
+  }
+  const Eigen::Vector3d c = ldlt.solve(b);
+  double y1 = y[n - 1] - mean;
+  double y2 = y[n - 2] - mean;
+  for (double& o : out) {
+    const double next = c[0] * y1 + c[1] * y2 + c[2];
+    o = next + mean;
+    y2 = y1;
+    y1 = next;
+  }
+  return true;
+}
+
+}  // namespace walker::predict
