@@ -54,7 +54,7 @@ class SeqLock {
       words[i] = data_[i].load(std::memory_order_relaxed);
     std::atomic_thread_fence(std::memory_order_acquire);  // the data before the re-check
     if (sequence_.load(std::memory_order_relaxed) != s0) return false;
-    std::memcpy(&out, words.data(), sizeof(T));
+    std::memcpy(static_cast<void*>(&out), words.data(), sizeof(T));  // trivially copyable
     if (version != nullptr) *version = s0 / 2;
     return true;
   }

@@ -155,74 +155,68 @@ void findNeighbours(std::span<const double> x, std::span<const double> y, const 
 
 /// Least squares of successors on the k delay coordinates of one series (eq. 17–18), centred
 /// and unit-scaled: ŷ = t̄ + (q − r̄)ᵀ D (D RᵀR D + λI)⁻¹ D Rᵀ(t − t̄), R the centred regressors.
+/// The product in front of (t − t̄) does not depend on the target, so it is computed once as
+/// the neighbour weights w_i = 1/K + [R D (D RᵀR D + λI)⁻¹ D (q − r̄)]_i (they sum to 1, the
+/// rows of R summing to 0): ŷ = Σ w_i t_i for every horizon step, one solve per fit.
 class LocalLinearFit {
  public:
   /// False when the regressors are constant or (nearly) collinear.
-  bool factorise(std::span<const double> s, const Neighbours& nb, int tau, int k,
-                 const PsrFitOptions& o) noexcept {
-    k_ = k;
+  bool fit(std::span<const double> s, const Neighbours& nb, int tau, int k,
+           const std::array<double, kPsrMaxDimension>& q, const PsrFitOptions& o) noexcept {
     n_ = nb.count;
-    mean_.setZero(k);
-    centred_.resize(n_, k);
+    MatNK centred(n_, k);
     for (int i = 0; i < n_; ++i)
       for (int m = 0; m < k; ++m)
-        centred_(i, m) = s[static_cast<std::size_t>(nb.index[i] - m * tau)];
-    mean_ = centred_.colwise().mean().transpose();
-    centred_.rowwise() -= mean_.transpose();
+        centred(i, m) = s[static_cast<std::size_t>(nb.index[i] - m * tau)];
+    const VecK mean = centred.colwise().mean().transpose();
+    centred.rowwise() -= mean.transpose();
     MatK a(k, k);
-    a.noalias() = centred_.transpose() * centred_;
-    scale_.resize(k);
+    a.noalias() = centred.transpose() * centred;
+    VecK scale(k);
     for (int m = 0; m < k; ++m) {
-      if (!(a(m, m) > 0.0)) return false;
-      scale_[m] = 1.0 / std::sqrt(a(m, m));
+      if (!(a(m, m) > 0.0) || !std::isfinite(a(m, m))) return false;
+      scale[m] = 1.0 / std::sqrt(a(m, m));
     }
-    a = scale_.asDiagonal() * a * scale_.asDiagonal();  // unit diagonal
-    llt_.compute(a);
-    if (llt_.info() != Eigen::Success) return false;
-    const double pivot = llt_.matrixLLT().diagonal().minCoeff();
+    a = scale.asDiagonal() * a * scale.asDiagonal();  // unit diagonal
+    Eigen::LLT<MatK> llt(a);
+    if (llt.info() != Eigen::Success) return false;
+    const double pivot = llt.matrixLLT().diagonal().minCoeff();
     if (!(pivot * pivot >= o.min_rcond)) return false;
     if (o.ridge > 0.0) {
       a.diagonal().array() += o.ridge;
-      llt_.compute(a);
+      llt.compute(a);
+      if (llt.info() != Eigen::Success) return false;
     }
-    return llt_.info() == Eigen::Success;
+    VecK v(k);
+    for (int m = 0; m < k; ++m)
+      v[m] = (q[m] - mean[m]) * scale[m];
+    llt.solveInPlace(v);
+    v = scale.asDiagonal() * v;
+    weights_.resize(n_);
+    weights_.noalias() = centred * v;
+    weights_.array() += 1.0 / n_;
+    return weights_.allFinite();
   }
 
-  /// ŷ for the targets t_i = target[index_i + offset] at the query regressors q, limited to
-  /// the range of the t_i: the local map interpolates what the neighbours did, it does not
-  /// extrapolate beyond it.
-  double predict(const Series& target, const Neighbours& nb, int offset,
-                 const std::array<double, kPsrMaxDimension>& q) const noexcept {
-    double t_mean = 0.0;
+  /// ŷ for the targets t_i = target[index_i + offset], limited to the range of the t_i: the
+  /// local map interpolates what the neighbours did, it does not extrapolate beyond it.
+  double predict(const Series& target, const Neighbours& nb, int offset) const noexcept {
+    double y = 0.0;
     double t_min = std::numeric_limits<double>::infinity();
     double t_max = -t_min;
     for (int i = 0; i < n_; ++i) {
       const double t = target.at(nb.index[i] + offset);
-      t_mean += t;
+      y += weights_[i] * t;
       t_min = std::min(t_min, t);
       t_max = std::max(t_max, t);
     }
-    t_mean /= n_;
-    VecK b = VecK::Zero(k_);
-    for (int i = 0; i < n_; ++i)
-      b.noalias() += centred_.row(i).transpose() * (target.at(nb.index[i] + offset) - t_mean);
-    VecK c(k_);
-    c.noalias() = scale_.asDiagonal() * b;
-    llt_.solveInPlace(c);
-    c = scale_.asDiagonal() * c;
-    double y = t_mean;
-    for (int m = 0; m < k_; ++m)
-      y += (q[m] - mean_[m]) * c[m];
     return std::clamp(y, t_min, t_max);
   }
 
  private:
-  int k_ = 0;
+  using VecN = Eigen::Matrix<double, Eigen::Dynamic, 1, Eigen::ColMajor, kPsrMaxNeighbours, 1>;
   int n_ = 0;
-  VecK mean_;
-  VecK scale_;
-  MatNK centred_;
-  Eigen::LLT<MatK> llt_;
+  VecN weights_;
 };
 
 PsrStatus persist(std::span<const double> y, std::span<double> out, PsrStatus why) noexcept {
@@ -260,9 +254,9 @@ PsrStatus predictLocalLinear(std::span<const double> x, std::span<const double> 
   if (o.method == PsrMultiStep::kDirect) {
     const Query q = queryAt(ys, xs, univariate, n - 1, tau, k);
     findNeighbours(x, y, q, scale, tau, k, first, last, nb);
-    if (!fit.factorise(y, nb, tau, k, o)) return persist(y, out, PsrStatus::kIllConditioned);
+    if (!fit.fit(y, nb, tau, k, q.y, o)) return persist(y, out, PsrStatus::kIllConditioned);
     for (int h = 1; h <= horizon; ++h)  // eq. 17 on the h-step successors (direct)
-      out[static_cast<std::size_t>(h - 1)] = fit.predict(ys, nb, h, q.y);
+      out[static_cast<std::size_t>(h - 1)] = fit.predict(ys, nb, h);
   } else {
     // Iterated: the one-step maps of y and x applied H times from the predicted states.
     std::array<double, kPsrMaxHorizon> y_future{};
@@ -274,11 +268,11 @@ PsrStatus predictLocalLinear(std::span<const double> x, std::span<const double> 
       const Query q = queryAt(yf, xf, univariate, n - 1 + h, tau, k);
       nb.count = 0;
       findNeighbours(x, y, q, scale, tau, k, first, last, nb);
-      if (!fit.factorise(y, nb, tau, k, o)) return persist(y, out, PsrStatus::kIllConditioned);
-      y_future[h] = fit.predict(ys, nb, 1, q.y);
+      if (!fit.fit(y, nb, tau, k, q.y, o)) return persist(y, out, PsrStatus::kIllConditioned);
+      y_future[h] = fit.predict(ys, nb, 1);
       if (!univariate) {
-        if (!fit_x.factorise(x, nb, tau, k, o)) return persist(y, out, PsrStatus::kIllConditioned);
-        x_future[h] = fit_x.predict(xs, nb, 1, q.x);
+        if (!fit_x.fit(x, nb, tau, k, q.x, o)) return persist(y, out, PsrStatus::kIllConditioned);
+        x_future[h] = fit_x.predict(xs, nb, 1);
       }
       out[static_cast<std::size_t>(h)] = y_future[h];
     }

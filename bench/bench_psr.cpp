@@ -1,0 +1,115 @@
+// The PSR velocity predictor (SPEC §2 step 4): the real-time push + predict of three axes over
+// the MPC horizon with a 4 s history at 100 Hz, direct and iterated; and the off-line τ/k
+// estimate of the re-estimation thread. Data: the simulated patient (ellipse, seed 1).
+#include <benchmark/benchmark.h>
+
+#include <algorithm>
+#include <array>
+#include <chrono>
+#include <vector>
+
+#include "walker/app/scenario.hpp"
+#include "walker/app/walker_config.hpp"
+#include "walker/predict/embedding.hpp"
+#include "walker/predict/psr_velocity_predictor.hpp"
+
+namespace {
+
+using walker::Vec3;
+namespace predict = walker::predict;
+
+struct Recording final : walker::telemetry::TelemetrySink {
+  void publish(const walker::telemetry::TelemetryRecord& r) override {
+    rate.push_back(r.imu_gyro_world);
+    velocity.push_back(r.patient_velocity_measured);
+  }
+  std::vector<Vec3> rate, velocity;
+};
+
+const Recording& walk() {
+  static const Recording r = [] {
+    walker::app::WalkerConfig c = walker::app::readConfig(toml::table{}, "<defaults>");
+    Recording rec;
+    walker::app::runScenario(c, "ellipse", "tracking", 40.0, &rec);
+    return rec;
+  }();
+  return r;
+}
+
+/// Per-call latency percentiles as counters (Google Benchmark reports means per repetition).
+class Latencies {
+ public:
+  explicit Latencies(std::size_t n) { ns_.reserve(n); }
+  template <typename F>
+  void time(F&& f) {
+    const auto t0 = std::chrono::steady_clock::now();
+    f();
+    const auto t1 = std::chrono::steady_clock::now();
+    if (ns_.size() < ns_.capacity())
+      ns_.push_back(std::chrono::duration<double, std::nano>(t1 - t0).count());
+  }
+  void report(benchmark::State& state) {
+    if (ns_.empty()) return;
+    std::sort(ns_.begin(), ns_.end());
+    auto at = [&](double q) {
+      return ns_[static_cast<std::size_t>(q * static_cast<double>(ns_.size() - 1))] / 1e3;
+    };
+    state.counters["p50_us"] = at(0.50);
+    state.counters["p99_us"] = at(0.99);
+    state.counters["max_us"] = at(1.0);
+  }
+
+ private:
+  std::vector<double> ns_;
+};
+
+/// One control cycle: push the newest sample of the three axes, predict N_p = 30 steps.
+void BM_PsrPushPredict3Axes(benchmark::State& state) {
+  const Recording& rec = walk();
+  predict::PsrOptions o;  // 4 s at 100 Hz, K = 20
+  o.fit.method = state.range(1) == 0 ? predict::PsrMultiStep::kDirect
+                                     : predict::PsrMultiStep::kIterated;
+  const int k = static_cast<int>(state.range(0));
+  predict::PsrParameters params;
+  params.axes = {predict::PsrEmbedding{27, k}, predict::PsrEmbedding{27, k},
+                 predict::PsrEmbedding{24, k}};
+  params.valid = {true, true, true};
+  auto p = std::make_unique<predict::PsrVelocityPredictor<400>>(o, params);
+  std::size_t i = 0;
+  for (; i < 400; ++i)
+    p->push(rec.rate[i], rec.velocity[i]);
+  std::array<Vec3, 30> horizon{};
+  Latencies lat(1 << 20);
+  for (auto _ : state) {
+    lat.time([&] {
+      p->push(rec.rate[i], rec.velocity[i]);
+      benchmark::DoNotOptimize(p->predict(horizon));
+    });
+    benchmark::ClobberMemory();
+    if (++i == rec.rate.size()) i = 400;
+  }
+  lat.report(state);
+  state.SetLabel(o.fit.method == predict::PsrMultiStep::kDirect ? "direct" : "iterated");
+}
+BENCHMARK(BM_PsrPushPredict3Axes)
+    ->ArgNames({"k", "iterated"})
+    ->Args({2, 0})
+    ->Args({4, 0})
+    ->Args({6, 0})
+    ->Args({4, 1})
+    ->Unit(benchmark::kMicrosecond);
+
+/// The re-estimation thread's work for one axis: τ and k on a 20 s window at 100 Hz.
+void BM_PsrEstimateEmbedding20s(benchmark::State& state) {
+  const Recording& rec = walk();
+  std::vector<double> x, y;
+  for (std::size_t i = 1000; i < 3000; ++i) {
+    x.push_back(rec.rate[i].x());
+    y.push_back(rec.velocity[i].x());
+  }
+  for (auto _ : state)
+    benchmark::DoNotOptimize(predict::estimateEmbedding(x, y, {}));
+}
+BENCHMARK(BM_PsrEstimateEmbedding20s)->Unit(benchmark::kMillisecond);
+
+}  // namespace
