@@ -151,22 +151,25 @@ int runCommand(const Options& o) {
   const predict::WalkForwardResult r = predict::evaluateWalkForward(s.x, s.y, wf, s.mask);
   if (!o.predictions.empty()) writePredictions(o.predictions, s, r, o.rate_hz);
 
-  auto num = [](double v) { return std::isfinite(v) ? nlohmann::json(v) : nlohmann::json(); };
+  using Json = nlohmann::ordered_json;  // the keys in the documented order
+  auto num = [](double v) { return std::isfinite(v) ? Json(v) : Json(); };
   if (o.json) {
-    nlohmann::json j;
+    Json j;
     j["tau_samples"] = whole.embedding.delay;
     j["tau_s"] = static_cast<double>(whole.embedding.delay) / o.rate_hz;
     j["k"] = whole.embedding.dimension;
-    j["horizons"] = nlohmann::json::array();
+    j["horizons"] = Json::array();
     for (std::size_t i = 0; i < r.report_steps.size(); ++i) {
       const predict::ForecastErrors& e = r.rmse[i];
-      j["horizons"].push_back(
-          {{"h_s", static_cast<double>(r.report_steps[i]) / o.rate_hz},
-           {"rmse",
-            {{"psr", num(e.psr)},
-             {"persistence", num(e.persistence)},
-             {"constant_velocity", num(e.constant_velocity)},
-             {"ar2", num(e.ar2)}}}});
+      Json rmse;
+      rmse["psr"] = num(e.psr);
+      rmse["persistence"] = num(e.persistence);
+      rmse["constant_velocity"] = num(e.constant_velocity);
+      rmse["ar2"] = num(e.ar2);
+      Json h;
+      h["h_s"] = static_cast<double>(r.report_steps[i]) / o.rate_hz;
+      h["rmse"] = rmse;
+      j["horizons"].push_back(h);
     }
     std::cout << j.dump() << "\n";
     return kExitOk;

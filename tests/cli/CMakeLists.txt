@@ -30,3 +30,59 @@ add_test(NAME cli.plot_run_writes_png
            /usr/bin/python3 ${PROJECT_SOURCE_DIR}/tools/plot_run.py plot_test.csv -o plot_test.png \
            && test -s plot_test.png"
          WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR})
+
+# walkerctl psr (issue 5): walk-forward PSR evaluation of a telemetry file, bad input by name.
+add_test(NAME cli.psr_json_on_scenario_telemetry
+         COMMAND sh -c "${CTL} scenario ellipse --config ${CFG} --seconds 20 --seed 5 \
+           --telemetry psr_test.csv >/dev/null && \
+           ${PROJECT_SOURCE_DIR}/tests/cli/expect.sh 0 \
+           '^\\{\"tau_samples\":[0-9]+,\"tau_s\":[0-9.e-]+,\"k\":[0-9]+,\"horizons\":\\[\\{\"h_s\":0.1,\"rmse\":\\{\"psr\":[0-9.e-]+,\"persistence\":[0-9.e-]+,\"constant_velocity\":[0-9.e-]+,\"ar2\":[0-9.e-]+\\}\\},\\{\"h_s\":0.2,.*\\{\"h_s\":0.3,' \
+           -- ${CTL} psr --csv psr_test.csv --x imu_wx --y patient_meas_vx --rate 100 \
+           --config ${CFG} --json"
+         WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR})
+add_test(NAME cli.psr_missing_column_is_named_exit_2
+         COMMAND sh -c "${CTL} scenario ellipse --config ${CFG} --seconds 2 \
+           --telemetry psr_missing.csv >/dev/null && \
+           ${PROJECT_SOURCE_DIR}/tests/cli/expect.sh 2 'no column \"imu_gq\"' \
+           -- ${CTL} psr --csv psr_missing.csv --x imu_gq --y patient_meas_vx --rate 100 \
+           --config ${CFG}"
+         WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR})
+add_test(NAME cli.psr_constant_series_is_not_enough_information
+         COMMAND sh -c "awk 'BEGIN { print \"t_s,w,v\"; for (i = 0; i < 3000; i++) \
+           printf \"%g,%g,0.25\\n\", i / 100, sin(i / 10) }' > psr_constant.csv && \
+           ${PROJECT_SOURCE_DIR}/tests/cli/expect.sh 2 'not enough information: the predicted series is constant' \
+           -- ${CTL} psr --csv psr_constant.csv --x w --y v --rate 100 --config ${CFG}"
+         WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR})
+add_test(NAME cli.psr_short_series_is_not_enough_information
+         COMMAND sh -c "awk 'BEGIN { print \"w,v\"; for (i = 0; i < 20; i++) \
+           printf \"%g,%g\\n\", sin(i), cos(i) }' > psr_short.csv && \
+           ${PROJECT_SOURCE_DIR}/tests/cli/expect.sh 2 'not enough information: 20 samples' \
+           -- ${CTL} psr --csv psr_short.csv --x w --y v --rate 100 --config ${CFG}"
+         WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR})
+add_test(NAME cli.psr_nan_rows_are_dropped_and_counted
+         COMMAND sh -c "awk 'BEGIN { print \"w,v\"; for (i = 0; i < 3000; i++) \
+           printf \"%s,%g\\n\", (i % 500 == 7 ? \"nan\" : sprintf(\"%g\", cos(i / 8))), sin(i / 8) }' \
+           > psr_nan.csv && ${PROJECT_SOURCE_DIR}/tests/cli/expect.sh 0 '2994 samples \\(6 dropped as non-finite\\)' \
+           -- ${CTL} psr --csv psr_nan.csv --x w --y v --rate 100 --config ${CFG}"
+         WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR})
+add_test(NAME cli.psr_bad_where_is_refused_exit_2
+         COMMAND ${EXPECT} 2 "--where \"patient_phase~0\": expected" -- ${CTL} psr
+                 --csv ${CFG} --x a --y b --rate 100 --config ${CFG} --where patient_phase~0)
+
+# Independent numpy cross-check of the mutual information on Lorenz x (τ = 0.16–0.18 for 16–64
+# bins), and the Fig. 8–10 plot — only where Debian's numpy / matplotlib are installed.
+execute_process(COMMAND /usr/bin/python3 -c "import numpy" RESULT_VARIABLE WALKER_NO_NUMPY
+                OUTPUT_QUIET ERROR_QUIET)
+if(WALKER_NO_NUMPY EQUAL 0)
+  add_test(NAME cli.psr_mutual_information_matches_numpy_on_lorenz
+           COMMAND ${EXPECT} 0 "\"ok\": true" -- /usr/bin/python3
+                   ${PROJECT_SOURCE_DIR}/tools/psr_mi_check.py --walkerctl ${CTL} --config ${CFG}
+                   --workdir ${CMAKE_CURRENT_BINARY_DIR}/psr_mi_check)
+  add_test(NAME cli.plot_psr_writes_png
+           COMMAND sh -c "${CTL} scenario fall --config ${CFG} --seconds 30 --seed 4 \
+             --set sim.incoordination.earliest_s=15.0 --set sim.incoordination.latest_s=16.0 \
+             --telemetry plot_psr.csv >/dev/null && /usr/bin/python3 \
+             ${PROJECT_SOURCE_DIR}/tools/plot_psr.py plot_psr.csv -o plot_psr.png \
+             --walkerctl ${CTL} --config ${CFG} && test -s plot_psr.png"
+           WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR})
+endif()

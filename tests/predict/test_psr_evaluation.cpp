@@ -108,6 +108,11 @@ TEST(PsrEvaluation, BaselinesForecastWhatTheyPromise) {
   const std::vector<double> flat(50, 2.0);
   EXPECT_FALSE(ar2Forecast(flat, out));  // singular: persistence
   EXPECT_EQ(out[0], 2.0);
+  std::vector<double> explosive{1.0, 1.1};  // y(n) = 1.5 y(n−1) − 0.2 y(n−2): a root at 1.35
+  for (int i = 0; i < 30; ++i)
+    explosive.push_back(1.5 * explosive[explosive.size() - 1] - 0.2 * explosive[explosive.size() - 2]);
+  EXPECT_FALSE(ar2Forecast(explosive, out));  // not stationary: persistence, not divergence
+  EXPECT_EQ(out[2], explosive.back());
 }
 
 TEST(PsrEvaluation, InvalidOptionsAreRefusedByName) {

@@ -7,8 +7,8 @@
 //    extrapolate the sensor noise; the default 10 samples is 0.1 s at 100 Hz). For a velocity
 //    series this is a constant-acceleration extrapolation of the motion.
 //  - AR(2): y(n+1) = a₁ y(n) + a₂ y(n−1) + c, least squares on the whole window, iterated.
-// Allocation-free; degenerate fits (too few samples, singular normal equations) return
-// persistence and false.
+// Allocation-free; degenerate fits (too few samples, singular normal equations, an AR(2) that
+// is not stationary and would diverge) return persistence and false.
 #include <span>
 
 namespace walker::predict {

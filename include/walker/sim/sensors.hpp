@@ -14,7 +14,7 @@ namespace walker::sim {
 /// 300 µg/√Hz and 0.01 °/s/√Hz, turn-on biases of tens of mg and ~0.5 °/s.
 struct ImuNoiseParams {
   double rate_hz = 400.0;
-  double accel_density_mps2 = 300e-6 * 9.80665;  // per √Hz
+  double accel_density_mps2 = 0.002941995;  // per √Hz: 300 µg (the value walkerd.toml ships)
   double gyro_density_rps = 0.01 * 0.017453292519943295;
   double accel_bias_sigma_mps2 = 0.2;
   double gyro_bias_sigma_rps = 0.5 * 0.017453292519943295;

@@ -66,6 +66,12 @@ bool ar2Forecast(std::span<const double> y, std::span<double> out) noexcept {
     return false;
   }
   const Eigen::Vector3d c = ldlt.solve(b);
+  // Only a stationary AR(2) is a forecaster (roots of z² − a₁z − a₂ inside the unit circle: the
+  // stability triangle); an explosive fit of a transient would extrapolate to infinity.
+  if (!(std::abs(c[1]) < 1.0 && c[1] + c[0] < 1.0 && c[1] - c[0] < 1.0)) {
+    persistenceForecast(y, out);
+    return false;
+  }
   double y1 = y[n - 1] - mean;
   double y2 = y[n - 2] - mean;
   for (double& o : out) {
