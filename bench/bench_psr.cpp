@@ -67,8 +67,8 @@ class Latencies {
 void BM_PsrPushPredict3Axes(benchmark::State& state) {
   const Recording& rec = walk();
   predict::PsrOptions o;  // 4 s at 100 Hz, K = 20
-  o.fit.method = state.range(1) == 0 ? predict::PsrMultiStep::kDirect
-                                     : predict::PsrMultiStep::kIterated;
+  o.fit.method =
+      state.range(1) == 0 ? predict::PsrMultiStep::kDirect : predict::PsrMultiStep::kIterated;
   const int k = static_cast<int>(state.range(0));
   predict::PsrParameters params;
   params.axes = {predict::PsrEmbedding{27, k}, predict::PsrEmbedding{27, k},

@@ -23,8 +23,10 @@ std::vector<std::string_view> splitLine(std::string_view line) {
 }
 
 std::string_view trim(std::string_view s) {
-  while (!s.empty() && (s.front() == ' ' || s.front() == '\t')) s.remove_prefix(1);
-  while (!s.empty() && (s.back() == ' ' || s.back() == '\t' || s.back() == '\r')) s.remove_suffix(1);
+  while (!s.empty() && (s.front() == ' ' || s.front() == '\t'))
+    s.remove_prefix(1);
+  while (!s.empty() && (s.back() == ' ' || s.back() == '\t' || s.back() == '\r'))
+    s.remove_suffix(1);
   return s;
 }
 
@@ -67,10 +69,16 @@ std::map<std::string, std::vector<double>> readCsvColumns(const std::string& pat
     for (std::size_t i = 0; i < columns.size() && index == columns.size(); ++i)
       if (columns[i] == name) index = i;
     if (index == columns.size()) {
-      std::string list;
-      for (const auto& c : columns)
-        list += (list.empty() ? "" : ", ") + c;
-      throw CsvError(path + ": no column \"" + name + "\" (columns: " + list + ")");
+      std::string message = path;
+      message += ": no column \"";
+      message += name;
+      message += "\" (columns: ";
+      for (std::size_t i = 0; i < columns.size(); ++i) {
+        if (i > 0) message += ", ";
+        message += columns[i];
+      }
+      message += ")";
+      throw CsvError(message);
     }
     wanted.emplace_back(index, &out[name]);
   }
@@ -82,9 +90,8 @@ std::map<std::string, std::vector<double>> readCsvColumns(const std::string& pat
     const std::vector<std::string_view> cells = splitLine(line);
     for (const auto& [index, column] : wanted) {
       if (index >= cells.size())
-        throw CsvError(path + ":" + std::to_string(lineno) + ": " +
-                       std::to_string(cells.size()) + " cells, column \"" + columns[index] +
-                       "\" missing");
+        throw CsvError(path + ":" + std::to_string(lineno) + ": " + std::to_string(cells.size()) +
+                       " cells, column \"" + columns[index] + "\" missing");
       double v = 0.0;
       if (!parseCell(cells[index], v))
         throw CsvError(path + ":" + std::to_string(lineno) + ": column \"" + columns[index] +

@@ -30,8 +30,9 @@ void readPsrConfig(ConfigReader& r, PsrConfig& c) {
   r.number(s + "reestimate_period_s", c.reestimate_period_s, Range::positive());
   r.number(s + "baseline_trend_s", c.baseline_trend_s, Range::positive());
   if (c.initial_delay_s * (c.initial_dimension - 1) >= c.history_s)
-    r.fail(s + "initial_delay_s: (initial_dimension - 1) * initial_delay_s must be shorter than "
-               "psr.history_s");
+    r.fail(s +
+           "initial_delay_s: (initial_dimension - 1) * initial_delay_s must be shorter than "
+           "psr.history_s");
 }
 
 int samplesOf(double seconds, double rate_hz, int min) {
@@ -43,8 +44,8 @@ predict::PsrOptions psrOptions(const PsrConfig& c, double rate_hz) {
   o.fit.neighbours = c.neighbours;
   o.fit.ridge = c.ridge;
   o.fit.min_rcond = c.min_rcond;
-  o.fit.method = c.method == "iterated" ? predict::PsrMultiStep::kIterated
-                                        : predict::PsrMultiStep::kDirect;
+  o.fit.method =
+      c.method == "iterated" ? predict::PsrMultiStep::kIterated : predict::PsrMultiStep::kDirect;
   o.history_samples = samplesOf(c.history_s, rate_hz, 16);
   o.min_history_samples = std::min(samplesOf(c.min_history_s, rate_hz), o.history_samples);
   o.blend_alpha = c.blend_alpha;

@@ -17,12 +17,16 @@ PsrReestimatorOptions psrReestimatorOptions(const PsrConfig& c, double rate_hz) 
 
 PsrReestimator::PsrReestimator(const PsrReestimatorOptions& options,
                                util::SeqLock<predict::PsrParameters>& output)
-    : options_(options), output_(output), next_due_(std::max<std::size_t>(options.first_samples, 1)) {
+    : options_(options),
+      output_(output),
+      next_due_(std::max<std::size_t>(options.first_samples, 1)) {
   options_.window_samples = std::max<std::size_t>(options_.window_samples, 1);
   options_.period_samples = std::max<std::size_t>(options_.period_samples, 1);
 }
 
-PsrReestimator::~PsrReestimator() { stop(); }
+PsrReestimator::~PsrReestimator() {
+  stop();
+}
 
 void PsrReestimator::start() {
   const std::lock_guard<std::mutex> lock(mutex_);
@@ -40,7 +44,9 @@ void PsrReestimator::stop() {
   if (thread_.joinable()) thread_.join();
 }
 
-void PsrReestimator::add(const Vec3& rate, const Vec3& velocity) {
+void PsrReestimator::add(const Vec3& angular_rate_world, const Vec3& patient_velocity) {
+  const Vec3& rate = angular_rate_world;
+  const Vec3& velocity = patient_velocity;
   bool due = false;
   {
     const std::lock_guard<std::mutex> lock(mutex_);

@@ -117,8 +117,8 @@ void writeMi(const std::string& path, const predict::EmbeddingEstimate& e, doubl
   if (!out) throw std::runtime_error(path + ": write failed");
 }
 
-void writePredictions(const std::string& path, const Series& s,
-                      const predict::WalkForwardResult& r, double rate_hz) {
+void writePredictions(const std::string& path, const Series& s, const predict::WalkForwardResult& r,
+                      double rate_hz) {
   std::ofstream out(path);
   if (!out) throw std::runtime_error(path + ": cannot create");
   out << "t_s,y";
@@ -141,8 +141,7 @@ int runCommand(const Options& o) {
   const Series s = readSeries(o);
 
   const predict::EmbeddingEstimate whole = predict::estimateEmbedding(
-      wf.univariate ? std::span<const double>{} : std::span<const double>(s.x), s.y,
-      wf.embedding);
+      wf.univariate ? std::span<const double>{} : std::span<const double>(s.x), s.y, wf.embedding);
   if (!o.mi.empty()) writeMi(o.mi, whole, o.rate_hz);
   if (!whole.ok()) {
     std::cerr << "walkerctl psr: " << o.csv << ": " << whole.reason << "\n";
@@ -183,14 +182,14 @@ int runCommand(const Options& o) {
   std::string where_text;
   for (const auto& w : o.where)
     where_text += (where_text.empty() ? " where " : " and ") + w;
-  std::printf("  walk-forward: %ld forecasts, %ld scored%s; %d re-estimations (%d not enough "
-              "information); persistence fallbacks %.1f %%, mean persistence weight %.2f; %s\n",
-              r.predictions, r.scored, where_text.c_str(),
-              r.reestimations, r.failed_reestimations,
-              r.predictions > 0 ? 100.0 * static_cast<double>(r.fallbacks) /
-                                      static_cast<double>(r.predictions)
-                                : 0.0,
-              r.mean_persistence_weight, predict::toString(wf.psr.fit.method));
+  std::printf(
+      "  walk-forward: %ld forecasts, %ld scored%s; %d re-estimations (%d not enough "
+      "information); persistence fallbacks %.1f %%, mean persistence weight %.2f; %s\n",
+      r.predictions, r.scored, where_text.c_str(), r.reestimations, r.failed_reestimations,
+      r.predictions > 0
+          ? 100.0 * static_cast<double>(r.fallbacks) / static_cast<double>(r.predictions)
+          : 0.0,
+      r.mean_persistence_weight, predict::toString(wf.psr.fit.method));
   std::map<std::pair<int, int>, int> used;
   for (const auto& e : r.embeddings)
     ++used[{e.delay, e.dimension}];
@@ -200,13 +199,12 @@ int runCommand(const Options& o) {
                  std::to_string(count) + "x)";
   std::printf("  tau/k taken by the re-estimations:%s\n",
               used_text.empty() ? " none (the initial values throughout)" : used_text.c_str());
-  std::printf("  %-8s %-10s %-12s %-10s %-10s %s\n", "horizon", "PSR", "persistence",
-              "const-vel", "AR(2)", "PSR/persistence");
+  std::printf("  %-8s %-10s %-12s %-10s %-10s %s\n", "horizon", "PSR", "persistence", "const-vel",
+              "AR(2)", "PSR/persistence");
   for (std::size_t i = 0; i < r.report_steps.size(); ++i) {
     const predict::ForecastErrors& e = r.rmse[i];
-    std::printf("  %-8.3g %-10.5f %-12.5f %-10.5f %-10.5f %.3f\n",
-                r.report_steps[i] / o.rate_hz, e.psr, e.persistence, e.constant_velocity, e.ar2,
-                e.psr / e.persistence);
+    std::printf("  %-8.3g %-10.5f %-12.5f %-10.5f %-10.5f %.3f\n", r.report_steps[i] / o.rate_hz,
+                e.psr, e.persistence, e.constant_velocity, e.ar2, e.psr / e.persistence);
   }
   return kExitOk;
 }

@@ -65,8 +65,7 @@ TEST(PsrConfig, BadValuesAreRefusedNamingTheKey) {
             std::string::npos);
   EXPECT_NE(errorOf("[psr]\nblend_alpha = 1.0\n").find("psr.blend_alpha"), std::string::npos);
   EXPECT_NE(errorOf("[psr]\nmi_bins = 1\n").find("psr.mi_bins"), std::string::npos);
-  EXPECT_NE(errorOf("[psr]\nmin_history_s = 5.0\n").find("psr.min_history_s"),
-            std::string::npos);
+  EXPECT_NE(errorOf("[psr]\nmin_history_s = 5.0\n").find("psr.min_history_s"), std::string::npos);
   EXPECT_NE(errorOf("[psr]\ninitial_delay_s = 3.0\n").find("psr.initial_delay_s"),
             std::string::npos);
   EXPECT_NE(errorOf("[psr]\nentropy_epsilon = nan\n").find("psr.entropy_epsilon"),

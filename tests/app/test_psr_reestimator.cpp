@@ -95,7 +95,8 @@ TEST(PsrReestimator, ASilentSensorIsMarkedInvalidNotEstimated) {
   PsrReestimator estimator(o, handover);
   estimator.start();
   for (int i = 0; i < 500; ++i)
-    estimator.add(Vec3(0.01 * std::sin(0.1 * i), 0.0, 0.0), Vec3(0.3 + 0.01 * std::cos(0.13 * i), 0.0, 0.0));
+    estimator.add(Vec3(0.01 * std::sin(0.1 * i), 0.0, 0.0),
+                  Vec3(0.3 + 0.01 * std::cos(0.13 * i), 0.0, 0.0));
   ASSERT_TRUE(waitFor(estimator, 1));
   predict::PsrParameters p;
   ASSERT_TRUE(handover.tryLoad(p));

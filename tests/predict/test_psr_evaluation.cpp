@@ -54,7 +54,8 @@ void expectPsrWins(const SimRun& run, bool walking_only, const std::string& what
     const ForecastErrors& e = r.rmse.back();  // 0.3 s
     ASSERT_EQ(r.report_steps.back(), 30);
     const std::string key = what + "_" + axes[a];
-    ::testing::Test::RecordProperty(key + "_psr_over_persistence", std::to_string(e.psr / e.persistence));
+    ::testing::Test::RecordProperty(key + "_psr_over_persistence",
+                                    std::to_string(e.psr / e.persistence));
     EXPECT_LE(e.psr, 0.5 * e.persistence) << key;
     EXPECT_LT(e.psr, e.constant_velocity) << key;
     EXPECT_LT(e.psr, e.ar2) << key;
@@ -110,7 +111,8 @@ TEST(PsrEvaluation, BaselinesForecastWhatTheyPromise) {
   EXPECT_EQ(out[0], 2.0);
   std::vector<double> explosive{1.0, 1.1};  // y(n) = 1.5 y(n−1) − 0.2 y(n−2): a root at 1.35
   for (int i = 0; i < 30; ++i)
-    explosive.push_back(1.5 * explosive[explosive.size() - 1] - 0.2 * explosive[explosive.size() - 2]);
+    explosive.push_back(1.5 * explosive[explosive.size() - 1] -
+                        0.2 * explosive[explosive.size() - 2]);
   EXPECT_FALSE(ar2Forecast(explosive, out));  // not stationary: persistence, not divergence
   EXPECT_EQ(out[2], explosive.back());
 }

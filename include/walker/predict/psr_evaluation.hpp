@@ -56,9 +56,9 @@ struct WalkForwardResult {
   long fallbacks = 0;                // forecasts that were persistence (any reason)
   double mean_persistence_weight = 0.0;
   int reestimations = 0;
-  int failed_reestimations = 0;  // "not enough information": the previous τ, k stayed
-  std::vector<long> reestimated_at;          // sample index of each successful estimate
-  std::vector<PsrEmbedding> embeddings;      // the τ, k taken there
+  int failed_reestimations = 0;          // "not enough information": the previous τ, k stayed
+  std::vector<long> reestimated_at;      // sample index of each successful estimate
+  std::vector<PsrEmbedding> embeddings;  // the τ, k taken there
   /// predicted[s][i]: the PSR forecast of y[i] made report_steps[s] samples earlier (NaN where
   /// there was none) — measured against predicted in the Fig. 8–10 plots.
   std::vector<std::vector<double>> predicted;

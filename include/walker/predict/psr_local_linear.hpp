@@ -43,10 +43,10 @@ const char* toString(PsrMultiStep m) noexcept;
 
 enum class PsrStatus : std::uint8_t {
   kPredicted = 0,
-  kShortHistory = 1,     // fewer candidate delay vectors than neighbours (persistence)
-  kIllConditioned = 2,   // collinear or constant regressors (persistence)
-  kNonFinite = 3,        // the fit produced a non-finite value (persistence)
-  kNoEmbedding = 4,      // no valid τ, k yet (persistence)
+  kShortHistory = 1,    // fewer candidate delay vectors than neighbours (persistence)
+  kIllConditioned = 2,  // collinear or constant regressors (persistence)
+  kNonFinite = 3,       // the fit produced a non-finite value (persistence)
+  kNoEmbedding = 4,     // no valid τ, k yet (persistence)
 };
 const char* toString(PsrStatus s) noexcept;
 

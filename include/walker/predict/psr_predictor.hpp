@@ -30,7 +30,7 @@ struct PsrOptions {
   PsrFitOptions fit;
   int history_samples = 400;      // 4 s at 100 Hz
   int min_history_samples = 100;  // persistence until the history holds this many (1 s)
-  double blend_alpha = 0.05;  // 0: pure PSR, no blend with persistence
+  double blend_alpha = 0.05;      // 0: pure PSR, no blend with persistence
   /// Empty when valid, else the first problem, naming the field.
   std::string validate() const;
 };
@@ -54,7 +54,9 @@ class PsrAxisPredictor {
   /// [1, kPsrMaxDimension], τ < 1 or the delay vector does not fit in the history.
   bool setEmbedding(const PsrEmbedding& e) noexcept {
     if (e.delay < 1 || e.dimension < 1 || e.dimension > kPsrMaxDimension) return false;
-    if (static_cast<std::size_t>((e.dimension - 1) * e.delay) >= history_.length()) return false;
+    const auto reach =
+        static_cast<std::size_t>(e.dimension - 1) * static_cast<std::size_t>(e.delay);
+    if (reach >= history_.length()) return false;
     embedding_ = e;
     has_embedding_ = true;
     return true;
@@ -84,8 +86,8 @@ class PsrAxisPredictor {
     const bool warm = y.size() >= static_cast<std::size_t>(options_.min_history_samples);
     r.status = !has_embedding_ ? PsrStatus::kNoEmbedding
                : !warm         ? PsrStatus::kShortHistory
-                               : predictLocalLinear(univariate_ ? std::span<const double>{} : history_.x(), y,
-                                                    embedding_, options_.fit, psr);
+                       : predictLocalLinear(univariate_ ? std::span<const double>{} : history_.x(),
+                                            y, embedding_, options_.fit, psr);
     if (r.status != PsrStatus::kPredicted) std::fill(psr.begin(), psr.end(), f.persistence);
     if (options_.blend_alpha <= 0.0 || r.fellBack()) {
       std::copy(psr.begin(), psr.end(), out.begin());

@@ -25,11 +25,11 @@ struct TelemetryRecord {
   Vec3 patient_velocity_measured = Vec3::Zero();  // IR sensor
   // Chest IMU decimated to the loop rate: mean of the samples of the cycle (body frame FLU), so
   // consumers at the loop rate (PSR) see an anti-aliased rate; attitude of the newest sample.
-  Vec3 imu_accel = Vec3::Zero();  // specific force, m/s²
-  Vec3 imu_gyro = Vec3::Zero();   // angular rate, rad/s
-  Vec3 imu_angle = Vec3::Zero();  // roll, pitch, yaw (rad) from the IMU's attitude filter
+  Vec3 imu_accel = Vec3::Zero();       // specific force, m/s²
+  Vec3 imu_gyro = Vec3::Zero();        // angular rate, rad/s
+  Vec3 imu_angle = Vec3::Zero();       // roll, pitch, yaw (rad) from the IMU's attitude filter
   Vec3 imu_gyro_world = Vec3::Zero();  // angular rate rotated to the world frame (PSR input)
-  double displacement_m = 0.0;                    // |patient trunk − support point|
+  double displacement_m = 0.0;         // |patient trunk − support point|
   double patient_speed_limit_mps = 0.0;
   std::uint8_t patient_phase = 0;  // sim::PatientState::Phase
   double fall_probability = 0.0;   // fall predictor output (0 until one runs)

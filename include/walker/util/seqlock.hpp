@@ -25,7 +25,8 @@ template <typename T>
 class SeqLock {
   static_assert(std::is_trivially_copyable_v<T>, "SeqLock copies its value bytewise");
   static_assert(sizeof(T) <= 512, "SeqLock is for small values (parameters, not buffers)");
-  static constexpr std::size_t kWords = (sizeof(T) + sizeof(std::uint64_t) - 1) / sizeof(std::uint64_t);
+  static constexpr std::size_t kWords =
+      (sizeof(T) + sizeof(std::uint64_t) - 1) / sizeof(std::uint64_t);
 
  public:
   explicit SeqLock(const T& initial = T{}) noexcept { store(initial); }
@@ -37,7 +38,7 @@ class SeqLock {
     std::array<std::uint64_t, kWords> words{};
     std::memcpy(words.data(), &value, sizeof(T));
     const std::uint64_t s = sequence_.load(std::memory_order_relaxed);
-    sequence_.store(s + 1, std::memory_order_relaxed);   // odd: a store is in progress
+    sequence_.store(s + 1, std::memory_order_relaxed);    // odd: a store is in progress
     std::atomic_thread_fence(std::memory_order_release);  // … ordered before the data
     for (std::size_t i = 0; i < kWords; ++i)
       data_[i].store(words[i], std::memory_order_relaxed);

@@ -15,8 +15,7 @@ std::string EmbeddingOptions::validate() const {
   } else if (max_dimension < 1 || max_dimension > 16) {
     s << "max_dimension must be in [1, 16], got " << max_dimension;
   } else if (mi_bins != 0 && (mi_bins < kMinBins || mi_bins > kMaxBins)) {
-    s << "mi_bins must be 0 (rule) or in [" << kMinBins << ", " << kMaxBins << "], got "
-      << mi_bins;
+    s << "mi_bins must be 0 (rule) or in [" << kMinBins << ", " << kMaxBins << "], got " << mi_bins;
   } else if (minimum_half_window < 1 || minimum_half_window > 100) {
     s << "minimum_half_window must be in [1, 100] samples, got " << minimum_half_window;
   } else if (!(minimum_drop >= 0.0 && minimum_drop < 1.0)) {
@@ -76,7 +75,8 @@ EmbeddingEstimate estimateEmbedding(std::span<const double> x, std::span<const d
   e.mi_bins = o.mi_bins > 0 ? o.mi_bins : binsForSamples(n);
   const int max_delay = std::min(o.max_delay, static_cast<int>(n / 4));
   e.mutual_information = delayedMutualInformation(univariate ? y : x, y, max_delay, e.mi_bins);
-  const std::optional<int> tau = firstLocalMinimum(e.mutual_information, o.minimum_half_window, o.minimum_drop);
+  const std::optional<int> tau =
+      firstLocalMinimum(e.mutual_information, o.minimum_half_window, o.minimum_drop);
   if (!tau) {
     e.reason = "not enough information: the mutual information has no first minimum up to " +
                std::to_string(max_delay) + " samples";
@@ -92,8 +92,8 @@ EmbeddingEstimate estimateEmbedding(std::span<const double> x, std::span<const d
   const std::size_t first = static_cast<std::size_t>(kmax - 1) * static_cast<std::size_t>(*tau);
   const double h_y = entropyBits(y.subspan(first + static_cast<std::size_t>(*tau)), o.entropy_bins);
   if (e.conditional_entropy.size() < 2 || !(h_y > 0.0)) {
-    e.reason = "not enough information: the series is too short for delay " +
-               std::to_string(*tau) + " to compare embedding dimensions";
+    e.reason = "not enough information: the series is too short for delay " + std::to_string(*tau) +
+               " to compare embedding dimensions";
     return e;
   }
   int k = static_cast<int>(e.conditional_entropy.size());  // every coordinate still helped

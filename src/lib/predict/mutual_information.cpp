@@ -31,7 +31,9 @@ std::uint32_t binOf(double v, const Range& r, int bins) noexcept {
   return static_cast<std::uint32_t>(std::clamp(b, 0L, static_cast<long>(bins) - 1));
 }
 
-int checkedBins(int bins) noexcept { return std::clamp(bins, kMinBins, kMaxBins); }
+int checkedBins(int bins) noexcept {
+  return std::clamp(bins, kMinBins, kMaxBins);
+}
 
 double plugInEntropy(std::span<const std::uint64_t> counts, double n) noexcept {
   double h = 0.0;

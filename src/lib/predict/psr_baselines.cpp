@@ -3,8 +3,9 @@
 #include <algorithm>
 #include <cmath>
 
-#include <Eigen/Cholesky>
-#include <Eigen/Core>
+#include <array>
+
+#include "walker/predict/psr_cholesky.hpp"
 
 namespace walker::predict {
 
@@ -51,21 +52,24 @@ bool ar2Forecast(std::span<const double> y, std::span<double> out) noexcept {
   for (const double v : y)
     mean += v;
   mean /= static_cast<double>(n);
-  Eigen::Matrix3d a = Eigen::Matrix3d::Zero();
-  Eigen::Vector3d b = Eigen::Vector3d::Zero();
+  SmallCholesky<3>::Matrix a{};  // row-major, lower triangle
+  std::array<double, 3> c{};
   for (std::size_t i = 2; i < n; ++i) {
-    const Eigen::Vector3d r(y[i - 1] - mean, y[i - 2] - mean, 1.0);
-    a.noalias() += r * r.transpose();
-    b.noalias() += r * (y[i] - mean);
+    const std::array<double, 3> r{y[i - 1] - mean, y[i - 2] - mean, 1.0};
+    for (int p = 0; p < 3; ++p) {
+      for (int q = 0; q <= p; ++q)
+        a[SmallCholesky<3>::at(p, q)] += r[p] * r[q];
+      c[p] += r[p] * (y[i] - mean);
+    }
   }
-  const Eigen::LDLT<Eigen::Matrix3d> ldlt(a);
-  const double d_min = ldlt.vectorD().cwiseAbs().minCoeff();
-  const double d_max = ldlt.vectorD().cwiseAbs().maxCoeff();
-  if (ldlt.info() != Eigen::Success || !(d_min > 1e-12 * d_max)) {
+  // Unit-scaled conditioning test, as for the PSR fit: a constant window is singular.
+  SmallCholesky<3> chol;
+  const double trace = a[0] + a[4] + a[8];
+  if (!chol.factorise(a, 3) || !(chol.minPivotSquared() > 1e-12 * trace)) {
     persistenceForecast(y, out);
     return false;
   }
-  const Eigen::Vector3d c = ldlt.solve(b);
+  chol.solveInPlace(c);
   // Only a stationary AR(2) is a forecaster (roots of z² − a₁z − a₂ inside the unit circle: the
   // stability triangle); an explosive fit of a transient would extrapolate to infinity.
   if (!(std::abs(c[1]) < 1.0 && c[1] + c[0] < 1.0 && c[1] - c[0] < 1.0)) {

@@ -128,7 +128,8 @@ WalkForwardResult evaluateWalkForward(std::span<const double> x, std::span<const
   for (const SquaredErrors& s : sums)
     r.rmse.push_back({rootMean(s.psr, r.scored), rootMean(s.persistence, r.scored),
                       rootMean(s.constant_velocity, r.scored), rootMean(s.ar2, r.scored)});
-  r.mean_persistence_weight = r.predictions > 0 ? weight_sum / static_cast<double>(r.predictions) : 0.0;
+  r.mean_persistence_weight =
+      r.predictions > 0 ? weight_sum / static_cast<double>(r.predictions) : 0.0;
   return r;
 }
 

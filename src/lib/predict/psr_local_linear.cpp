@@ -6,8 +6,7 @@
 #include <limits>
 #include <sstream>
 
-#include <Eigen/Cholesky>
-#include <Eigen/Core>
+#include "walker/predict/psr_cholesky.hpp"
 
 namespace walker::predict {
 
@@ -55,19 +54,14 @@ int minimumHistory(const PsrEmbedding& e, int horizon, int neighbours) noexcept 
 
 namespace {
 
-using VecK = Eigen::Matrix<double, Eigen::Dynamic, 1, Eigen::ColMajor, kPsrMaxDimension, 1>;
-using MatK = Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::ColMajor,
-                           kPsrMaxDimension, kPsrMaxDimension>;
-using MatNK = Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::ColMajor,
-                            kPsrMaxNeighbours, kPsrMaxDimension>;
-
-/// The window plus up to H predicted values after it (the iterated method's future).
+/// The window plus up to H predicted values after it (the iterated method's future; the
+/// direct method never reads past the window).
 struct Series {
   std::span<const double> past;
-  const double* future = nullptr;  // future[i] = value at index past.size() + i
+  const std::array<double, kPsrMaxHorizon>* future;  // (*future)[i]: index past.size() + i
   double at(int i) const noexcept {
     const auto n = static_cast<int>(past.size());
-    return i < n ? past[static_cast<std::size_t>(i)] : future[i - n];
+    return i < n ? past[static_cast<std::size_t>(i)] : (*future)[static_cast<std::size_t>(i - n)];
   }
 };
 
@@ -163,39 +157,55 @@ class LocalLinearFit {
   /// False when the regressors are constant or (nearly) collinear.
   bool fit(std::span<const double> s, const Neighbours& nb, int tau, int k,
            const std::array<double, kPsrMaxDimension>& q, const PsrFitOptions& o) noexcept {
+    constexpr int kMax = kPsrMaxDimension;
     n_ = nb.count;
-    MatNK centred(n_, k);
+    std::array<std::array<double, kMax>, kPsrMaxNeighbours> centred{};
+    std::array<double, kMax> mean{};
+    for (int i = 0; i < n_; ++i)
+      for (int m = 0; m < k; ++m) {
+        centred[i][m] = s[static_cast<std::size_t>(nb.index[i] - m * tau)];
+        mean[m] += centred[i][m];
+      }
+    for (int m = 0; m < k; ++m)
+      mean[m] /= n_;
     for (int i = 0; i < n_; ++i)
       for (int m = 0; m < k; ++m)
-        centred(i, m) = s[static_cast<std::size_t>(nb.index[i] - m * tau)];
-    const VecK mean = centred.colwise().mean().transpose();
-    centred.rowwise() -= mean.transpose();
-    MatK a(k, k);
-    a.noalias() = centred.transpose() * centred;
-    VecK scale(k);
+        centred[i][m] -= mean[m];
+    // Normal matrix RᵀR (lower triangle), then unit-scaled: D RᵀR D with D = diag(1/√(RᵀR)ₘₘ).
+    SmallCholesky<kMax>::Matrix a{};
+    for (int r = 0; r < k; ++r)
+      for (int c = 0; c <= r; ++c)
+        for (int i = 0; i < n_; ++i)
+          a[SmallCholesky<kMax>::at(r, c)] += centred[i][r] * centred[i][c];
+    std::array<double, kMax> scale{};
     for (int m = 0; m < k; ++m) {
-      if (!(a(m, m) > 0.0) || !std::isfinite(a(m, m))) return false;
-      scale[m] = 1.0 / std::sqrt(a(m, m));
+      const double d = a[SmallCholesky<kMax>::at(m, m)];
+      if (!(d > 0.0) || !std::isfinite(d)) return false;
+      scale[m] = 1.0 / std::sqrt(d);
     }
-    a = scale.asDiagonal() * a * scale.asDiagonal();  // unit diagonal
-    Eigen::LLT<MatK> llt(a);
-    if (llt.info() != Eigen::Success) return false;
-    const double pivot = llt.matrixLLT().diagonal().minCoeff();
-    if (!(pivot * pivot >= o.min_rcond)) return false;
+    for (int r = 0; r < k; ++r)
+      for (int c = 0; c <= r; ++c)
+        a[SmallCholesky<kMax>::at(r, c)] *= scale[r] * scale[c];
+    SmallCholesky<kMax> chol;
+    if (!chol.factorise(a, k) || !(chol.minPivotSquared() >= o.min_rcond)) return false;
     if (o.ridge > 0.0) {
-      a.diagonal().array() += o.ridge;
-      llt.compute(a);
-      if (llt.info() != Eigen::Success) return false;
+      for (int m = 0; m < k; ++m)
+        a[SmallCholesky<kMax>::at(m, m)] += o.ridge;
+      if (!chol.factorise(a, k)) return false;
     }
-    VecK v(k);
+    std::array<double, kMax> v{};
     for (int m = 0; m < k; ++m)
       v[m] = (q[m] - mean[m]) * scale[m];
-    llt.solveInPlace(v);
-    v = scale.asDiagonal() * v;
-    weights_.resize(n_);
-    weights_.noalias() = centred * v;
-    weights_.array() += 1.0 / n_;
-    return weights_.allFinite();
+    chol.solveInPlace(v);
+    bool finite = true;
+    for (int i = 0; i < n_; ++i) {
+      double w = 1.0 / n_;
+      for (int m = 0; m < k; ++m)
+        w += centred[i][m] * v[m] * scale[m];
+      weights_[i] = w;
+      finite = finite && std::isfinite(w);
+    }
+    return finite;
   }
 
   /// ŷ for the targets t_i = target[index_i + offset], limited to the range of the t_i: the
@@ -214,9 +224,8 @@ class LocalLinearFit {
   }
 
  private:
-  using VecN = Eigen::Matrix<double, Eigen::Dynamic, 1, Eigen::ColMajor, kPsrMaxNeighbours, 1>;
   int n_ = 0;
-  VecN weights_;
+  std::array<double, kPsrMaxNeighbours> weights_{};
 };
 
 PsrStatus persist(std::span<const double> y, std::span<double> out, PsrStatus why) noexcept {
@@ -246,8 +255,10 @@ PsrStatus predictLocalLinear(std::span<const double> x, std::span<const double> 
   const Scale scale = scaleOf(x, y);
   if (scale.inv_y == 0.0) return persist(y, out, PsrStatus::kIllConditioned);
 
-  const Series ys{y, nullptr};
-  const Series xs{x, nullptr};
+  std::array<double, kPsrMaxHorizon> y_future{};
+  std::array<double, kPsrMaxHorizon> x_future{};
+  const Series ys{y, &y_future};
+  const Series xs{x, &x_future};
   Neighbours nb;
   nb.capacity = neighbours;
   LocalLinearFit fit;
@@ -259,13 +270,9 @@ PsrStatus predictLocalLinear(std::span<const double> x, std::span<const double> 
       out[static_cast<std::size_t>(h - 1)] = fit.predict(ys, nb, h);
   } else {
     // Iterated: the one-step maps of y and x applied H times from the predicted states.
-    std::array<double, kPsrMaxHorizon> y_future{};
-    std::array<double, kPsrMaxHorizon> x_future{};
-    const Series yf{y, y_future.data()};
-    const Series xf{x, x_future.data()};
     LocalLinearFit fit_x;
     for (int h = 0; h < horizon; ++h) {
-      const Query q = queryAt(yf, xf, univariate, n - 1 + h, tau, k);
+      const Query q = queryAt(ys, xs, univariate, n - 1 + h, tau, k);
       nb.count = 0;
       findNeighbours(x, y, q, scale, tau, k, first, last, nb);
       if (!fit.fit(y, nb, tau, k, q.y, o)) return persist(y, out, PsrStatus::kIllConditioned);
