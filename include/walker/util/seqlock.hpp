@@ -7,7 +7,9 @@
 // copies the value between two reads of the sequence number and keeps the copy only if both
 // reads saw the same even number, so it never uses a half-written value. The payload is held
 // as relaxed atomic 64-bit words, which keeps the concurrent copy free of data races in the
-// language's sense (ThreadSanitizer-clean), not only in practice.
+// language's sense (no undefined behaviour), not only in practice; the ordering comes from the
+// two fences. (ThreadSanitizer does not model fences, so it cannot prove the ordering; the
+// test with a real writer thread checks that no torn value is ever accepted.)
 //
 // The real-time side calls tryLoad(): one attempt, wait-free, a false return (a store was in
 // progress, which with a writer every few seconds is rare) means "keep what you have and try
