@@ -171,6 +171,7 @@ WalkerConfig readConfig(const toml::table& root, const std::string& source) {
   readMismatch(r, c.mismatch);
   readSim(r, c.sim);
   readActive(r, c.active, c.loop.rate_hz);
+  readPsrConfig(r, c.psr);
 
   // The plant is the controller's model with the configured mismatch applied.
   model::RobotParams& body = c.sim.plant.body;

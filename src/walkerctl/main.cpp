@@ -10,6 +10,7 @@ int main(int argc, char** argv) {
   walker::ctl::Action run;
   walker::ctl::addScenarioCommand(app, run);
   walker::ctl::addQpSolveCommand(app, run);
+  walker::ctl::addPsrCommand(app, run);
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {

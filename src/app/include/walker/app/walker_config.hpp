@@ -7,6 +7,7 @@
 
 #include "walker/app/active_config.hpp"
 #include "walker/app/config_reader.hpp"
+#include "walker/app/psr_config.hpp"
 #include "walker/control/force_limits.hpp"
 #include "walker/control/mpc_controller.hpp"
 #include "walker/control/tracking_controller.hpp"
@@ -63,6 +64,7 @@ struct WalkerConfig {
   MismatchConfig mismatch;
   sim::SimParams sim;  // sim.plant.body is derived from robot + mismatch by loadConfig
   ActiveConfig active;
+  PsrConfig psr;       // [psr]: PSR velocity prediction (psr_config.hpp)
 };
 
 /// Reads and validates a configuration document; throws ConfigError listing every problem.
