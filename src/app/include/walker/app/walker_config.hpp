@@ -64,7 +64,7 @@ struct WalkerConfig {
   MismatchConfig mismatch;
   sim::SimParams sim;  // sim.plant.body is derived from robot + mismatch by loadConfig
   ActiveConfig active;
-  PsrConfig psr;       // [psr]: PSR velocity prediction (psr_config.hpp)
+  PsrConfig psr;  // [psr]: PSR velocity prediction (psr_config.hpp)
 };
 
 /// Reads and validates a configuration document; throws ConfigError listing every problem.
