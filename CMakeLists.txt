@@ -25,6 +25,9 @@ find_package(nlohmann_json 3 REQUIRED)
 find_package(GTest REQUIRED)
 find_package(benchmark REQUIRED)
 find_package(Threads REQUIRED)
+# The fall predictor: SisFall .tar.xz archives (libarchive) and the model file's CRC-32 (zlib).
+find_package(LibArchive REQUIRED)
+find_package(ZLIB REQUIRED)
 
 # Pure algorithms: model, predictors, controllers, codecs, simulator. No I/O, no clocks.
 add_subdirectory(src/lib)

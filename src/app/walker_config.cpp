@@ -147,6 +147,7 @@ WalkerConfig readConfig(const toml::table& root, const std::string& source) {
   readTracking(r, c.tracking);
   readMismatch(r, c.mismatch);
   readSim(r, c.sim);
+  readFallConfig(r, c.fall);
 
   // The plant is the controller's model with the configured mismatch applied.
   model::RobotParams& body = c.sim.plant.body;

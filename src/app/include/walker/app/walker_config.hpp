@@ -6,6 +6,7 @@
 #include <vector>
 
 #include "walker/app/config_reader.hpp"
+#include "walker/app/fall_config.hpp"
 #include "walker/control/force_limits.hpp"
 #include "walker/control/tracking_controller.hpp"
 #include "walker/model/robot_params.hpp"
@@ -54,6 +55,7 @@ struct WalkerConfig {
   control::TrackingGains tracking;
   MismatchConfig mismatch;
   sim::SimParams sim;  // sim.plant.body is derived from robot + mismatch by loadConfig
+  FallConfig fall;     // [fall]: the fall predictor's model file and IMU mounting
 };
 
 /// Reads and validates a configuration document; throws ConfigError listing every problem.

@@ -1,0 +1,113 @@
+// The fall predictor's per-sample cost (issue 4: one step of both LSTM layers + attention
+// ≤ 3 µs for 2×32 on the project machine). Besides Google Benchmark's mean time per iteration,
+// each benchmark times every step on its own and reports the median and p99 of those times
+// (counters p50_us, p99_us): a control loop cares about the tail, not the mean.
+#include <benchmark/benchmark.h>
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <memory>
+#include <vector>
+
+#include "walker/predict/fall_network.hpp"
+#include "walker/predict/fall_predictor.hpp"
+#include "walker/util/rng.hpp"
+
+namespace {
+
+using walker::predict::FallNetwork;
+
+template <typename Weights>
+Weights randomWeights(std::uint64_t seed) {
+  std::vector<float> flat(Weights::kCount);
+  walker::util::Rng rng(seed);
+  for (auto& w : flat)
+    w = static_cast<float>(rng.uniform(-0.3, 0.3));
+  Weights w;
+  w.assign(flat);
+  return w;
+}
+
+/// Per-call timing → p50/p99 counters. The clock read (~20 ns) is included in each sample.
+class StepTimes {
+ public:
+  StepTimes() { ns_.reserve(1 << 20); }
+  template <typename F>
+  void time(F&& f) {
+    const auto t0 = std::chrono::steady_clock::now();
+    f();
+    const auto t1 = std::chrono::steady_clock::now();
+    if (ns_.size() < ns_.capacity())
+      ns_.push_back(std::chrono::duration<double, std::nano>(t1 - t0).count());
+  }
+  void report(benchmark::State& state) {
+    if (ns_.empty()) return;
+    std::sort(ns_.begin(), ns_.end());
+    state.counters["p50_us"] = ns_[ns_.size() / 2] * 1e-3;
+    state.counters["p99_us"] = ns_[ns_.size() * 99 / 100] * 1e-3;
+  }
+
+ private:
+  std::vector<double> ns_;
+};
+
+template <int H>
+void BM_FallNetworkStep(benchmark::State& state) {
+  using Net = FallNetwork<6, H, H, H, 25>;
+  auto net = std::make_unique<Net>(randomWeights<typename Net::Weights>(1));
+  typename Net::Input x = Net::Input::Constant(0.1F);
+  StepTimes times;
+  float phase = 0.0F;
+  for (auto _ : state) {
+    x(0) = std::sin(phase += 0.1F);
+    times.time([&] { benchmark::DoNotOptimize(net->step(x)); });
+  }
+  times.report(state);
+}
+BENCHMARK(BM_FallNetworkStep<32>)->Name("BM_FallNetworkStep/2x32");
+BENCHMARK(BM_FallNetworkStep<64>)->Name("BM_FallNetworkStep/2x64");
+
+/// The two LSTM layers alone (the issue's reference point: 1.35 µs for 2×32 in plain Eigen).
+template <int H>
+void BM_LstmLayersStep(benchmark::State& state) {
+  using Net = FallNetwork<6, H, H, H, 25>;
+  const auto w = randomWeights<typename Net::Weights>(2);
+  auto l1 = std::make_unique<walker::predict::LstmLayer<6, H>>(w.lstm1);
+  auto l2 = std::make_unique<walker::predict::LstmLayer<H, H>>(w.lstm2);
+  Eigen::Matrix<float, 6, 1> x = Eigen::Matrix<float, 6, 1>::Constant(0.1F);
+  StepTimes times;
+  float phase = 0.0F;
+  for (auto _ : state) {
+    x(0) = std::sin(phase += 0.1F);
+    times.time([&] { benchmark::DoNotOptimize(l2->step(l1->step(x)).data()); });
+  }
+  times.report(state);
+}
+BENCHMARK(BM_LstmLayersStep<32>)->Name("BM_LstmLayersStep/2x32");
+BENCHMARK(BM_LstmLayersStep<64>)->Name("BM_LstmLayersStep/2x64");
+
+/// What the loop pays per IMU sample at 400 Hz: mounting, checks, resampling, and on every 8th
+/// sample a model step and the alarm.
+void BM_FallPredictorPush400Hz(benchmark::State& state) {
+  walker::predict::FallModel model;
+  std::vector<float> flat(walker::predict::ShippedFallNetwork::Weights::kCount);
+  walker::util::Rng rng(3);
+  for (auto& w : flat)
+    w = static_cast<float>(rng.uniform(-0.3, 0.3));
+  model.weights = flat;
+  auto p = std::make_unique<walker::predict::FallPredictor>(model,
+                                                           walker::predict::FallPredictorConfig{});
+  walker::msg::ImuSample s;
+  s.accel_mps2 = walker::Vec3(0.1, 0.2, 9.81);
+  StepTimes times;
+  for (auto _ : state) {
+    s.t_ns += 2'500'000;
+    s.gyro_rps.x() = std::sin(1e-9 * static_cast<double>(s.t_ns));
+    times.time([&] { benchmark::DoNotOptimize(p->push(s)); });
+  }
+  times.report(state);
+}
+BENCHMARK(BM_FallPredictorPush400Hz);
+
+}  // namespace

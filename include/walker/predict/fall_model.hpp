@@ -1,0 +1,56 @@
+#pragma once
+// A trained fall model as plain data: what the model file holds (src/app/fall_model_file.cpp
+// reads it; docs/fall_predictor.md describes the format), handed to the pure predictor. The
+// network's sizes are compile-time constants of this build; a model of other sizes is refused
+// by validate() with a message naming the mismatching shape.
+#include <array>
+#include <string>
+#include <vector>
+
+#include "walker/predict/fall_network.hpp"
+
+namespace walker::predict {
+
+// The sizes this build's real-time predictor is compiled for (SPEC §4: 32/32, W = 0.5 s at the
+// 50 Hz model rate). Changing them means retraining with the same sizes.
+inline constexpr int kFallInputs = 6;  // acc x, y, z (m/s²), rate x, y, z (rad/s), body frame
+inline constexpr int kFallHidden1 = 32;
+inline constexpr int kFallHidden2 = 32;
+inline constexpr int kFallAttention = 32;
+inline constexpr int kFallWindow = 25;
+using ShippedFallNetwork =
+    FallNetwork<kFallInputs, kFallHidden1, kFallHidden2, kFallAttention, kFallWindow>;
+
+/// Alarm rule (SPEC §4): P ≥ threshold for debounce_s raises FALL_PREDICTED; P below
+/// release_threshold for release_s clears it (hysteresis). Chosen on validation data.
+struct FallAlarmParams {
+  double threshold = 0.5;
+  double debounce_s = 0.0;
+  double release_threshold = 0.25;
+  double release_s = 1.0;
+  /// Empty when usable; else a message naming the field.
+  std::string validate() const;
+};
+
+struct FallModel {
+  int inputs = kFallInputs;
+  int hidden1 = kFallHidden1;
+  int hidden2 = kFallHidden2;
+  int attention = kFallAttention;
+  int window = kFallWindow;
+  int classes = 2;
+  double rate_hz = 50.0;  // model steps per second
+  FallAlarmParams alarm;
+  std::array<double, kFallInputs> mean{};  // per-channel normalisation: (x − mean) / std
+  std::array<double, kFallInputs> std{1.0, 1.0, 1.0, 1.0, 1.0, 1.0};
+  std::vector<float> weights;  // ShippedFallNetwork::Weights::kCount values, file order
+  std::string metadata;        // training provenance (JSON text), informational
+
+  /// Empty when this build can run the model; else what is wrong ("hidden1 is 64, this build
+  /// is compiled for 32", "weight 17 is not finite", …).
+  std::string validate() const;
+  /// The network weights in Eigen form; call after validate() succeeded.
+  ShippedFallNetwork::Weights networkWeights() const;
+};
+
+}  // namespace walker::predict

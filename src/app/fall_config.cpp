@@ -1,0 +1,39 @@
+#include "walker/app/fall_config.hpp"
+
+#include <filesystem>
+#include <sstream>
+
+namespace walker::app {
+
+predict::FallPredictorConfig FallConfig::predictorConfig() const {
+  predict::FallPredictorConfig p;
+  p.body_from_sensor = predict::bodyFromSensor(axes, mount_rpy_rad);
+  p.max_gap_s = max_gap_s;
+  return p;
+}
+
+void readFallConfig(ConfigReader& r, FallConfig& c) {
+  r.boolean("fall.enabled", c.enabled);
+  r.string("fall.model_file", c.model_file);
+  r.string("fall.axis_map", c.axis_map);
+  r.vec3("fall.mount_rpy_rad", c.mount_rpy_rad);
+  r.number("fall.max_gap_s", c.max_gap_s, {0.0, 10.0, false, true});
+  if (c.model_file.empty()) r.fail("fall.model_file: must name the model file");
+  std::istringstream in(c.axis_map);
+  std::array<std::string, 3> entries;
+  std::string extra;
+  if (!(in >> entries[0] >> entries[1] >> entries[2]) || (in >> extra)) {
+    r.fail("fall.axis_map: must be three sensor axes such as \"x y z\" or \"z -x -y\", got \"" +
+           c.axis_map + "\"");
+    return;
+  }
+  if (auto e = c.axes.parse(entries); !e.empty()) r.fail("fall.axis_map: " + e);
+}
+
+std::string fallModelPath(const FallConfig& c, const std::string& config_path) {
+  const std::filesystem::path p(c.model_file);
+  if (p.is_absolute()) return p.string();
+  return (std::filesystem::path(config_path).parent_path() / p).string();
+}
+
+}  // namespace walker::app

@@ -1,0 +1,111 @@
+#include "walker/app/fall_model_file.hpp"
+
+#include <zlib.h>
+
+#include <bit>
+#include <cstdint>
+#include <cstring>
+#include <fstream>
+#include <iterator>
+#include <vector>
+
+namespace walker::app {
+
+namespace {
+
+static_assert(std::endian::native == std::endian::little,
+              "the model file is little-endian; add byte swapping for this platform");
+
+class Reader {
+ public:
+  Reader(std::span<const unsigned char> b, std::string source) : b_(b), src_(std::move(source)) {}
+
+  template <typename T>
+  T at(std::size_t offset) const {
+    T v;
+    std::memcpy(&v, b_.data() + offset, sizeof(T));
+    return v;
+  }
+  [[noreturn]] void fail(const std::string& what) const { throw FallModelError(src_ + ": " + what); }
+
+ private:
+  std::span<const unsigned char> b_;
+  std::string src_;
+};
+
+}  // namespace
+
+std::uint32_t fallModelCrc(std::span<const unsigned char> bytes) {
+  uLong crc = crc32(0L, Z_NULL, 0);
+  // zlib takes uInt lengths; a model file is far below 4 GiB, but feed it in pieces anyway.
+  std::size_t done = 0;
+  while (done < bytes.size()) {
+    const std::size_t n = std::min<std::size_t>(bytes.size() - done, 1u << 30);
+    crc = crc32(crc, bytes.data() + done, static_cast<uInt>(n));
+    done += n;
+  }
+  return static_cast<std::uint32_t>(crc);
+}
+
+predict::FallModel parseFallModel(std::span<const unsigned char> bytes, const std::string& source) {
+  const Reader r(bytes, source);
+  if (bytes.size() < 8 || std::memcmp(bytes.data(), kFallModelMagic, 8) != 0)
+    r.fail("not a walkerd fall-model file (no WALKFALL magic)");
+  if (bytes.size() < kFallModelHeaderBytes + 4)
+    r.fail("truncated: " + std::to_string(bytes.size()) + " bytes, shorter than the " +
+           std::to_string(kFallModelHeaderBytes) + "-byte header");
+  const auto version = r.at<std::uint16_t>(8);
+  if (version != kFallModelVersion)
+    r.fail("format version " + std::to_string(version) + ", this build reads version " +
+           std::to_string(kFallModelVersion));
+  const auto header = r.at<std::uint16_t>(10);
+  if (header != kFallModelHeaderBytes)
+    r.fail("header size " + std::to_string(header) + ", expected " +
+           std::to_string(kFallModelHeaderBytes));
+  const auto n_weights = r.at<std::uint32_t>(92);
+  const auto n_meta = r.at<std::uint32_t>(96);
+  const std::uint64_t expected =
+      kFallModelHeaderBytes + 4ULL * n_weights + static_cast<std::uint64_t>(n_meta) + 4ULL;
+  if (bytes.size() < expected)
+    r.fail("truncated: " + std::to_string(bytes.size()) + " bytes, the header announces " +
+           std::to_string(expected));
+  if (bytes.size() > expected)
+    r.fail(std::to_string(bytes.size() - expected) + " bytes of trailing garbage after the CRC");
+  const auto stored_crc = r.at<std::uint32_t>(bytes.size() - 4);
+  const std::uint32_t crc = fallModelCrc(bytes.first(bytes.size() - 4));
+  if (crc != stored_crc) r.fail("CRC mismatch: the file is corrupt");
+
+  predict::FallModel m;
+  m.inputs = r.at<std::uint16_t>(12);
+  m.hidden1 = r.at<std::uint16_t>(14);
+  m.hidden2 = r.at<std::uint16_t>(16);
+  m.attention = r.at<std::uint16_t>(18);
+  m.window = r.at<std::uint16_t>(20);
+  m.classes = r.at<std::uint16_t>(22);
+  m.rate_hz = r.at<float>(24);
+  m.alarm.threshold = r.at<float>(28);
+  m.alarm.debounce_s = r.at<float>(32);
+  m.alarm.release_threshold = r.at<float>(36);
+  m.alarm.release_s = r.at<float>(40);
+  for (int i = 0; i < predict::kFallInputs; ++i) {
+    m.mean[i] = r.at<float>(44 + 4 * static_cast<std::size_t>(i));
+    m.std[i] = r.at<float>(68 + 4 * static_cast<std::size_t>(i));
+  }
+  m.weights.resize(n_weights);
+  std::memcpy(m.weights.data(), bytes.data() + kFallModelHeaderBytes, 4ULL * n_weights);
+  const auto* meta = bytes.data() + kFallModelHeaderBytes + 4ULL * n_weights;
+  m.metadata.assign(meta, meta + n_meta);
+  if (auto e = m.validate(); !e.empty()) r.fail(e);
+  return m;
+}
+
+predict::FallModel loadFallModel(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  if (!in) throw FallModelError(path + ": cannot open fall-model file");
+  const std::vector<unsigned char> bytes((std::istreambuf_iterator<char>(in)),
+                                         std::istreambuf_iterator<char>());
+  if (in.bad()) throw FallModelError(path + ": read error");
+  return parseFallModel(bytes, path);
+}
+
+}  // namespace walker::app

@@ -1,0 +1,28 @@
+#pragma once
+// The [fall] section of walkerd.toml: which model file, and how the IMU is mounted on the
+// patient (axis map, then a mounting rotation) so that the predictor sees body-frame signals.
+#include <string>
+
+#include "walker/app/config_reader.hpp"
+#include "walker/predict/fall_predictor.hpp"
+#include "walker/predict/imu_mounting.hpp"
+
+namespace walker::app {
+
+struct FallConfig {
+  bool enabled = true;
+  std::string model_file = "fall_model.bin";  // relative paths: from the configuration's folder
+  std::string axis_map = "x y z";             // body x, y, z ← these sensor axes (signed)
+  Vec3 mount_rpy_rad = Vec3::Zero();          // then roll, pitch, yaw of the sensor on the body
+  double max_gap_s = 0.1;                     // longer IMU dropouts reset the predictor
+
+  predict::AxisMap axes;  // parsed from axis_map by readFallConfig
+  predict::FallPredictorConfig predictorConfig() const;
+};
+
+void readFallConfig(ConfigReader& r, FallConfig& c);
+
+/// The model file's path: `model_file` as is when absolute, else beside `config_path`.
+std::string fallModelPath(const FallConfig& c, const std::string& config_path);
+
+}  // namespace walker::app

@@ -1,0 +1,222 @@
+#include "walker/app/sisfall_reader.hpp"
+
+#include <archive.h>
+#include <archive_entry.h>
+
+#include <algorithm>
+#include <charconv>
+#include <filesystem>
+#include <fstream>
+#include <map>
+#include <numbers>
+#include <regex>
+#include <sstream>
+#include <stdexcept>
+
+namespace walker::app {
+
+namespace fs = std::filesystem;
+
+namespace {
+
+// The conversions of the dataset's Readme: value · (2 · range) / 2^resolution, in the order
+// tools/fall/sisfall.py computes them (counts · scale, then · g or · π/180).
+constexpr double kAdxl345GPerCount = 32.0 / 8192.0;
+constexpr double kItg3200DpsPerCount = 4000.0 / 65536.0;
+constexpr double kGravity = 9.80665;
+constexpr double kRadPerDeg = std::numbers::pi / 180.0;
+
+const std::regex& trialName() {
+  static const std::regex re(R"(^([DF])(\d\d)_(S[AE]\d\d)_R(\d\d)\.txt$)");
+  return re;
+}
+bool isSubject(const std::string& s) {
+  static const std::regex re(R"(^S[AE]\d\d$)");
+  return std::regex_match(s, re);
+}
+
+std::string_view trim(std::string_view s) {
+  const auto b = s.find_first_not_of(" \t\r\n");
+  if (b == std::string_view::npos) return {};
+  const auto e = s.find_last_not_of(" \t\r\n");
+  return s.substr(b, e - b + 1);
+}
+
+bool parseLine(std::string_view line, std::array<std::int32_t, 9>& out) {
+  if (line.empty() || line.back() != ';') return false;
+  line.remove_suffix(1);
+  for (int i = 0; i < 9; ++i) {
+    const auto comma = line.find(',');
+    if ((comma == std::string_view::npos) != (i == 8)) return false;  // exactly 8 commas
+    std::string_view f = trim(line.substr(0, comma));
+    if (!f.empty() && f[0] == '+') f.remove_prefix(1);
+    if (f.empty()) return false;
+    const auto [end, ec] = std::from_chars(f.data(), f.data() + f.size(), out[i]);
+    if (ec != std::errc() || end != f.data() + f.size()) return false;
+    line = comma == std::string_view::npos ? std::string_view{} : line.substr(comma + 1);
+  }
+  return true;
+}
+
+/// A trial from one file's bytes, or nothing (with a note) when it is not a trial file.
+void makeTrial(const std::string& folder, const std::string& base, const std::string& where,
+               const std::string& text, const std::function<void(SisFallTrial&&)>& on_trial,
+               const SisFallNote& note) {
+  std::smatch m;
+  if (!std::regex_match(base, m, trialName()) || !isSubject(folder)) {
+    note(where + ": skipped, not a trial file");
+    return;
+  }
+  SisFallTrial t;
+  t.subject = folder;
+  t.activity = m[1].str() + m[2].str();
+  t.trial = std::stoi(m[4].str());
+  t.file = base;
+  t.source = where;
+  if (m[3].str() != folder)
+    note(where + ": named for " + m[3].str() + ", taken as a trial of " + folder +
+         " (its folder)");
+  parseSisFallText(text, where, t, note);
+  if (t.counts.size() < 2) {
+    note(where + ": skipped, fewer than 2 samples");
+    return;
+  }
+  on_trial(std::move(t));
+}
+
+void readArchive(const std::string& path, const std::function<void(SisFallTrial&&)>& on_trial,
+                 const SisFallNote& note) {
+  const std::string name = fs::path(path).filename().string();
+  archive* a = archive_read_new();
+  archive_read_support_filter_all(a);
+  archive_read_support_format_all(a);
+  std::map<std::string, std::string> files;  // member path → bytes, for name order
+  if (archive_read_open_filename(a, path.c_str(), 1 << 16) != ARCHIVE_OK) {
+    note(name + ": cannot open archive: " + archive_error_string(a));
+    archive_read_free(a);
+    return;
+  }
+  archive_entry* entry = nullptr;
+  for (;;) {
+    const int r = archive_read_next_header(a, &entry);
+    if (r == ARCHIVE_EOF) break;
+    if (r != ARCHIVE_OK && r != ARCHIVE_WARN) {
+      note(name + ": corrupt archive, the rest of it is skipped: " + archive_error_string(a));
+      break;
+    }
+    if (archive_entry_filetype(entry) != AE_IFREG) continue;
+    std::string data;
+    char buf[1 << 16];
+    la_ssize_t n = 0;
+    while ((n = archive_read_data(a, buf, sizeof buf)) > 0)
+      data.append(buf, static_cast<std::size_t>(n));
+    const std::string member = archive_entry_pathname(entry);
+    if (n < 0) {
+      note(name + ":" + member + ": corrupt archive member, skipped: " + archive_error_string(a));
+      break;
+    }
+    files.emplace(member, std::move(data));
+  }
+  archive_read_free(a);
+  for (const auto& [member, data] : files) {
+    const fs::path p(member);
+    makeTrial(p.parent_path().filename().string(), p.filename().string(), name + ":" + member,
+              data, on_trial, note);
+  }
+}
+
+void readFolder(const std::string& path, const std::function<void(SisFallTrial&&)>& on_trial,
+                const SisFallNote& note) {
+  std::vector<fs::path> names;
+  for (const auto& e : fs::directory_iterator(path))
+    if (e.is_regular_file()) names.push_back(e.path());
+  std::sort(names.begin(), names.end());
+  const std::string folder = fs::path(path).filename().string();
+  for (const auto& p : names) {
+    std::ifstream in(p, std::ios::binary);
+    std::ostringstream text;
+    text << in.rdbuf();
+    if (!in) {
+      note(p.string() + ": cannot read, skipped");
+      continue;
+    }
+    makeTrial(folder, p.filename().string(), p.string(), text.str(), on_trial, note);
+  }
+}
+
+}  // namespace
+
+msg::ImuSample SisFallTrial::sample(std::size_t i) const {
+  msg::ImuSample s;
+  s.t_ns = static_cast<std::int64_t>(i) * kSisFallSampleNs;
+  const auto& c = counts[i];
+  for (int k = 0; k < 3; ++k) {
+    s.accel_mps2(k) = static_cast<double>(c[k]) * kAdxl345GPerCount * kGravity;
+    s.gyro_rps(k) = static_cast<double>(c[3 + k]) * kItg3200DpsPerCount * kRadPerDeg;
+  }
+  return s;
+}
+
+std::size_t SisFallTrial::impactIndex() const {
+  std::vector<std::int64_t> sq(counts.size());
+  for (std::size_t i = 0; i < counts.size(); ++i) {
+    const auto& c = counts[i];
+    sq[i] = std::int64_t{c[0]} * c[0] + std::int64_t{c[1]} * c[1] + std::int64_t{c[2]} * c[2];
+  }
+  return static_cast<std::size_t>(std::max_element(sq.begin(), sq.end()) - sq.begin());
+}
+
+void parseSisFallText(std::string_view text, const std::string& where, SisFallTrial& trial,
+                      const SisFallNote& note) {
+  std::array<std::int32_t, 6> last{};
+  std::array<std::int32_t, 9> row{};
+  int lineno = 0;
+  while (!text.empty()) {
+    ++lineno;
+    const auto nl = text.find('\n');
+    const std::string_view raw = text.substr(0, nl);
+    text = nl == std::string_view::npos ? std::string_view{} : text.substr(nl + 1);
+    const std::string_view line = trim(raw);
+    if (line.empty()) continue;
+    if (parseLine(line, row)) {
+      std::copy_n(row.begin(), 6, last.begin());
+    } else {
+      ++trial.malformed_lines;
+      note(where + ":" + std::to_string(lineno) +
+           ": malformed line (expected 9 integers ending in ';'), holding the previous sample");
+    }
+    trial.counts.push_back(last);
+  }
+}
+
+std::vector<std::string> listSisFallSources(const std::string& dir,
+                                            const std::vector<std::string>& subjects) {
+  std::error_code ec;
+  if (!fs::is_directory(dir, ec)) throw std::runtime_error(dir + ": not a directory");
+  auto wanted = [&](const std::string& s) {
+    return subjects.empty() || std::find(subjects.begin(), subjects.end(), s) != subjects.end();
+  };
+  std::vector<std::string> out;
+  for (const auto& e : fs::directory_iterator(dir)) {
+    const std::string name = e.path().filename().string();
+    const std::string ext = ".tar.xz";
+    if (e.is_regular_file() && name.size() > ext.size() &&
+        name.compare(name.size() - ext.size(), ext.size(), ext) == 0) {
+      if (wanted(name.substr(0, name.size() - ext.size()))) out.push_back(e.path().string());
+    } else if (e.is_directory() && isSubject(name) && wanted(name)) {
+      out.push_back(e.path().string());
+    }
+  }
+  std::sort(out.begin(), out.end());
+  return out;
+}
+
+void readSisFallSource(const std::string& path, const std::function<void(SisFallTrial&&)>& on_trial,
+                       const SisFallNote& note) {
+  if (fs::is_directory(path))
+    readFolder(path, on_trial, note);
+  else
+    readArchive(path, on_trial, note);
+}
+
+}  // namespace walker::app

@@ -1,0 +1,149 @@
+// walkerctl eval-fall --data DIR: the shipped fall predictor over SisFall-format trials.
+#include <unistd.h>
+
+#include <cstdio>
+#include <iostream>
+#include <sstream>
+#include <string>
+#include <vector>
+
+#include <nlohmann/json.hpp>
+
+#include "commands.hpp"
+#include "walker/app/fall_evaluation.hpp"
+#include "walker/app/fall_model_file.hpp"
+
+namespace walker::ctl {
+
+namespace {
+
+struct Options {
+  std::string data;
+  std::string model = "config/fall_model.bin";
+  std::string subjects;  // comma-separated
+  bool json = false;
+  bool quiet = false;
+};
+
+std::vector<std::string> splitList(const std::string& s) {
+  std::vector<std::string> out;
+  std::stringstream in(s);
+  std::string item;
+  while (std::getline(in, item, ','))
+    if (!item.empty()) out.push_back(item);
+  return out;
+}
+
+nlohmann::ordered_json toJson(const app::FallEvaluation& ev) {
+  const predict::FallMetrics& m = ev.totals;
+  nlohmann::ordered_json j;
+  j["trials"] = m.trials;
+  j["falls"] = m.falls;
+  j["adls"] = m.adls;
+  j["tp"] = m.tp;
+  j["fp"] = m.fp;
+  j["fn"] = m.fn;
+  j["tn"] = m.tn;
+  j["precision"] = m.precision;
+  j["sensitivity"] = m.sensitivity;
+  j["specificity"] = m.specificity;
+  j["f1"] = m.f1;
+  j["lead_time_s"] = {{"mean", m.lead_time_s.mean},
+                      {"median", m.lead_time_s.median},
+                      {"min", m.lead_time_s.min}};
+  nlohmann::ordered_json per = nlohmann::ordered_json::array();
+  for (const auto& t : ev.trials)
+    per.push_back({{"file", t.file}, {"alarm_onsets_s", t.alarm_onsets_s}});
+  j["per_trial"] = std::move(per);
+  return j;
+}
+
+void printText(const app::FallEvaluation& ev, const std::string& model_path,
+               const predict::FallModel& model) {
+  std::printf("fall model %s: %.0f Hz, threshold %.2f, debounce %.2f s, release below %.2f for "
+              "%.2f s\n",
+              model_path.c_str(), model.rate_hz, model.alarm.threshold, model.alarm.debounce_s,
+              model.alarm.release_threshold, model.alarm.release_s);
+  std::printf("\n%-5s %6s %4s %4s %4s %4s  %s\n", "type", "trials", "TP", "FP", "FN", "TN",
+              "per type");
+  for (const auto& [activity, m] : ev.per_activity) {
+    if (m.falls > 0) {
+      std::printf("%-5s %6d %4d %4d %4d %4s  sensitivity %5.1f %%, lead time mean %.3f s (min "
+                  "%.3f)\n",
+                  activity.c_str(), m.trials, m.tp, m.fp, m.fn, "-", 100.0 * m.sensitivity,
+                  m.lead_time_s.mean, m.lead_time_s.min);
+    } else {
+      std::printf("%-5s %6d %4s %4d %4s %4d  specificity %5.1f %%\n", activity.c_str(), m.trials,
+                  "-", m.fp, "-", m.tn, 100.0 * m.specificity);
+    }
+  }
+  const predict::FallMetrics& m = ev.totals;
+  std::printf("\ntotal: %d trials (%d falls, %d ADLs): TP %d, FP %d, FN %d, TN %d\n", m.trials,
+              m.falls, m.adls, m.tp, m.fp, m.fn, m.tn);
+  std::printf("  precision   %6.2f %%   (paper 000: 95.2 %%)\n", 100.0 * m.precision);
+  std::printf("  sensitivity %6.2f %%\n  specificity %6.2f %%\n  F1          %6.4f\n",
+              100.0 * m.sensitivity, 100.0 * m.specificity, m.f1);
+  std::printf("  lead time   mean %.3f s, median %.3f s, min %.3f s (true positives)\n",
+              m.lead_time_s.mean, m.lead_time_s.median, m.lead_time_s.min);
+  if (!ev.notes.empty())
+    std::printf("  %zu notes (skipped files, malformed lines) on stderr\n", ev.notes.size());
+}
+
+int run(const Options& o) {
+  predict::FallModel model;
+  try {
+    model = app::loadFallModel(o.model);
+  } catch (const app::FallModelError& e) {
+    std::cerr << "walkerctl eval-fall: " << e.what() << "\n";
+    return kExitUsage;
+  }
+  const bool tty = !o.quiet && isatty(STDERR_FILENO) == 1;
+  auto progress = [&](std::size_t done, std::size_t total, std::size_t trials) {
+    if (!tty) return;
+    constexpr int kWidth = 30;
+    const int filled = total ? static_cast<int>(kWidth * done / total) : kWidth;
+    std::fprintf(stderr, "\r[%s%s] %zu/%zu sources, %zu trials", std::string(filled, '#').c_str(),
+                 std::string(kWidth - filled, '.').c_str(), done, total, trials);
+    if (done == total) std::fprintf(stderr, "\n");
+  };
+  auto note = [&](const std::string& n) {
+    if (tty) std::fprintf(stderr, "\r%*s\r", 70, "");
+    std::fprintf(stderr, "eval-fall: %s\n", n.c_str());
+  };
+  app::FallEvaluation ev;
+  try {
+    ev = app::evaluateFallDirectory(model, o.data, splitList(o.subjects), progress, note);
+  } catch (const std::runtime_error& e) {
+    std::cerr << "walkerctl eval-fall: " << e.what() << "\n";
+    return kExitUsage;
+  }
+  if (ev.trials.empty()) {
+    std::cerr << "walkerctl eval-fall: no SisFall trials under " << o.data << "\n";
+    return kExitUsage;
+  }
+  if (o.json) {
+    std::cout << toJson(ev).dump() << "\n";
+  } else {
+    printText(ev, o.model, model);
+  }
+  return kExitOk;
+}
+
+}  // namespace
+
+void addEvalFallCommand(CLI::App& app, Action& run_action) {
+  auto opts = std::make_shared<Options>();
+  CLI::App* cmd = app.add_subcommand(
+      "eval-fall",
+      "Run the shipped fall predictor over SisFall-format trials (.tar.xz archives and subject "
+      "folders of .txt files) and report per-type results and the totals");
+  cmd->add_option("--data", opts->data, "folder of SUBJECT.tar.xz archives or SUBJECT/ folders")
+      ->required();
+  cmd->add_option("--model", opts->model, "fall-model file")->capture_default_str();
+  cmd->add_option("--subjects", opts->subjects, "only these subjects, comma-separated (SA04,SE02)");
+  cmd->add_flag("--json", opts->json, "print one JSON object instead of the table");
+  cmd->add_flag("--quiet", opts->quiet, "no progress bar even on a terminal");
+  cmd->callback([opts, &run_action] { run_action = [opts] { return run(*opts); }; });
+}
+
+}  // namespace walker::ctl

@@ -1,0 +1,110 @@
+#pragma once
+// Shared by the fall-predictor tests: a model with seeded random weights (so the pure code is
+// tested without the trained file), and a scalar double-precision reference of the network.
+#include <cmath>
+#include <vector>
+
+#include "walker/predict/fall_model.hpp"
+#include "walker/util/rng.hpp"
+
+namespace walker::predict::testing {
+
+inline FallModel randomModel(std::uint64_t seed, double scale = 0.3) {
+  util::Rng rng(seed);
+  FallModel m;
+  m.weights.resize(ShippedFallNetwork::Weights::kCount);
+  for (auto& w : m.weights)
+    w = static_cast<float>(rng.uniform(-scale, scale));
+  m.mean = {0.0, 0.0, 9.8, 0.0, 0.0, 0.0};
+  m.std = {3.0, 3.0, 3.0, 1.0, 1.0, 1.0};
+  m.alarm = {0.6, 0.1, 0.3, 0.5};
+  return m;
+}
+
+/// y = W x + b for a row-major block of the flat weights.
+struct Flat {
+  const std::vector<float>& w;
+  std::size_t at = 0;
+  std::vector<double> take(std::size_t n) {
+    std::vector<double> v(w.begin() + static_cast<long>(at), w.begin() + static_cast<long>(at + n));
+    at += n;
+    return v;
+  }
+};
+
+inline std::vector<double> matvec(const std::vector<double>& m, const std::vector<double>& x,
+                                  std::size_t rows) {
+  std::vector<double> y(rows, 0.0);
+  for (std::size_t r = 0; r < rows; ++r)
+    for (std::size_t c = 0; c < x.size(); ++c)
+      y[r] += m[r * x.size() + c] * x[c];
+  return y;
+}
+
+inline double sigmoid(double x) { return 1.0 / (1.0 + std::exp(-x)); }
+
+/// The network of SPEC §4 written out in double, whole sequence at a time, from the file's flat
+/// weight layout (tools/fall/modelfile.py): an independent check of the Eigen streaming code.
+inline std::vector<double> referenceProbabilities(const FallModel& model,
+                                                  const std::vector<std::vector<double>>& xs) {
+  Flat f{model.weights};
+  const std::size_t in = kFallInputs, h1 = kFallHidden1, h2 = kFallHidden2, d = kFallAttention;
+  struct Lstm {
+    std::vector<double> wih, whh, b;
+    std::vector<double> h, c;
+    std::size_t n;
+    std::vector<double> step(const std::vector<double>& x) {
+      std::vector<double> z = b;
+      const auto a = matvec(wih, x, 4 * n);
+      const auto r = matvec(whh, h, 4 * n);
+      for (std::size_t i = 0; i < 4 * n; ++i)
+        z[i] += a[i] + r[i];
+      for (std::size_t i = 0; i < n; ++i) {
+        const double ig = sigmoid(z[i]), fg = sigmoid(z[n + i]), gg = std::tanh(z[2 * n + i]),
+                     og = sigmoid(z[3 * n + i]);
+        c[i] = fg * c[i] + ig * gg;
+        h[i] = og * std::tanh(c[i]);
+      }
+      return h;
+    }
+  };
+  Lstm l1{f.take(4 * h1 * in), f.take(4 * h1 * h1), f.take(4 * h1), std::vector<double>(h1),
+          std::vector<double>(h1), h1};
+  Lstm l2{f.take(4 * h2 * h1), f.take(4 * h2 * h2), f.take(4 * h2), std::vector<double>(h2),
+          std::vector<double>(h2), h2};
+  const auto wq = f.take(d * h2), wk = f.take(d * h2), wv = f.take(d * h2);
+  const auto fcw = f.take(2 * d), fcb = f.take(2);
+  std::vector<std::vector<double>> keys, values;
+  std::vector<double> p;
+  for (const auto& x : xs) {
+    std::vector<double> xn(in);
+    for (std::size_t i = 0; i < in; ++i)
+      xn[i] = (x[i] - model.mean[i]) / model.std[i];
+    const auto h = l2.step(l1.step(xn));
+    keys.push_back(matvec(wk, h, d));
+    values.push_back(matvec(wv, h, d));
+    const auto q = matvec(wq, h, d);
+    const std::size_t lo = keys.size() > kFallWindow ? keys.size() - kFallWindow : 0;
+    std::vector<double> s;
+    double top = -1e300;
+    for (std::size_t k = lo; k < keys.size(); ++k) {
+      double dot = 0.0;
+      for (std::size_t i = 0; i < d; ++i)
+        dot += q[i] * keys[k][i];
+      s.push_back(dot / std::sqrt(static_cast<double>(d)));
+      top = std::max(top, s.back());
+    }
+    double sum = 0.0;
+    for (auto& v : s)
+      sum += (v = std::exp(v - top));
+    std::vector<double> ctx(d, 0.0);
+    for (std::size_t k = lo; k < keys.size(); ++k)
+      for (std::size_t i = 0; i < d; ++i)
+        ctx[i] += s[k - lo] / sum * values[k][i];
+    const auto z = matvec(fcw, ctx, 2);
+    p.push_back(1.0 / (1.0 + std::exp((z[0] + fcb[0]) - (z[1] + fcb[1]))));
+  }
+  return p;
+}
+
+}  // namespace walker::predict::testing

@@ -1,0 +1,435 @@
+#!/usr/bin/python3
+"""Retrains walkerd's fall model from the raw SisFall archives (SPEC §4, issue 4).
+
+    /usr/bin/python3 tools/train_fall.py --data ../shared/data/sisfall      (= make train)
+
+Reads every trial (tools/fall/sisfall.py), maps it into the body frame in m/s² and rad/s,
+resamples 200 Hz → 50 Hz by block averaging (what the C++ resampler does), splits by subject
+into train / validation / test, labels each model step, trains the 2-layer LSTM + attention
+network on whole sequences (so streaming is what is trained), chooses the alarm threshold and
+debounce on the validation subjects, reports the untouched test subjects once, and exports the
+model file and the C++ test vectors. Seeds are fixed and torch runs single-threaded, so a rerun
+on the same data gives the same file.
+"""
+from __future__ import annotations
+
+import argparse
+import hashlib
+import json
+import math
+import os
+import pickle
+import sys
+import time
+
+import numpy as np
+import torch
+
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+from fall import alarm, modelfile, sisfall, vectors  # noqa: E402
+from fall.model import FallNet  # noqa: E402
+
+# Subject split, fixed before any training (docs/fall_predictor.md). Validation chooses the
+# epoch, threshold and debounce; test is evaluated once, at the end, and never tunes anything.
+VALIDATION = ["SA04", "SA08", "SA13", "SE02", "SE08"]
+TEST = ["SA03", "SA09", "SA16", "SE07"]
+
+MODEL_RATE_HZ = 50
+RATIO = sisfall.RATE_HZ // MODEL_RATE_HZ
+STEP_NS = RATIO * 1_000_000_000 // sisfall.RATE_HZ  # one model step = 20 ms
+SAMPLE_NS = 1_000_000_000 // sisfall.RATE_HZ
+IGNORE = -1
+RELEASE_FRACTION = 0.5  # hysteresis: the alarm clears below half the threshold …
+RELEASE_S = 1.0  # … held for 1 s (not tuned)
+
+
+def log(msg: str) -> None:
+    print(f"[{time.strftime('%H:%M:%S')}] {msg}", flush=True)
+
+
+# ---------------------------------------------------------------------------------------------
+# Data
+
+
+def load_dataset(data_dir: str, cache_dir: str, subjects=None) -> list[dict]:
+    """Every trial at the model rate, cached (the cache key is the archives' names, sizes and
+    times plus this loader's source)."""
+    entries = sorted(os.listdir(data_dir))
+    key = hashlib.sha256()
+    for e in entries:
+        st = os.stat(os.path.join(data_dir, e))
+        key.update(f"{e}:{st.st_size}:{int(st.st_mtime)};".encode())
+    for src in ("fall/sisfall.py", "train_fall.py"):
+        with open(os.path.join(os.path.dirname(os.path.abspath(__file__)), src), "rb") as f:
+            key.update(hashlib.sha256(f.read()).digest())
+    key.update(repr(sorted(subjects) if subjects else None).encode())
+    os.makedirs(cache_dir, exist_ok=True)
+    cache = os.path.join(cache_dir, f"sisfall-{key.hexdigest()[:16]}.pkl")
+    if os.path.exists(cache):
+        with open(cache, "rb") as f:
+            trials = pickle.load(f)
+        log(f"data: {len(trials)} trials from cache {cache}")
+        return trials
+    notes: list[str] = []
+    trials = []
+    t0 = time.time()
+    for t in sisfall.iter_trials(data_dir, subjects=subjects, report=notes.append):
+        impact = sisfall.impact_index(t.counts) if t.is_fall else None
+        trials.append({
+            "subject": t.subject, "activity": t.activity, "file": t.file, "fall": t.is_fall,
+            "x": sisfall.block_average(t.imu, RATIO).astype(np.float64),
+            "impact_ns": impact * SAMPLE_NS if impact is not None else None,
+            "bad_lines": len(t.bad_lines),
+        })
+        if len(trials) % 500 == 0:
+            log(f"data: {len(trials)} trials read ({time.time() - t0:.0f} s)")
+    for n in notes:
+        log(f"data: {n}")
+    log(f"data: {len(trials)} trials read in {time.time() - t0:.0f} s")
+    with open(cache, "wb") as f:
+        pickle.dump(trials, f)
+    return trials
+
+
+def step_times_ns(n_steps: int) -> np.ndarray:
+    """Decision time of each model step from the start of the trial: the C++ resampler emits
+    step k when the first sample of block k + 1 arrives, i.e. at (k + 1) · 20 ms."""
+    return (np.arange(n_steps, dtype=np.int64) + 1) * STEP_NS
+
+
+def labels_for(trial: dict, args) -> np.ndarray:
+    """Per-step labels: 1 = fall imminent (the pre-impact window), 0 = not, −1 = ignored.
+
+    The falling phase of a SisFall fall lasts ~0.5–1 s. Positive: [impact − pre, impact];
+    ignored: a grey zone before it (the fall's onset is not marked) and the first second after
+    impact (the impact itself); everything else, ADL trials whole, negative."""
+    n = len(trial["x"])
+    y = np.zeros(n, dtype=np.int64)
+    if not trial["fall"]:
+        return y
+    t = step_times_ns(n)
+    imp = trial["impact_ns"]
+    pre, grey, post = (int(v * 1e9) for v in (args.pre_s, args.grey_s, args.post_ignore_s))
+    y[(t >= imp - pre - grey) & (t < imp - pre)] = IGNORE
+    y[(t >= imp - pre) & (t <= imp)] = 1
+    y[(t > imp) & (t <= imp + post)] = IGNORE
+    return y
+
+
+# ---------------------------------------------------------------------------------------------
+# Placement: SisFall is a waist (belt) sensor, the walker's IMU is on the chest.
+
+
+def rotation(axis: np.ndarray, angle: float) -> np.ndarray:
+    axis = axis / np.linalg.norm(axis)
+    k = np.array([[0, -axis[2], axis[1]], [axis[2], 0, -axis[0]], [-axis[1], axis[0], 0]])
+    return np.eye(3) + math.sin(angle) * k + (1 - math.cos(angle)) * (k @ k)
+
+
+def augment(x: np.ndarray, rng: np.random.Generator, args) -> np.ndarray:
+    """Training-time placement augmentation (docs/fall_predictor.md, "Placement"):
+
+    * a random mounting rotation (yaw ±yaw_deg, tilt up to tilt_deg about a random horizontal
+      axis) applied to acceleration and rate alike: a chest sensor sits at another angle than a
+      belt buckle, and neither is mounted exactly;
+    * the dynamic part of the acceleration (minus its 1 s moving average, ~gravity) scaled by
+      U(acc_scale_min, acc_scale_max): on a rigid trunk the rate is the same everywhere but the
+      tangential and centripetal acceleration grow with the distance from the hip (~1.3× at the
+      chest), and the trunk is not rigid;
+    * sensor noise and turn-on biases of a consumer MEMS IMU.
+    """
+    if rng.random() < args.clean_fraction:
+        return x
+    r = rotation(np.array([0.0, 0.0, 1.0]), math.radians(rng.uniform(-args.yaw_deg, args.yaw_deg)))
+    phi = rng.uniform(0, 2 * math.pi)
+    r = rotation(np.array([math.cos(phi), math.sin(phi), 0.0]),
+                 math.radians(rng.uniform(0, args.tilt_deg))) @ r
+    acc, gyr = x[:, 0:3], x[:, 3:6]
+    k = min(MODEL_RATE_HZ, len(x))
+    kernel = np.ones(k) / k
+    slow = np.stack([np.convolve(acc[:, i], kernel, mode="same") /
+                     np.convolve(np.ones(len(x)), kernel, mode="same") for i in range(3)], axis=1)
+    acc = slow + rng.uniform(args.acc_scale_min, args.acc_scale_max) * (acc - slow)
+    acc = acc @ r.T + rng.normal(0, 0.2, 3) + rng.normal(0, 0.05, acc.shape)
+    gyr = gyr @ r.T + rng.normal(0, 0.01, 3) + rng.normal(0, 0.01, gyr.shape)
+    return np.concatenate([acc, gyr], axis=1)
+
+
+# ---------------------------------------------------------------------------------------------
+# Training
+
+
+def make_crops(trials: list[dict], length: int, rng: np.random.Generator) -> list[tuple]:
+    """(trial index, start, stop) windows of at most `length` steps for one epoch.
+
+    The CPU budget (a 2-core machine shared with four other engineers) rules out whole trials
+    every epoch, so each fall trial gives one window with its impact at a random 50–85 % of the
+    window (the walking or sitting before it, the fall, the first seconds on the floor), and
+    each ADL trial one random window per 2.5 windows of its length (at least one). Windows start
+    from a zero state at an arbitrary point of the activity, which makes the network indifferent
+    to where a recording starts; validation streams whole trials from their start, as the
+    daemon does.
+    """
+    crops = []
+    for i, t in enumerate(trials):
+        n = len(t["x"])
+        if n <= length:
+            crops.append((i, 0, n))
+            continue
+        if t["fall"]:
+            impact = int(t["impact_ns"] // STEP_NS)
+            s = impact - int(rng.uniform(0.5, 0.85) * length)
+            s = min(max(s, 0), n - length)
+            crops.append((i, s, s + length))
+            continue
+        for _ in range(max(1, round(n / (2.5 * length)))):
+            s = int(rng.integers(0, n - length + 1))
+            crops.append((i, s, s + length))
+    return crops
+
+
+def batches(crops: list[tuple], batch: int, rng: np.random.Generator) -> list[list[tuple]]:
+    order = rng.permutation(len(crops))
+    crops = [crops[i] for i in order]
+    crops.sort(key=lambda c: c[2] - c[1])  # stable: equal lengths stay shuffled
+    out = [crops[i:i + batch] for i in range(0, len(crops), batch)]
+    return [out[i] for i in rng.permutation(len(out))]
+
+
+def normalise(x: np.ndarray, mean: np.ndarray, std: np.ndarray) -> np.ndarray:
+    """float64 arithmetic on the file's float32 mean/std, then float32: the C++ predictor does
+    the same (resampled average in double, normalised in double, cast to float)."""
+    return ((x - mean) / std).astype(np.float32)
+
+
+def predict(net: FallNet, xs: list[np.ndarray], mean, std, batch: int = 64) -> list[np.ndarray]:
+    """P(fall) per step for whole sequences (streaming-equivalent)."""
+    net.eval()
+    out: list = [None] * len(xs)
+    order = sorted(range(len(xs)), key=lambda i: len(xs[i]))
+    with torch.no_grad():
+        for b in range(0, len(order), batch):
+            idx = order[b:b + batch]
+            tmax = max(len(xs[i]) for i in idx)
+            xb = np.zeros((len(idx), tmax, 6), dtype=np.float32)
+            for j, i in enumerate(idx):
+                xb[j, :len(xs[i])] = normalise(xs[i], mean, std)
+            p = net.probability(torch.from_numpy(xb)).numpy()
+            for j, i in enumerate(idx):
+                out[i] = p[j, :len(xs[i])].astype(np.float64)
+    return out
+
+
+# ---------------------------------------------------------------------------------------------
+# Alarm choice and metrics
+
+
+def outcomes_for(trials, probs, threshold, on_steps) -> list:
+    res = []
+    for t, p in zip(trials, probs):
+        k = alarm.first_onsets(p, threshold, on_steps)[on_steps - 1]
+        onset_ns = int((k + 1) * STEP_NS) if k is not None else None
+        res.append(alarm.score_trial(t["fall"], onset_ns, t["impact_ns"]))
+    return res
+
+
+def metrics_for(trials, probs, threshold, on_steps) -> dict:
+    falls = sum(t["fall"] for t in trials)
+    return alarm.summarise(outcomes_for(trials, probs, threshold, on_steps), falls,
+                           len(trials) - falls)
+
+
+def choose_alarm(trials, probs, args) -> tuple[dict, dict]:
+    """Threshold and debounce that maximise F1 on these trials among those with a mean lead
+    time ≥ min_lead_s (if none reaches it: the best F1); ties go to the longer lead time."""
+    best = None
+    debounces = range(0, args.max_debounce_steps + 1)
+    falls = sum(t["fall"] for t in trials)
+    for t in np.round(np.arange(args.threshold_min, 0.9901, 0.01), 2):
+        threshold = float(np.float32(t))  # the value the model file stores and C++ compares
+        # First onset of every trial for every debounce from one run-length pass per trial.
+        onsets = [alarm.first_onsets(p, threshold, len(debounces)) for p in probs]
+        for d in debounces:
+            outs = [alarm.score_trial(t["fall"], None if o[d] is None else (o[d] + 1) * STEP_NS,
+                                      t["impact_ns"]) for t, o in zip(trials, onsets)]
+            m = alarm.summarise(outs, falls, len(trials) - falls)
+            ok = m["lead_time_s"]["mean"] >= args.min_lead_s
+            key = (ok, round(m["f1"], 6), m["lead_time_s"]["mean"])
+            if best is None or key > best[0]:
+                best = (key, {"threshold": threshold, "debounce_s": d / MODEL_RATE_HZ}, m)
+    return best[1], best[2]
+
+
+def per_type(trials, probs, threshold, on_steps) -> dict:
+    rows: dict = {}
+    for t, o in zip(trials, outcomes_for(trials, probs, threshold, on_steps)):
+        r = rows.setdefault(t["activity"], {"trials": 0, "tp": 0, "fp": 0, "fn": 0, "tn": 0})
+        r["trials"] += 1
+        r[o.kind] += 1
+    return dict(sorted(rows.items()))
+
+
+def fmt(m: dict) -> str:
+    return (f"precision {100 * m['precision']:.1f} %, sensitivity {100 * m['sensitivity']:.1f} %, "
+            f"specificity {100 * m['specificity']:.1f} %, F1 {m['f1']:.3f}, lead time mean "
+            f"{m['lead_time_s']['mean']:.3f} s (median {m['lead_time_s']['median']:.3f}, min "
+            f"{m['lead_time_s']['min']:.3f}); TP {m['tp']} FP {m['fp']} FN {m['fn']} TN {m['tn']}")
+
+
+# ---------------------------------------------------------------------------------------------
+
+
+def main() -> int:
+    here = os.path.dirname(os.path.abspath(__file__))
+    root = os.path.dirname(here)
+    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    ap.add_argument("--data", default=os.path.join(root, "..", "shared", "data", "sisfall"))
+    ap.add_argument("--model-out", default=os.path.join(root, "config", "fall_model.bin"))
+    ap.add_argument("--vectors-out", default=os.path.join(root, "tests", "data", "fall"))
+    ap.add_argument("--report", default=os.path.join(root, "build", "fall-train", "report.json"))
+    ap.add_argument("--cache", default=os.path.join(root, "build", "fall-train", "cache"))
+    ap.add_argument("--epochs", type=int, default=14)
+    ap.add_argument("--seed", type=int, default=1)
+    ap.add_argument("--threads", type=int, default=1)
+    ap.add_argument("--batch", type=int, default=32)
+    ap.add_argument("--crop-steps", type=int, default=400)
+    ap.add_argument("--lr", type=float, default=3e-3)
+    ap.add_argument("--pos-weight", type=float, default=4.0)
+    ap.add_argument("--hidden", type=int, default=32)
+    ap.add_argument("--window-s", type=float, default=0.5)
+    ap.add_argument("--pre-s", type=float, default=1.0)
+    ap.add_argument("--grey-s", type=float, default=0.5)
+    ap.add_argument("--post-ignore-s", type=float, default=1.0)
+    ap.add_argument("--yaw-deg", type=float, default=20.0)
+    ap.add_argument("--tilt-deg", type=float, default=20.0)
+    ap.add_argument("--acc-scale-min", type=float, default=0.8)
+    ap.add_argument("--acc-scale-max", type=float, default=1.4)
+    ap.add_argument("--clean-fraction", type=float, default=0.2)
+    ap.add_argument("--min-lead-s", type=float, default=0.3)
+    ap.add_argument("--threshold-min", type=float, default=0.3)
+    ap.add_argument("--max-debounce-steps", type=int, default=10)
+    ap.add_argument("--subjects", help="comma-separated subset (quick pipeline checks)")
+    ap.add_argument("--validate-every", type=int, default=2, help="epochs between validations")
+    ap.add_argument("--no-export", action="store_true", help="train and report only")
+    args = ap.parse_args()
+
+    torch.set_num_threads(args.threads)
+    torch.manual_seed(args.seed)
+    rng = np.random.default_rng(args.seed)
+    subjects = set(args.subjects.split(",")) if args.subjects else None
+    trials = load_dataset(args.data, args.cache, subjects)
+    split = {"train": [], "validation": [], "test": []}
+    for t in trials:
+        s = "validation" if t["subject"] in VALIDATION else "test" if t["subject"] in TEST \
+            else "train"
+        split[s].append(t)
+    for name, ts in split.items():
+        subj = sorted({t["subject"] for t in ts})
+        log(f"split {name}: {len(subj)} subjects {','.join(subj)}; {len(ts)} trials, "
+            f"{sum(t['fall'] for t in ts)} falls, {sum(len(t['x']) for t in ts)} steps")
+    train, val, test = split["train"], split["validation"], split["test"]
+    if not train or not val:
+        log("need training and validation subjects")
+        return 2
+
+    allx = np.concatenate([t["x"] for t in train])
+    mean, std = modelfile.stored_normalisation(allx.mean(axis=0), allx.std(axis=0))
+    ys = [labels_for(t, args) for t in train]
+    pos = sum(int((y == 1).sum()) for y in ys)
+    log(f"labels: {pos} positive steps of {sum(len(y) for y in ys)} "
+        f"(pre {args.pre_s} s, grey {args.grey_s} s, post-ignore {args.post_ignore_s} s)")
+
+    window = int(round(args.window_s * MODEL_RATE_HZ))
+    net = FallNet(6, args.hidden, args.hidden, args.hidden, window)
+    opt = torch.optim.Adam(net.parameters(), lr=args.lr)
+    per_epoch = math.ceil(len(make_crops(train, args.crop_steps, np.random.default_rng(0)))
+                          / args.batch)
+    sched = torch.optim.lr_scheduler.OneCycleLR(opt, max_lr=args.lr, pct_start=0.15,
+                                                total_steps=args.epochs * per_epoch)
+    loss_fn = torch.nn.CrossEntropyLoss(weight=torch.tensor([1.0, args.pos_weight]),
+                                        ignore_index=IGNORE)
+    best = None
+    history = []
+    for epoch in range(1, args.epochs + 1):
+        net.train()
+        t0 = time.time()
+        total, count = 0.0, 0
+        bl = batches(make_crops(train, args.crop_steps, rng), args.batch, rng)
+        for bi, b in enumerate(bl):
+            tmax = max(c[2] - c[1] for c in b)
+            xb = np.zeros((len(b), tmax, 6), dtype=np.float32)
+            yb = np.full((len(b), tmax), IGNORE, dtype=np.int64)
+            for j, (i, s, e) in enumerate(b):
+                xb[j, :e - s] = normalise(augment(train[i]["x"][s:e], rng, args), mean, std)
+                yb[j, :e - s] = ys[i][s:e]
+            logits = net(torch.from_numpy(xb))
+            loss = loss_fn(logits.reshape(-1, 2), torch.from_numpy(yb).reshape(-1))
+            opt.zero_grad()
+            loss.backward()
+            torch.nn.utils.clip_grad_norm_(net.parameters(), 1.0)
+            opt.step()
+            sched.step()
+            total += float(loss) * len(b)
+            count += len(b)
+            if (bi + 1) % 20 == 0:
+                log(f"epoch {epoch}: batch {bi + 1}/{len(bl)} loss {total / count:.4f}")
+        if epoch % args.validate_every and epoch != args.epochs:
+            log(f"epoch {epoch}/{args.epochs} ({time.time() - t0:.0f} s): loss {total / count:.4f}")
+            continue
+        t1 = time.time()
+        probs = predict(net, [t["x"] for t in val], mean, std)
+        t2 = time.time()
+        choice, m = choose_alarm(val, probs, args)
+        log(f"epoch {epoch}: training {t1 - t0:.0f} s, validation pass {t2 - t1:.0f} s, "
+            f"alarm search {time.time() - t2:.0f} s")
+        history.append({"epoch": epoch, "loss": total / count, "validation": m, "alarm": choice})
+        log(f"epoch {epoch}/{args.epochs} ({time.time() - t0:.0f} s): loss {total / count:.4f}; "
+            f"validation at threshold {choice['threshold']:.2f}, debounce "
+            f"{choice['debounce_s']:.2f} s: {fmt(m)}")
+        key = (m["lead_time_s"]["mean"] >= args.min_lead_s, round(m["f1"], 6),
+               m["lead_time_s"]["mean"])
+        if best is None or key > best[0]:
+            best = (key, epoch, {k: v.clone() for k, v in net.state_dict().items()}, choice, m)
+
+    _, epoch, state, choice, vm = best
+    net.load_state_dict(state)
+    on_steps = alarm.steps_for(choice["debounce_s"], MODEL_RATE_HZ)
+    log(f"chosen: epoch {epoch}, threshold {choice['threshold']:.2f}, debounce "
+        f"{choice['debounce_s']:.2f} s")
+    val_probs = predict(net, [t["x"] for t in val], mean, std)
+    report = {"split": {k: sorted({t["subject"] for t in v}) for k, v in split.items()},
+              "epoch": epoch, "alarm": choice, "args": vars(args), "history": history,
+              "validation": metrics_for(val, val_probs, choice["threshold"], on_steps),
+              "validation_per_type": per_type(val, val_probs, choice["threshold"], on_steps)}
+    log(f"VALIDATION ({','.join(report['split']['validation'])}): {fmt(report['validation'])}")
+    if test:
+        test_probs = predict(net, [t["x"] for t in test], mean, std)
+        report["test"] = metrics_for(test, test_probs, choice["threshold"], on_steps)
+        report["test_per_type"] = per_type(test, test_probs, choice["threshold"], on_steps)
+        log(f"TEST ({','.join(report['split']['test'])}): {fmt(report['test'])}")
+    os.makedirs(os.path.dirname(os.path.abspath(args.report)), exist_ok=True)
+    with open(args.report, "w") as f:
+        json.dump(report, f, indent=1)
+    log(f"report: {args.report}")
+    if args.no_export:
+        return 0
+
+    alarm_params = {"threshold": choice["threshold"], "debounce_s": choice["debounce_s"],
+                    "release_threshold": RELEASE_FRACTION * choice["threshold"],
+                    "release_s": RELEASE_S}
+    metadata = {"trainer": "tools/train_fall.py", "dataset": "SisFall (Sucerquia et al. 2017)",
+                "split": report["split"], "epoch": epoch, "seed": args.seed,
+                "torch": torch.__version__, "labels": {"pre_s": args.pre_s, "grey_s": args.grey_s,
+                                                       "post_ignore_s": args.post_ignore_s},
+                "validation": {k: report["validation"][k] for k in
+                               ("precision", "sensitivity", "specificity", "f1", "lead_time_s")},
+                "units": "acc m/s^2, gyro rad/s, body frame x fwd y left z up"}
+    modelfile.write(args.model_out, net, MODEL_RATE_HZ, mean, std, alarm_params, metadata)
+    log(f"model: {args.model_out} ({os.path.getsize(args.model_out)} bytes)")
+    written = vectors.write_all(args.vectors_out, net, mean, std, MODEL_RATE_HZ, seed=args.seed)
+    log(f"test vectors: {', '.join(written)}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
