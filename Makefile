@@ -55,5 +55,13 @@ asan: deps
 bench: build
 	$(BUILD)/bin/walker-bench
 
+# Retrains the fall model from the raw SisFall archives (Debian's PyTorch, CPU, single thread,
+# seeds fixed; about 45 min on the project machine): writes config/fall_model.bin and
+# tests/data/fall/, prints progress and the validation (and held-out test) metrics.
+SISFALL ?= ../shared/data/sisfall
+train:
+	@tools/install-deps.sh --with-training
+	nice -n 10 $(PYTHON) tools/train_fall.py --data $(SISFALL)
+
 clean:
 	rm -rf $(BUILD) build-asan

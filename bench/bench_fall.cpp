@@ -97,7 +97,7 @@ void BM_FallPredictorPush400Hz(benchmark::State& state) {
     w = static_cast<float>(rng.uniform(-0.3, 0.3));
   model.weights = flat;
   auto p = std::make_unique<walker::predict::FallPredictor>(model,
-                                                           walker::predict::FallPredictorConfig{});
+                                                            walker::predict::FallPredictorConfig{});
   walker::msg::ImuSample s;
   s.accel_mps2 = walker::Vec3(0.1, 0.2, 9.81);
   StepTimes times;

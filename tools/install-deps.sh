@@ -9,6 +9,7 @@ packages=(
   libtomlplusplus-dev nlohmann-json3-dev libarchive-dev libssl-dev
   clang-format clang-tidy cppcheck
   python3 python3-numpy python3-matplotlib
+  zlib1g-dev  # CRC-32 of the fall-model file (libarchive-dev above reads the SisFall archives)
 )
 if [[ "${1:-}" == "--with-training" ]]; then
   packages+=(python3-torch)

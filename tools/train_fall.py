@@ -220,6 +220,24 @@ def predict(net: FallNet, xs: list[np.ndarray], mean, std, batch: int = 64) -> l
     return out
 
 
+def trial_level_loss(logits: torch.Tensor, y: torch.Tensor) -> torch.Tensor:
+    """The per-trial metric counts a trial by its extremes: one confident step anywhere in an
+    ADL is a false positive, one in the pre-impact window a detection. So beside the per-step
+    loss, each window is also scored by its most fall-like negative step, −log(1 − P), and its
+    most fall-like positive step, −log P (multiple-instance learning on the log-odds)."""
+    z = logits[..., 1] - logits[..., 0]
+    big = torch.finfo(z.dtype).max
+    neg = torch.where(y == 0, z, torch.full_like(z, -big)).amax(dim=1)
+    pos = torch.where(y == 1, z, torch.full_like(z, -big)).amax(dim=1)
+    has_neg, has_pos = (y == 0).any(dim=1), (y == 1).any(dim=1)
+    terms = []
+    if has_neg.any():
+        terms.append(torch.nn.functional.softplus(neg[has_neg]))
+    if has_pos.any():
+        terms.append(torch.nn.functional.softplus(-pos[has_pos]))
+    return torch.cat(terms).mean()
+
+
 # ---------------------------------------------------------------------------------------------
 # Alarm choice and metrics
 
@@ -294,7 +312,9 @@ def main() -> int:
     ap.add_argument("--batch", type=int, default=32)
     ap.add_argument("--crop-steps", type=int, default=400)
     ap.add_argument("--lr", type=float, default=3e-3)
-    ap.add_argument("--pos-weight", type=float, default=4.0)
+    ap.add_argument("--pos-weight", type=float, default=2.0)
+    ap.add_argument("--mil-weight", type=float, default=1.0,
+                    help="weight of the per-window extreme-step loss (trial_level_loss)")
     ap.add_argument("--hidden", type=int, default=32)
     ap.add_argument("--window-s", type=float, default=0.5)
     ap.add_argument("--pre-s", type=float, default=1.0)
@@ -363,7 +383,10 @@ def main() -> int:
                 xb[j, :e - s] = normalise(augment(train[i]["x"][s:e], rng, args), mean, std)
                 yb[j, :e - s] = ys[i][s:e]
             logits = net(torch.from_numpy(xb))
-            loss = loss_fn(logits.reshape(-1, 2), torch.from_numpy(yb).reshape(-1))
+            yt = torch.from_numpy(yb)
+            loss = loss_fn(logits.reshape(-1, 2), yt.reshape(-1))
+            if args.mil_weight > 0:
+                loss = loss + args.mil_weight * trial_level_loss(logits, yt)
             opt.zero_grad()
             loss.backward()
             torch.nn.utils.clip_grad_norm_(net.parameters(), 1.0)
@@ -410,7 +433,9 @@ def main() -> int:
     os.makedirs(os.path.dirname(os.path.abspath(args.report)), exist_ok=True)
     with open(args.report, "w") as f:
         json.dump(report, f, indent=1)
-    log(f"report: {args.report}")
+    torch.save({"state": net.state_dict(), "mean": mean, "std": std, "alarm": choice,
+                "args": vars(args)}, os.path.splitext(args.report)[0] + ".pt")
+    log(f"report: {args.report} (and the weights beside it, .pt)")
     if args.no_export:
         return 0
 

@@ -26,7 +26,9 @@ class Reader {
     std::memcpy(&v, b_.data() + offset, sizeof(T));
     return v;
   }
-  [[noreturn]] void fail(const std::string& what) const { throw FallModelError(src_ + ": " + what); }
+  [[noreturn]] void fail(const std::string& what) const {
+    throw FallModelError(src_ + ": " + what);
+  }
 
  private:
   std::span<const unsigned char> b_;

@@ -74,8 +74,7 @@ void makeTrial(const std::string& folder, const std::string& base, const std::st
   t.file = base;
   t.source = where;
   if (m[3].str() != folder)
-    note(where + ": named for " + m[3].str() + ", taken as a trial of " + folder +
-         " (its folder)");
+    note(where + ": named for " + m[3].str() + ", taken as a trial of " + folder + " (its folder)");
   parseSisFallText(text, where, t, note);
   if (t.counts.size() < 2) {
     note(where + ": skipped, fewer than 2 samples");
@@ -112,7 +111,9 @@ void readArchive(const std::string& path, const std::function<void(SisFallTrial&
       data.append(buf, static_cast<std::size_t>(n));
     const std::string member = archive_entry_pathname(entry);
     if (n < 0) {
-      note(name + ":" + member + ": corrupt archive member, skipped: " + archive_error_string(a));
+      std::string msg = name;
+      msg.append(":").append(member).append(": corrupt archive member, skipped: ");
+      note(msg.append(archive_error_string(a)));
       break;
     }
     files.emplace(member, std::move(data));
@@ -120,8 +121,10 @@ void readArchive(const std::string& path, const std::function<void(SisFallTrial&
   archive_read_free(a);
   for (const auto& [member, data] : files) {
     const fs::path p(member);
-    makeTrial(p.parent_path().filename().string(), p.filename().string(), name + ":" + member,
-              data, on_trial, note);
+    std::string where = name;
+    where.append(":").append(member);
+    makeTrial(p.parent_path().filename().string(), p.filename().string(), where, data, on_trial,
+              note);
   }
 }
 
@@ -161,7 +164,10 @@ std::size_t SisFallTrial::impactIndex() const {
   std::vector<std::int64_t> sq(counts.size());
   for (std::size_t i = 0; i < counts.size(); ++i) {
     const auto& c = counts[i];
-    sq[i] = std::int64_t{c[0]} * c[0] + std::int64_t{c[1]} * c[1] + std::int64_t{c[2]} * c[2];
+    std::int64_t m = 0;
+    for (int k = 0; k < 3; ++k)
+      m += static_cast<std::int64_t>(c[k]) * c[k];
+    sq[i] = m;
   }
   return static_cast<std::size_t>(std::max_element(sq.begin(), sq.end()) - sq.begin());
 }

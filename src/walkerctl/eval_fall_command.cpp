@@ -48,9 +48,8 @@ nlohmann::ordered_json toJson(const app::FallEvaluation& ev) {
   j["sensitivity"] = m.sensitivity;
   j["specificity"] = m.specificity;
   j["f1"] = m.f1;
-  j["lead_time_s"] = {{"mean", m.lead_time_s.mean},
-                      {"median", m.lead_time_s.median},
-                      {"min", m.lead_time_s.min}};
+  j["lead_time_s"] = {
+      {"mean", m.lead_time_s.mean}, {"median", m.lead_time_s.median}, {"min", m.lead_time_s.min}};
   nlohmann::ordered_json per = nlohmann::ordered_json::array();
   for (const auto& t : ev.trials)
     per.push_back({{"file", t.file}, {"alarm_onsets_s", t.alarm_onsets_s}});
@@ -60,18 +59,20 @@ nlohmann::ordered_json toJson(const app::FallEvaluation& ev) {
 
 void printText(const app::FallEvaluation& ev, const std::string& model_path,
                const predict::FallModel& model) {
-  std::printf("fall model %s: %.0f Hz, threshold %.2f, debounce %.2f s, release below %.2f for "
-              "%.2f s\n",
-              model_path.c_str(), model.rate_hz, model.alarm.threshold, model.alarm.debounce_s,
-              model.alarm.release_threshold, model.alarm.release_s);
+  std::printf(
+      "fall model %s: %.0f Hz, threshold %.2f, debounce %.2f s, release below %.2f for "
+      "%.2f s\n",
+      model_path.c_str(), model.rate_hz, model.alarm.threshold, model.alarm.debounce_s,
+      model.alarm.release_threshold, model.alarm.release_s);
   std::printf("\n%-5s %6s %4s %4s %4s %4s  %s\n", "type", "trials", "TP", "FP", "FN", "TN",
               "per type");
   for (const auto& [activity, m] : ev.per_activity) {
     if (m.falls > 0) {
-      std::printf("%-5s %6d %4d %4d %4d %4s  sensitivity %5.1f %%, lead time mean %.3f s (min "
-                  "%.3f)\n",
-                  activity.c_str(), m.trials, m.tp, m.fp, m.fn, "-", 100.0 * m.sensitivity,
-                  m.lead_time_s.mean, m.lead_time_s.min);
+      std::printf(
+          "%-5s %6d %4d %4d %4d %4s  sensitivity %5.1f %%, lead time mean %.3f s (min "
+          "%.3f)\n",
+          activity.c_str(), m.trials, m.tp, m.fp, m.fn, "-", 100.0 * m.sensitivity,
+          m.lead_time_s.mean, m.lead_time_s.min);
     } else {
       std::printf("%-5s %6d %4s %4d %4s %4d  specificity %5.1f %%\n", activity.c_str(), m.trials,
                   "-", m.fp, "-", m.tn, 100.0 * m.specificity);

@@ -43,7 +43,7 @@ TEST(SisFallReader, ConvertsCountsWithTheDatasetsFormulas) {
   EXPECT_TRUE(notes.empty());
   const msg::ImuSample s = t.sample(1);
   EXPECT_EQ(s.t_ns, 5'000'000);
-  EXPECT_DOUBLE_EQ(s.accel_mps2.y(), -277 * 32.0 / 8192.0 * 9.80665);   // ADXL345, ±16 g
+  EXPECT_DOUBLE_EQ(s.accel_mps2.y(), -277 * 32.0 / 8192.0 * 9.80665);  // ADXL345, ±16 g
   EXPECT_DOUBLE_EQ(s.gyro_rps.x(), 127 * 4000.0 / 65536.0 * std::numbers::pi / 180.0);
 }
 
@@ -51,10 +51,13 @@ TEST(SisFallReader, AMalformedLineIsReportedWithFileAndLineAndHoldsThePreviousSa
   SisFallTrial t;
   std::vector<std::string> notes;
   const std::string text = kTwoRows + "1,2,3;\r\n" + "\r\n" + "4,5,6,7,8,9,1,2,x;\n" + kTwoRows;
-  parseSisFallText(text, "SA01/F01_SA01_R01.txt", t, [&](const std::string& n) { notes.push_back(n); });
+  parseSisFallText(text, "SA01/F01_SA01_R01.txt", t,
+                   [&](const std::string& n) { notes.push_back(n); });
   ASSERT_EQ(notes.size(), 2u);
-  EXPECT_NE(notes[0].find("SA01/F01_SA01_R01.txt:3: malformed line"), std::string::npos) << notes[0];
-  EXPECT_NE(notes[1].find("SA01/F01_SA01_R01.txt:5: malformed line"), std::string::npos) << notes[1];
+  EXPECT_NE(notes[0].find("SA01/F01_SA01_R01.txt:3: malformed line"), std::string::npos)
+      << notes[0];
+  EXPECT_NE(notes[1].find("SA01/F01_SA01_R01.txt:5: malformed line"), std::string::npos)
+      << notes[1];
   ASSERT_EQ(t.counts.size(), 6u);  // the blank line is no sample; the bad ones keep their slot
   EXPECT_EQ(t.counts[2], t.counts[1]);
   EXPECT_EQ(t.counts[3], t.counts[1]);
@@ -84,7 +87,8 @@ TEST(SisFallReader, FoldersSkipStrayFilesAndTakeTheSubjectFromTheFolder) {
   EXPECT_NE(notes[1].find("desktop.ini: skipped, not a trial file"), std::string::npos);
 }
 
-void writeTarXz(const fs::path& path, const std::vector<std::pair<std::string, std::string>>& files) {
+void writeTarXz(const fs::path& path,
+                const std::vector<std::pair<std::string, std::string>>& files) {
   archive* a = archive_write_new();
   archive_write_add_filter_xz(a);
   archive_write_set_format_pax_restricted(a);

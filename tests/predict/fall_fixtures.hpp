@@ -41,7 +41,9 @@ inline std::vector<double> matvec(const std::vector<double>& m, const std::vecto
   return y;
 }
 
-inline double sigmoid(double x) { return 1.0 / (1.0 + std::exp(-x)); }
+inline double sigmoid(double x) {
+  return 1.0 / (1.0 + std::exp(-x));
+}
 
 /// The network of SPEC §4 written out in double, whole sequence at a time, from the file's flat
 /// weight layout (tools/fall/modelfile.py): an independent check of the Eigen streaming code.
@@ -68,10 +70,10 @@ inline std::vector<double> referenceProbabilities(const FallModel& model,
       return h;
     }
   };
-  Lstm l1{f.take(4 * h1 * in), f.take(4 * h1 * h1), f.take(4 * h1), std::vector<double>(h1),
-          std::vector<double>(h1), h1};
-  Lstm l2{f.take(4 * h2 * h1), f.take(4 * h2 * h2), f.take(4 * h2), std::vector<double>(h2),
-          std::vector<double>(h2), h2};
+  Lstm l1{f.take(4 * h1 * in),     f.take(4 * h1 * h1),     f.take(4 * h1),
+          std::vector<double>(h1), std::vector<double>(h1), h1};
+  Lstm l2{f.take(4 * h2 * h1),     f.take(4 * h2 * h2),     f.take(4 * h2),
+          std::vector<double>(h2), std::vector<double>(h2), h2};
   const auto wq = f.take(d * h2), wk = f.take(d * h2), wv = f.take(d * h2);
   const auto fcw = f.take(2 * d), fcb = f.take(2);
   std::vector<std::vector<double>> keys, values;

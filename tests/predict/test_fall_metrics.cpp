@@ -33,10 +33,10 @@ TEST(ScoreTrial, AnyAlarmInAnAdlIsAFalsePositive) {
 
 TEST(FallMetrics, RatiosFollowTheDocumentedDefinitions) {
   FallMetricsAccumulator acc;
-  acc.add(true, scoreTrial(true, 7 * kS, 8 * kS));        // TP, lead 1.0
-  acc.add(true, scoreTrial(true, 7'500'000'000, 8 * kS));  // TP, lead 0.5
-  acc.add(true, scoreTrial(true, 1 * kS, 8 * kS));         // FP (too early)
-  acc.add(true, scoreTrial(true, std::nullopt, 8 * kS));   // FN
+  acc.add(true, scoreTrial(true, 7 * kS, 8 * kS));          // TP, lead 1.0
+  acc.add(true, scoreTrial(true, 7'500'000'000, 8 * kS));   // TP, lead 0.5
+  acc.add(true, scoreTrial(true, 1 * kS, 8 * kS));          // FP (too early)
+  acc.add(true, scoreTrial(true, std::nullopt, 8 * kS));    // FN
   acc.add(false, scoreTrial(false, 2 * kS, std::nullopt));  // FP
   for (int i = 0; i < 3; ++i)
     acc.add(false, scoreTrial(false, std::nullopt, std::nullopt));  // TN

@@ -86,9 +86,9 @@ TEST(FallNetworkWeights, RowMajorBlocksLandInTheirMatrices) {
     flat[i] = static_cast<float>(i);
   ShippedFallNetwork::Weights w;
   ASSERT_EQ(w.assign(flat), "");
-  EXPECT_EQ(w.lstm1.w_ih(0, 1), 1.0F);            // row 0, column 1 is the second value
+  EXPECT_EQ(w.lstm1.w_ih(0, 1), 1.0F);                // row 0, column 1 is the second value
   EXPECT_EQ(w.lstm1.w_ih(1, 0), float(kFallInputs));  // row 1 starts after one row
-  EXPECT_EQ(w.fc_b(1), float(flat.size() - 1));     // the last value is the last fc bias
+  EXPECT_EQ(w.fc_b(1), float(flat.size() - 1));       // the last value is the last fc bias
 }
 
 }  // namespace

@@ -49,9 +49,9 @@ TEST(FallPredictor, PushAllocatesNothingAtAnyStatus) {
   std::int64_t t = 0;
   for (int i = 0; i < 4000; ++i, t += 2'500'000) {
     msg::ImuSample s = sampleAt(t, 0.01 * i);
-    if (i % 997 == 0) s = bad;             // invalid input
-    if (i % 1500 == 0) t += 500 * kMs;     // a dropout: gap reset
-    if (i % 700 == 0) t += 45 * kMs;       // a short dropout: held steps
+    if (i % 997 == 0) s = bad;          // invalid input
+    if (i % 1500 == 0) t += 500 * kMs;  // a dropout: gap reset
+    if (i % 700 == 0) t += 45 * kMs;    // a short dropout: held steps
     s.t_ns = t;
     sink += p->push(s).probability;
   }
@@ -99,8 +99,8 @@ TEST(FallPredictor, MatchesTheReferenceNetworkOnBlockAveragedInput) {
 TEST(FallPredictor, NanOrInfReportsInvalidInputResetsAndNeverOutputsNan) {
   auto p = predictor();
   stream(*p, 300, 200.0);
-  for (double bad : {std::numeric_limits<double>::quiet_NaN(),
-                     std::numeric_limits<double>::infinity(), -1e9}) {
+  for (double bad :
+       {std::numeric_limits<double>::quiet_NaN(), std::numeric_limits<double>::infinity(), -1e9}) {
     msg::ImuSample s = sampleAt(10'000 * kMs, 0);
     s.accel_mps2.y() = bad;
     const FallUpdate u = p->push(s);
@@ -136,7 +136,7 @@ TEST(FallPredictor, ALongDropoutResetsAndAShortOneHoldsTheInput) {
   stream(*p, 100, 200.0);
   FallUpdate u = p->push(sampleAt(500 * kMs + 60 * kMs, 0));  // 60 ms after the last sample
   EXPECT_EQ(u.status, FallStatus::kStepped);
-  EXPECT_GT(u.steps, 1);  // the held periods keep the model at its rate
+  EXPECT_GT(u.steps, 1);                  // the held periods keep the model at its rate
   u = p->push(sampleAt(5'000 * kMs, 0));  // 4.4 s of silence
   EXPECT_EQ(u.status, FallStatus::kGapReset);
   EXPECT_EQ(p->counters().gap_resets, 1u);

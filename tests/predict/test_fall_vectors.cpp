@@ -70,8 +70,8 @@ TEST_P(FallVectors, CppMatchesPyTorchToOneInAHundredThousand) {
     hi = std::max(hi, v.p[k]);
   }
   RecordProperty("max_abs_dp", std::to_string(worst));
-  std::printf("%s: %zu steps, P in [%.4f, %.4f], max |dP| = %.3g\n", GetParam().c_str(),
-              got.size(), lo, hi, worst);
+  std::printf("%s: %zu steps, P in [%.4f, %.4f], max |dP| = %.3g\n", GetParam().c_str(), got.size(),
+              lo, hi, worst);
   EXPECT_LE(worst, 1e-5);
 }
 

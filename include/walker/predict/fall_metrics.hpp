@@ -18,7 +18,12 @@ namespace walker::predict {
 
 inline constexpr std::int64_t kFallWindowNs = 3'000'000'000;
 
-enum class TrialOutcome : std::uint8_t { kTruePositive, kFalsePositive, kFalseNegative, kTrueNegative };
+enum class TrialOutcome : std::uint8_t {
+  kTruePositive,
+  kFalsePositive,
+  kFalseNegative,
+  kTrueNegative
+};
 const char* toString(TrialOutcome o) noexcept;
 
 struct TrialScore {

@@ -25,8 +25,8 @@ struct FallNetworkWeights {
   Eigen::Vector2f fc_b = Eigen::Vector2f::Zero();
 
   /// Number of float32 values in the model file's weight block.
-  static constexpr std::size_t kCount = 4 * H1 * (In + H1 + 1) + 4 * H2 * (H1 + H2 + 1) +
-                                        3 * D * H2 + 2 * D + 2;
+  static constexpr std::size_t kCount =
+      4 * H1 * (In + H1 + 1) + 4 * H2 * (H1 + H2 + 1) + 3 * D * H2 + 2 * D + 2;
 
   /// Fills the weights from the file's flat block: lstm1 w_ih, w_hh, bias; lstm2 w_ih, w_hh,
   /// bias; W_Q, W_K, W_V; fc weight, fc bias — each row-major (tools/fall/modelfile.py). Returns

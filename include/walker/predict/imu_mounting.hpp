@@ -24,7 +24,7 @@ struct AxisMap {
 };
 
 /// body_from_sensor = R(rpy) · AxisMap, R = Rz(yaw) · Ry(pitch) · Rx(roll).
-Mat3 bodyFromSensor(const AxisMap& map, const Vec3& mount_rpy_rad) noexcept;
+Mat3 bodyFromSensor(const AxisMap& map, const Vec3& rpy) noexcept;
 
 /// The SisFall belt sensor (y down, z forward, x right) in walkerd's body frame:
 /// body = (z, −x, −y). The same map as tools/fall/sisfall.py.

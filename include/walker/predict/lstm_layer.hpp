@@ -38,12 +38,12 @@ class LstmLayer {
     z_.noalias() = w_.bias;
     z_.noalias() += w_.w_ih * x;
     z_.noalias() += w_.w_hh * h_;
-    const auto i = z_.template segment<H>(0).array().logistic();          // eq. 2
-    const auto f = z_.template segment<H>(H).array().logistic();          // eq. 1
-    const auto g = z_.template segment<H>(2 * H).array().tanh();          // eq. 4
-    const auto o = z_.template segment<H>(3 * H).array().logistic();      // eq. 5
-    c_.array() = f * c_.array() + i * g;                                  // eq. 3
-    h_.array() = o * c_.array().tanh();                                   // eq. 6
+    const auto i = z_.template segment<H>(0).array().logistic();      // eq. 2
+    const auto f = z_.template segment<H>(H).array().logistic();      // eq. 1
+    const auto g = z_.template segment<H>(2 * H).array().tanh();      // eq. 4
+    const auto o = z_.template segment<H>(3 * H).array().logistic();  // eq. 5
+    c_.array() = f * c_.array() + i * g;                              // eq. 3
+    h_.array() = o * c_.array().tanh();                               // eq. 6
     return h_;
   }
 

@@ -7,10 +7,14 @@ namespace walker::predict {
 
 const char* toString(TrialOutcome o) noexcept {
   switch (o) {
-    case TrialOutcome::kTruePositive: return "TP";
-    case TrialOutcome::kFalsePositive: return "FP";
-    case TrialOutcome::kFalseNegative: return "FN";
-    case TrialOutcome::kTrueNegative: return "TN";
+    case TrialOutcome::kTruePositive:
+      return "TP";
+    case TrialOutcome::kFalsePositive:
+      return "FP";
+    case TrialOutcome::kFalseNegative:
+      return "FN";
+    case TrialOutcome::kTrueNegative:
+      return "TN";
   }
   return "?";
 }
@@ -35,8 +39,8 @@ TrialScore scoreTrial(bool is_fall, std::optional<std::int64_t> first_onset_ns,
 
 std::size_t impactIndex(std::span<const std::int64_t> squared_counts) noexcept {
   // std::max_element keeps the first of equal maxima, as numpy's argmax does.
-  return static_cast<std::size_t>(
-      std::max_element(squared_counts.begin(), squared_counts.end()) - squared_counts.begin());
+  return static_cast<std::size_t>(std::max_element(squared_counts.begin(), squared_counts.end()) -
+                                  squared_counts.begin());
 }
 
 void FallMetricsAccumulator::add(bool is_fall, const TrialScore& score) {
@@ -47,9 +51,15 @@ void FallMetricsAccumulator::add(bool is_fall, const TrialScore& score) {
       ++counts_.tp;
       leads_.push_back(score.lead_s);
       break;
-    case TrialOutcome::kFalsePositive: ++counts_.fp; break;
-    case TrialOutcome::kFalseNegative: ++counts_.fn; break;
-    case TrialOutcome::kTrueNegative: ++counts_.tn; break;
+    case TrialOutcome::kFalsePositive:
+      ++counts_.fp;
+      break;
+    case TrialOutcome::kFalseNegative:
+      ++counts_.fn;
+      break;
+    case TrialOutcome::kTrueNegative:
+      ++counts_.tn;
+      break;
   }
 }
 

@@ -9,10 +9,14 @@ namespace walker::predict {
 
 const char* toString(FallStatus s) noexcept {
   switch (s) {
-    case FallStatus::kAbsorbed: return "absorbed";
-    case FallStatus::kStepped: return "stepped";
-    case FallStatus::kInvalidInput: return "invalid input";
-    case FallStatus::kGapReset: return "gap reset";
+    case FallStatus::kAbsorbed:
+      return "absorbed";
+    case FallStatus::kStepped:
+      return "stepped";
+    case FallStatus::kInvalidInput:
+      return "invalid input";
+    case FallStatus::kGapReset:
+      return "gap reset";
   }
   return "?";
 }
@@ -85,7 +89,8 @@ FallUpdate FallPredictor::push(const msg::ImuSample& sample) noexcept {
       alarm_.reset();
       u.status = FallStatus::kGapReset;
       return u;
-    case ImuResampler::Status::kEmitted: break;
+    case ImuResampler::Status::kEmitted:
+      break;
   }
   // Normalised as in training (tools/train_fall.py: double arithmetic, then float32).
   const ShippedFallNetwork::Input in =

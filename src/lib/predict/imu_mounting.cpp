@@ -39,10 +39,10 @@ Mat3 AxisMap::matrix() const noexcept {
 }
 
 Mat3 bodyFromSensor(const AxisMap& map, const Vec3& rpy) noexcept {
-  const Mat3 r = (Eigen::AngleAxisd(rpy.z(), Vec3::UnitZ()) *
-                  Eigen::AngleAxisd(rpy.y(), Vec3::UnitY()) *
-                  Eigen::AngleAxisd(rpy.x(), Vec3::UnitX()))
-                     .toRotationMatrix();
+  const Mat3 r =
+      (Eigen::AngleAxisd(rpy.z(), Vec3::UnitZ()) * Eigen::AngleAxisd(rpy.y(), Vec3::UnitY()) *
+       Eigen::AngleAxisd(rpy.x(), Vec3::UnitX()))
+          .toRotationMatrix();
   return r * map.matrix();
 }
 

@@ -19,8 +19,8 @@ struct FallTrialResult {
   std::string file;
   bool fall = false;
   double duration_s = 0.0;
-  double impact_s = 0.0;                // fall trials
-  std::vector<double> alarm_onsets_s;   // one per alarm episode, from the start of the file
+  double impact_s = 0.0;               // fall trials
+  std::vector<double> alarm_onsets_s;  // one per alarm episode, from the start of the file
   predict::TrialScore score;
   float max_probability = 0.0F;
   std::uint64_t invalid_samples = 0;
