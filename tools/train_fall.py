@@ -39,6 +39,7 @@ RATIO = sisfall.RATE_HZ // MODEL_RATE_HZ
 STEP_NS = RATIO * 1_000_000_000 // sisfall.RATE_HZ  # one model step = 20 ms
 SAMPLE_NS = 1_000_000_000 // sisfall.RATE_HZ
 IGNORE = -1
+CACHE_VERSION = 1  # bump when load_dataset() changes what it stores
 RELEASE_FRACTION = 0.5  # hysteresis: the alarm clears below half the threshold …
 RELEASE_S = 1.0  # … held for 1 s (not tuned)
 
@@ -53,15 +54,15 @@ def log(msg: str) -> None:
 
 def load_dataset(data_dir: str, cache_dir: str, subjects=None) -> list[dict]:
     """Every trial at the model rate, cached (the cache key is the archives' names, sizes and
-    times plus this loader's source)."""
+    times, the reader's source and CACHE_VERSION)."""
     entries = sorted(os.listdir(data_dir))
     key = hashlib.sha256()
     for e in entries:
         st = os.stat(os.path.join(data_dir, e))
         key.update(f"{e}:{st.st_size}:{int(st.st_mtime)};".encode())
-    for src in ("fall/sisfall.py", "train_fall.py"):
-        with open(os.path.join(os.path.dirname(os.path.abspath(__file__)), src), "rb") as f:
-            key.update(hashlib.sha256(f.read()).digest())
+    with open(sisfall.__file__, "rb") as f:
+        key.update(hashlib.sha256(f.read()).digest())
+    key.update(f"{CACHE_VERSION}:{RATIO}".encode())
     key.update(repr(sorted(subjects) if subjects else None).encode())
     os.makedirs(cache_dir, exist_ok=True)
     cache = os.path.join(cache_dir, f"sisfall-{key.hexdigest()[:16]}.pkl")

@@ -8,9 +8,14 @@
 namespace walker::app {
 namespace {
 
+/// Reads only the [fall] section of `toml_text` and returns the errors ("accepted" if none).
 std::string errorOf(const std::string& toml_text) {
+  const toml::table root = parseToml(toml_text, "test.toml");
+  ConfigReader r(root, "test.toml");
+  FallConfig c;
+  readFallConfig(r, c);
   try {
-    readConfig(parseToml(toml_text, "test.toml"), "test.toml");
+    r.finish();
   } catch (const ConfigError& e) {
     return e.what();
   }

@@ -35,6 +35,19 @@ struct TempDir {
   }
 };
 
+struct ReadResult {
+  std::vector<SisFallTrial> trials;
+  std::vector<std::string> notes;
+};
+
+ReadResult readAll(const std::string& source) {
+  ReadResult r;
+  readSisFallSource(
+      source, [&](SisFallTrial&& t) { r.trials.push_back(std::move(t)); },
+      [&](const std::string& n) { r.notes.push_back(n); });
+  return r;
+}
+
 TEST(SisFallReader, ConvertsCountsWithTheDatasetsFormulas) {
   SisFallTrial t;
   std::vector<std::string> notes;
@@ -72,11 +85,7 @@ TEST(SisFallReader, FoldersSkipStrayFilesAndTakeTheSubjectFromTheFolder) {
   d.write("README.txt", "not a subject");
   const auto sources = listSisFallSources(d.path.string());
   ASSERT_EQ(sources.size(), 1u);
-  std::vector<SisFallTrial> trials;
-  std::vector<std::string> notes;
-  readSisFallSource(
-      sources[0], [&](SisFallTrial&& t) { trials.push_back(std::move(t)); },
-      [&](const std::string& n) { notes.push_back(n); });
+  const auto [trials, notes] = readAll(sources[0]);
   ASSERT_EQ(trials.size(), 2u);
   EXPECT_EQ(trials[0].file, "D17_SE15_R01.txt");
   EXPECT_EQ(trials[0].subject, "SA15");
@@ -114,11 +123,7 @@ TEST(SisFallReader, ReadsTarXzArchivesDirectlyInNameOrder) {
                                       {"SE02/desktop.ini", "x"}});
   const auto sources = listSisFallSources(d.path.string(), {"SE02"});
   ASSERT_EQ(sources.size(), 1u);
-  std::vector<SisFallTrial> trials;
-  std::vector<std::string> notes;
-  readSisFallSource(
-      sources[0], [&](SisFallTrial&& t) { trials.push_back(std::move(t)); },
-      [&](const std::string& n) { notes.push_back(n); });
+  const auto [trials, notes] = readAll(sources[0]);
   ASSERT_EQ(trials.size(), 2u);
   EXPECT_EQ(trials[0].file, "D01_SE02_R01.txt");
   EXPECT_EQ(trials[1].counts.size(), 4u);
