@@ -1,6 +1,7 @@
 #!/usr/bin/env bash
 # Installs the Debian packages walkerd builds and tests with, only those missing.
 # Usage: tools/install-deps.sh [--with-training]   (training adds python3-torch, ~600 MiB)
+#        tools/install-deps.sh --with-libtorch      (libtorch-dev, for the optional libtorch bench)
 set -euo pipefail
 
 packages=(
@@ -13,6 +14,10 @@ packages=(
 )
 if [[ "${1:-}" == "--with-training" ]]; then
   packages+=(python3-torch)
+fi
+# The optional libtorch side of bench/bench_fall.cpp (cmake -DWALKER_WITH_LIBTORCH=ON).
+if [[ " $* " == *" --with-libtorch "* ]]; then
+  packages+=(libtorch-dev)
 fi
 
 missing=()
