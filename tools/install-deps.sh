@@ -3,6 +3,7 @@
 # Usage: tools/install-deps.sh [--with-training]   (training adds python3-torch, ~600 MiB)
 #        tools/install-deps.sh --with-qp-fixtures  (CVXOPT + SciPy for tools/gen_qp_fixtures.py;
 #        `make test` reads the committed fixtures and never needs them)
+#        tools/install-deps.sh --with-libtorch      (libtorch-dev, for the optional libtorch bench)
 set -euo pipefail
 
 packages=(
@@ -11,12 +12,17 @@ packages=(
   libtomlplusplus-dev nlohmann-json3-dev libarchive-dev libssl-dev
   clang-format clang-tidy cppcheck
   python3 python3-numpy python3-matplotlib
+  zlib1g-dev  # CRC-32 of the fall-model file (libarchive-dev above reads the SisFall archives)
 )
-if [[ "${1:-}" == "--with-training" ]]; then
+if [[ " $* " == *" --with-training "* ]]; then
   packages+=(python3-torch)
 fi
-if [[ "${1:-}" == "--with-qp-fixtures" ]]; then
+if [[ " $* " == *" --with-qp-fixtures "* ]]; then
   packages+=(python3-cvxopt python3-scipy)
+fi
+# The optional libtorch side of bench/bench_fall.cpp (cmake -DWALKER_WITH_LIBTORCH=ON).
+if [[ " $* " == *" --with-libtorch "* ]]; then
+  packages+=(libtorch-dev)
 fi
 
 missing=()

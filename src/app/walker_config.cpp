@@ -172,6 +172,7 @@ WalkerConfig readConfig(const toml::table& root, const std::string& source) {
   readSim(r, c.sim);
   readActive(r, c.active, c.loop.rate_hz);
   readPsrConfig(r, c.psr);
+  readFallConfig(r, c.fall);
 
   // The plant is the controller's model with the configured mismatch applied.
   model::RobotParams& body = c.sim.plant.body;

@@ -16,5 +16,6 @@ inline constexpr int kExitUsage = 2;
 void addScenarioCommand(CLI::App& app, Action& run);
 void addQpSolveCommand(CLI::App& app, Action& run);
 void addPsrCommand(CLI::App& app, Action& run);
+void addEvalFallCommand(CLI::App& app, Action& run);
 
 }  // namespace walker::ctl

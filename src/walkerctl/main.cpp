@@ -11,6 +11,7 @@ int main(int argc, char** argv) {
   walker::ctl::addScenarioCommand(app, run);
   walker::ctl::addQpSolveCommand(app, run);
   walker::ctl::addPsrCommand(app, run);
+  walker::ctl::addEvalFallCommand(app, run);
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
