@@ -59,7 +59,9 @@ int SerialPort::openAndConfigure() noexcept {
   tio.c_cflag &= ~static_cast<tcflag_t>(PARENB | CSTOPB | CSIZE | CRTSCTS);
   tio.c_cflag |= CS8 | CREAD | CLOCAL;
   tio.c_iflag &= ~static_cast<tcflag_t>(IXON | IXOFF | IXANY);
-  tio.c_cc[VMIN] = 0;
+  // VMIN 1 / VTIME 0 with O_NONBLOCK: no data reads EAGAIN, and only a hang-up reads 0. (With
+  // VMIN 0 the line discipline returns 0 for "no data" too, and a hang-up would look alike.)
+  tio.c_cc[VMIN] = 1;
   tio.c_cc[VTIME] = 0;
   if (::cfsetispeed(&tio, speed) != 0 || ::cfsetospeed(&tio, speed) != 0 ||
       ::tcsetattr(fd, TCSANOW, &tio) != 0) {

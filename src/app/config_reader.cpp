@@ -189,6 +189,23 @@ void ConfigReader::vec3List(std::string_view key, std::vector<Vec3>& out) {
   out = std::move(list);
 }
 
+void ConfigReader::stringList(std::string_view key, std::vector<std::string>& out) {
+  const toml::node* n = find(key);
+  if (n == nullptr) return;
+  const toml::array* a = n->as_array();
+  std::vector<std::string> list;
+  for (std::size_t i = 0; a != nullptr && i < a->size(); ++i) {
+    auto v = (*a)[i].value_exact<std::string>();
+    if (!v) break;
+    list.push_back(*v);
+  }
+  if (a == nullptr || list.size() != a->size()) {
+    fail(std::string(key) + ": must be an array of strings" + where(*n));
+    return;
+  }
+  out = std::move(list);
+}
+
 void ConfigReader::fail(const std::string& message) {
   errors_.push_back(message);
 }

@@ -147,6 +147,8 @@ WalkerConfig readConfig(const toml::table& root, const std::string& source) {
   readTracking(r, c.tracking);
   readMismatch(r, c.mismatch);
   readSim(r, c.sim);
+  readHalConfig(r, c.hal);
+  readWalkersimConfig(r, c.walkersim);
 
   // The plant is the controller's model with the configured mismatch applied.
   model::RobotParams& body = c.sim.plant.body;

@@ -109,6 +109,7 @@ class DeviceSimulator {
     std::size_t size = 0;
   };
 
+  void pumpSensors() noexcept;
   void emitImu(const msg::ImuSample& s) noexcept;
   void emitDatagram(const protocol::SpeedDatagram& d) noexcept;
   void queueDatagram(const Datagram& d) noexcept;

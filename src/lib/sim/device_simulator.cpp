@@ -73,37 +73,42 @@ DeviceSimulator::DeviceSimulator(const SimParams& sim, const DeviceSimParams& de
       status_every_(every(sim.base_rate_hz, devices.drive_status_rate_hz, "drive_status_rate_hz")) {
   if (params_.faults.imu_stall_period_s > 0.0)
     next_stall_ns_ = std::llround(params_.faults.imu_stall_period_s * 1e9);
+  pumpSensors();  // the sensors' samples at t = 0 are on the wire from the start
 }
 
 bool DeviceSimulator::advanceTo(std::int64_t t_ns) noexcept {
   while (walker_.nowNs() < t_ns) {
     if (!walker_.advanceTo(walker_.nowNs() + walker_.tickNs())) return false;
     ++tick_;
-    msg::ImuSample imu;
-    while (walker_.popImu(imu))
-      emitImu(imu);
-    msg::PatientSpeedSample speed;
-    if (walker_.takePatientSpeed(speed)) {
-      protocol::SpeedDatagram d;
-      d.type = protocol::DatagramType::kPatientSpeed;
-      d.sequence = speed_sequence_++;
-      d.sender_time_ns = speed.t_ns;
-      d.velocity = speed.velocity;
-      emitDatagram(d);
-    }
-    msg::RobotPoseSample pose;
-    if (walker_.takePose(pose)) {
-      protocol::SpeedDatagram d;
-      d.type = protocol::DatagramType::kRobotPose;
-      d.sequence = pose_sequence_++;
-      d.sender_time_ns = pose.t_ns;
-      d.pose = pose.pose;
-      d.velocity = pose.velocity;
-      emitDatagram(d);
-    }
+    pumpSensors();
     stepDrives();
   }
   return true;
+}
+
+void DeviceSimulator::pumpSensors() noexcept {
+  msg::ImuSample imu;
+  while (walker_.popImu(imu))
+    emitImu(imu);
+  msg::PatientSpeedSample speed;
+  if (walker_.takePatientSpeed(speed)) {
+    protocol::SpeedDatagram d;
+    d.type = protocol::DatagramType::kPatientSpeed;
+    d.sequence = speed_sequence_++;
+    d.sender_time_ns = speed.t_ns;
+    d.velocity = speed.velocity;
+    emitDatagram(d);
+  }
+  msg::RobotPoseSample pose;
+  if (walker_.takePose(pose)) {
+    protocol::SpeedDatagram d;
+    d.type = protocol::DatagramType::kRobotPose;
+    d.sequence = pose_sequence_++;
+    d.sender_time_ns = pose.t_ns;
+    d.pose = pose.pose;
+    d.velocity = pose.velocity;
+    emitDatagram(d);
+  }
 }
 
 void DeviceSimulator::emitImu(const msg::ImuSample& s) noexcept {

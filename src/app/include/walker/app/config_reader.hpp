@@ -47,6 +47,8 @@ class ConfigReader {
   void vec3(std::string_view key, Vec3& out);
   /// An array of [x, y, θ] triples.
   void vec3List(std::string_view key, std::vector<Vec3>& out);
+  /// An array of strings.
+  void stringList(std::string_view key, std::vector<std::string>& out);
   bool has(std::string_view key) const;
 
   /// Records a problem found by a later check (a struct's validate()) under `key_prefix`.

@@ -6,6 +6,7 @@
 #include <vector>
 
 #include "walker/app/config_reader.hpp"
+#include "walker/app/hal_config.hpp"
 #include "walker/control/force_limits.hpp"
 #include "walker/control/tracking_controller.hpp"
 #include "walker/model/robot_params.hpp"
@@ -54,6 +55,8 @@ struct WalkerConfig {
   control::TrackingGains tracking;
   MismatchConfig mismatch;
   sim::SimParams sim;  // sim.plant.body is derived from robot + mismatch by loadConfig
+  HalConfig hal;
+  WalkersimConfig walkersim;
 };
 
 /// Reads and validates a configuration document; throws ConfigError listing every problem.

@@ -1,0 +1,77 @@
+#pragma once
+// [hal] (the devices walkerd talks to) and [walkersim] (the simulated walker behind the same
+// protocols) of config/walkerd.toml, and the factories that open the real devices from them.
+#include <cstdint>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "walker/app/config_reader.hpp"
+#include "walker/hal/clock.hpp"
+#include "walker/hal/hmac_sha256.hpp"
+#include "walker/hal/serial_port.hpp"
+#include "walker/hal/udp_socket.hpp"
+#include "walker/hal/udp_speed_source.hpp"
+#include "walker/hal/wheel_bus.hpp"
+#include "walker/protocol/witmotion.hpp"
+#include "walker/sim/device_simulator.hpp"
+
+namespace walker::app {
+
+struct ImuConfig {
+  std::string device = "/dev/ttyUSB0";
+  int baud = 921600;
+  double rate_hz = 400.0;  // the IMU's configured output rate (gap detection)
+  bool require_angle = true;
+  double reopen_min_s = 0.1;
+  double reopen_max_s = 5.0;
+};
+
+struct UdpConfig {
+  std::string bind = "127.0.0.1:47800";
+  std::vector<std::string> allow;  // sender IPv4 addresses; empty = any
+  std::string hmac_key_file;       // empty = datagrams are not authenticated
+  double restart_after_s = 2.0;    // a sender silent this long may restart its sequence
+};
+
+struct CanConfig {
+  std::string transport = "socketcan";  // socketcan | slcan
+  std::string interface = "can0";       // socketcan
+  std::string device = "/dev/ttyACM0";  // slcan adapter
+  int baud = 115200;                    // slcan serial line (USB CDC adapters and ptys ignore it)
+  int bitrate = 500000;                 // slcan sets it (Sn); for socketcan `ip link` does
+  bool slcan_replies = true;            // the adapter answers commands with CR / BEL
+  double reopen_min_s = 0.1;
+  double reopen_max_s = 5.0;
+};
+
+struct HalConfig {
+  ImuConfig imu;
+  UdpConfig udp;
+  CanConfig can;
+};
+
+struct WalkersimConfig {
+  std::string imu_link;       // symbolic link to the IMU pty; empty = none
+  std::string can_link;       // symbolic link to the SLCAN pty; empty = none
+  std::string udp_target;     // where datagrams go; empty = hal.udp.bind
+  std::string hmac_key_file;  // sign datagrams; empty = hal.udp.hmac_key_file
+  sim::DeviceSimParams devices;
+};
+
+void readHalConfig(ConfigReader& r, HalConfig& hal);
+void readWalkersimConfig(ConfigReader& r, WalkersimConfig& w);
+
+protocol::WitMotionConfig witMotionConfig(const ImuConfig& c);
+hal::SerialSettings imuSerialSettings(const ImuConfig& c);
+hal::SerialSettings canSerialSettings(const CanConfig& c);
+
+/// The configured authenticator (nullptr when no key file is set). Throws ConfigError naming
+/// the key file when it cannot be used.
+std::unique_ptr<hal::HmacSha256> loadAuthenticator(const std::string& key_file);
+
+/// hal.udp as receiver options (addresses parsed); throws ConfigError for a bad address.
+hal::UdpSpeedOptions udpOptions(const UdpConfig& c, const protocol::MessageAuthenticator* auth);
+hal::Endpoint udpEndpoint(const std::string& text, const std::string& key);
+
+}  // namespace walker::app

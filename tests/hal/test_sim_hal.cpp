@@ -1,0 +1,222 @@
+// The in-process simulated HAL: the real protocol adapters (WitMotionImu, UdpSpeedSource,
+// SlcanBus, DriveLink) against the simulated walker's wires, on the virtual clock. Counts are
+// exact, faults are seen by the counters that should see them, and the tracking controller
+// closed through the protocols tracks the path as it does in-process.
+#include "walker/hal/sim_hal.hpp"
+
+#include <gtest/gtest.h>
+
+#include "alloc_counter.hpp"
+#include "walker/app/hal_loop.hpp"
+#include "walker/app/scenario.hpp"
+#include "walker/app/walker_config.hpp"
+#include "walker/hal/drive_link.hpp"
+#include "walker/hal/hmac_sha256.hpp"
+#include "walker/hal/slcan_bus.hpp"
+#include "walker/hal/udp_speed_source.hpp"
+#include "walker/hal/witmotion_imu.hpp"
+
+namespace walker::hal {
+namespace {
+
+const app::WalkerConfig& config() {
+  static const app::WalkerConfig c =
+      app::loadConfig(std::string(WALKER_SOURCE_DIR) + "/config/walkerd.toml");
+  return c;
+}
+
+/// Everything the daemon would open, on the simulated wires.
+struct Rig {
+  explicit Rig(const sim::DeviceSimParams& d = {},
+               const protocol::MessageAuthenticator* sign = nullptr,
+               const protocol::MessageAuthenticator* verify = nullptr)
+      : hal(config().sim, d, sign),
+        imu(hal.imu(), hal.clock()),
+        speed(hal.udp(), hal.clock(), UdpSpeedOptions{{}, verify, 2'000'000'000}),
+        bus(hal.can(), SlcanSettings{}),
+        drives(bus, hal.clock()) {
+    open_error = bus.open(hal.clock());
+  }
+  SimHal hal;
+  WitMotionImu imu;
+  UdpSpeedSource speed;
+  SlcanBus bus;
+  DriveLink drives;
+  std::string open_error;
+  app::HalLoopStats run(double s, control::WheelController* c = nullptr,
+                        const path::Path* p = nullptr, const app::HalLoopObserver& obs = {}) {
+    app::HalLoop loop({hal.clock(), imu, speed, drives}, 100.0, c, p);
+    return loop.run(s, obs);
+  }
+};
+
+TEST(SimHal, EverySensorSampleArrivesThroughTheProtocolsWithoutFaults) {
+  Rig r;
+  ASSERT_EQ(r.open_error, "");
+  EXPECT_TRUE(r.hal.devices().canChannelOpen());
+  const auto s = r.run(10.0);
+  const auto& dev = r.hal.devices().stats();
+  EXPECT_EQ(s.cycles, 1000);
+  // Cycles at 0 … 9.99 s see the samples of 0 … 9.99 s: 3997 at 400 Hz, every one of them.
+  EXPECT_EQ(dev.imu_samples, 3997u);
+  EXPECT_EQ(s.imu_samples, 3997u);
+  EXPECT_EQ(r.imu.decoder().samples, s.imu_samples);
+  EXPECT_EQ(r.imu.decoder().checksum_errors + r.imu.decoder().gaps +
+                r.imu.decoder().incomplete_samples + r.imu.decoder().skipped_bytes,
+            0u);
+  EXPECT_EQ(s.max_imu_per_cycle, 4);
+  EXPECT_EQ(s.imu_out_of_order, 0u);
+  EXPECT_GE(s.speed_updates, 999u);
+  EXPECT_GE(s.pose_updates, 999u);
+  EXPECT_EQ(r.speed.stats().rejectedTotal(), 0u);
+  // Drives: 100 Hz feedback + 10 Hz status; our command + heartbeat each cycle, all acked.
+  EXPECT_GE(r.drives.stats().feedback, 999u);
+  EXPECT_GE(r.drives.stats().status, 99u);
+  EXPECT_EQ(r.drives.stats().status_counter_gaps, 0u);
+  EXPECT_EQ(dev.commands, 1000u);
+  EXPECT_EQ(dev.heartbeats, 1000u);
+  EXPECT_EQ(r.bus.stats().error_frames, 0u);
+  EXPECT_EQ(r.bus.parser().malformed, 0u);
+  EXPECT_GE(r.bus.replies().tx_acks, 1998u);  // the last cycle's acks are still unread
+  EXPECT_EQ(r.drives.report().status.state, protocol::DriveState::kDisabled);  // enable off
+}
+
+TEST(SimHal, TheTrackingControllerClosedThroughTheProtocolsTracksThePath) {
+  Rig r;
+  const model::RobotModel model(config().robot);
+  auto ctrl = app::makeController("tracking", model, config());
+  auto path = app::makePath(config().path);
+  const auto s = r.run(20.0, ctrl.get(), path.get());
+  EXPECT_EQ(r.drives.report().status.state, protocol::DriveState::kEnabled);
+  EXPECT_EQ(r.hal.devices().stats().drive_timeouts, 0u);
+  // In-process (docs/results.md, foundation) the same controller holds 3.4 mm RMS; through
+  // the wire it sees quantised forces and one cycle more of latency, and must stay close.
+  EXPECT_LT(s.rms_position_error_m, 0.02);
+  const auto& truth = r.hal.devices().walker().plant().state();
+  EXPECT_LT((truth.pose.head<2>() - path->at(r.hal.devices().walker().nowS()).pose.head<2>()).norm(),
+            0.05);
+}
+
+TEST(SimHal, AStalledDaemonTripsTheDrivesTimeoutAndTheFaultIsReported) {
+  Rig r;
+  const model::RobotModel model(config().robot);
+  auto ctrl = app::makeController("tracking", model, config());
+  auto path = app::makePath(config().path);
+  r.run(1.0, ctrl.get(), path.get());
+  EXPECT_EQ(r.hal.devices().driveState(), protocol::DriveState::kEnabled);
+  r.hal.clock().sleepUntil(r.hal.clock().nowNs() + 300'000'000);  // no commands for 0.3 s
+  EXPECT_EQ(r.hal.devices().driveState(), protocol::DriveState::kFault);
+  EXPECT_EQ(r.hal.devices().walker().plant().state().force.norm(), 0.0);  // drives stopped
+  r.drives.drain();
+  EXPECT_EQ(r.drives.stats().faults, 4u);  // one DriveFault per wheel at the onset
+  EXPECT_EQ(r.drives.report().last_fault.faults, protocol::kFaultCommandTimeout);
+  EXPECT_EQ(r.drives.report().status.state, protocol::DriveState::kFault);
+  r.run(0.5, ctrl.get(), path.get());  // heartbeats resume: the drives re-enable
+  EXPECT_EQ(r.hal.devices().driveState(), protocol::DriveState::kEnabled);
+}
+
+TEST(SimHal, InjectedGarbageLosesNoGoodPacketAndIsCounted) {
+  sim::DeviceSimParams d;
+  d.faults.imu_garbage_probability = 0.01;
+  Rig r(d);
+  const auto s = r.run(20.0);
+  const auto& dev = r.hal.devices().stats();
+  const auto& dec = r.imu.decoder();
+  EXPECT_GT(dev.imu_garbage_bursts, 50u);
+  EXPECT_EQ(s.imu_samples, dev.imu_samples);  // every cycle put on the wire was decoded
+  EXPECT_EQ(dec.samples, s.imu_samples);
+  EXPECT_GE(dec.frames, 4 * dev.imu_samples);  // time, acceleration, rate, angle packets
+  EXPECT_EQ(dec.gaps, 0u);
+  EXPECT_EQ(dec.incomplete_samples, 0u);
+  EXPECT_GE(dec.resyncs, dev.imu_garbage_bursts / 2);
+  EXPECT_GT(dec.skipped_bytes, 0u);
+  EXPECT_LE(dec.skipped_bytes, dev.imu_garbage_bytes);
+}
+
+TEST(SimHal, DroppedCyclesAreFoundAsGapsFromTheDeviceTimePackets) {
+  sim::DeviceSimParams d;
+  d.faults.imu_drop_probability = 0.02;
+  Rig r(d);
+  r.run(10.0);
+  const auto& dev = r.hal.devices().stats();
+  EXPECT_GT(dev.imu_dropped, 40u);
+  // Two drops in a row are one gap of two samples; the gap count is the sample count.
+  EXPECT_EQ(r.imu.decoder().gaps, dev.imu_dropped);
+}
+
+TEST(SimHal, UdpLossDuplicationAndReorderingAreCountedNotUsed) {
+  sim::DeviceSimParams d;
+  d.faults.udp_loss_probability = 0.05;
+  d.faults.udp_duplicate_probability = 0.05;
+  d.faults.udp_reorder_probability = 0.05;
+  Rig r(d);
+  r.run(10.0);
+  const auto& dev = r.hal.devices().stats();
+  const auto& st = r.speed.stats();
+  EXPECT_GT(dev.udp_lost, 50u);
+  EXPECT_EQ(st.replayed, dev.udp_duplicated);
+  EXPECT_GT(st.out_of_order, 0u);
+  EXPECT_LE(st.out_of_order, dev.udp_reordered);
+  EXPECT_EQ(st.received, st.accepted + st.replayed + st.out_of_order);
+}
+
+TEST(SimHal, SignedDatagramsVerifyAndAWrongKeyIsRefused) {
+  const HmacSha256 key(std::vector<std::uint8_t>(32, 5));
+  const HmacSha256 wrong(std::vector<std::uint8_t>(32, 6));
+  Rig good({}, &key, &key);
+  good.run(1.0);
+  EXPECT_GE(good.speed.stats().accepted, 198u);
+  Rig bad({}, &key, &wrong);
+  bad.run(1.0);
+  EXPECT_EQ(bad.speed.stats().accepted, 0u);
+  EXPECT_GE(bad.speed.stats().rejected[static_cast<int>(protocol::DatagramError::kBadHmac)], 198u);
+}
+
+TEST(SimHal, CanErrorRepliesAreCountedByTheSlcanBus) {
+  sim::DeviceSimParams d;
+  d.faults.can_error_probability = 0.02;
+  Rig r(d);
+  r.run(10.0);
+  const auto& dev = r.hal.devices().stats();
+  EXPECT_GT(dev.can_error_replies, 20u);
+  EXPECT_EQ(r.bus.stats().error_frames, dev.can_error_replies);
+  EXPECT_EQ(dev.commands + dev.heartbeats + dev.can_error_replies, 2000u);
+  r.bus.requestStatus();
+  r.hal.clock().sleepUntil(r.hal.clock().nowNs() + 1'000'000);
+  r.drives.drain();
+  EXPECT_EQ(r.bus.replies().status_replies, 1u);
+  EXPECT_NE(r.bus.replies().last_status_flags & protocol::kSlcanBusError, 0);
+}
+
+TEST(SimHal, AStallDeliversTheBacklogAtOnceAndNothingIsLost) {
+  sim::DeviceSimParams d;
+  d.faults.imu_stall_period_s = 2.0;
+  d.faults.imu_stall_s = 0.2;
+  Rig r(d);
+  const auto s = r.run(5.0);
+  EXPECT_EQ(r.hal.devices().stats().imu_stalls, 2u);
+  EXPECT_GE(s.max_imu_per_cycle, 60);  // 0.2 s of 400 Hz arriving in one cycle
+  EXPECT_EQ(r.imu.decoder().gaps, 0u);
+  EXPECT_EQ(s.imu_samples, r.hal.devices().stats().imu_samples);
+}
+
+TEST(SimHal, ALoopCycleAllocatesNothing) {
+  Rig r;
+  r.run(0.5);
+  std::array<msg::ImuSample, 64> imu{};
+  msg::PatientSpeedSample sp;
+  msg::RobotPoseSample pose;
+  r.hal.clock().sleepUntil(r.hal.clock().nowNs() + 10'000'000);
+  test::AllocationCounter c;
+  for (int i = 0; i < 100; ++i) {
+    r.imu.read(imu);
+    r.speed.read(sp, pose);
+    r.drives.drain();
+    r.drives.write(Vec4(1, 2, 3, 4), 1, true);
+    r.bus.service(r.hal.clock().nowNs());
+  }
+  EXPECT_EQ(c.count(), 0u);
+}
+
+}  // namespace
+}  // namespace walker::hal
