@@ -14,5 +14,6 @@ inline constexpr int kExitFailure = 1;
 inline constexpr int kExitUsage = 2;
 
 void addScenarioCommand(CLI::App& app, Action& run);
+void addHalCheckCommand(CLI::App& app, Action& run);
 
 }  // namespace walker::ctl

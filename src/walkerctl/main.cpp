@@ -9,6 +9,7 @@ int main(int argc, char** argv) {
   app.require_subcommand(1);
   walker::ctl::Action run;
   walker::ctl::addScenarioCommand(app, run);
+  walker::ctl::addHalCheckCommand(app, run);
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {

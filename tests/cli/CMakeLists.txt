@@ -30,3 +30,44 @@ add_test(NAME cli.plot_run_writes_png
            /usr/bin/python3 ${PROJECT_SOURCE_DIR}/tools/plot_run.py plot_test.csv -o plot_test.png \
            && test -s plot_test.png"
          WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR})
+
+# --- Issue 6: walkersim and the HAL over real pseudo-terminals and UDP --------------------------
+set(WALKERSIM_CHECK ${CMAKE_CURRENT_SOURCE_DIR}/walkersim_hal_check.sh)
+set(BIN $<TARGET_FILE_DIR:walkerctl>)
+# Acceptance: 400 Hz IMU over the pty for 60 s, no sample lost (counted from the IMU's own time
+# packets), nothing corrupt; UDP and SLCAN links clean; the tracking controller closed through
+# all three protocols.
+add_test(NAME cli.walkersim_60s_imu_loses_no_sample
+         COMMAND ${WALKERSIM_CHECK} ${BIN} ${CFG} 60
+                 "c['imu']['lost'] == 0 and c['imu']['gaps'] == 0 and c['imu']['checksum_errors'] == 0 and c['imu']['incomplete_samples'] <= 1 and c['imu']['samples'] >= 23990 and c['udp']['rejected']['bad_crc'] == 0 and c['udp']['accepted'] >= 11900 and c['can']['error_frames'] == 0 and c['can']['feedback'] >= 5900 and c['tracking']['rms_position_error_m'] < 0.02")
+set_tests_properties(cli.walkersim_60s_imu_loses_no_sample PROPERTIES TIMEOUT 120)
+# Acceptance: with 1 % of IMU cycles preceded by garbage, every good packet is still decoded.
+add_test(NAME cli.walkersim_imu_garbage_1pct_every_good_packet_decoded
+         COMMAND ${WALKERSIM_CHECK} ${BIN} ${CFG} 10
+                 "c['imu']['lost'] == 0 and c['imu']['gaps'] == 0 and s['imu']['garbage_bursts'] > 10 and c['imu']['resyncs'] > 0 and c['imu']['samples'] >= 3990"
+                 --set walkersim.faults.imu_garbage_probability=0.01)
+add_test(NAME cli.walkersim_imu_drops_are_counted_as_lost
+         COMMAND ${WALKERSIM_CHECK} ${BIN} ${CFG} 5
+                 "c['imu']['lost'] > 0 and c['imu']['gaps'] == c['imu']['lost']"
+                 --set walkersim.faults.imu_drop_probability=0.02)
+add_test(NAME cli.walkersim_udp_loss_duplication_reordering_are_refused_and_counted
+         COMMAND ${WALKERSIM_CHECK} ${BIN} ${CFG} 5
+                 "c['udp']['rejected']['replayed'] > 0 and c['udp']['rejected']['out_of_order'] > 0 and s['udp']['lost'] > 0 and c['udp']['accepted'] + c['udp']['rejected']['replayed'] + c['udp']['rejected']['out_of_order'] == c['udp']['received']"
+                 --set walkersim.faults.udp_loss_probability=0.05
+                 --set walkersim.faults.udp_duplicate_probability=0.05
+                 --set walkersim.faults.udp_reorder_probability=0.05)
+add_test(NAME cli.walkersim_can_error_replies_reach_the_slcan_bus
+         COMMAND ${WALKERSIM_CHECK} ${BIN} ${CFG} 5
+                 "c['can']['error_frames'] > 0 and c['can']['error_frames'] == s['can']['error_replies']"
+                 --set walkersim.faults.can_error_probability=0.05)
+add_test(NAME cli.walkersim_bad_fault_value_names_the_key
+         COMMAND ${EXPECT} 2 "walkersim.faults.udp_loss_probability: must be >= 0 and <= 1, got 1.5" --
+                 $<TARGET_FILE:walkersim> --config ${CFG} --seconds 1
+                 --set walkersim.faults.udp_loss_probability=1.5)
+add_test(NAME cli.hal_check_missing_imu_device_names_it
+         COMMAND ${EXPECT} 1 "hal.imu.device: /dev/ttyWALKER_MISSING: No such file or directory" --
+                 ${CTL} hal-check --config ${CFG} --seconds 1
+                 --set "hal.imu.device=\"/dev/ttyWALKER_MISSING\"")
+add_test(NAME cli.hal_check_sim_runs_the_loop_through_the_protocols
+         COMMAND ${EXPECT} 0 "\"lost\": 0" -- ${CTL} hal-check --config ${CFG} --sim --seconds 5
+                 --controller tracking --json)

@@ -73,6 +73,8 @@ class WitMotionDecoder {
   /// The last completed sample.
   const msg::ImuSample& sample() const noexcept { return sample_; }
   const WitMotionCounters& counters() const noexcept { return counters_; }
+  /// The device time (ms of the day) of the last sample's cycle; −1 when it had no 0x50 packet.
+  std::int64_t deviceTimeMs() const noexcept { return sample_time_ms_; }
   /// Forgets a partial packet and cycle (after the port was reopened); counters stay.
   void restart() noexcept;
 
@@ -93,6 +95,7 @@ class WitMotionDecoder {
   std::int64_t cycle_time_ms_ = 0;
   bool have_prev_time_ = false;
   std::int64_t prev_time_ms_ = 0;
+  std::int64_t sample_time_ms_ = -1;
   msg::ImuSample assembling_;
   msg::ImuSample sample_;
   WitMotionCounters counters_;

@@ -140,6 +140,7 @@ bool WitMotionDecoder::handlePacket(std::int64_t t_ns) noexcept {
   assembling_.t_ns = t_ns;
   sample_ = assembling_;
   ++counters_.samples;
+  sample_time_ms_ = cycle_has_time_ ? cycle_time_ms_ : -1;
   if (cycle_has_time_) {
     if (have_prev_time_ && config_.rate_hz > 0.0) {
       const std::int64_t d = ((cycle_time_ms_ - prev_time_ms_) % kMsPerDay + kMsPerDay) % kMsPerDay;

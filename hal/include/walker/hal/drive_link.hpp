@@ -50,6 +50,7 @@ class DriveLink {
   const DriveReport& report() const noexcept { return report_; }
   const DriveLinkStats& stats() const noexcept { return stats_; }
   WheelBus& bus() noexcept { return bus_; }
+  const WheelBus& bus() const noexcept { return bus_; }
 
  private:
   WheelBus& bus_;

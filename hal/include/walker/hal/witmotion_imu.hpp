@@ -35,6 +35,8 @@ class WitMotionImu final : public ImuSource {
 
   const protocol::WitMotionCounters& decoder() const noexcept { return decoder_.counters(); }
   const ImuLinkStats& link() const noexcept { return link_; }
+  /// The device time of the newest sample (protocol::WitMotionDecoder::deviceTimeMs()).
+  std::int64_t deviceTimeMs() const noexcept { return decoder_.deviceTimeMs(); }
 
  private:
   ByteStream& stream_;

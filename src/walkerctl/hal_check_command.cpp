@@ -1,0 +1,246 @@
+// walkerctl hal-check: opens the devices of [hal] (or the in-process simulated walker with
+// --sim) and runs the device half of walkerd's control cycle against them for a while —
+// drain IMU, UDP and CAN, write the force command + heartbeat — then reports what every link
+// saw. The test client of the HAL and walkersim; on a real walker, the first thing to run.
+#include <cmath>
+#include <cstdio>
+#include <iostream>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include <nlohmann/json.hpp>
+
+#include "commands.hpp"
+#include "walker/app/hal_loop.hpp"
+#include "walker/app/scenario.hpp"
+#include "walker/app/walker_config.hpp"
+#include "walker/hal/drive_link.hpp"
+#include "walker/hal/serial_port.hpp"
+#include "walker/hal/sim_hal.hpp"
+#include "walker/hal/slcan_bus.hpp"
+#include "walker/hal/socketcan_bus.hpp"
+#include "walker/hal/udp_socket.hpp"
+#include "walker/hal/udp_speed_source.hpp"
+#include "walker/hal/witmotion_imu.hpp"
+
+namespace walker::ctl {
+
+namespace {
+
+struct Options {
+  std::string config = "config/walkerd.toml";
+  std::vector<std::string> overrides;
+  double seconds = 10.0;
+  std::string controller = "none";
+  bool sim = false;
+  bool json = false;
+};
+
+/// A device that could not be opened: exit 1 with the message naming it.
+struct DeviceError : std::runtime_error {
+  using std::runtime_error::runtime_error;
+};
+
+void require(const std::string& error, const std::string& key) {
+  if (!error.empty()) throw DeviceError(key + ": " + error);
+}
+
+/// Tracks the IMU's device time packets to count samples that never arrived.
+struct ImuLossMeter {
+  const hal::WitMotionImu& imu;
+  double rate_hz;
+  std::int64_t first_ms = -1;
+  std::uint64_t base = 0;
+  void observe() {
+    if (first_ms < 0 && imu.decoder().samples > 0 && imu.deviceTimeMs() >= 0) {
+      first_ms = imu.deviceTimeMs();
+      base = imu.decoder().samples;
+    }
+  }
+  /// Samples the device sent between the first and the last time-stamped one that did not
+  /// arrive; −1 without time packets.
+  long lost() const {
+    const std::int64_t last = imu.deviceTimeMs();
+    if (first_ms < 0 || last < 0) return -1;
+    const auto expected = std::lround(static_cast<double>(last - first_ms) * rate_hz / 1000.0);
+    return expected - static_cast<long>(imu.decoder().samples - base);
+  }
+};
+
+nlohmann::json report(const app::HalLoopStats& s, const hal::WitMotionImu& imu,
+                      const ImuLossMeter& meter, const hal::UdpSpeedSource& udp,
+                      const hal::DriveLink& drives, double seconds) {
+  const auto& d = imu.decoder();
+  nlohmann::json rejected;
+  for (std::size_t i = 1; i < protocol::kDatagramErrorCount; ++i)
+    rejected[protocol::toString(static_cast<protocol::DatagramError>(i))] = udp.stats().rejected[i];
+  rejected["not_allowed"] = udp.stats().not_allowed;
+  rejected["oversize"] = udp.stats().oversize;
+  rejected["replayed"] = udp.stats().replayed;
+  rejected["out_of_order"] = udp.stats().out_of_order;
+  const auto& bus = drives.bus().stats();
+  const auto& ds = drives.stats();
+  const long lost = meter.lost();
+  return {
+      {"seconds", seconds},
+      {"loop",
+       {{"cycles", s.cycles},
+        {"late_cycles", s.late_cycles},
+        {"max_lateness_ms", static_cast<double>(s.max_lateness_ns) * 1e-6},
+        {"write_failures", s.write_failures}}},
+      {"imu",
+       {{"state", hal::toString(imu.state())},
+        {"samples", d.samples},
+        {"rate_hz", static_cast<double>(d.samples) / seconds},
+        {"lost", lost < 0 ? nlohmann::json() : nlohmann::json(lost)},
+        {"gaps", d.gaps},
+        {"frames", d.frames},
+        {"checksum_errors", d.checksum_errors},
+        {"resyncs", d.resyncs},
+        {"skipped_bytes", d.skipped_bytes},
+        {"incomplete_samples", d.incomplete_samples},
+        {"ignored_frames", d.ignored_frames},
+        {"max_per_cycle", s.max_imu_per_cycle},
+        {"out_of_order", s.imu_out_of_order},
+        {"disconnects", imu.link().disconnects}}},
+      {"udp",
+       {{"received", udp.stats().received},
+        {"accepted", udp.stats().accepted},
+        {"speed_updates", s.speed_updates},
+        {"pose_updates", s.pose_updates},
+        {"rejected", rejected}}},
+      {"can",
+       {{"bus_state", hal::toString(drives.bus().busState())},
+        {"tx_frames", bus.tx_frames},
+        {"tx_dropped", bus.tx_dropped},
+        {"rx_frames", bus.rx_frames},
+        {"error_frames", bus.error_frames},
+        {"bus_off_events", bus.bus_off_events},
+        {"malformed", bus.malformed},
+        {"feedback", ds.feedback},
+        {"status", ds.status},
+        {"faults", ds.faults},
+        {"bad_frames", ds.bad_frames},
+        {"foreign_frames", ds.foreign_frames},
+        {"drive_state", static_cast<int>(drives.report().status.state)}}},
+      {"tracking",
+       {{"rms_position_error_m", s.error_samples > 0 ? nlohmann::json(s.rms_position_error_m)
+                                                     : nlohmann::json()}}}};
+}
+
+int runCheck(const Options& o) {
+  const app::WalkerConfig cfg = app::loadConfig(o.config, o.overrides);
+  const model::RobotModel model(cfg.robot);
+  std::unique_ptr<control::WheelController> ctrl;
+  std::unique_ptr<path::Path> path;
+  if (o.controller != "none") {
+    ctrl = app::makeController(o.controller, model, cfg);
+    path = app::makePath(cfg.path);
+  }
+  const auto auth = app::loadAuthenticator(cfg.hal.udp.hmac_key_file);
+
+  // Real devices, or the simulated walker's wires: from here on the same code runs.
+  hal::MonotonicClock mono;
+  std::unique_ptr<hal::SimHal> simhal;
+  std::unique_ptr<hal::SerialPort> imu_port, can_port;
+  std::unique_ptr<hal::UdpSocket> socket;
+  std::unique_ptr<hal::WheelBus> bus;
+  hal::ByteStream* imu_stream = nullptr;
+  hal::DatagramChannel* channel = nullptr;
+  hal::Clock* clock = &mono;
+  // The simulated sensors sign as walkersim would: with walkersim.hmac_key_file, else with
+  // hal.udp.hmac_key_file.
+  const auto sign = app::loadAuthenticator(cfg.walkersim.hmac_key_file);
+  if (o.sim) {
+    simhal = std::make_unique<hal::SimHal>(cfg.sim, cfg.walkersim.devices,
+                                           sign ? sign.get() : auth.get());
+    clock = &simhal->clock();
+    imu_stream = &simhal->imu();
+    channel = &simhal->udp();
+    auto slcan = std::make_unique<hal::SlcanBus>(simhal->can(), hal::SlcanSettings{});
+    require(slcan->open(*clock), "hal.can");
+    bus = std::move(slcan);
+  } else {
+    imu_port = std::make_unique<hal::SerialPort>(app::imuSerialSettings(cfg.hal.imu));
+    require(imu_port->open(clock->nowNs()), "hal.imu.device");
+    imu_stream = imu_port.get();
+    socket = std::make_unique<hal::UdpSocket>();
+    require(socket->bind(app::udpEndpoint(cfg.hal.udp.bind, "hal.udp.bind")), "hal.udp.bind");
+    channel = socket.get();
+    if (cfg.hal.can.transport == "slcan") {
+      can_port = std::make_unique<hal::SerialPort>(app::canSerialSettings(cfg.hal.can));
+      require(can_port->open(clock->nowNs()), "hal.can.device");
+      hal::SlcanSettings st;
+      st.bitrate = static_cast<std::uint32_t>(cfg.hal.can.bitrate);
+      st.expect_replies = cfg.hal.can.slcan_replies;
+      auto slcan = std::make_unique<hal::SlcanBus>(*can_port, st);
+      require(slcan->open(*clock), "hal.can.device " + cfg.hal.can.device);
+      bus = std::move(slcan);
+    } else {
+      auto sc = std::make_unique<hal::SocketCanBus>();
+      require(sc->open(cfg.hal.can.interface), "hal.can.interface");
+      bus = std::move(sc);
+    }
+  }
+  hal::WitMotionImu imu(*imu_stream, *clock, app::witMotionConfig(cfg.hal.imu));
+  hal::UdpSpeedSource udp(*channel, *clock, app::udpOptions(cfg.hal.udp, auth.get()));
+  hal::DriveLink drives(*bus, *clock);
+  app::HalLoop loop({*clock, imu, udp, drives}, cfg.loop.rate_hz, ctrl.get(), path.get());
+  ImuLossMeter meter{imu, cfg.hal.imu.rate_hz};
+  const auto stats = loop.run(o.seconds, [&](std::span<const msg::ImuSample>) { meter.observe(); });
+  const auto j = report(stats, imu, meter, udp, drives, o.seconds);
+  if (o.json) {
+    std::cout << j.dump(2) << "\n";
+  } else {
+    std::printf("imu:  %s, %llu samples (%.1f Hz), lost %s, checksum errors %llu, resyncs %llu\n",
+                j["imu"]["state"].get<std::string>().c_str(),
+                static_cast<unsigned long long>(imu.decoder().samples),
+                j["imu"]["rate_hz"].get<double>(), j["imu"]["lost"].dump().c_str(),
+                static_cast<unsigned long long>(imu.decoder().checksum_errors),
+                static_cast<unsigned long long>(imu.decoder().resyncs));
+    std::printf("udp:  %llu received, %llu accepted, %llu rejected\n",
+                static_cast<unsigned long long>(udp.stats().received),
+                static_cast<unsigned long long>(udp.stats().accepted),
+                static_cast<unsigned long long>(udp.stats().rejectedTotal()));
+    std::printf("can:  %s, %llu frames in, %llu out, %llu error frames\n",
+                hal::toString(bus->busState()),
+                static_cast<unsigned long long>(bus->stats().rx_frames),
+                static_cast<unsigned long long>(bus->stats().tx_frames),
+                static_cast<unsigned long long>(bus->stats().error_frames));
+    std::printf("loop: %ld cycles, %ld late, max lateness %.2f ms\n", stats.cycles,
+                stats.late_cycles, static_cast<double>(stats.max_lateness_ns) * 1e-6);
+  }
+  return kExitOk;
+}
+
+}  // namespace
+
+void addHalCheckCommand(CLI::App& app, Action& run) {
+  auto o = std::make_shared<Options>();
+  CLI::App* c = app.add_subcommand(
+      "hal-check", "run the device half of the control loop against [hal] (or --sim) and report");
+  c->add_option("--config", o->config, "configuration file")->capture_default_str();
+  c->add_option("--set", o->overrides, "override a key: --set hal.imu.device=\"/dev/ttyUSB1\"");
+  c->add_option("--seconds", o->seconds, "how long to run")->check(CLI::PositiveNumber)
+      ->capture_default_str();
+  c->add_option("--controller", o->controller, "none (zero force, drives disabled) or tracking")
+      ->capture_default_str();
+  c->add_flag("--sim", o->sim, "the in-process simulated walker instead of the devices");
+  c->add_flag("--json", o->json, "print the report as JSON");
+  c->callback([o, &run] {
+    run = [o] {
+      try {
+        return runCheck(*o);
+      } catch (const app::ConfigError& e) {
+        std::cerr << "walkerctl: " << e.what() << "\n";
+        return kExitUsage;
+      } catch (const DeviceError& e) {
+        std::cerr << "walkerctl: " << e.what() << "\n";
+        return kExitFailure;
+      }
+    };
+  });
+}
+
+}  // namespace walker::ctl
