@@ -15,5 +15,6 @@ inline constexpr int kExitUsage = 2;
 
 void addScenarioCommand(CLI::App& app, Action& run);
 void addHalCheckCommand(CLI::App& app, Action& run);
+void addCanFrameCommand(CLI::App& app, Action& run);
 
 }  // namespace walker::ctl

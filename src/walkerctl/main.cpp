@@ -10,6 +10,7 @@ int main(int argc, char** argv) {
   walker::ctl::Action run;
   walker::ctl::addScenarioCommand(app, run);
   walker::ctl::addHalCheckCommand(app, run);
+  walker::ctl::addCanFrameCommand(app, run);
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {

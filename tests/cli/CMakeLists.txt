@@ -71,3 +71,17 @@ add_test(NAME cli.hal_check_missing_imu_device_names_it
 add_test(NAME cli.hal_check_sim_runs_the_loop_through_the_protocols
          COMMAND ${EXPECT} 0 "\"lost\": 0" -- ${CTL} hal-check --config ${CFG} --sim --seconds 5
                  --controller tracking --json)
+# Peers nobody here wrote: canmatrix reads config/walker.dbc and must agree with our codec bit
+# for bit; python-can + canmatrix drive walkersim's simulated drives over its SLCAN pty.
+add_test(NAME cli.canmatrix_agrees_with_the_codec_on_walker_dbc
+         COMMAND /usr/bin/python3 ${PROJECT_SOURCE_DIR}/tests/interop/canmatrix_dbc.py ${CTL}
+                 ${PROJECT_SOURCE_DIR}/config/walker.dbc)
+add_test(NAME cli.python_can_and_canmatrix_drive_walkersim_over_slcan
+         COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/python_can_walkersim.sh $<TARGET_FILE:walkersim> ${CFG}
+                 ${PROJECT_SOURCE_DIR}/config/walker.dbc)
+set_tests_properties(cli.canmatrix_agrees_with_the_codec_on_walker_dbc
+                     cli.python_can_and_canmatrix_drive_walkersim_over_slcan
+                     PROPERTIES SKIP_RETURN_CODE 77)
+add_test(NAME cli.can_frame_bad_input_exits_2
+         COMMAND ${EXPECT} 2 "WheelCommand takes 4 values, got 2" -- ${CTL} can-frame encode
+                 WheelCommand 1 2)
