@@ -9,7 +9,7 @@ CONFIG    ?= config/walkerd.toml
 PYTHON    ?= /usr/bin/python3
 DEMO_DIR  ?= $(BUILD)/demo
 
-.PHONY: all deps configure build test unit lint format demo asan clean train bench
+.PHONY: all deps configure build test unit lint format demo asan clean train bench soak-hal
 
 all: build
 
@@ -28,6 +28,7 @@ build: configure
 test: build
 	@$(MAKE) --no-print-directory lint
 	ctest --test-dir $(BUILD) --output-on-failure -j $(JOBS) --timeout 600
+	@grep -h '^SKIPPED: ' $(BUILD)/Testing/Temporary/LastTest.log 2>/dev/null | sort -u || true
 
 unit: build
 	ctest --test-dir $(BUILD) --output-on-failure -j $(JOBS)
@@ -57,3 +58,9 @@ bench: build
 
 clean:
 	rm -rf $(BUILD) build-asan
+
+# walkersim + walkerctl hal-check for 60 s each: clean, and with 1 % IMU garbage (docs/results.md).
+soak-hal: build
+	tests/cli/walkersim_hal_check.sh $(BUILD)/bin $(CONFIG) 60 "c['imu']['lost'] == 0"
+	tests/cli/walkersim_hal_check.sh $(BUILD)/bin $(CONFIG) 60 "c['imu']['lost'] == 0" \
+	  --set walkersim.faults.imu_garbage_probability=0.01

@@ -85,3 +85,11 @@ set_tests_properties(cli.canmatrix_agrees_with_the_codec_on_walker_dbc
 add_test(NAME cli.can_frame_bad_input_exits_2
          COMMAND ${EXPECT} 2 "WheelCommand takes 4 values, got 2" -- ${CTL} can-frame encode
                  WheelCommand 1 2)
+
+# The real SocketCAN test: Debian's kernel in qemu (TCG), vcan0, this build's test_socketcan and
+# python-can's socketcan interface inside (tests/vm/run-socketcan-vm.sh). Skipped, saying why,
+# when qemu / busybox-static / kmod are missing or the kernel cannot be fetched.
+add_test(NAME vm.socketcan_tests_and_python_can_inside_qemu
+         COMMAND ${PROJECT_SOURCE_DIR}/tests/vm/run-socketcan-vm.sh ${PROJECT_BINARY_DIR})
+set_tests_properties(vm.socketcan_tests_and_python_can_inside_qemu
+                     PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 900)
