@@ -9,6 +9,11 @@ packages=(
   libtomlplusplus-dev nlohmann-json3-dev libarchive-dev libssl-dev
   clang-format clang-tidy cppcheck
   python3 python3-numpy python3-matplotlib
+  # Issue 6 (hal/): HMAC of the speed datagrams; peers for the interoperability tests
+  # (python-can over SLCAN and SocketCAN, canmatrix reads walker.dbc, socat pty pairs,
+  # can-utils for bench work); the SocketCAN VM test (qemu under TCG, busybox, modprobe).
+  libsodium-dev python3-can python3-serial python3-canmatrix socat can-utils
+  qemu-system-x86 busybox-static iproute2 kmod
 )
 if [[ "${1:-}" == "--with-training" ]]; then
   packages+=(python3-torch)
