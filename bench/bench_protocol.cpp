@@ -2,6 +2,8 @@
 // device traffic costs on the real-time path (SPEC §2 steps 1–3 and 7).
 #include <benchmark/benchmark.h>
 
+#include <algorithm>
+#include <chrono>
 #include <vector>
 
 #include "walker/hal/drive_link.hpp"
@@ -49,8 +51,8 @@ void BM_DatagramDecode(benchmark::State& state) {
   const std::size_t n = protocol::encodeDatagram(d, signed_ ? &key : nullptr, b);
   for (auto _ : state) {
     protocol::SpeedDatagram out;
-    benchmark::DoNotOptimize(protocol::decodeDatagram(std::span(b).first(n),
-                                                      signed_ ? &key : nullptr, out));
+    benchmark::DoNotOptimize(
+        protocol::decodeDatagram(std::span(b).first(n), signed_ ? &key : nullptr, out));
   }
   state.SetLabel(signed_ ? "CRC-32 + HMAC-SHA256" : "CRC-32");
 }
@@ -81,7 +83,8 @@ BENCHMARK(BM_WheelCommandEncode);
 
 /// The device half of one 100 Hz cycle through the in-process simulated HAL: drain 4 IMU
 /// samples, 2 datagrams and the drives' frames, write command + heartbeat. The simulated
-/// walker's own 10 ms of physics is paused (PauseTiming) so only the HAL path is timed.
+/// walker's own 10 ms of physics is outside the timed region (manual timing), and every
+/// iteration's time is kept so the median and p99 of single cycles can be reported.
 void BM_HalCycleThroughSimulatedDevices(benchmark::State& state) {
   hal::SimHal sim(sim::SimParams{}, sim::DeviceSimParams{});
   hal::WitMotionImu imu(sim.imu(), sim.clock());
@@ -92,16 +95,25 @@ void BM_HalCycleThroughSimulatedDevices(benchmark::State& state) {
   std::array<msg::ImuSample, 64> out{};
   msg::PatientSpeedSample sp;
   msg::RobotPoseSample pose;
+  std::vector<double> ns;
+  ns.reserve(1 << 20);
   for (auto _ : state) {
-    state.PauseTiming();
     sim.clock().sleepUntil(sim.clock().nowNs() + 10'000'000);
-    state.ResumeTiming();
+    const auto t0 = std::chrono::steady_clock::now();
     benchmark::DoNotOptimize(imu.read(out));
     benchmark::DoNotOptimize(udp.read(sp, pose));
     benchmark::DoNotOptimize(drives.drain());
     benchmark::DoNotOptimize(drives.write(Vec4(1, 2, 3, 4), 1, true));
+    const double dt = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    state.SetIterationTime(dt);
+    if (ns.size() < ns.capacity()) ns.push_back(dt * 1e9);
+  }
+  if (!ns.empty()) {
+    std::sort(ns.begin(), ns.end());
+    state.counters["median_ns"] = ns[ns.size() / 2];
+    state.counters["p99_ns"] = ns[std::min(ns.size() - 1, ns.size() * 99 / 100)];
   }
 }
-BENCHMARK(BM_HalCycleThroughSimulatedDevices);
+BENCHMARK(BM_HalCycleThroughSimulatedDevices)->UseManualTime();
 
 }  // namespace

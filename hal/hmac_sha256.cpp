@@ -19,7 +19,9 @@ HmacSha256::HmacSha256(std::span<const std::uint8_t> key) : key_(key.begin(), ke
   if (sodium_init() < 0) throw std::runtime_error("libsodium failed to initialise");
 }
 
-HmacSha256::~HmacSha256() { sodium_memzero(key_.data(), key_.size()); }
+HmacSha256::~HmacSha256() {
+  sodium_memzero(key_.data(), key_.size());
+}
 
 void HmacSha256::sign(std::span<const std::uint8_t> message,
                       std::span<std::uint8_t, kTagSize> tag) const noexcept {
@@ -38,12 +40,13 @@ bool HmacSha256::verify(std::span<const std::uint8_t> message,
 }
 
 std::vector<std::uint8_t> loadHmacKeyFile(const std::string& path) {
-  struct stat st{};
+  struct stat st {};
   if (::stat(path.c_str(), &st) != 0)
     throw std::runtime_error(path + ": cannot read HMAC key file: " + std::strerror(errno));
   if ((st.st_mode & (S_IRWXG | S_IRWXO)) != 0)
-    throw std::runtime_error(path + ": HMAC key file is accessible by group or others "
-                                    "(chmod 600 it)");
+    throw std::runtime_error(path +
+                             ": HMAC key file is accessible by group or others "
+                             "(chmod 600 it)");
   std::ifstream in(path);
   if (!in) throw std::runtime_error(path + ": cannot open HMAC key file: " + std::strerror(errno));
   std::stringstream text;
@@ -56,8 +59,10 @@ std::vector<std::uint8_t> loadHmacKeyFile(const std::string& path) {
     hex += c;
   }
   if (hex.size() % 2 != 0 || hex.size() < 32)
-    throw std::runtime_error(path + ": HMAC key must be an even number of hex digits, at least "
-                                    "32 (16 bytes); got " + std::to_string(hex.size()));
+    throw std::runtime_error(path +
+                             ": HMAC key must be an even number of hex digits, at least "
+                             "32 (16 bytes); got " +
+                             std::to_string(hex.size()));
   std::vector<std::uint8_t> key(hex.size() / 2);
   for (std::size_t i = 0; i < key.size(); ++i)
     key[i] = static_cast<std::uint8_t>(std::stoul(hex.substr(2 * i, 2), nullptr, 16));

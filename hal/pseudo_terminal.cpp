@@ -36,7 +36,7 @@ std::string PseudoTerminal::open() {
 }
 
 std::string PseudoTerminal::link(const std::string& path) {
-  struct stat st{};
+  struct stat st {};
   if (::lstat(path.c_str(), &st) == 0) {
     if (!S_ISLNK(st.st_mode)) return path + ": exists and is not a symbolic link; not replacing it";
     if (::unlink(path.c_str()) != 0) return describeErrno(path, errno);

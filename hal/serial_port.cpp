@@ -19,11 +19,16 @@ struct BaudEntry {
 };
 
 constexpr std::array<BaudEntry, 22> kBauds = {{
-    {1200, B1200},       {2400, B2400},       {4800, B4800},       {9600, B9600},
-    {19200, B19200},     {38400, B38400},     {57600, B57600},     {115200, B115200},
-    {230400, B230400},   {460800, B460800},   {500000, B500000},   {576000, B576000},
-    {921600, B921600},   {1000000, B1000000}, {1152000, B1152000}, {1500000, B1500000},
-    {2000000, B2000000}, {2500000, B2500000}, {3000000, B3000000}, {3500000, B3500000},
+    {1200, B1200},       {2400, B2400},
+    {4800, B4800},       {9600, B9600},
+    {19200, B19200},     {38400, B38400},
+    {57600, B57600},     {115200, B115200},
+    {230400, B230400},   {460800, B460800},
+    {500000, B500000},   {576000, B576000},
+    {921600, B921600},   {1000000, B1000000},
+    {1152000, B1152000}, {1500000, B1500000},
+    {2000000, B2000000}, {2500000, B2500000},
+    {3000000, B3000000}, {3500000, B3500000},
     {4000000, B4000000}, {0, B0},
 }};
 
@@ -38,9 +43,13 @@ speed_t baudCode(int baud) noexcept {
 SerialPort::SerialPort(SerialSettings settings)
     : settings_(std::move(settings)), backoff_(settings_.backoff) {}
 
-SerialPort::~SerialPort() { close(); }
+SerialPort::~SerialPort() {
+  close();
+}
 
-bool SerialPort::supportedBaud(int baud) noexcept { return baudCode(baud) != B0; }
+bool SerialPort::supportedBaud(int baud) noexcept {
+  return baudCode(baud) != B0;
+}
 
 int SerialPort::openAndConfigure() noexcept {
   const speed_t speed = baudCode(settings_.baud);

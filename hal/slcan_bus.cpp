@@ -91,9 +91,10 @@ void SlcanBus::flush() noexcept {
       if (r.status == IoStatus::kClosed || r.status == IoStatus::kError) tx_len_ = 0;
       return;
     }
-    std::copy(tx_.begin() + static_cast<std::ptrdiff_t>(r.bytes),
+    const std::size_t n = std::min(r.bytes, tx_len_);
+    std::copy(tx_.begin() + static_cast<std::ptrdiff_t>(n),
               tx_.begin() + static_cast<std::ptrdiff_t>(tx_len_), tx_.begin());
-    tx_len_ -= r.bytes;
+    tx_len_ -= n;
   }
 }
 
@@ -143,8 +144,8 @@ bool SlcanBus::nextMessage() noexcept {
       rx_end_ = r.bytes;
     }
     const std::uint64_t malformed_before = parser_.counters().malformed;
-    const auto res = parser_.feed(
-        std::span<const std::uint8_t>(rx_).subspan(rx_begin_, rx_end_ - rx_begin_));
+    const auto res =
+        parser_.feed(std::span<const std::uint8_t>(rx_).subspan(rx_begin_, rx_end_ - rx_begin_));
     rx_begin_ += res.consumed;
     stats_.malformed += parser_.counters().malformed - malformed_before;
     if (res.message_ready) return true;

@@ -34,7 +34,9 @@ const char* toString(BusState s) noexcept {
   return "unknown";
 }
 
-SocketCanBus::~SocketCanBus() { close(); }
+SocketCanBus::~SocketCanBus() {
+  close();
+}
 
 void SocketCanBus::close() noexcept {
   if (fd_ >= 0) ::close(fd_);
@@ -97,7 +99,7 @@ IoStatus SocketCanBus::send(const protocol::CanFrame& f) noexcept {
   return IoStatus::kError;
 }
 
-IoStatus SocketCanBus::receive(protocol::CanFrame& out) noexcept {
+IoStatus SocketCanBus::receive(protocol::CanFrame& frame) noexcept {
   if (fd_ < 0) return IoStatus::kClosed;
   for (int i = 0; i < kMaxErrorFramesPerCall; ++i) {
     can_frame cf{};
@@ -112,12 +114,12 @@ IoStatus SocketCanBus::receive(protocol::CanFrame& out) noexcept {
       onErrorFrame(cf.can_id, cf.data);
       continue;
     }
-    out.extended = (cf.can_id & CAN_EFF_FLAG) != 0;
-    out.remote = (cf.can_id & CAN_RTR_FLAG) != 0;
-    out.id = cf.can_id & (out.extended ? CAN_EFF_MASK : CAN_SFF_MASK);
-    out.dlc = cf.len > 8 ? 8 : cf.len;
-    out.data = {};
-    if (!out.remote) std::memcpy(out.data.data(), cf.data, out.dlc);
+    frame.extended = (cf.can_id & CAN_EFF_FLAG) != 0;
+    frame.remote = (cf.can_id & CAN_RTR_FLAG) != 0;
+    frame.id = cf.can_id & (frame.extended ? CAN_EFF_MASK : CAN_SFF_MASK);
+    frame.dlc = cf.len > 8 ? 8 : cf.len;
+    frame.data = {};
+    if (!frame.remote) std::memcpy(frame.data.data(), cf.data, frame.dlc);
     ++stats_.rx_frames;
     if (state_ == BusState::kDown) state_ = BusState::kActive;
     return IoStatus::kOk;

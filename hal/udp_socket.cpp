@@ -71,7 +71,9 @@ std::string UdpSocket::bind(const Endpoint& local) {
   return {};
 }
 
-std::string UdpSocket::openForSending() { return create(); }
+std::string UdpSocket::openForSending() {
+  return create();
+}
 
 IoResult UdpSocket::receive(std::span<std::uint8_t> into, ReceivedDatagram& meta) noexcept {
   if (fd_ < 0) return IoResult::closed();

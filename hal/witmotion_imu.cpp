@@ -36,8 +36,8 @@ std::size_t WitMotionImu::read(std::span<msg::ImuSample> out) noexcept {
       end_ = r.bytes;
       received_ns_ = clock_.nowNs();
     }
-    const auto res = decoder_.feed(std::span<const std::uint8_t>(buffer_).subspan(begin_, end_ - begin_),
-                                   received_ns_);
+    const auto res = decoder_.feed(
+        std::span<const std::uint8_t>(buffer_).subspan(begin_, end_ - begin_), received_ns_);
     begin_ += res.consumed;
     if (res.sample_ready) out[n++] = decoder_.sample();
   }

@@ -6,7 +6,9 @@ namespace walker::app {
 
 namespace {
 
-std::int64_t ns(double s) { return std::llround(s * 1e9); }
+std::int64_t ns(double s) {
+  return std::llround(s * 1e9);
+}
 
 void checkBaud(ConfigReader& r, const std::string& key, int baud) {
   if (!hal::SerialPort::supportedBaud(baud))
@@ -30,8 +32,8 @@ void readHalConfig(ConfigReader& r, HalConfig& h) {
   UdpConfig& u = h.udp;
   r.string("hal.udp.bind", u.bind);
   if (!hal::parseEndpoint(u.bind))
-    r.fail("hal.udp.bind: must be an IPv4 address and port (\"127.0.0.1:47800\"), got \"" +
-           u.bind + "\"");
+    r.fail("hal.udp.bind: must be an IPv4 address and port (\"127.0.0.1:47800\"), got \"" + u.bind +
+           "\"");
   r.stringList("hal.udp.allow", u.allow);
   for (const auto& a : u.allow)
     if (!hal::parseIpv4(a)) r.fail("hal.udp.allow: \"" + a + "\" is not an IPv4 address");
@@ -61,8 +63,7 @@ void readWalkersimConfig(ConfigReader& r, WalkersimConfig& w) {
   r.string("walkersim.can_link", w.can_link);
   r.string("walkersim.udp_target", w.udp_target);
   if (!w.udp_target.empty() && !hal::parseEndpoint(w.udp_target))
-    r.fail("walkersim.udp_target: must be an IPv4 address and port, got \"" + w.udp_target +
-           "\"");
+    r.fail("walkersim.udp_target: must be an IPv4 address and port, got \"" + w.udp_target + "\"");
   r.string("walkersim.hmac_key_file", w.hmac_key_file);
   sim::DeviceSimParams& d = w.devices;
   r.boolean("walkersim.imu_time_packets", d.imu_time_packets);

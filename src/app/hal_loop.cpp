@@ -8,12 +8,9 @@
 
 namespace walker::app {
 
-HalLoop::HalLoop(HalLoopDevices devices, double rate_hz, control::WheelController* controller,
-                 const path::Path* path)
-    : d_(devices),
-      period_ns_(std::llround(1e9 / rate_hz)),
-      controller_(controller),
-      path_(path) {
+HalLoop::HalLoop(const HalLoopDevices& devices, double rate_hz,
+                 control::WheelController* controller, const path::Path* path)
+    : d_(devices), period_ns_(std::llround(1e9 / rate_hz)), controller_(controller), path_(path) {
   if (!(rate_hz > 0.0)) throw std::invalid_argument("loop rate must be > 0");
   if (controller_ != nullptr && path_ == nullptr)
     throw std::invalid_argument("a controller needs a path to track");

@@ -35,8 +35,8 @@ std::string toCansend(const protocol::CanFrame& f) {
 
 protocol::CanFrame fromCansend(const std::string& text) {
   // candump -L lines end with the frame: "(1.0) can0 100#E803..."; take the last field.
-  std::string t = text.substr(text.find_last_of(' ') == std::string::npos ? 0
-                                                                         : text.find_last_of(' ') + 1);
+  std::string t =
+      text.substr(text.find_last_of(' ') == std::string::npos ? 0 : text.find_last_of(' ') + 1);
   const auto hash = t.find('#');
   if (hash == std::string::npos || (hash != 3 && hash != 8))
     throw BadInput("\"" + text + "\": expected ID#DATA with a 3- or 8-digit hex id");
@@ -93,9 +93,9 @@ std::string encodeLine(const std::vector<std::string>& w) {
     e = protocol::encode(protocol::DriveFeedbackFrame{Vec4(v[0], v[1], v[2], v[3])}, f);
   } else if (name == "Heartbeat") {
     const auto v = numbers(w, 3, name);
-    e = protocol::encode(protocol::HeartbeatFrame{byteValue(v[0], "Counter"),
-                                                  byteValue(v[1], "Mode"), v[2] != 0.0},
-                         f);
+    e = protocol::encode(
+        protocol::HeartbeatFrame{byteValue(v[0], "Counter"), byteValue(v[1], "Mode"), v[2] != 0.0},
+        f);
   } else if (name == "DriveStatus") {
     const auto v = numbers(w, 4, name);
     e = protocol::encode(
@@ -190,21 +190,24 @@ std::vector<std::string> split(const std::string& line) {
 int run(const std::string& mode, const std::vector<std::string>& args) {
   std::vector<std::vector<std::string>> inputs;
   if (!args.empty()) {
-    if (mode == "encode") inputs.push_back(args);
+    if (mode == "encode")
+      inputs.push_back(args);
     else
       for (const auto& a : args)
         inputs.push_back({a});
   } else {
     for (std::string line; std::getline(std::cin, line);)
-      if (!split(line).empty()) inputs.push_back(mode == "encode" ? split(line)
-                                                                  : std::vector<std::string>{line});
+      if (!split(line).empty())
+        inputs.push_back(mode == "encode" ? split(line) : std::vector<std::string>{line});
   }
   int lineno = 0;
   for (const auto& in : inputs) {
     ++lineno;
     try {
-      if (mode == "encode") std::cout << encodeLine(in) << "\n";
-      else std::cout << decodeFrame(fromCansend(in[0])).dump() << "\n";
+      if (mode == "encode")
+        std::cout << encodeLine(in) << "\n";
+      else
+        std::cout << decodeFrame(fromCansend(in[0])).dump() << "\n";
     } catch (const BadInput& e) {
       std::cerr << "walkerctl: can-frame " << mode << ": input " << lineno << ": " << e.what()
                 << "\n";
@@ -220,13 +223,17 @@ void addCanFrameCommand(CLI::App& app, Action& run_action) {
   auto mode = std::make_shared<std::string>();
   auto args = std::make_shared<std::vector<std::string>>();
   CLI::App* c = app.add_subcommand(
-      "can-frame", "encode / decode the wheel-bus messages of config/walker.dbc (cansend notation)");
-  c->add_option("mode", *mode, "encode | decode")->required()->check(CLI::IsMember({"encode", "decode"}));
+      "can-frame",
+      "encode / decode the wheel-bus messages of config/walker.dbc (cansend notation)");
+  c->add_option("mode", *mode, "encode | decode")
+      ->required()
+      ->check(CLI::IsMember({"encode", "decode"}));
   c->add_option("values", *args,
                 "encode: MESSAGE VALUE...; decode: ID#HEX...; none: lines from standard input");
   c->allow_extras(false);
   c->positionals_at_end(false);
-  c->callback([mode, args, &run_action] { run_action = [mode, args] { return run(*mode, *args); }; });
+  c->callback(
+      [mode, args, &run_action] { run_action = [mode, args] { return run(*mode, *args); }; });
 }
 
 }  // namespace walker::ctl

@@ -23,7 +23,9 @@
 namespace {
 
 volatile std::sig_atomic_t g_stop = 0;
-void onSignal(int) { g_stop = 1; }
+void onSignal(int) {
+  g_stop = 1;
+}
 
 constexpr int kExitOk = 0;
 constexpr int kExitFailure = 1;
@@ -75,10 +77,10 @@ int run(const Options& o) {
   const std::string key_file =
       cfg.walkersim.hmac_key_file.empty() ? cfg.hal.udp.hmac_key_file : cfg.walkersim.hmac_key_file;
   const auto auth = app::loadAuthenticator(key_file);
-  const hal::Endpoint target = cfg.walkersim.udp_target.empty()
-                                   ? app::udpEndpoint(cfg.hal.udp.bind, "hal.udp.bind")
-                                   : app::udpEndpoint(cfg.walkersim.udp_target,
-                                                      "walkersim.udp_target");
+  const hal::Endpoint target =
+      cfg.walkersim.udp_target.empty()
+          ? app::udpEndpoint(cfg.hal.udp.bind, "hal.udp.bind")
+          : app::udpEndpoint(cfg.walkersim.udp_target, "walkersim.udp_target");
   auto devices = std::make_unique<sim::DeviceSimulator>(cfg.sim, cfg.walkersim.devices, auth.get());
 
   hal::PseudoTerminal imu, can;
@@ -92,8 +94,8 @@ int run(const Options& o) {
     std::cerr << "walkersim: " << err << "\n";
     return kExitFailure;
   }
-  for (const auto& [pty, link] : {std::pair{&imu, cfg.walkersim.imu_link},
-                                  std::pair{&can, cfg.walkersim.can_link}})
+  for (const auto& [pty, link] :
+       {std::pair{&imu, cfg.walkersim.imu_link}, std::pair{&can, cfg.walkersim.can_link}})
     if (!link.empty())
       if (auto err = pty->link(link); !err.empty()) {
         std::cerr << "walkersim: " << err << "\n";
@@ -154,14 +156,18 @@ int run(const Options& o) {
       break;
     }
     while (const std::size_t n = devices->takeDatagram(datagram)) {
-      if (udp.sendTo(std::span<const std::uint8_t>(datagram).first(n), target).ok()) ++udp_sent;
-      else ++udp_errors;
+      if (udp.sendTo(std::span<const std::uint8_t>(datagram).first(n), target).ok())
+        ++udp_sent;
+      else
+        ++udp_errors;
     }
   }
   const double elapsed = static_cast<double>(clock.nowNs() - start) * 1e-9;
   const auto stats = statsJson(*devices, elapsed, udp_sent, udp_errors, overruns);
-  if (o.json) std::printf("%s\n", stats.dump(2).c_str());
-  else std::printf("walkersim: stopped after %.1f s: %s\n", elapsed, stats.dump().c_str());
+  if (o.json)
+    std::printf("%s\n", stats.dump(2).c_str());
+  else
+    std::printf("walkersim: stopped after %.1f s: %s\n", elapsed, stats.dump().c_str());
   return rc;
 }
 
@@ -171,7 +177,8 @@ int main(int argc, char** argv) {
   CLI::App app{"walkersim — the simulated walker behind the real wire protocols"};
   Options o;
   app.add_option("--config", o.config, "configuration file")->capture_default_str();
-  app.add_option("--set", o.overrides, "override a key: --set walkersim.faults.imu_drop_probability=0.01");
+  app.add_option("--set", o.overrides,
+                 "override a key: --set walkersim.faults.imu_drop_probability=0.01");
   app.add_option("--seconds", o.seconds, "stop after this long (0: at SIGINT/SIGTERM)")
       ->check(CLI::NonNegativeNumber);
   app.add_flag("--json", o.json, "print the final counters as JSON");

@@ -32,8 +32,10 @@ std::vector<std::uint8_t> drain(ByteStream& s, std::size_t want) {
   std::array<std::uint8_t, 256> buf{};
   for (int i = 0; i < 2000 && got.size() < want; ++i) {
     const IoResult r = s.read(buf);
-    if (r.ok()) got.insert(got.end(), buf.begin(), buf.begin() + static_cast<long>(r.bytes));
-    else ::usleep(500);
+    if (r.ok())
+      got.insert(got.end(), buf.begin(), buf.begin() + static_cast<long>(r.bytes));
+    else
+      ::usleep(500);
   }
   return got;
 }

@@ -93,8 +93,9 @@ TEST(SimHal, TheTrackingControllerClosedThroughTheProtocolsTracksThePath) {
   // the wire it sees quantised forces and one cycle more of latency, and must stay close.
   EXPECT_LT(s.rms_position_error_m, 0.02);
   const auto& truth = r.hal.devices().walker().plant().state();
-  EXPECT_LT((truth.pose.head<2>() - path->at(r.hal.devices().walker().nowS()).pose.head<2>()).norm(),
-            0.05);
+  EXPECT_LT(
+      (truth.pose.head<2>() - path->at(r.hal.devices().walker().nowS()).pose.head<2>()).norm(),
+      0.05);
 }
 
 TEST(SimHal, AStalledDaemonTripsTheDrivesTimeoutAndTheFaultIsReported) {

@@ -22,8 +22,8 @@ TEST(SlcanInterop, PythonCanAndOursExchange10000FramesEachWayNoneLostOrAltered) 
     GTEST_SKIP() << "/usr/bin/python3 lacks python3-can / python3-serial (tools/install-deps.sh)";
   const std::string dir = test::makeTempDir("walker_slcan_");
   ASSERT_FALSE(dir.empty());
-  test::ChildProcess socat({"socat", "pty,raw,echo=0,link=" + dir + "/ours",
-                            "pty,raw,echo=0,link=" + dir + "/python"});
+  test::ChildProcess socat(
+      {"socat", "pty,raw,echo=0,link=" + dir + "/ours", "pty,raw,echo=0,link=" + dir + "/python"});
   ASSERT_TRUE(test::waitForPath(dir + "/ours", 10) && test::waitForPath(dir + "/python", 10));
 
   SerialPort port({dir + "/ours", 115200, {}});
@@ -32,9 +32,10 @@ TEST(SlcanInterop, PythonCanAndOursExchange10000FramesEachWayNoneLostOrAltered) 
   // python-can is a host like us, not an adapter: it sends no replies to our commands.
   SlcanBus bus(port, {500000, false, 500'000'000});
   ASSERT_EQ(bus.open(clock), "");
-  test::ChildProcess python({"/usr/bin/python3",
-                             std::string(WALKER_SOURCE_DIR) + "/tests/interop/python_can_slcan_peer.py",
-                             dir + "/python", std::to_string(kFrames)});
+  test::ChildProcess python(
+      {"/usr/bin/python3",
+       std::string(WALKER_SOURCE_DIR) + "/tests/interop/python_can_slcan_peer.py", dir + "/python",
+       std::to_string(kFrames)});
   ASSERT_TRUE(python.started());
 
   const auto t0 = std::chrono::steady_clock::now();
@@ -67,9 +68,10 @@ TEST(SlcanInterop, PythonCanAndOursExchange10000FramesEachWayNoneLostOrAltered) 
   int python_rc = -1;
   while (elapsed() < 240 && (python_rc = python.wait(0.1)) == -1)
     bus.service(clock.nowNs());  // keep flushing what is still buffered
-  std::printf("ours: received %d of %d (%d altered) in %.2f s, sent %d (transmit buffer full %llu times)\n",
-              received, kFrames, altered, rx_s, sent,
-              static_cast<unsigned long long>(bus.stats().tx_dropped));
+  std::printf(
+      "ours: received %d of %d (%d altered) in %.2f s, sent %d (transmit buffer full %llu times)\n",
+      received, kFrames, altered, rx_s, sent,
+      static_cast<unsigned long long>(bus.stats().tx_dropped));
   EXPECT_EQ(received, kFrames);
   EXPECT_EQ(altered, 0);
   EXPECT_EQ(sent, kFrames);

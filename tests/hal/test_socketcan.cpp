@@ -36,10 +36,10 @@ std::string interface(const char* fallback = "vcan0") {
   return e != nullptr ? e : fallback;
 }
 
-#define REQUIRE_VCAN(name)                                                                   \
-  if (!kernelHasSocketCan())                                                                 \
+#define REQUIRE_VCAN(name)                                                                    \
+  if (!kernelHasSocketCan())                                                                  \
     GTEST_SKIP() << "this kernel has no AF_CAN: run tests/vm/run-socketcan-vm.sh (make test " \
-                    "does when qemu is installed)";                                          \
+                    "does when qemu is installed)";                                           \
   if (::if_nametoindex(name) == 0) GTEST_SKIP() << name << " does not exist"
 
 /// Receives one frame, waiting up to a second.
@@ -232,8 +232,7 @@ TEST(SocketCan, PythonCanSocketcanPeerEchoesEveryFrameUnaltered) {
     f.id = 0x1A000000U | (f.id & 0x00FFFFF0U) | static_cast<std::uint32_t>(i % 16);
     return f;
   };
-  while (got < kFrames &&
-         std::chrono::steady_clock::now() - t0 < std::chrono::seconds(240)) {
+  while (got < kFrames && std::chrono::steady_clock::now() - t0 < std::chrono::seconds(240)) {
     while (sent < kFrames && sent - got < kWindow) {
       ASSERT_EQ(bus.send(frame(sent)), IoStatus::kOk);
       ++sent;

@@ -23,7 +23,8 @@ class SenderTool : public ::testing::Test {
     ASSERT_EQ(rx.bind({0x7F000001, 0}), "");
     to = toString(rx.local());
     dir = test::makeTempDir("walker_udp_tool_");
-    std::ofstream(dir + "/key") << "000102030405060708090a0b0c0d0e0f101112131415161718191a1b1c1d1e1f\n";
+    std::ofstream(dir + "/key")
+        << "000102030405060708090a0b0c0d0e0f101112131415161718191a1b1c1d1e1f\n";
     ::chmod((dir + "/key").c_str(), 0600);
   }
   int send(std::vector<std::string> args) {
@@ -73,8 +74,8 @@ TEST_F(SenderTool, AnotherKeyOrNoKeyIsRefusedByAReceiverThatRequiresOne) {
 }
 
 TEST_F(SenderTool, BadInputIsRefusedWithExitCode2) {
-  EXPECT_EQ(send({"speed", "1", "2"}), 2);             // three values needed
-  EXPECT_EQ(send({"speed", "nan", "0", "0"}), 2);      // not finite
+  EXPECT_EQ(send({"speed", "1", "2"}), 2);         // three values needed
+  EXPECT_EQ(send({"speed", "nan", "0", "0"}), 2);  // not finite
 }
 
 }  // namespace

@@ -76,7 +76,7 @@ TEST_F(UdpFixture, TheNewestOfEachTypeWinsAndEachRefusalHasItsCounter) {
   send(encode(p));
   auto bad = encode(speed(4, 0.4));
   bad[25] ^= 0xFF;
-  send(bad);  // CRC
+  send(bad);                              // CRC
   send({bad.begin(), bad.begin() + 10});  // truncated
   auto magic = encode(speed(5, 0.5));
   magic[1] = 'X';

@@ -102,11 +102,16 @@ TEST(Slcan, CommandsAndRepliesAreRecognised) {
 }
 
 TEST(Slcan, EncodedCommandsParseBack) {
-  for (const auto& [kind, value] : std::vector<std::pair<SlcanKind, std::uint8_t>>{
-           {SlcanKind::kOpen, 0}, {SlcanKind::kClose, 0}, {SlcanKind::kBitrate, 8},
-           {SlcanKind::kStatusRequest, 0}, {SlcanKind::kStatusReply, 0x20},
-           {SlcanKind::kTimestampMode, 0}, {SlcanKind::kTxAck, 0}, {SlcanKind::kError, 0},
-           {SlcanKind::kOk, 0}}) {
+  for (const auto& [kind, value] :
+       std::vector<std::pair<SlcanKind, std::uint8_t>>{{SlcanKind::kOpen, 0},
+                                                       {SlcanKind::kClose, 0},
+                                                       {SlcanKind::kBitrate, 8},
+                                                       {SlcanKind::kStatusRequest, 0},
+                                                       {SlcanKind::kStatusReply, 0x20},
+                                                       {SlcanKind::kTimestampMode, 0},
+                                                       {SlcanKind::kTxAck, 0},
+                                                       {SlcanKind::kError, 0},
+                                                       {SlcanKind::kOk, 0}}) {
     std::array<char, kSlcanMaxLine> out{};
     const std::size_t n = encodeSlcan(kind, value, out);
     ASSERT_GT(n, 0u);
@@ -119,15 +124,15 @@ TEST(Slcan, EncodedCommandsParseBack) {
 TEST(Slcan, MalformedLinesAreReportedAndCounted) {
   SlcanParser p;
   const auto ms = parse(p,
-                        "t12\r"                // too short
-                        "t1239\r"              // dlc 9
-                        "t1232AB\r"            // too few data digits
-                        "t1232ABCDE\r"         // an odd digit too many
-                        "t12G1AB\r"            // non-hex id
-                        "T200000000\r"         // 30-bit id
-                        "S9\r"                 // no such bitrate code
-                        "x\r"                  // unknown command
-                        "O1\r");               // trailing junk
+                        "t12\r"         // too short
+                        "t1239\r"       // dlc 9
+                        "t1232AB\r"     // too few data digits
+                        "t1232ABCDE\r"  // an odd digit too many
+                        "t12G1AB\r"     // non-hex id
+                        "T200000000\r"  // 30-bit id
+                        "S9\r"          // no such bitrate code
+                        "x\r"           // unknown command
+                        "O1\r");        // trailing junk
   ASSERT_EQ(ms.size(), 9u);
   for (const auto& m : ms)
     EXPECT_EQ(m.kind, SlcanKind::kMalformed);

@@ -27,8 +27,17 @@ Bytes fromHex(const std::string& hex) {
 // Patient speed, sequence 1, sender time 1 s, velocity (0.5, −0.25, 0): header and payload
 // written out by hand; the CRC-32 0x4E2C7E67 computed by Python's zlib.crc32.
 const Bytes kSpeed = fromHex(
-    "574c4b52" "01" "01" "00" "18" "01000000" "00ca9a3b00000000"
-    "000000000000e03f" "000000000000d0bf" "0000000000000000" "677e2c4e");
+    "574c4b52"          // magic "WLKR"
+    "01"                // version 1
+    "01"                // type 1: patient speed
+    "00"                // flags: no HMAC
+    "18"                // payload length 24
+    "01000000"          // sequence 1
+    "00ca9a3b00000000"  // sender time 1e9 ns
+    "000000000000e03f"  // vx 0.5
+    "000000000000d0bf"  // vy -0.25
+    "0000000000000000"  // omega 0
+    "677e2c4e");        // CRC-32 0x4E2C7E67
 
 // Robot pose, sequence 7, sender time −5 ns, pose (20, 0, 0.785), velocity (0, 0.25, 0), with
 // the HMAC-SHA256 trailer under key 00 01 02 ... 1f (computed by Python's hmac module).

@@ -45,8 +45,8 @@ std::map<std::string, DbcMessage> readDbc() {
       current = m[2];
       out[current] = {static_cast<std::uint32_t>(std::stoul(m[1])), std::stoi(m[3]), {}};
     } else if (std::regex_match(line, m, sg)) {
-      out[current].signals[m[1]] = {std::stoi(m[2]), std::stoi(m[3]), m[4] == "1", m[5] == "-",
-                                    std::stod(m[6]), std::stod(m[7])};
+      out[current].signals[m[1]] = {std::stoi(m[2]), std::stoi(m[3]), m[4] == "1",
+                                    m[5] == "-",     std::stod(m[6]), std::stod(m[7])};
     }
   }
   return out;

@@ -25,7 +25,9 @@ ChildProcess::ChildProcess(const std::vector<std::string>& argv) {
   if (::posix_spawnp(&pid, args[0], nullptr, nullptr, args.data(), environ) == 0) pid_ = pid;
 }
 
-ChildProcess::~ChildProcess() { terminate(); }
+ChildProcess::~ChildProcess() {
+  terminate();
+}
 
 int ChildProcess::wait(double seconds) {
   if (pid_ <= 0) return -1;
@@ -72,7 +74,7 @@ std::string makeTempDir(const std::string& prefix) {
 
 bool waitForPath(const std::string& path, double seconds) {
   const auto end = std::chrono::steady_clock::now() + std::chrono::duration<double>(seconds);
-  struct stat st{};
+  struct stat st {};
   while (std::chrono::steady_clock::now() < end) {
     if (::stat(path.c_str(), &st) == 0) return true;
     std::this_thread::sleep_for(std::chrono::milliseconds(10));

@@ -43,23 +43,23 @@ enum SlcanStatusBits : std::uint8_t {
 };
 
 enum class SlcanKind : std::uint8_t {
-  kFrame,          // t T r R
-  kOk,             // a bare CR
-  kError,          // BEL
-  kTxAck,          // "z" or "Z": the adapter put our frame on the bus
-  kOpen,           // O
-  kListenOnly,     // L
-  kClose,          // C
-  kBitrate,        // Sn, value = n
-  kStatusRequest,  // F
-  kStatusReply,    // Fxx, value = flags
-  kVersionRequest, // V
-  kVersionReply,   // Vhhss
-  kSerialRequest,  // N
-  kSerialReply,    // Nxxxx
-  kTimestampMode,  // Zn, value = n
-  kUnsupported,    // a well-formed command this codec does not interpret (s, M, m, X, ...)
-  kMalformed,      // a line that breaks the syntax (bad hex, wrong length, dlc > 8, too long)
+  kFrame,           // t T r R
+  kOk,              // a bare CR
+  kError,           // BEL
+  kTxAck,           // "z" or "Z": the adapter put our frame on the bus
+  kOpen,            // O
+  kListenOnly,      // L
+  kClose,           // C
+  kBitrate,         // Sn, value = n
+  kStatusRequest,   // F
+  kStatusReply,     // Fxx, value = flags
+  kVersionRequest,  // V
+  kVersionReply,    // Vhhss
+  kSerialRequest,   // N
+  kSerialReply,     // Nxxxx
+  kTimestampMode,   // Zn, value = n
+  kUnsupported,     // a well-formed command this codec does not interpret (s, M, m, X, ...)
+  kMalformed,       // a line that breaks the syntax (bad hex, wrong length, dlc > 8, too long)
 };
 const char* toString(SlcanKind k) noexcept;
 

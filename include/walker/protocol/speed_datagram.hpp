@@ -24,11 +24,10 @@ inline constexpr std::uint8_t kDatagramVersion = 1;
 inline constexpr std::uint8_t kDatagramFlagHmac = 0x01;
 inline constexpr std::size_t kDatagramHeaderSize = 20;
 inline constexpr std::size_t kDatagramCrcSize = 4;
-inline constexpr std::size_t kPatientSpeedPayloadSize = 3 * 8;
-inline constexpr std::size_t kRobotPosePayloadSize = 6 * 8;
-inline constexpr std::size_t kDatagramMaxSize = kDatagramHeaderSize + kRobotPosePayloadSize +
-                                                kDatagramCrcSize +
-                                                MessageAuthenticator::kTagSize;
+inline constexpr std::size_t kPatientSpeedPayloadSize = std::size_t{3} * 8;
+inline constexpr std::size_t kRobotPosePayloadSize = std::size_t{6} * 8;
+inline constexpr std::size_t kDatagramMaxSize =
+    kDatagramHeaderSize + kRobotPosePayloadSize + kDatagramCrcSize + MessageAuthenticator::kTagSize;
 
 enum class DatagramType : std::uint8_t {
   kPatientSpeed = 1,  // IR sensor: patient vx, vy (m/s), ω (rad/s), world frame
@@ -47,15 +46,15 @@ struct SpeedDatagram {
 /// Why a datagram was refused. The order is the order of the checks.
 enum class DatagramError : std::uint8_t {
   kOk = 0,
-  kTruncated,      // shorter than its header, or than the length it declares
-  kBadMagic,       // not "WLKR"
-  kBadVersion,     // a version this receiver does not speak
-  kUnknownType,    // a message type this receiver does not know
-  kBadLength,      // payload length wrong for the type, or bytes after the end
-  kBadCrc,         // CRC-32 mismatch
-  kMissingHmac,    // this receiver requires HMAC and the datagram has none
-  kBadHmac,        // HMAC mismatch
-  kNonFinite,      // a NaN or infinity in the payload
+  kTruncated,    // shorter than its header, or than the length it declares
+  kBadMagic,     // not "WLKR"
+  kBadVersion,   // a version this receiver does not speak
+  kUnknownType,  // a message type this receiver does not know
+  kBadLength,    // payload length wrong for the type, or bytes after the end
+  kBadCrc,       // CRC-32 mismatch
+  kMissingHmac,  // this receiver requires HMAC and the datagram has none
+  kBadHmac,      // HMAC mismatch
+  kNonFinite,    // a NaN or infinity in the payload
 };
 inline constexpr std::size_t kDatagramErrorCount = 10;
 const char* toString(DatagramError e) noexcept;

@@ -23,7 +23,7 @@ inline constexpr std::uint32_t kHeartbeatId = 0x101;
 inline constexpr std::uint32_t kDriveFeedbackId = 0x180;
 inline constexpr std::uint32_t kDriveStatusId = 0x181;
 
-inline constexpr double kForceScaleN = 0.01;      // WheelCommand: N per bit, int16 (±327.67 N)
+inline constexpr double kForceScaleN = 0.01;       // WheelCommand: N per bit, int16 (±327.67 N)
 inline constexpr double kWheelSpeedScale = 0.001;  // DriveFeedback: m/s per bit, int16
 
 /// Four wheel forces f1..f4 (N), int16 little-endian at bytes 0, 2, 4, 6.

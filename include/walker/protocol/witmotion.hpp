@@ -39,13 +39,13 @@ inline constexpr double kWitAngleFullScaleDeg = 180.0;
 inline constexpr double kStandardGravity = 9.80665;
 
 struct WitMotionCounters {
-  std::uint64_t bytes = 0;            // every byte fed
-  std::uint64_t frames = 0;           // packets with a valid header, type and checksum
-  std::uint64_t checksum_errors = 0;  // a packet at an expected boundary failed its checksum
-  std::uint64_t resyncs = 0;          // times the decoder had to hunt for a packet boundary
-  std::uint64_t skipped_bytes = 0;    // bytes discarded while hunting
-  std::uint64_t ignored_frames = 0;   // valid packets of types not used here (0x54, ...)
-  std::uint64_t samples = 0;          // complete samples delivered
+  std::uint64_t bytes = 0;               // every byte fed
+  std::uint64_t frames = 0;              // packets with a valid header, type and checksum
+  std::uint64_t checksum_errors = 0;     // a packet at an expected boundary failed its checksum
+  std::uint64_t resyncs = 0;             // times the decoder had to hunt for a packet boundary
+  std::uint64_t skipped_bytes = 0;       // bytes discarded while hunting
+  std::uint64_t ignored_frames = 0;      // valid packets of types not used here (0x54, ...)
+  std::uint64_t samples = 0;             // complete samples delivered
   std::uint64_t incomplete_samples = 0;  // a cycle ended without one of its required packets
   std::uint64_t gaps = 0;  // samples missing between two cycles, by the device's time packets
 };

@@ -49,8 +49,7 @@ SlcanMessage frameLine(const char* s, std::size_t n) noexcept {
   f.remote = remote;
   std::uint32_t id = 0;
   std::uint32_t dlc = 0;
-  if (!parseHex(s + 1, id_digits, id) || !parseHex(s + 1 + id_digits, 1, dlc) ||
-      dlc > kCanMaxDlc)
+  if (!parseHex(s + 1, id_digits, id) || !parseHex(s + 1 + id_digits, 1, dlc) || dlc > kCanMaxDlc)
     return malformed();
   f.id = id;
   f.dlc = static_cast<std::uint8_t>(dlc);

@@ -11,15 +11,17 @@ namespace {
 
 constexpr double kDegToRad = std::numbers::pi / 180.0;
 constexpr double kAccelScale = kWitAccelFullScaleG * kStandardGravity / 32768.0;  // m/s² per LSB
-constexpr double kGyroScale = kWitGyroFullScaleDps * kDegToRad / 32768.0;        // rad/s per LSB
-constexpr double kAngleScale = kWitAngleFullScaleDeg * kDegToRad / 32768.0;      // rad per LSB
+constexpr double kGyroScale = kWitGyroFullScaleDps * kDegToRad / 32768.0;         // rad/s per LSB
+constexpr double kAngleScale = kWitAngleFullScaleDeg * kDegToRad / 32768.0;       // rad per LSB
 constexpr std::int64_t kMsPerDay = 86400000;
 
 constexpr std::uint32_t bit(WitPacket p) noexcept {
   return 1U << (static_cast<unsigned>(p) - 0x50U);
 }
 
-bool knownType(std::uint8_t type) noexcept { return type >= 0x50 && type <= 0x5F; }
+bool knownType(std::uint8_t type) noexcept {
+  return type >= 0x50 && type <= 0x5F;
+}
 
 std::uint8_t checksum(std::span<const std::uint8_t> first10) noexcept {
   unsigned sum = 0;
@@ -114,8 +116,8 @@ bool WitMotionDecoder::handlePacket(std::int64_t t_ns) noexcept {
   switch (static_cast<WitPacket>(type)) {
     case WitPacket::kTime: {
       // YY MM DD hh mm ss, then milliseconds (u16): only the time of day matters for gaps.
-      const std::int64_t ms = ((static_cast<std::int64_t>(p[5]) * 60 + p[6]) * 60 + p[7]) * 1000 +
-                              getU16(p, 8);
+      const std::int64_t ms =
+          ((static_cast<std::int64_t>(p[5]) * 60 + p[6]) * 60 + p[7]) * 1000 + getU16(p, 8);
       cycle_has_time_ = true;
       cycle_time_ms_ = ms;
       break;
@@ -181,10 +183,9 @@ std::size_t encodeWitMotionCycle(const msg::ImuSample& s, std::int64_t device_ti
     const auto ss = static_cast<std::uint16_t>(t / 1000 % 60);
     const auto ms = static_cast<std::uint16_t>(t % 1000);
     // 2024-01-01: the date is not used by anyone; the time of day numbers the cycles.
-    packet(WitPacket::kTime, {static_cast<std::int16_t>(24 | (1 << 8)),
-                              static_cast<std::int16_t>(1 | (hh << 8)),
-                              static_cast<std::int16_t>(mm | (ss << 8)),
-                              static_cast<std::int16_t>(ms)});
+    packet(WitPacket::kTime,
+           {static_cast<std::int16_t>(24 | (1 << 8)), static_cast<std::int16_t>(1 | (hh << 8)),
+            static_cast<std::int16_t>(mm | (ss << 8)), static_cast<std::int16_t>(ms)});
   }
   Vec3 angle_deg;
   for (int k = 0; k < 3; ++k) {

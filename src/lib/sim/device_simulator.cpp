@@ -10,7 +10,9 @@ namespace walker::sim {
 
 namespace {
 
-bool probability(double p) noexcept { return std::isfinite(p) && p >= 0.0 && p <= 1.0; }
+bool probability(double p) noexcept {
+  return std::isfinite(p) && p >= 0.0 && p <= 1.0;
+}
 
 std::int64_t every(int base_rate_hz, double rate_hz, const char* name) {
   const double ratio = base_rate_hz / rate_hz;
@@ -68,8 +70,8 @@ DeviceSimulator::DeviceSimulator(const SimParams& sim, const DeviceSimParams& de
       auth_(auth),
       walker_(sim),
       fault_rng_(devices.fault_seed),
-      feedback_every_(every(sim.base_rate_hz, devices.drive_feedback_rate_hz,
-                            "drive_feedback_rate_hz")),
+      feedback_every_(
+          every(sim.base_rate_hz, devices.drive_feedback_rate_hz, "drive_feedback_rate_hz")),
       status_every_(every(sim.base_rate_hz, devices.drive_status_rate_hz, "drive_status_rate_hz")) {
   if (params_.faults.imu_stall_period_s > 0.0)
     next_stall_ns_ = std::llround(params_.faults.imu_stall_period_s * 1e9);
@@ -255,8 +257,10 @@ void DeviceSimulator::onHostMessage(const protocol::SlcanMessage& m) noexcept {
       reply(SlcanKind::kOk);
       break;
     case SlcanKind::kBitrate:
-      if (can_open_) refuse();
-      else reply(SlcanKind::kOk);
+      if (can_open_)
+        refuse();
+      else
+        reply(SlcanKind::kOk);
       break;
     case SlcanKind::kStatusRequest:
       reply(SlcanKind::kStatusReply, error_since_status_ ? protocol::kSlcanBusError : 0);
@@ -273,8 +277,10 @@ void DeviceSimulator::onHostMessage(const protocol::SlcanMessage& m) noexcept {
       break;
     }
     case SlcanKind::kTimestampMode:
-      if (m.value == 0) reply(SlcanKind::kOk);
-      else refuse();  // this adapter does not time-stamp
+      if (m.value == 0)
+        reply(SlcanKind::kOk);
+      else
+        refuse();  // this adapter does not time-stamp
       break;
     case SlcanKind::kOk:
       break;  // hosts send bare CRs to flush an adapter's line buffer
@@ -337,9 +343,10 @@ void DeviceSimulator::stepDrives() noexcept {
   }
   if (tick_ % status_every_ == 0) {
     protocol::CanFrame f;
-    protocol::encode(protocol::DriveStatusFrame{status_counter_++, drive_state_, drive_faults_,
-                                                static_cast<std::uint8_t>(drive_faults_ ? 0x0F : 0)},
-                     f);
+    protocol::encode(
+        protocol::DriveStatusFrame{status_counter_++, drive_state_, drive_faults_,
+                                   static_cast<std::uint8_t>(drive_faults_ ? 0x0F : 0)},
+        f);
     emitCanFrame(f);
   }
 }

@@ -21,15 +21,15 @@ struct DriveReport {
 };
 
 struct DriveLinkStats {
-  std::uint64_t commands = 0;        // command + heartbeat pairs handed to the bus
-  std::uint64_t send_failures = 0;   // either frame of a pair was not accepted
-  std::uint64_t saturated = 0;       // a force beyond the command's int16 range was clipped
-  std::uint64_t refused = 0;         // a non-finite force: nothing sent for that cycle
+  std::uint64_t commands = 0;       // command + heartbeat pairs handed to the bus
+  std::uint64_t send_failures = 0;  // either frame of a pair was not accepted
+  std::uint64_t saturated = 0;      // a force beyond the command's int16 range was clipped
+  std::uint64_t refused = 0;        // a non-finite force: nothing sent for that cycle
   std::uint64_t feedback = 0;
   std::uint64_t status = 0;
-  std::uint64_t faults = 0;          // DriveFault frames
-  std::uint64_t bad_frames = 0;      // a known identifier with the wrong length or a bad value
-  std::uint64_t foreign_frames = 0;  // identifiers that are not ours
+  std::uint64_t faults = 0;               // DriveFault frames
+  std::uint64_t bad_frames = 0;           // a known identifier with the wrong length or a bad value
+  std::uint64_t foreign_frames = 0;       // identifiers that are not ours
   std::uint64_t status_counter_gaps = 0;  // DriveStatus counters that skipped
 };
 

@@ -29,7 +29,7 @@ struct SerialStats {
   std::uint64_t disconnects = 0;    // an open device failed (EOF, EIO, ...)
   std::uint64_t bytes_read = 0;
   std::uint64_t bytes_written = 0;
-  int last_errno = 0;               // of the last failure
+  int last_errno = 0;  // of the last failure
 };
 
 class SerialPort final : public ByteStream {

@@ -27,10 +27,10 @@ struct SlcanSettings {
 };
 
 struct SlcanReplyStats {
-  std::uint64_t ok = 0;      // CR replies
+  std::uint64_t ok = 0;       // CR replies
   std::uint64_t tx_acks = 0;  // z / Z
   std::uint64_t status_replies = 0;
-  std::uint64_t other = 0;   // lines that were neither frames nor replies we use
+  std::uint64_t other = 0;  // lines that were neither frames nor replies we use
   std::uint8_t last_status_flags = 0;
 };
 

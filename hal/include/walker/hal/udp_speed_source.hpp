@@ -27,7 +27,7 @@ struct UdpSpeedStats {
 };
 
 struct UdpSpeedOptions {
-  std::vector<std::uint32_t> allow;  // IPv4 senders accepted; empty = any
+  std::vector<std::uint32_t> allow;                      // IPv4 senders accepted; empty = any
   const protocol::MessageAuthenticator* auth = nullptr;  // required HMAC; nullptr = none
   std::int64_t restart_after_ns = 2'000'000'000;         // ReplayWindow re-arm after silence
 };

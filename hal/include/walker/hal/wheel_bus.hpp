@@ -21,12 +21,12 @@ const char* toString(BusState s) noexcept;
 
 struct WheelBusStats {
   std::uint64_t tx_frames = 0;
-  std::uint64_t tx_dropped = 0;     // send() found no room (kWouldBlock) or failed
+  std::uint64_t tx_dropped = 0;  // send() found no room (kWouldBlock) or failed
   std::uint64_t rx_frames = 0;
-  std::uint64_t error_frames = 0;   // SocketCAN error frames / SLCAN BEL replies and error flags
+  std::uint64_t error_frames = 0;  // SocketCAN error frames / SLCAN BEL replies and error flags
   std::uint64_t bus_off_events = 0;
-  std::uint64_t rx_overflows = 0;   // the controller or adapter lost received frames
-  std::uint64_t malformed = 0;      // bytes from the adapter that were not valid SLCAN
+  std::uint64_t rx_overflows = 0;  // the controller or adapter lost received frames
+  std::uint64_t malformed = 0;     // bytes from the adapter that were not valid SLCAN
 };
 
 class WheelBus {

@@ -16,8 +16,8 @@
 namespace walker::hal {
 
 struct ImuLinkStats {
-  std::uint64_t reads = 0;          // read() calls that returned bytes
-  std::uint64_t disconnects = 0;    // the stream reported EOF or an error
+  std::uint64_t reads = 0;             // read() calls that returned bytes
+  std::uint64_t disconnects = 0;       // the stream reported EOF or an error
   std::uint64_t budget_exhausted = 0;  // a call stopped at kMaxReadsPerCall with data left
 };
 

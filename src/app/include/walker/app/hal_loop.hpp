@@ -50,8 +50,8 @@ class HalLoop {
 
   /// Without a controller the command is zero force with `enable` off (drives idle, heartbeat
   /// alive). With one, it tracks `path` (required then) with `enable` on.
-  HalLoop(HalLoopDevices devices, double rate_hz, control::WheelController* controller = nullptr,
-          const path::Path* path = nullptr);
+  HalLoop(const HalLoopDevices& devices, double rate_hz,
+          control::WheelController* controller = nullptr, const path::Path* path = nullptr);
 
   HalLoopStats run(double seconds, const HalLoopObserver& observer = {});
 
