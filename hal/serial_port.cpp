@@ -84,6 +84,20 @@ int SerialPort::openAndConfigure() noexcept {
   return fd;
 }
 
+int SerialPort::attempt() noexcept {
+  const int fd = openAndConfigure();
+  if (fd < 0) {
+    ++stats_.open_failures;
+    fail(-fd);
+    return -fd;
+  }
+  fd_ = fd;
+  state_ = DeviceState::kOpen;
+  backoff_.succeeded();
+  ++stats_.opens;
+  return 0;
+}
+
 std::string SerialPort::open(std::int64_t now_ns) {
   close();
   last_now_ns_ = now_ns;
@@ -91,19 +105,11 @@ std::string SerialPort::open(std::int64_t now_ns) {
     fail(EINVAL);
     return settings_.path + ": unsupported baud rate " + std::to_string(settings_.baud);
   }
-  const int fd = openAndConfigure();
-  if (fd >= 0) {
-    fd_ = fd;
-    state_ = DeviceState::kOpen;
-    backoff_.succeeded();
-    ++stats_.opens;
-    return {};
-  }
-  fail(-fd);
-  ++stats_.open_failures;
-  std::string msg = describeErrno(settings_.path, -fd);
-  if (-fd == EACCES) msg += " (is the user in the device's group, e.g. dialout?)";
-  if (-fd == ENOTTY) msg += " (not a serial device)";
+  const int error = attempt();
+  if (error == 0) return {};
+  std::string msg = describeErrno(settings_.path, error);
+  if (error == EACCES) msg += " (is the user in the device's group, e.g. dialout?)";
+  if (error == ENOTTY) msg += " (not a serial device)";
   return msg;
 }
 
@@ -123,17 +129,7 @@ void SerialPort::fail(int error) noexcept {
 
 void SerialPort::service(std::int64_t now_ns) noexcept {
   last_now_ns_ = now_ns;
-  if (state_ != DeviceState::kBackoff || !backoff_.due(now_ns)) return;
-  const int fd = openAndConfigure();
-  if (fd >= 0) {
-    fd_ = fd;
-    state_ = DeviceState::kOpen;
-    backoff_.succeeded();
-    ++stats_.opens;
-  } else {
-    ++stats_.open_failures;
-    fail(-fd);
-  }
+  if (state_ == DeviceState::kBackoff && backoff_.due(now_ns)) attempt();
 }
 
 IoResult SerialPort::read(std::span<std::uint8_t> into) noexcept {

@@ -6,26 +6,17 @@ SimHal::SimHal(const sim::SimParams& sim, const sim::DeviceSimParams& devices,
                const protocol::MessageAuthenticator* auth)
     : devices_(std::make_unique<sim::DeviceSimulator>(sim, devices, auth)),
       clock_(*devices_),
-      imu_(*devices_),
-      can_(*devices_),
+      imu_(*devices_, &sim::DeviceSimulator::readImu, nullptr),
+      can_(*devices_, &sim::DeviceSimulator::readCan, &sim::DeviceSimulator::writeCan),
       udp_(*devices_) {}
 
-IoResult SimHal::ImuStream::read(std::span<std::uint8_t> into) noexcept {
-  const std::size_t n = d_.readImu(into);
+IoResult SimHal::DeviceStream::read(std::span<std::uint8_t> into) noexcept {
+  const std::size_t n = (d_.*read_)(into);
   return n > 0 ? IoResult::done(n) : IoResult::wouldBlock();
 }
 
-IoResult SimHal::ImuStream::write(std::span<const std::uint8_t> bytes) noexcept {
-  return IoResult::done(bytes.size());  // the IMU ignores what the host sends it
-}
-
-IoResult SimHal::CanStream::read(std::span<std::uint8_t> into) noexcept {
-  const std::size_t n = d_.readCan(into);
-  return n > 0 ? IoResult::done(n) : IoResult::wouldBlock();
-}
-
-IoResult SimHal::CanStream::write(std::span<const std::uint8_t> bytes) noexcept {
-  d_.writeCan(bytes);
+IoResult SimHal::DeviceStream::write(std::span<const std::uint8_t> bytes) noexcept {
+  if (write_ != nullptr) (d_.*write_)(bytes);
   return IoResult::done(bytes.size());
 }
 

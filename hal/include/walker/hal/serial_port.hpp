@@ -62,6 +62,7 @@ class SerialPort final : public ByteStream {
 
  private:
   int openAndConfigure() noexcept;  // the fd, or −errno
+  int attempt() noexcept;           // open now: 0, or the errno (then in kBackoff)
   void fail(int error) noexcept;
 
   SerialSettings settings_;

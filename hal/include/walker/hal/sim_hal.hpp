@@ -39,25 +39,22 @@ class SimHal {
    private:
     sim::DeviceSimulator& d_;
   };
-  class ImuStream final : public ByteStream {
+  /// A device's byte queues as a stream: reads drain `read`, writes go to `write` (or are
+  /// swallowed, as an IMU ignores what the host sends it).
+  class DeviceStream final : public ByteStream {
    public:
-    explicit ImuStream(sim::DeviceSimulator& d) noexcept : d_(d) {}
+    using Read = std::size_t (sim::DeviceSimulator::*)(std::span<std::uint8_t>) noexcept;
+    using Write = void (sim::DeviceSimulator::*)(std::span<const std::uint8_t>) noexcept;
+    DeviceStream(sim::DeviceSimulator& d, Read from, Write to) noexcept
+        : d_(d), read_(from), write_(to) {}
     IoResult read(std::span<std::uint8_t> into) noexcept override;
     IoResult write(std::span<const std::uint8_t> bytes) noexcept override;
     DeviceState state() const noexcept override { return DeviceState::kOpen; }
 
    private:
     sim::DeviceSimulator& d_;
-  };
-  class CanStream final : public ByteStream {
-   public:
-    explicit CanStream(sim::DeviceSimulator& d) noexcept : d_(d) {}
-    IoResult read(std::span<std::uint8_t> into) noexcept override;
-    IoResult write(std::span<const std::uint8_t> bytes) noexcept override;
-    DeviceState state() const noexcept override { return DeviceState::kOpen; }
-
-   private:
-    sim::DeviceSimulator& d_;
+    Read read_;
+    Write write_;
   };
   class Udp final : public DatagramChannel {
    public:
@@ -70,8 +67,8 @@ class SimHal {
 
   std::unique_ptr<sim::DeviceSimulator> devices_;  // large (its queues); on the heap
   VirtualClock clock_;
-  ImuStream imu_;
-  CanStream can_;
+  DeviceStream imu_;
+  DeviceStream can_;
   Udp udp_;
 };
 
