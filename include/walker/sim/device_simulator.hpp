@@ -74,8 +74,11 @@ struct DeviceSimStats {
 
 class DeviceSimulator {
  public:
-  static constexpr std::size_t kImuQueue = 16384;
-  static constexpr std::size_t kCanQueue = 8192;
+  // Output queues sized so that walkersim is never the weak link: 15 s of IMU stream and 20 s
+  // of drive traffic survive a client that stops reading (a stalled process on a busy
+  // machine). A real UART path buffers far less (the tty layer keeps at most 64 KiB).
+  static constexpr std::size_t kImuQueue = std::size_t{1} << 18;
+  static constexpr std::size_t kCanQueue = std::size_t{1} << 16;
   static constexpr std::size_t kDatagramQueue = 64;
 
   /// Throws std::invalid_argument (naming the field) for invalid parameters. `auth`, when
