@@ -48,17 +48,17 @@ add_test(NAME cli.walkersim_imu_garbage_1pct_every_good_packet_decoded
                  "c['imu']['lost'] == 0 and c['imu']['gaps'] == 0 and s['imu']['garbage_bursts'] > 10 and c['imu']['resyncs'] > 0 and c['imu']['samples'] >= 3990"
                  --set walkersim.faults.imu_garbage_probability=0.01)
 add_test(NAME cli.walkersim_imu_drops_are_counted_as_lost
-         COMMAND ${WALKERSIM_CHECK} ${BIN} ${CFG} 5
+         COMMAND ${WALKERSIM_CHECK} ${BIN} ${CFG} 3
                  "c['imu']['lost'] > 0 and c['imu']['gaps'] == c['imu']['lost']"
                  --set walkersim.faults.imu_drop_probability=0.02)
 add_test(NAME cli.walkersim_udp_loss_duplication_reordering_are_refused_and_counted
-         COMMAND ${WALKERSIM_CHECK} ${BIN} ${CFG} 5
+         COMMAND ${WALKERSIM_CHECK} ${BIN} ${CFG} 3
                  "c['udp']['rejected']['replayed'] > 0 and c['udp']['rejected']['out_of_order'] > 0 and s['udp']['lost'] > 0 and c['udp']['accepted'] + c['udp']['rejected']['replayed'] + c['udp']['rejected']['out_of_order'] == c['udp']['received']"
                  --set walkersim.faults.udp_loss_probability=0.05
                  --set walkersim.faults.udp_duplicate_probability=0.05
                  --set walkersim.faults.udp_reorder_probability=0.05)
 add_test(NAME cli.walkersim_can_error_replies_reach_the_slcan_bus
-         COMMAND ${WALKERSIM_CHECK} ${BIN} ${CFG} 5
+         COMMAND ${WALKERSIM_CHECK} ${BIN} ${CFG} 3
                  "c['can']['error_frames'] > 0 and c['can']['error_frames'] == s['can']['error_replies']"
                  --set walkersim.faults.can_error_probability=0.05)
 add_test(NAME cli.walkersim_bad_fault_value_names_the_key

@@ -23,7 +23,9 @@ skip() { echo "SKIPPED: $*"; exit 77; }
 t_start=$(date +%s.%N)
 
 command -v qemu-system-x86_64 >/dev/null || skip "qemu-system-x86_64 is not installed (tools/install-deps.sh installs qemu-system-x86)"
-[[ -x /bin/busybox ]] && /bin/busybox --list | grep -qx cpio || skip "busybox-static is not installed"
+# (grep reads the whole list: with -q it would exit early, and pipefail would see busybox's
+# SIGPIPE as a failure.)
+[[ -x /bin/busybox ]] && /bin/busybox --list | grep -x cpio >/dev/null || skip "busybox-static is not installed"
 command -v modprobe >/dev/null && command -v depmod >/dev/null || skip "kmod (modprobe, depmod) is not installed"
 [[ -x $build/bin/test_socketcan ]] || { echo "run-socketcan-vm: $build/bin/test_socketcan is not built" >&2; exit 1; }
 mkdir -p "$cache"
