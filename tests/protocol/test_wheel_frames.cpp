@@ -5,9 +5,9 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <cstdio>
 #include <fstream>
 #include <map>
-#include <regex>
 #include <sstream>
 #include <string>
 
@@ -30,23 +30,30 @@ struct DbcMessage {
   std::map<std::string, DbcSignal> signals;
 };
 
+/// BO_ and SG_ lines of a DBC file (sscanf, not <regex>: GCC 12's <regex> trips its own
+/// -Wmaybe-uninitialized in the sanitizer build).
 std::map<std::string, DbcMessage> readDbc() {
   std::ifstream in(std::string(WALKER_SOURCE_DIR) + "/config/walker.dbc");
   EXPECT_TRUE(in.good());
-  const std::regex bo(R"(^BO_ (\d+) (\w+): (\d+) \w+)");
-  const std::regex sg(
-      R"(^ SG_ (\w+) : (\d+)\|(\d+)@([01])([+-]) \(([-0-9.eE]+),([-0-9.eE]+)\) .*)");
   std::map<std::string, DbcMessage> out;
   std::string line;
   std::string current;
-  std::smatch m;
   while (std::getline(in, line)) {
-    if (std::regex_match(line, m, bo)) {
-      current = m[2];
-      out[current] = {static_cast<std::uint32_t>(std::stoul(m[1])), std::stoi(m[3]), {}};
-    } else if (std::regex_match(line, m, sg)) {
-      out[current].signals[m[1]] = {std::stoi(m[2]), std::stoi(m[3]), m[4] == "1",
-                                    m[5] == "-",     std::stod(m[6]), std::stod(m[7])};
+    char name[64] = {};
+    unsigned id = 0;
+    int dlc = 0;
+    int start = 0;
+    int length = 0;
+    char order = 0;
+    char sign = 0;
+    double factor = 0;
+    double offset = 0;
+    if (std::sscanf(line.c_str(), "BO_ %u %63[^:]: %d", &id, name, &dlc) == 3) {
+      current = name;
+      out[current] = {id, dlc, {}};
+    } else if (std::sscanf(line.c_str(), " SG_ %63s : %d|%d@%c%c (%lf,%lf)", name, &start, &length,
+                           &order, &sign, &factor, &offset) == 7) {
+      out[current].signals[name] = {start, length, order == '1', sign == '-', factor, offset};
     }
   }
   return out;
