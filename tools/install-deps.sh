@@ -13,6 +13,11 @@ packages=(
   clang-format clang-tidy cppcheck
   python3 python3-numpy python3-matplotlib
   zlib1g-dev  # CRC-32 of the fall-model file (libarchive-dev above reads the SisFall archives)
+  # Issue 6 (hal/): HMAC of the speed datagrams; peers for the interoperability tests
+  # (python-can over SLCAN and SocketCAN, canmatrix reads walker.dbc, socat pty pairs,
+  # can-utils for bench work); the SocketCAN VM test (qemu under TCG, busybox, modprobe).
+  libsodium-dev python3-can python3-serial python3-canmatrix socat can-utils
+  qemu-system-x86 busybox-static iproute2 kmod
 )
 if [[ " $* " == *" --with-training "* ]]; then
   packages+=(python3-torch)

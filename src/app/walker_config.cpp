@@ -173,6 +173,8 @@ WalkerConfig readConfig(const toml::table& root, const std::string& source) {
   readActive(r, c.active, c.loop.rate_hz);
   readPsrConfig(r, c.psr);
   readFallConfig(r, c.fall);
+  readHalConfig(r, c.hal);
+  readWalkersimConfig(r, c.walkersim);
 
   // The plant is the controller's model with the configured mismatch applied.
   model::RobotParams& body = c.sim.plant.body;

@@ -17,5 +17,7 @@ void addScenarioCommand(CLI::App& app, Action& run);
 void addQpSolveCommand(CLI::App& app, Action& run);
 void addPsrCommand(CLI::App& app, Action& run);
 void addEvalFallCommand(CLI::App& app, Action& run);
+void addHalCheckCommand(CLI::App& app, Action& run);
+void addCanFrameCommand(CLI::App& app, Action& run);
 
 }  // namespace walker::ctl

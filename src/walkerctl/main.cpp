@@ -12,6 +12,8 @@ int main(int argc, char** argv) {
   walker::ctl::addQpSolveCommand(app, run);
   walker::ctl::addPsrCommand(app, run);
   walker::ctl::addEvalFallCommand(app, run);
+  walker::ctl::addHalCheckCommand(app, run);
+  walker::ctl::addCanFrameCommand(app, run);
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {

@@ -9,6 +9,7 @@
 #include "walker/app/config_reader.hpp"
 #include "walker/app/psr_config.hpp"
 #include "walker/app/fall_config.hpp"
+#include "walker/app/hal_config.hpp"
 #include "walker/control/force_limits.hpp"
 #include "walker/control/mpc_controller.hpp"
 #include "walker/control/tracking_controller.hpp"
@@ -67,6 +68,8 @@ struct WalkerConfig {
   ActiveConfig active;
   PsrConfig psr;  // [psr]: PSR velocity prediction (psr_config.hpp)
   FallConfig fall;     // [fall]: the fall predictor's model file and IMU mounting
+  HalConfig hal;
+  WalkersimConfig walkersim;
 };
 
 /// Reads and validates a configuration document; throws ConfigError listing every problem.
