@@ -7,9 +7,9 @@
 
 #include "walker/app/active_config.hpp"
 #include "walker/app/config_reader.hpp"
-#include "walker/app/psr_config.hpp"
 #include "walker/app/fall_config.hpp"
 #include "walker/app/hal_config.hpp"
+#include "walker/app/psr_config.hpp"
 #include "walker/control/force_limits.hpp"
 #include "walker/control/mpc_controller.hpp"
 #include "walker/control/tracking_controller.hpp"
@@ -66,8 +66,8 @@ struct WalkerConfig {
   MismatchConfig mismatch;
   sim::SimParams sim;  // sim.plant.body is derived from robot + mismatch by loadConfig
   ActiveConfig active;
-  PsrConfig psr;  // [psr]: PSR velocity prediction (psr_config.hpp)
-  FallConfig fall;     // [fall]: the fall predictor's model file and IMU mounting
+  PsrConfig psr;    // [psr]: PSR velocity prediction (psr_config.hpp)
+  FallConfig fall;  // [fall]: the fall predictor's model file and IMU mounting
   HalConfig hal;
   WalkersimConfig walkersim;
 };
