@@ -72,7 +72,9 @@ done | awk '!seen[$0]++' | while read -r ko; do
   cp "$ko" "$rd/mod/"
   basename "$ko" >>"$rd/modules"
 done
-ready=/tmp/python-can-peer.ready
+# The guest's writable scratch is /dev/shm, not /tmp: the checkout itself may live under /tmp
+# (CI clones there), and a tmpfs over /tmp would hide it from the guest.
+ready=/dev/shm/python-can-peer.ready
 cat >"$rd/init" <<INIT
 #!/bin/busybox sh
 /bin/busybox --install -s /bin
@@ -81,15 +83,15 @@ for m in \$(cat /modules); do insmod /mod/\$m || echo "WALKER-VM: insmod \$m fai
 mount -t 9p -o trans=virtio,version=9p2000.L,ro,cache=loose,msize=512000 hostroot /host ||
   echo "WALKER-VM: cannot mount the host root"
 mount -t proc proc /host/proc; mount -t sysfs sys /host/sys; mount -t devtmpfs dev /host/dev
-mount -t tmpfs tmp /host/tmp
+mkdir -p /host/dev/shm && mount -t tmpfs shm /host/dev/shm
 echo "WALKER-VM: kernel \$(uname -r) up after \$(cut -d' ' -f1 /proc/uptime) s (guest clock)"
 for i in vcan0 vcan1; do
   chroot /host /sbin/ip link add dev \$i type vcan && chroot /host /sbin/ip link set \$i up
 done
 chroot /host /sbin/ip -br link show type vcan
-chroot /host /usr/bin/python3 $src/tests/interop/python_can_socketcan_peer.py vcan0 $ready &
+chroot /host /usr/bin/env TMPDIR=/dev/shm /usr/bin/python3 $src/tests/interop/python_can_socketcan_peer.py vcan0 $ready &
 peer=\$!
-chroot /host /usr/bin/env WALKER_CAN_INTERFACE=vcan0 WALKER_PYTHON_CAN_READY=$ready \
+chroot /host /usr/bin/env TMPDIR=/dev/shm WALKER_CAN_INTERFACE=vcan0 WALKER_PYTHON_CAN_READY=$ready \
   $build/bin/test_socketcan --gtest_color=no
 echo "WALKER-VM: gtest rc=\$?"
 wait \$peer
