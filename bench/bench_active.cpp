@@ -2,12 +2,10 @@
 // SARSA decision + eq. 10) beside the TRACK controller's, in one run, and what happens between
 // repetitions (the η̂ Q-filter and the atomic save of the learning file).
 //
-// Per-call latency percentiles are counters (p50_ns, p99_ns, max_ns) from timing every call;
+// Per-call latency percentiles are counters (p50_us, p99_us, max_us) from timing every call;
 // run with --benchmark_repetitions=N for medians across runs.
 #include <benchmark/benchmark.h>
 
-#include <algorithm>
-#include <chrono>
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
@@ -15,6 +13,7 @@
 #include <numbers>
 #include <vector>
 
+#include "call_times.hpp"
 #include "walker/app/ilc_store.hpp"
 #include "walker/control/ilc_controller.hpp"
 #include "walker/control/tracking_controller.hpp"
@@ -40,27 +39,14 @@ control::ControllerInput input(int i) {
   return in;
 }
 
-/// Times every call of `step` and publishes p50/p99/max as counters.
+/// Times every call of `step` and publishes p50/p99/max as counters (call_times.hpp).
 template <typename Step>
 void timeEachCall(benchmark::State& state, Step&& step) {
-  std::vector<double> ns;
-  ns.reserve(1 << 20);
+  walker::bench::CallTimes times;
   int i = 0;
-  for (auto _ : state) {
-    const auto t0 = std::chrono::steady_clock::now();
-    step(i++);
-    const auto t1 = std::chrono::steady_clock::now();
-    if (ns.size() < ns.capacity())
-      ns.push_back(std::chrono::duration<double, std::nano>(t1 - t0).count());
-  }
-  if (ns.empty()) return;
-  std::sort(ns.begin(), ns.end());
-  auto at = [&](double q) {
-    return ns[static_cast<std::size_t>(q * static_cast<double>(ns.size() - 1))];
-  };
-  state.counters["p50_ns"] = at(0.5);
-  state.counters["p99_ns"] = at(0.99);
-  state.counters["max_ns"] = ns.back();
+  for (auto _ : state)
+    times.time([&] { step(i++); });
+  times.report(state);
 }
 
 void BM_ActiveCycleIlc(benchmark::State& state) {

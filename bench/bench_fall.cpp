@@ -1,15 +1,15 @@
 // The fall predictor's per-sample cost (issue 4: one step of both LSTM layers + attention
 // ≤ 3 µs for 2×32 on the project machine). Besides Google Benchmark's mean time per iteration,
 // each benchmark times every step on its own and reports the median and p99 of those times
-// (counters p50_us, p99_us): a control loop cares about the tail, not the mean.
+// (counters p50_us, p99_us, max_us; call_times.hpp): a control loop cares about the tail, not the
+// mean.
 #include <benchmark/benchmark.h>
 
-#include <algorithm>
-#include <chrono>
 #include <cmath>
 #include <memory>
 #include <vector>
 
+#include "call_times.hpp"
 #include "walker/predict/fall_network.hpp"
 #include "walker/predict/fall_predictor.hpp"
 #include "walker/util/rng.hpp"
@@ -29,28 +29,7 @@ Weights randomWeights(std::uint64_t seed) {
   return w;
 }
 
-/// Per-call timing → p50/p99 counters. The clock read (~20 ns) is included in each sample.
-class StepTimes {
- public:
-  StepTimes() { ns_.reserve(1 << 20); }
-  template <typename F>
-  void time(F&& f) {
-    const auto t0 = std::chrono::steady_clock::now();
-    f();
-    const auto t1 = std::chrono::steady_clock::now();
-    if (ns_.size() < ns_.capacity())
-      ns_.push_back(std::chrono::duration<double, std::nano>(t1 - t0).count());
-  }
-  void report(benchmark::State& state) {
-    if (ns_.empty()) return;
-    std::sort(ns_.begin(), ns_.end());
-    state.counters["p50_us"] = ns_[ns_.size() / 2] * 1e-3;
-    state.counters["p99_us"] = ns_[ns_.size() * 99 / 100] * 1e-3;
-  }
-
- private:
-  std::vector<double> ns_;
-};
+using StepTimes = walker::bench::CallTimes;
 
 template <int H>
 void BM_FallNetworkStep(benchmark::State& state) {

@@ -3,11 +3,10 @@
 // estimate of the re-estimation thread. Data: the simulated patient (ellipse, seed 1).
 #include <benchmark/benchmark.h>
 
-#include <algorithm>
 #include <array>
-#include <chrono>
 #include <vector>
 
+#include "call_times.hpp"
 #include "walker/app/scenario.hpp"
 #include "walker/app/walker_config.hpp"
 #include "walker/predict/embedding.hpp"
@@ -36,33 +35,6 @@ const Recording& walk() {
   return r;
 }
 
-/// Per-call latency percentiles as counters (Google Benchmark reports means per repetition).
-class Latencies {
- public:
-  explicit Latencies(std::size_t n) { ns_.reserve(n); }
-  template <typename F>
-  void time(F&& f) {
-    const auto t0 = std::chrono::steady_clock::now();
-    f();
-    const auto t1 = std::chrono::steady_clock::now();
-    if (ns_.size() < ns_.capacity())
-      ns_.push_back(std::chrono::duration<double, std::nano>(t1 - t0).count());
-  }
-  void report(benchmark::State& state) {
-    if (ns_.empty()) return;
-    std::sort(ns_.begin(), ns_.end());
-    auto at = [&](double q) {
-      return ns_[static_cast<std::size_t>(q * static_cast<double>(ns_.size() - 1))] / 1e3;
-    };
-    state.counters["p50_us"] = at(0.50);
-    state.counters["p99_us"] = at(0.99);
-    state.counters["max_us"] = at(1.0);
-  }
-
- private:
-  std::vector<double> ns_;
-};
-
 /// One control cycle: push the newest sample of the three axes, predict N_p = 30 steps.
 void BM_PsrPushPredict3Axes(benchmark::State& state) {
   const Recording& rec = walk();
@@ -79,7 +51,7 @@ void BM_PsrPushPredict3Axes(benchmark::State& state) {
   for (; i < 400; ++i)
     p->push(rec.rate[i], rec.velocity[i]);
   std::array<Vec3, 30> horizon{};
-  Latencies lat(1 << 20);
+  walker::bench::CallTimes lat;
   for (auto _ : state) {
     lat.time([&] {
       p->push(rec.rate[i], rec.velocity[i]);

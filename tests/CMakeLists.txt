@@ -5,7 +5,7 @@ include(GoogleTest)
 file(GLOB WALKER_TEST_SUPPORT CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/support/*.cpp)
 add_library(walker_test_support STATIC ${WALKER_TEST_SUPPORT})
 target_include_directories(walker_test_support PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/support)
-target_link_libraries(walker_test_support PUBLIC GTest::gtest walker_core)
+target_link_libraries(walker_test_support PUBLIC GTest::gtest walker_app)
 walker_target_defaults(walker_test_support)
 
 file(GLOB_RECURSE WALKER_TESTS CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*/test_*.cpp)

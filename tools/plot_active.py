@@ -14,7 +14,6 @@ and docs/active_training.md):
 Usage: /usr/bin/python3 tools/plot_active.py DIR [--settle 5]   (Debian's python3-matplotlib)
 """
 import argparse
-import csv
 import glob
 import math
 import os
@@ -25,14 +24,7 @@ import matplotlib
 
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
-
-
-def read(path):
-    with open(path, newline="") as f:
-        rows = list(csv.DictReader(f))
-    if not rows:
-        sys.exit(f"{path}: no rows")
-    return {k: [float(r[k]) for r in rows] for k in rows[0].keys()}
+from telemetry_csv import read_columns as read  # noqa: E402
 
 
 def runs(directory, controller):

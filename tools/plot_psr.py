@@ -11,7 +11,6 @@ Usage: /usr/bin/python3 tools/plot_psr.py RUN.csv -o psr.png [--walkerctl build/
 (Debian's python3-matplotlib; telemetry columns in docs/telemetry.md.)
 """
 import argparse
-import csv
 import json
 import math
 import os
@@ -23,18 +22,11 @@ import matplotlib
 
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
+from telemetry_csv import read_columns as read  # noqa: E402
 
 AXES = [("imu_wx", "patient_meas_vx", "x velocity (m/s)", "Fig. 8: x axis"),
         ("imu_wy", "patient_meas_vy", "y velocity (m/s)", "Fig. 9: y axis"),
         ("imu_wz", "patient_meas_vth", "rotation rate (rad/s)", "Fig. 10: rotation")]
-
-
-def read(path):
-    with open(path, newline="") as f:
-        rows = list(csv.DictReader(f))
-    if not rows:
-        sys.exit(f"{path}: no rows")
-    return {k: [float(r[k]) for r in rows] for k in rows[0].keys()}
 
 
 def main():

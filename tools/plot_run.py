@@ -6,25 +6,15 @@ Usage: /usr/bin/python3 tools/plot_run.py RUN.csv -o RUN.png [--support-radius 0
 (Debian's python3-matplotlib; the columns are documented in docs/telemetry.md.)
 """
 import argparse
-import csv
-import sys
 
 import matplotlib
 
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
+from telemetry_csv import read_columns as read  # noqa: E402
 
 MODE_NAMES = {0: "IDLE", 1: "TRACK", 2: "FALL_GUARD", 3: "ACTIVE", 4: "SAFE_STOP"}
 PHASE_FALLING = 1
-
-
-def read(path):
-    with open(path, newline="") as f:
-        rows = list(csv.DictReader(f))
-    if not rows:
-        sys.exit(f"{path}: no telemetry rows")
-    cols = {k: [float(r[k]) for r in rows] for k in rows[0].keys()}
-    return cols
 
 
 def first_time(cols, key, predicate):

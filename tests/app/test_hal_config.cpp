@@ -6,18 +6,14 @@
 
 #include <string>
 
+#include "config_error.hpp"
 #include "walker/app/walker_config.hpp"
 
 namespace walker::app {
 namespace {
 
 std::string errorOf(const std::string& toml_text) {
-  try {
-    readConfig(parseToml(toml_text, "test.toml"), "test.toml");
-  } catch (const ConfigError& e) {
-    return e.what();
-  }
-  return "accepted";
+  return test::configErrorOf(toml_text);
 }
 
 TEST(HalConfig, ShippedFileEqualsTheBuiltInDefaults) {

@@ -7,6 +7,7 @@
 #include <fstream>
 #include <string>
 
+#include "config_error.hpp"
 #include "walker/app/csv_columns.hpp"
 #include "walker/app/walker_config.hpp"
 
@@ -14,12 +15,7 @@ namespace walker::app {
 namespace {
 
 std::string errorOf(const std::string& toml_text) {
-  try {
-    readConfig(parseToml(toml_text, "test.toml"), "test.toml");
-  } catch (const ConfigError& e) {
-    return e.what();
-  }
-  return "accepted";
+  return test::configErrorOf(toml_text);
 }
 
 TEST(PsrConfig, ShippedFileEqualsTheBuiltInDefaults) {

@@ -5,6 +5,7 @@
 
 #include <string>
 
+#include "config_error.hpp"
 #include "walker/app/csv_telemetry.hpp"
 #include "walker/app/scenario.hpp"
 
@@ -14,12 +15,7 @@ namespace {
 const std::string kShipped = std::string(WALKER_SOURCE_DIR) + "/config/walkerd.toml";
 
 std::string errorOf(const std::string& toml_text) {
-  try {
-    readConfig(parseToml(toml_text, "test.toml"), "test.toml");
-  } catch (const ConfigError& e) {
-    return e.what();
-  }
-  return "accepted";
+  return test::configErrorOf(toml_text);
 }
 
 struct Recorder final : telemetry::TelemetrySink {
