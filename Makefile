@@ -41,10 +41,11 @@ lint: configure
 format:
 	@tools/lint.sh --fix $(BUILD)
 
-# 60 simulated seconds on the elliptic path with a speed-incoordination event.
+# 60 simulated seconds on the elliptic path with a speed-incoordination event, under the MPC.
 demo: build
 	@mkdir -p $(DEMO_DIR)
 	$(BUILD)/bin/walkerctl scenario fall --config $(CONFIG) --seconds 60 --seed $(SEED) \
+	  --controller mpc \
 	  --telemetry $(DEMO_DIR)/run.csv
 	$(PYTHON) tools/plot_run.py $(DEMO_DIR)/run.csv -o $(DEMO_DIR)/run.png
 	@echo "demo: telemetry $(DEMO_DIR)/run.csv, plot $(DEMO_DIR)/run.png"
