@@ -60,7 +60,7 @@ bench: build
 	$(BUILD)/bin/walker-bench
 
 # Retrains the fall model from the raw SisFall archives (Debian's PyTorch, CPU, single thread,
-# seeds fixed; about 45 min on the project machine): writes config/fall_model.bin and
+# seeds fixed; about 30 min on the project machine): writes config/fall_model.bin and
 # tests/data/fall/, prints progress and the validation (and held-out test) metrics.
 SISFALL ?= ../shared/data/sisfall
 train:

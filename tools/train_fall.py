@@ -307,7 +307,7 @@ def main() -> int:
     ap.add_argument("--vectors-out", default=os.path.join(root, "tests", "data", "fall"))
     ap.add_argument("--report", default=os.path.join(root, "build", "fall-train", "report.json"))
     ap.add_argument("--cache", default=os.path.join(root, "build", "fall-train", "cache"))
-    ap.add_argument("--epochs", type=int, default=14)
+    ap.add_argument("--epochs", type=int, default=50)
     ap.add_argument("--seed", type=int, default=1)
     ap.add_argument("--threads", type=int, default=1)
     ap.add_argument("--batch", type=int, default=32)
