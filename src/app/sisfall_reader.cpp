@@ -9,9 +9,11 @@
 #include <fstream>
 #include <map>
 #include <numbers>
-#include <regex>
+#include <optional>
 #include <sstream>
 #include <stdexcept>
+#include <string>
+#include <string_view>
 
 namespace walker::app {
 
@@ -26,13 +28,31 @@ constexpr double kItg3200DpsPerCount = 4000.0 / 65536.0;
 constexpr double kGravity = 9.80665;
 constexpr double kRadPerDeg = std::numbers::pi / 180.0;
 
-const std::regex& trialName() {
-  static const std::regex re(R"(^([DF])(\d\d)_(S[AE]\d\d)_R(\d\d)\.txt$)");
-  return re;
+bool isDigit(char c) {
+  return c >= '0' && c <= '9';
 }
-bool isSubject(const std::string& s) {
-  static const std::regex re(R"(^S[AE]\d\d$)");
-  return std::regex_match(s, re);
+
+/// "SA01", "SE15": S, A or E, two digits.
+bool isSubject(std::string_view s) {
+  return s.size() == 4 && s[0] == 'S' && (s[1] == 'A' || s[1] == 'E') && isDigit(s[2]) &&
+         isDigit(s[3]);
+}
+
+/// The parts of a trial file name "D01_SA01_R01.txt" / "F15_SE06_R05.txt". Parsed by hand, not
+/// with <regex>: GCC 12's <regex> trips its own -Wmaybe-uninitialized in the sanitizer build.
+struct TrialName {
+  std::string activity;  // "D01"
+  std::string subject;   // "SA01"
+  int trial = 0;         // 1 for R01
+};
+std::optional<TrialName> parseTrialName(std::string_view s) {
+  // DXX_SYYY_RZZ.txt: 16 characters.
+  if (s.size() != 16 || (s[0] != 'D' && s[0] != 'F') || !isDigit(s[1]) || !isDigit(s[2]) ||
+      s[3] != '_' || !isSubject(s.substr(4, 4)) || s[8] != '_' || s[9] != 'R' || !isDigit(s[10]) ||
+      !isDigit(s[11]) || s.substr(12) != ".txt")
+    return std::nullopt;
+  return TrialName{std::string(s.substr(0, 3)), std::string(s.substr(4, 4)),
+                   (s[10] - '0') * 10 + (s[11] - '0')};
 }
 
 std::string_view trim(std::string_view s) {
@@ -62,19 +82,20 @@ bool parseLine(std::string_view line, std::array<std::int32_t, 9>& out) {
 void makeTrial(const std::string& folder, const std::string& base, const std::string& where,
                const std::string& text, const std::function<void(SisFallTrial&&)>& on_trial,
                const SisFallNote& note) {
-  std::smatch m;
-  if (!std::regex_match(base, m, trialName()) || !isSubject(folder)) {
+  const std::optional<TrialName> name = parseTrialName(base);
+  if (!name || !isSubject(folder)) {
     note(where + ": skipped, not a trial file");
     return;
   }
   SisFallTrial t;
   t.subject = folder;
-  t.activity = m[1].str() + m[2].str();
-  t.trial = std::stoi(m[4].str());
+  t.activity = name->activity;
+  t.trial = name->trial;
   t.file = base;
   t.source = where;
-  if (m[3].str() != folder)
-    note(where + ": named for " + m[3].str() + ", taken as a trial of " + folder + " (its folder)");
+  if (name->subject != folder)
+    note(where + ": named for " + name->subject + ", taken as a trial of " + folder +
+         " (its folder)");
   parseSisFallText(text, where, t, note);
   if (t.counts.size() < 2) {
     note(where + ": skipped, fewer than 2 samples");
