@@ -22,9 +22,7 @@ void BM_MpcUpdateClosedLoop(benchmark::State& state) {
     state.counters["n"] = t.n;
     state.counters["m"] = t.m;
     state.counters["cycles"] = static_cast<double>(t.update.us.size());
-    state.counters["p50_us"] = t.update.percentile(50);
-    state.counters["p99_us"] = t.update.percentile(99);
-    state.counters["max_us"] = t.update.percentile(100);
+    report(state, "", t.update);
     state.counters["failures"] = static_cast<double>(t.failures);
   }
 }

@@ -23,12 +23,6 @@ namespace {
 
 using Clock = std::chrono::steady_clock;
 
-void report(benchmark::State& state, const char* prefix, const Samples& s) {
-  state.counters[std::string(prefix) + "p50_us"] = s.percentile(50);
-  state.counters[std::string(prefix) + "p99_us"] = s.percentile(99);
-  state.counters[std::string(prefix) + "max_us"] = s.percentile(100);
-}
-
 /// Closed loop on the ellipse, mass +20 %, r₀ doubled; camera velocity noise σ from the first
 /// arg (‰ m/s: 2 = the default sensor, 5 and 20 = the disturbances); the second arg
 /// is log₁₀ of the velocity weight D (4 = the default; 6 makes the controller react to the

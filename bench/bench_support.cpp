@@ -2,9 +2,7 @@
 
 #include <algorithm>
 #include <chrono>
-#include <cmath>
 #include <memory>
-#include <numeric>
 
 #include "walker/sim/closed_loop.hpp"
 
@@ -82,19 +80,6 @@ class TimedMpc final : public control::WheelController {
 };
 
 }  // namespace
-
-double Samples::percentile(double p) const {
-  if (us.empty()) return std::nan("");
-  std::vector<double> s = us;
-  std::sort(s.begin(), s.end());
-  const auto rank = static_cast<std::size_t>(std::ceil(p / 100.0 * static_cast<double>(s.size())));
-  return s[std::clamp<std::size_t>(rank, 1, s.size()) - 1];
-}
-
-double Samples::mean() const {
-  return us.empty() ? std::nan("")
-                    : std::accumulate(us.begin(), us.end(), 0.0) / static_cast<double>(us.size());
-}
 
 std::vector<std::string> mismatchOverrides() {
   return {"sim.plant.mass_scale=1.2", "sim.plant.cog_offset_scale=2.0",

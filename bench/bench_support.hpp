@@ -1,10 +1,11 @@
 #pragma once
-// Shared by bench_qp.cpp and bench_mpc.cpp: per-call timing samples (median, p99) and the
-// closed-loop recorder that times the MPC and its QPs where they happen, in the simulator.
+// Shared by bench_qp.cpp and bench_mpc.cpp: the closed-loop recorder that times the MPC and its
+// QPs where they happen, in the simulator (timing samples and their percentiles: call_times.hpp).
 #include <memory>
 #include <string>
 #include <vector>
 
+#include "call_times.hpp"
 #include "walker/app/walker_config.hpp"
 #include "walker/control/mpc_controller.hpp"
 #include "walker/sim/simulated_walker.hpp"
@@ -19,13 +20,6 @@ struct MpcRig {
   control::MpcController mpc;
   std::unique_ptr<path::Path> path;
   sim::SimulatedWalker walker;
-};
-
-struct Samples {
-  std::vector<double> us;
-  void add(double microseconds) { us.push_back(microseconds); }
-  double percentile(double p) const;  // nearest rank, p in [0, 100]
-  double mean() const;
 };
 
 /// What one closed-loop run measured, per control cycle from `from_s` on.
