@@ -35,6 +35,7 @@ void readActive(ConfigReader& r, ActiveConfig& c, double rate_hz) {
   r.vec3("active.ilc.eta_max", g.eta_max);
   r.boolean("active.ilc.freeze_when_saturated", g.freeze_when_saturated);
   r.number("active.ilc.learning_smoothing_s", g.learning_smoothing_s);
+  r.boolean("active.ilc.track_decided_velocity", g.track_decided_velocity);
   if (auto e = g.validate(); !e.empty()) r.fail("active.ilc." + e);
   const control::ActiveTrainingParams p = activeTrainingParams(c, rate_hz, 0);
   if (p.samples > control::kIlcMaxSamples)

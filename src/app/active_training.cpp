@@ -81,6 +81,13 @@ class IterationRecorder final : public telemetry::TelemetrySink {
         estimate_err2_ += (c.patient_velocity - walking).head<2>().squaredNorm();
         ++n_decision_;
       }
+      if (r.t_s >= cfg_.settle_s) {
+        const Vec3 reference =
+            cfg_.ilc.track_decided_velocity ? c.decided_velocity : r.ref_velocity;
+        held2_ += control::heldPositionError(reference - r.ref_velocity, cfg_.ilc)
+                      .head<2>()
+                      .squaredNorm();
+      }
     }
     if (csv_ == nullptr) return;
     std::string row = telemetryCsvRow(r);
@@ -109,6 +116,7 @@ class IterationRecorder final : public telemetry::TelemetrySink {
       it.in_step_axis = in_step_axis_ / n;
       it.in_step_true_fraction = static_cast<double>(in_step_true_) / n;
       it.patient_estimate_rms_mps = std::sqrt(estimate_err2_ / n);
+      it.rms_held_position_error_m = rms(held2_, n_settled_);
     }
     if (ilc_ != nullptr && n_all_ > 0)
       it.saturated_fraction = static_cast<double>(saturated_) / static_cast<double>(n_all_);
@@ -129,6 +137,7 @@ class IterationRecorder final : public telemetry::TelemetrySink {
   double sum_pos2_all_ = 0.0;
   double sum_vel2_ = 0.0;
   double estimate_err2_ = 0.0;
+  double held2_ = 0.0;
   long n_all_ = 0;
   long n_settled_ = 0;
   long n_decision_ = 0;

@@ -121,23 +121,33 @@ std::string percent(double fraction) {
   return buf;
 }
 
+/// Metres with four decimals, or "-" where the controller has no such figure.
+std::string metres(double m) {
+  if (std::isnan(m)) return "-";
+  char buf[24];
+  std::snprintf(buf, sizeof buf, "%.4f", m);
+  return buf;
+}
+
 void printActive(const app::ActiveSession& s, double settle_s, double decision_settle_s) {
   std::printf("active training, controller %s, seed %llu, true COG offset %.3f m\n",
               s.controller.c_str(), static_cast<unsigned long long>(s.seed), s.true_cog_offset_m);
   std::printf(
       "  errors after %.0f s (all: the whole repetition); in step: decided velocity within "
       "tau_v of the patient's after %.0f s, all axes (est: as the walker measures him, "
-      "true: the simulator's), and per axis x/y/th (est), in %%\n",
+      "true: the simulator's), and per axis x/y/th (est), in %%; held: the rms position error "
+      "that the velocity reference's departure from the path holds once z = 0 (eq. 8-9)\n",
       settle_s, decision_settle_s);
   std::printf(
-      "   k  rms pos (m)  max pos (m)  rms pos all (m)  rms vel vs patient (m/s)  max |f| (N)"
-      "  in step est/true  x/y/th  saturated %%\n");
+      "   k  rms pos (m)  held (m)  max pos (m)  rms pos all (m)  rms vel vs patient (m/s)"
+      "  max |f| (N)  in step est/true  x/y/th  saturated %%\n");
   for (const auto& it : s.iterations) {
     const std::string axes = percent(it.in_step_axis.x()) + "/" + percent(it.in_step_axis.y()) +
                              "/" + percent(it.in_step_axis.z());
-    std::printf("  %2d  %11.4f  %11.4f  %15.4f  %24.4f  %11.1f  %8s/%-5s  %s  %s%s\n", it.k,
-                it.rms_position_error_m, it.max_position_error_m, it.rms_position_error_all_m,
-                it.rms_velocity_error_mps, it.max_force_n, percent(it.in_step_fraction).c_str(),
+    std::printf("  %2d  %11.4f  %8s  %11.4f  %15.4f  %24.4f  %11.1f  %8s/%-5s  %s  %s%s\n", it.k,
+                it.rms_position_error_m, metres(it.rms_held_position_error_m).c_str(),
+                it.max_position_error_m, it.rms_position_error_all_m, it.rms_velocity_error_mps,
+                it.max_force_n, percent(it.in_step_fraction).c_str(),
                 percent(it.in_step_true_fraction).c_str(), axes.c_str(),
                 percent(it.saturated_fraction).c_str(), it.completed ? "" : "  SIMULATION STOPPED");
     if (!it.completed) std::printf("      %s\n", it.error.c_str());

@@ -60,6 +60,9 @@ TEST(ActiveTraining, PapersCaseStaysInStepAndWithinTheWheelLimits) {
     // after the approach: centimetre tracking, no repetition worse than the first by much
     EXPECT_LT(it.rms_position_error_m, 0.012) << it.k;
     EXPECT_LT(it.rms_velocity_error_mps, 0.012) << it.k;
+    // What is left after the approach is the offset at which z = 0 holds a walker whose
+    // decided velocity departs from ẋ_d (eq. 8–9): predicted from V alone, within 1.5 mm.
+    EXPECT_NEAR(it.rms_position_error_m, it.rms_held_position_error_m, 0.0015) << it.k;
   }
   EXPECT_GT(s.true_cog_offset_m,
             0.02 - 1e-12);  // the offset was drawn, and is unknown to the model
@@ -84,6 +87,42 @@ TEST(ActiveTraining, LearningRemovesAnUnmodelledLoadAfterTheFirstRepetition) {
               0.15 * feedback.iterations[i].rms_position_error_m)
         << i;
   }
+}
+
+/// RMS position errors after the approach, k = 1, 2, …
+std::vector<double> rmsByRepetition(const ActiveSession& s) {
+  std::vector<double> r;
+  for (const ActiveIteration& it : s.iterations) {
+    EXPECT_TRUE(it.completed) << it.error;
+    r.push_back(it.rms_position_error_m);
+  }
+  return r;
+}
+
+TEST(ActiveTraining, AgainstThePathsVelocityTheLearningConvergesAsTheoremOneSays) {
+  // With e₂ against ẋ_d, eq. 9 is exact and nothing but sensor noise and gait is left that
+  // differs between repetitions: from X(0), wheels rubbing 15× harder than the model knows,
+  // the error after the approach falls with every repetition, to a few % of the first.
+  const ActiveSession s = run(
+      activeConfig({"active.ilc.track_decided_velocity=false", "sim.plant.friction_ns_per_m=30.0"}),
+      10);
+  const std::vector<double> rms = rmsByRepetition(s);
+  RecordProperty("rms_by_repetition_m", ::testing::PrintToString(rms));
+  ASSERT_EQ(rms.size(), 10u);
+  EXPECT_GT(rms[0], 0.02);          // something repeatable to learn …
+  EXPECT_LT(rms[4], 0.1 * rms[0]);  // … gone by k = 5
+  for (std::size_t k = 3; k < rms.size(); ++k)
+    EXPECT_LE(rms[k], rms[k - 1]) << "k = " << k + 1;  // non-increasing from k = 3
+  for (const ActiveIteration& it : s.iterations) {
+    EXPECT_EQ(it.rms_held_position_error_m, 0.0);
+    EXPECT_LE(it.max_force_n, 60.0);
+  }
+  // The paper's case itself: less to learn, the same monotone fall.
+  const std::vector<double> paper =
+      rmsByRepetition(run(activeConfig({"active.ilc.track_decided_velocity=false"}), 10));
+  for (std::size_t k = 1; k < paper.size(); ++k)
+    EXPECT_LE(paper[k], paper[k - 1]) << "k = " << k + 1;
+  EXPECT_LT(paper.back(), 0.5 * paper.front());
 }
 
 TEST(ActiveTraining, ARestartFromTheLearningFileContinuesExactlyWhereItStopped) {
@@ -156,6 +195,8 @@ TEST(ActiveConfig, ShippedFileEqualsTheBuiltInDefaults) {
   EXPECT_EQ(a.ilc.eta_max, b.ilc.eta_max);
   EXPECT_EQ(a.ilc.freeze_when_saturated, b.ilc.freeze_when_saturated);
   EXPECT_EQ(a.ilc.learning_smoothing_s, b.ilc.learning_smoothing_s);
+  EXPECT_EQ(a.ilc.track_decided_velocity, b.ilc.track_decided_velocity);
+  EXPECT_TRUE(a.ilc.track_decided_velocity);  // eq. 8 as printed is the default
   EXPECT_EQ(shipped.path.training_start_m, defaults.path.training_start_m);
   EXPECT_EQ(shipped.path.training_velocity_mps, defaults.path.training_velocity_mps);
   EXPECT_EQ(shipped.path.training_rate_per_s, defaults.path.training_rate_per_s);

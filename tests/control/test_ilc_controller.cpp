@@ -142,6 +142,52 @@ TEST(IlcController, SmoothSigIsFiniteAtZeroAndMatchesSigFarFromIt) {
         << e;
 }
 
+TEST(IlcController, SmoothSigInverseUndoesSmoothSig) {
+  for (double delta : {1e-4, 0.05, 0.5})
+    for (double e : {0.0, 1e-9, 1e-4, 3e-3, 0.05, 0.7, 2.2, 40.0}) {
+      for (double sign : {1.0, -1.0}) {
+        const double y = smoothSig(sign * e, 0.8, delta);
+        EXPECT_NEAR(smoothSigInverse(y, 0.8, delta), sign * e, 1e-12 * std::max(1.0, e))
+            << e << " " << delta;
+      }
+    }
+  EXPECT_TRUE(std::isnan(smoothSigInverse(std::nan(""), 0.8, 0.05)));
+}
+
+TEST(IlcController, HeldPositionErrorIsWhereZeroZBalancesTheDeparture) {
+  // eq. 8–9 with z = 0 and ė₁ = 0: φ(e₁) + (V − ẋ_d) = 0. A reference 1 cm/s faster than the
+  // path holds the walker ahead of x_d (e₁ > 0), by more for a weaker R₁.
+  IlcParams p;
+  const Vec3 departure(0.01, -0.01, 0.0);
+  const Vec3 e = heldPositionError(departure, p);
+  for (int i = 0; i < kDof; ++i)
+    EXPECT_NEAR(-p.r1[i] * smoothSig(e[i], p.varpi, p.delta_e) + departure[i], 0.0, 1e-15);
+  EXPECT_GT(e.x(), 0.0);
+  EXPECT_LT(e.y(), 0.0);
+  EXPECT_EQ(e.z(), 0.0);
+  p.r1 = Vec3(0.5, 0.5, 0.5);
+  EXPECT_GT(heldPositionError(departure, p).x(), e.x());
+}
+
+TEST(IlcController, ThePrescribedVelocityReferenceIgnoresTheDecision) {
+  // track_decided_velocity = false: e₂ = ẋ − ẋ_d (eq. 9 as printed) whatever V the decision
+  // takes; the default takes e₂ = ẋ − V (eq. 8).
+  for (bool decided : {true, false}) {
+    ActiveTrainingParams p = params();
+    p.ilc.track_decided_velocity = decided;
+    IlcController ctrl(kModel, p, ForceLimits{});
+    ctrl.reset(Vec4::Zero());
+    ControllerInput in = onPath(6.0);
+    in.velocity = in.desired.velocity;  // on the path, at its velocity: e₁ = 0, φ = 0
+    in.patient_velocity = in.desired.velocity + Vec3(0.3, 0.3, 0.0);  // far faster than that
+    ctrl.update(in);
+    const auto& c = ctrl.lastCycle();
+    const Vec3 expected = in.velocity - (decided ? c.decided_velocity : in.desired.velocity);
+    EXPECT_LT((c.z - expected).norm(), 1e-12) << decided;
+    EXPECT_GT((c.decided_velocity - in.desired.velocity).norm(), 0.0);  // the decision moved V
+  }
+}
+
 TEST(IlcController, NonFiniteMeasurementFaultsRampsToZeroForceAndLatches) {
   const double nan = std::numeric_limits<double>::quiet_NaN();
   for (int field = 0; field < 6; ++field) {

@@ -30,6 +30,12 @@
 //  * Saturation scales all four forces by one factor (rate first, then magnitude) so that the
 //    direction of the commanded acceleration survives; limitForce() is the final guarantee.
 //
+// What it keeps although the paper's proof does not cover it: eq. 9 writes ė₁ = z + φ(e₁), but
+// with eq. 8 ė₁ = z + φ(e₁) + (V − ẋ_d). Driving z to zero then holds e₁ where φ(e₁) = ẋ_d − V
+// (heldPositionError()), so Theorem 1's e₁ → 0 needs V = ẋ_d; the decision's ±τ_v band leaves a
+// few millimetres no learning removes. `track_decided_velocity = false` takes e₂ against ẋ_d,
+// which makes eq. 9 exact (measured both ways in docs/active_training.md).
+//
 // A non-finite measurement or reference faults the controller: the command ramps to zero force
 // at the rate limit (status kInvalidInput), nothing is learned, and the fault is latched until
 // reset() (the supervisor's operator command, SAFE_STOP once it exists); the repetition's
@@ -56,6 +62,8 @@ inline constexpr std::size_t kIlcMaxSamples = 12000;
 /// sig(e)^ϖ regularised: e (e² + δ²)^{(ϖ−1)/2}, and its derivative (e² + δ²)^{(ϖ−3)/2}(δ² + ϖe²).
 double smoothSig(double e, double varpi, double delta) noexcept;
 double smoothSigSlope(double e, double varpi, double delta) noexcept;
+/// The e with smoothSig(e, ϖ, δ) = y (smoothSig is odd and strictly increasing).
+double smoothSigInverse(double y, double varpi, double delta) noexcept;
 
 /// Gains of eq. 10. ϖ and ϑ are paper 001 Table 1's; R₁, R₂ and ω are not: Table 1's
 /// (R₁ = diag(35, 45, 24), R₂ = diag(3.8, 5, 7), ω = 25) ask a 118 kg walker for 35 m/s per
@@ -79,8 +87,20 @@ struct IlcParams {
   Vec3 eta_max = Vec3(1.0, 1.0, 1.0);  // |η̂ᵢ| bound, m/s², m/s², rad/s²
   bool freeze_when_saturated = true;
   double learning_smoothing_s = 0.2;  // width of the zero-phase mean applied to η̂_k (0: none)
+  // The velocity e₂ is taken against: the decided V (eq. 8, the default) or the path's ẋ_d —
+  // eq. 9 as printed, whose ė₁ = z + φ(e₁) holds only for V = ẋ_d (heldPositionError()). With
+  // false the decision still runs and is reported, but the walker learns the prescribed path
+  // alone: the ILC measured without the decision's band (docs/active_training.md).
+  bool track_decided_velocity = true;
   std::string validate() const;
 };
+
+/// The position error e₁ at which the sliding variable z = 0 holds a walker whose velocity
+/// reference departs from the path's by `departure` = V − ẋ_d, once ė₁ = 0. Eq. 9 of paper 001
+/// writes ė₁ = z + φ(e₁); with eq. 8 (e₂ = ẋ − V) it is ė₁ = z + φ(e₁) + (V − ẋ_d), so z → 0
+/// (which is what eq. 10 and the learning drive to zero) leaves φ(e₁) = ẋ_d − V, i.e.
+/// e₁ = sig⁻¹((V − ẋ_d)/R₁): Theorem 1's e₁ → 0 needs V = ẋ_d.
+Vec3 heldPositionError(const Vec3& departure, const IlcParams& p) noexcept;
 
 struct ActiveTrainingParams {
   IlcParams ilc;

@@ -19,6 +19,28 @@ double smoothSigSlope(double e, double varpi, double delta) noexcept {
   return std::pow(s, 0.5 * (varpi - 3.0)) * (delta * delta + varpi * e * e);
 }
 
+double smoothSigInverse(double y, double varpi, double delta) noexcept {
+  if (!std::isfinite(y)) return y;
+  if (y == 0.0) return 0.0;
+  // On e > 0 smoothSig is increasing and concave, and lies below both e δ^{ϖ−1} and e^ϖ: the
+  // larger of their inverses is below the root, and Newton from below climbs to it monotonically.
+  const double a = std::abs(y);
+  double e = std::max(a * std::pow(delta, 1.0 - varpi), std::pow(a, 1.0 / varpi));
+  for (int i = 0; i < 60; ++i) {
+    const double step = (smoothSig(e, varpi, delta) - a) / smoothSigSlope(e, varpi, delta);
+    e -= step;
+    if (std::abs(step) <= 1e-15 * std::max(e, 1e-300)) break;
+  }
+  return std::copysign(e, y);
+}
+
+Vec3 heldPositionError(const Vec3& departure, const IlcParams& p) noexcept {
+  Vec3 e;
+  for (int i = 0; i < kDof; ++i)
+    e[i] = smoothSigInverse(departure[i] / p.r1[i], p.varpi, p.delta_e);
+  return e;
+}
+
 std::string IlcParams::validate() const {
   std::ostringstream s;
   auto positive = [&](const char* name, double v) {
@@ -120,7 +142,8 @@ ControllerOutput IlcController::update(const ControllerInput& in) noexcept {
   const Vec3 v_decided =
       decision_.decide(patient, in.desired.velocity - prescribed_last_);  // §2, eq. 3–6
   prescribed_last_ = in.desired.velocity;
-  const Vec3 e2 = in.velocity - v_decided;
+  // eq. 8's e₂ against V; or, with track_decided_velocity off, against ẋ_d (eq. 9 exact).
+  const Vec3 e2 = in.velocity - (p.track_decided_velocity ? v_decided : in.desired.velocity);
 
   // φ(e₁) = −R₁ sig(e₁)^ϖ and φ̇ = −R₁ ∂sig/∂e ė₁, both with the smooth sig so that e₁ = 0
   // (and e₁(0) = 0) leaves them finite.

@@ -36,6 +36,10 @@ struct ActiveIteration {
   double in_step_true_fraction = std::numeric_limits<double>::quiet_NaN();     // against the truth
   double patient_estimate_rms_mps = std::numeric_limits<double>::quiet_NaN();  // |V̂ − V_true|
   double saturated_fraction = std::numeric_limits<double>::quiet_NaN();
+  // The planar position error that the velocity reference's departure from the path holds
+  // (control::heldPositionError, eq. 8–9 with z = 0), RMS after active.settle_s: the floor
+  // that no learning removes. 0 when the ILC tracks the path's velocity.
+  double rms_held_position_error_m = std::numeric_limits<double>::quiet_NaN();
 };
 
 struct ActiveOptions {
