@@ -102,7 +102,7 @@ std::vector<double> rmsByRepetition(const ActiveSession& s) {
 TEST(ActiveTraining, AgainstThePathsVelocityTheLearningConvergesAsTheoremOneSays) {
   // With e₂ against ẋ_d, eq. 9 is exact and nothing but sensor noise and gait is left that
   // differs between repetitions: from X(0), wheels rubbing 15× harder than the model knows,
-  // the error after the approach falls with every repetition, to a few % of the first.
+  // the error after the approach falls to a few % of the first (issue 7's two criteria).
   const ActiveSession s = run(
       activeConfig({"active.ilc.track_decided_velocity=false", "sim.plant.friction_ns_per_m=30.0"}),
       10);
