@@ -81,13 +81,10 @@ class IterationRecorder final : public telemetry::TelemetrySink {
         estimate_err2_ += (c.patient_velocity - walking).head<2>().squaredNorm();
         ++n_decision_;
       }
-      if (r.t_s >= cfg_.settle_s) {
-        const Vec3 reference =
-            cfg_.ilc.track_decided_velocity ? c.decided_velocity : r.ref_velocity;
-        held2_ += control::heldPositionError(reference - r.ref_velocity, cfg_.ilc)
+      if (r.t_s >= cfg_.settle_s)
+        held2_ += control::heldPositionError(c.velocity_reference - r.ref_velocity, cfg_.ilc)
                       .head<2>()
                       .squaredNorm();
-      }
     }
     if (csv_ == nullptr) return;
     std::string row = telemetryCsvRow(r);

@@ -182,8 +182,9 @@ TEST(IlcController, ThePrescribedVelocityReferenceIgnoresTheDecision) {
     in.patient_velocity = in.desired.velocity + Vec3(0.3, 0.3, 0.0);  // far faster than that
     ctrl.update(in);
     const auto& c = ctrl.lastCycle();
-    const Vec3 expected = in.velocity - (decided ? c.decided_velocity : in.desired.velocity);
-    EXPECT_LT((c.z - expected).norm(), 1e-12) << decided;
+    const Vec3 reference = decided ? c.decided_velocity : in.desired.velocity;
+    EXPECT_LT((c.z - (in.velocity - reference)).norm(), 1e-12) << decided;
+    EXPECT_EQ(c.velocity_reference, reference);
     EXPECT_GT((c.decided_velocity - in.desired.velocity).norm(), 0.0);  // the decision moved V
   }
 }

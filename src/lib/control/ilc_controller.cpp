@@ -143,7 +143,8 @@ ControllerOutput IlcController::update(const ControllerInput& in) noexcept {
       decision_.decide(patient, in.desired.velocity - prescribed_last_);  // §2, eq. 3–6
   prescribed_last_ = in.desired.velocity;
   // eq. 8's e₂ against V; or, with track_decided_velocity off, against ẋ_d (eq. 9 exact).
-  const Vec3 e2 = in.velocity - (p.track_decided_velocity ? v_decided : in.desired.velocity);
+  const Vec3 v_reference = p.track_decided_velocity ? v_decided : in.desired.velocity;
+  const Vec3 e2 = in.velocity - v_reference;
 
   // φ(e₁) = −R₁ sig(e₁)^ϖ and φ̇ = −R₁ ∂sig/∂e ė₁, both with the smooth sig so that e₁ = 0
   // (and e₁(0) = 0) leaves them finite.
@@ -195,6 +196,7 @@ ControllerOutput IlcController::update(const ControllerInput& in) noexcept {
   cycle_.sample = sample;
   cycle_.patient_velocity = patient;
   cycle_.decided_velocity = v_decided;
+  cycle_.velocity_reference = v_reference;
   cycle_.e1 = e1;
   cycle_.z = z;
   cycle_.eta = eta;
