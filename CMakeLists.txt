@@ -36,6 +36,8 @@ add_subdirectory(hal)
 # Application glue shared by the executables: config files, telemetry files, CLI helpers.
 add_subdirectory(src/app)
 add_subdirectory(src/walkerctl)
+# The daemon: the real-time loop, its non-real-time side, control socket, systemd.
+add_subdirectory(src/walkerd)
 # The simulated walker behind the real wire protocols (pseudo-terminals, UDP).
 add_subdirectory(src/walkersim)
 add_subdirectory(bench)
