@@ -17,19 +17,20 @@ namespace {
 using walker::Vec3;
 namespace predict = walker::predict;
 
-struct Recording final : walker::telemetry::TelemetrySink {
-  void publish(const walker::telemetry::TelemetryRecord& r) override {
-    rate.push_back(r.imu_gyro_world);
-    velocity.push_back(r.patient_velocity_measured);
-  }
+struct Recording {
   std::vector<Vec3> rate, velocity;
 };
 
 const Recording& walk() {
   static const Recording r = [] {
-    walker::app::WalkerConfig c = walker::app::readConfig(toml::table{}, "<defaults>");
+    const std::string config = std::string(WALKER_SOURCE_DIR) + "/config/walkerd.toml";
+    const walker::app::WalkerConfig c = walker::app::loadConfig(config);
     Recording rec;
-    walker::app::runScenario(c, "ellipse", "tracking", 40.0, &rec);
+    walker::app::runScenario(c, config, "ellipse", "tracking", 40.0, "", nullptr,
+                             [&](const walker::cycle::CycleOutput& out, const auto&) {
+                               rec.rate.push_back(out.record.imu_gyro_world);
+                               rec.velocity.push_back(out.record.patient_velocity_measured);
+                             });
     return rec;
   }();
   return r;

@@ -15,7 +15,7 @@
 #include "bench_support.hpp"
 #include "walker/app/qp_json.hpp"
 #include "walker/qp/active_set_qp.hpp"
-#include "walker/sim/closed_loop.hpp"
+#include "controller_harness.hpp"
 
 namespace walker::bench {
 
@@ -92,8 +92,7 @@ HeavyInstance heavyInstance(bool by_bounds) {
   h.by_bounds = by_bounds;
   h.solver_view = &rig.mpc.solver();
   rig.mpc.setQpObserver(&h);
-  sim::ClosedLoop loop(rig.walker, rig.mpc, *rig.path, rig.config.loop.rate_hz);
-  loop.run(1.0);
+  test::runController(rig.walker, rig.mpc, *rig.path, rig.config.loop.rate_hz, 1.0);
   return h;
 }
 

@@ -4,7 +4,7 @@
 #include <chrono>
 #include <memory>
 
-#include "walker/sim/closed_loop.hpp"
+#include "controller_harness.hpp"
 
 namespace walker::bench {
 
@@ -111,8 +111,7 @@ LoopTimes timeClosedLoop(const std::vector<std::string>& overrides, double secon
   LoopTimes out;
   Resolver resolver(out);
   TimedMpc timed(rig.mpc, resolver, out, from_s);
-  sim::ClosedLoop loop(rig.walker, timed, *rig.path, rig.config.loop.rate_hz);
-  loop.run(seconds);
+  test::runController(rig.walker, timed, *rig.path, rig.config.loop.rate_hz, seconds);
   if (resolver.count > 0) {
     out.warm_iterations = resolver.warm_iterations / static_cast<double>(resolver.count);
     out.cold_iterations = resolver.cold_iterations / static_cast<double>(resolver.count);

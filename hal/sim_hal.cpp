@@ -3,8 +3,8 @@
 namespace walker::hal {
 
 SimHal::SimHal(const sim::SimParams& sim, const sim::DeviceSimParams& devices,
-               const protocol::MessageAuthenticator* auth)
-    : devices_(std::make_unique<sim::DeviceSimulator>(sim, devices, auth)),
+               const protocol::MessageAuthenticator* auth, const path::Path* patient_path)
+    : devices_(std::make_unique<sim::DeviceSimulator>(sim, devices, auth, patient_path)),
       clock_(*devices_),
       imu_(*devices_, &sim::DeviceSimulator::readImu, nullptr),
       can_(*devices_, &sim::DeviceSimulator::readCan, &sim::DeviceSimulator::writeCan),

@@ -8,11 +8,18 @@ target_include_directories(walker_test_support PUBLIC ${CMAKE_CURRENT_SOURCE_DIR
 target_link_libraries(walker_test_support PUBLIC GTest::gtest walker_app)
 walker_target_defaults(walker_test_support)
 
+# A controller alone on the simulated plant (tests and benchmarks of one controller).
+add_library(walker_controller_harness STATIC ${CMAKE_CURRENT_SOURCE_DIR}/harness/controller_harness.cpp)
+target_include_directories(walker_controller_harness PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/harness)
+target_link_libraries(walker_controller_harness PUBLIC walker_core)
+walker_target_defaults(walker_controller_harness)
+
 file(GLOB_RECURSE WALKER_TESTS CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*/test_*.cpp)
 foreach(test_source ${WALKER_TESTS})
   get_filename_component(test_name ${test_source} NAME_WE)
   add_executable(${test_name} ${test_source})
-  target_link_libraries(${test_name} PRIVATE walker_app walker_test_support GTest::gtest_main
+  target_link_libraries(${test_name} PRIVATE walker_app walker_test_support
+                                             walker_controller_harness GTest::gtest_main
                                              GTest::gmock)
   target_compile_definitions(${test_name} PRIVATE
                              WALKER_SOURCE_DIR="${PROJECT_SOURCE_DIR}"

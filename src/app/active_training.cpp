@@ -3,6 +3,7 @@
 #include <spawn.h>
 #include <sys/wait.h>
 
+#include <algorithm>
 #include <array>
 #include <cerrno>
 #include <charconv>
@@ -12,11 +13,12 @@
 #include <memory>
 #include <stdexcept>
 
+#include "walker/app/csv_record.hpp"
 #include "walker/app/csv_telemetry.hpp"
 #include "walker/app/ilc_store.hpp"
 #include "walker/app/scenario.hpp"
+#include "walker/app/sim_session.hpp"
 #include "walker/control/ilc_controller.hpp"
-#include "walker/sim/closed_loop.hpp"
 
 extern char** environ;  // NOLINT(readability-redundant-declaration): POSIX, for posix_spawn
 
@@ -25,7 +27,7 @@ namespace walker::app {
 namespace {
 
 constexpr const char* kExtraColumns =
-    ",walk_vx,walk_vy,walk_vth,est_vx,est_vy,est_vth,decided_vx,decided_vy,decided_vth,"
+    ",est_vx,est_vy,est_vth,decided_vx,decided_vy,decided_vth,"
     "e1_x,e1_y,e1_th,z_x,z_y,z_th,eta_x,eta_y,eta_th,saturated,learned";
 
 void appendNumber(std::string& out, double v) {
@@ -35,40 +37,56 @@ void appendNumber(std::string& out, double v) {
   out.append(buf, res.ptr);
 }
 
-/// Per-cycle figures of one repetition that sim::RunSummary does not keep, and the CSV rows.
-class IterationRecorder final : public telemetry::TelemetrySink {
+/// Per-cycle figures of one repetition, from the daemon's record and the simulator's truth, and
+/// the CSV rows (telemetry, truth, the ILC's own columns). Times count from the entry into the
+/// repetition's mode (ACTIVE, or TRACK for a compared controller); errors are against the
+/// prescription at that time, as paper 001 measures e₁ = x − x_d.
+class IterationRecorder {
  public:
-  IterationRecorder(const sim::SimulatedWalker& walker, const control::IlcController* ilc,
+  IterationRecorder(const path::Path& path, control::Mode mode, const control::IlcController* ilc,
                     const ActiveConfig& cfg, const std::string& csv_path)
-      : walker_(walker), ilc_(ilc), cfg_(cfg), csv_path_(csv_path) {
+      : path_(path), mode_(mode), ilc_(ilc), cfg_(cfg), csv_path_(csv_path) {
     if (csv_path.empty()) return;
     csv_ = std::fopen(csv_path.c_str(), "w");
     if (csv_ == nullptr) throw std::runtime_error(csv_path + ": cannot create telemetry file");
-    const std::string header = telemetryCsvHeader() + kExtraColumns + "\n";
+    std::string header = telemetryCsvHeader() + "," + csvHeader<sim::TruthRecord>().substr(4);
+    header += std::string(kExtraColumns) + "\n";
     failed_ = std::fputs(header.c_str(), csv_) < 0;
   }
-  ~IterationRecorder() override {
+  ~IterationRecorder() {
     if (csv_ != nullptr) std::fclose(csv_);
   }
   IterationRecorder(const IterationRecorder&) = delete;
   IterationRecorder& operator=(const IterationRecorder&) = delete;
 
-  void publish(const telemetry::TelemetryRecord& r) override {
-    const Vec3 walking = walker_.patient().walkingVelocity();
-    const double e = (r.pose.head<2>() - r.ref_pose.head<2>()).norm();
+  void observe(const cycle::CycleOutput& out, const sim::TruthRecord& truth) {
+    const telemetry::TelemetryRecord& r = out.record;
+    if (r.mode != static_cast<std::uint8_t>(mode_)) {
+      if (entered_at_ >= 0.0) done_ = true;  // the repetition is over (the end brakes)
+      return;
+    }
+    if (done_) return;
+    if (entered_at_ < 0.0) entered_at_ = r.t_s;
+    const double t = r.t_s - entered_at_;
+    const path::PathSample d = path_.at(t);
+    const Vec3& walking = truth.walking_velocity;
+    const double e = (truth.pose.head<2>() - d.pose.head<2>()).norm();
     sum_pos2_all_ += e * e;
     ++n_all_;
-    if (r.t_s >= cfg_.settle_s) {
-      const double ev = (r.velocity.head<2>() - walking.head<2>()).norm();
+    max_force_ = std::max(max_force_, r.force_command.cwiseAbs().maxCoeff());
+    if (t >= cfg_.settle_s) {
+      sum_pos2_ += e * e;
+      max_pos_ = std::max(max_pos_, e);
+      const double ev = (truth.velocity.head<2>() - walking.head<2>()).norm();
       sum_vel2_ += ev * ev;
       ++n_settled_;
-      max_displacement_ = std::max(max_displacement_, r.displacement_m);
+      max_displacement_ = std::max(max_displacement_, truth.displacement_m);
     }
     control::IlcController::Cycle c;
     if (ilc_ != nullptr) {
       c = ilc_->lastCycle();
       saturated_ += c.saturated ? 1 : 0;
-      if (r.t_s >= cfg_.decision_settle_s) {
+      if (t >= cfg_.decision_settle_s) {
         const Vec3 tau = cfg_.decision.tolerance;
         const auto in_est =
             ((c.decided_velocity - c.patient_velocity).cwiseAbs().array() <= tau.array());
@@ -81,15 +99,15 @@ class IterationRecorder final : public telemetry::TelemetrySink {
         estimate_err2_ += (c.patient_velocity - walking).head<2>().squaredNorm();
         ++n_decision_;
       }
-      if (r.t_s >= cfg_.settle_s)
-        held2_ += control::heldPositionError(c.velocity_reference - r.ref_velocity, cfg_.ilc)
+      if (t >= cfg_.settle_s)
+        held2_ += control::heldPositionError(c.velocity_reference - c.path_velocity, cfg_.ilc)
                       .head<2>()
                       .squaredNorm();
     }
     if (csv_ == nullptr) return;
-    std::string row = telemetryCsvRow(r);
-    const std::array<const Vec3*, 6> extra = {
-        &walking, &c.patient_velocity, &c.decided_velocity, &c.e1, &c.z, &c.eta};
+    std::string row = telemetryCsvRow(r) + "," + csvRow(truth).substr(csvRow(truth).find(',') + 1);
+    const std::array<const Vec3*, 5> extra = {&c.patient_velocity, &c.decided_velocity, &c.e1,
+                                              &c.z, &c.eta};
     for (const Vec3* v : extra)
       for (int i = 0; i < kDof; ++i)
         appendNumber(row, (*v)[i]);
@@ -104,6 +122,9 @@ class IterationRecorder final : public telemetry::TelemetrySink {
     auto rms = [](double sum, long n) {
       return n > 0 ? std::sqrt(sum / static_cast<double>(n)) : 0.0;
     };
+    it.rms_position_error_m = rms(sum_pos2_, n_settled_);
+    it.max_position_error_m = max_pos_;
+    it.max_force_n = max_force_;
     it.rms_position_error_all_m = rms(sum_pos2_all_, n_all_);
     it.rms_velocity_error_mps = rms(sum_vel2_, n_settled_);
     it.max_displacement_m = max_displacement_;
@@ -124,17 +145,25 @@ class IterationRecorder final : public telemetry::TelemetrySink {
     }
   }
 
+  long cycles() const noexcept { return n_all_; }
+
  private:
-  const sim::SimulatedWalker& walker_;
+  const path::Path& path_;
+  control::Mode mode_;
   const control::IlcController* ilc_;
   const ActiveConfig& cfg_;
   std::string csv_path_;
   std::FILE* csv_ = nullptr;
   bool failed_ = false;
+  double entered_at_ = -1.0;
+  bool done_ = false;
+  double sum_pos2_ = 0.0;
   double sum_pos2_all_ = 0.0;
   double sum_vel2_ = 0.0;
   double estimate_err2_ = 0.0;
   double held2_ = 0.0;
+  double max_pos_ = 0.0;
+  double max_force_ = 0.0;
   long n_all_ = 0;
   long n_settled_ = 0;
   long n_decision_ = 0;
@@ -150,18 +179,23 @@ std::string csvName(const std::string& dir, const std::string& controller, int k
   return dir + "/" + controller + "_" + (k < 10 ? "0" : "") + number + ".csv";
 }
 
-/// Loads the learning file into the controller; returns the notice for the operator.
-std::string resume(control::IlcController& ilc, const std::string& file,
-                   const LearningIdentity& identity) {
+/// Loads the learning file into `learning`; returns the notice for the operator. A file that
+/// a controller of these parameters refuses is kept aside, never trusted.
+std::string resume(control::ActiveLearning& learning, const control::ActiveTrainingParams& params,
+                   const std::string& file, const LearningIdentity& identity) {
   LoadedLearning loaded = loadLearning(file, identity);
   std::string refusal = loaded.message;
   if (loaded.status == LoadedLearning::Status::kMissing)
     return "learning file " + file + ": none yet, learning starts from zero";
   if (loaded.status == LoadedLearning::Status::kLoaded) {
-    refusal = ilc.restore(*loaded.learning);
-    if (refusal.empty())
+    const model::RobotModel probe_model{model::RobotParams{}};
+    control::IlcController probe(probe_model, params, control::ForceLimits{});
+    refusal = probe.restore(*loaded.learning);
+    if (refusal.empty()) {
+      learning = *loaded.learning;
       return "learning file " + file + ": resuming after " +
              std::to_string(loaded.learning->repetitions) + " learned repetitions";
+    }
   }
   // Never trusted, never silently overwritten either: kept aside for whoever wants to know.
   const std::string aside = file + ".refused";
@@ -174,59 +208,83 @@ std::string resume(control::IlcController& ilc, const std::string& file,
 
 ActiveSession runActiveTraining(const WalkerConfig& config, const ActiveOptions& options) {
   if (options.iterations < 1) throw ConfigError("--iterations must be >= 1");
-  const model::RobotModel model(config.robot);
-  auto controller = makeController(options.controller, model, config);
-  auto* ilc = dynamic_cast<control::IlcController*>(controller.get());
-  auto path = makePath(config.path);
+  SimSessionOptions so = sessionOptionsFor(options.controller);
+  const bool ilc = options.controller == "ilc";
   const control::ActiveTrainingParams params =
       activeTrainingParams(config.active, config.loop.rate_hz, config.sim.seed);
-
+  auto path = makePath(config.path);
   const std::string file =
       options.learning_file.empty() ? config.active.learning_file : options.learning_file;
   const LearningIdentity identity = learningIdentity(*path, params.samples, params.period_s);
-  if (ilc != nullptr && !file.empty()) {
-    const std::string note = resume(*ilc, file, identity);
+
+  // What is learned lives in the ILC of the session that learned it; it is carried into the
+  // next repetition's session (and through the learning file across restarts).
+  auto learning = std::make_unique<control::ActiveLearning>();
+  learning->samples = params.samples;
+  if (ilc && !file.empty()) {
+    const std::string note = resume(*learning, params, file, identity);
     if (options.notice) options.notice(note);
   }
 
   // The same patient and walker in every repetition: the COG offset is drawn once.
-  sim::SimParams sim = config.sim;
+  WalkerConfig base = config;
   {
     const sim::SimulatedWalker probe(config.sim, path.get());
-    sim.plant.body.cog_offset_m = probe.plant().params().body.cog_offset_m;
-    sim.randomize_cog = false;
+    base.sim.plant.body.cog_offset_m = probe.plant().params().body.cog_offset_m;
+    base.sim.randomize_cog = false;
   }
 
   ActiveSession session;
   session.controller = options.controller;
   session.seed = config.sim.seed;
-  session.true_cog_offset_m = sim.plant.body.cog_offset_m;
-  const int first = ilc != nullptr ? static_cast<int>(ilc->learning().repetitions) + 1 : 1;
+  session.true_cog_offset_m = base.sim.plant.body.cog_offset_m;
+  const int first = ilc ? static_cast<int>(learning->repetitions) + 1 : 1;
+  const double repetition_s = static_cast<double>(params.samples) * params.period_s;
   for (int k = first; k < first + options.iterations; ++k) {
-    sim::SimParams rep = sim;
-    rep.seed = config.sim.seed + static_cast<std::uint64_t>(k);  // fresh noise and gait
-    sim::SimulatedWalker walker(rep, path.get());
-    sim::ClosedLoop loop(walker, *controller, *path, config.loop.rate_hz, config.active.settle_s);
-    IterationRecorder recorder(
-        walker, ilc, config.active,
+    WalkerConfig rep = base;
+    rep.sim.seed = config.sim.seed + static_cast<std::uint64_t>(k);  // fresh noise and gait
+    rep.active.learning_file.clear();
+    SimSessionOptions o = so;
+    std::unique_ptr<IterationRecorder> recorder;
+    SimSession run(rep, options.config_path, o);
+    recorder = std::make_unique<IterationRecorder>(
+        run.cycle().prescription(), o.start, ilc ? &run.cycle().ilc() : nullptr, config.active,
         options.telemetry_dir.empty() ? "" : csvName(options.telemetry_dir, options.controller, k));
-    const sim::RunSummary summary = loop.run(config.active.repetition_s, &recorder);
-
+    if (ilc && learning->repetitions > 0) {
+      const std::string refusal = run.cycle().ilc().restore(*learning);
+      if (!refusal.empty()) throw std::runtime_error("learning could not be carried on: " + refusal);
+    }
+    IterationRecorder* rec = recorder.get();
+    run.setCycleObserver([rec](const cycle::CycleOutput& out, const sim::TruthRecord& truth) {
+      rec->observe(out, truth);
+    });
+    // The repetition's mode, then its end: ACTIVE stops by itself; TRACK is stopped.
+    bool entered = false;
+    const auto limit = std::lround((repetition_s + 5.0) / params.period_s);
+    for (long c = 0; c < limit; ++c) {
+      const cycle::CycleOutput& out = run.output();
+      const bool in_mode = out.decision.mode == o.start;
+      entered = entered || in_mode;
+      const bool stop = !ilc && in_mode && rec->cycles() >= static_cast<long>(params.samples);
+      if ((entered && !in_mode && c > 0) || !run.step(stop ? control::OperatorCommand::kStop
+                                                           : control::OperatorCommand::kNone))
+        break;
+    }
+    run.finish();
+    const sim::RunSummary summary = run.summary();
     ActiveIteration it;
     it.k = k;
-    it.completed = summary.completed;
-    it.error = summary.error;
-    it.rms_position_error_m = summary.rms_position_error_m;
-    it.max_position_error_m = summary.max_position_error_m;
-    it.max_force_n = summary.max_force_n;
-    recorder.finish(it);
-    if (ilc != nullptr) {
-      if (summary.completed) {
-        it.learned = ilc->finishRepetition();
-      } else {
-        ilc->abandonRepetition();
+    it.completed = summary.completed && run.startError().empty();
+    it.error = !summary.error.empty() ? summary.error : run.startError();
+    recorder->finish(it);
+    if (ilc) {
+      it.learned = std::any_of(run.events().begin(), run.events().end(), [](const SessionEvent& e) {
+        return e.kind == SessionEvent::Kind::kLearned;
+      });
+      if (it.learned) {
+        *learning = run.cycle().ilc().learning();
+        if (!file.empty()) saveLearning(file, *learning, identity);
       }
-      if (it.learned && !file.empty()) saveLearning(file, ilc->learning(), identity);
     }
     session.iterations.push_back(it);
     if (options.progress) options.progress(it);

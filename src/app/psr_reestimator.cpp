@@ -80,23 +80,42 @@ predict::PsrParameters PsrReestimator::estimate(
   return p;
 }
 
+std::array<std::vector<double>, 6> PsrReestimator::takeWindow() {
+  std::array<std::vector<double>, 6> window;
+  for (auto& column : window)
+    column.reserve(samples_.size());
+  for (const auto& s : samples_)
+    for (std::size_t c = 0; c < 6; ++c)
+      window[c].push_back(s[c]);
+  next_due_ = received_ + options_.period_samples;
+  return window;
+}
+
+void PsrReestimator::store(const predict::PsrParameters& p) {
+  output_.store(p);
+  failed_axes_ += static_cast<std::uint64_t>(std::count(p.valid.begin(), p.valid.end(), false));
+  ++estimates_;
+}
+
+bool PsrReestimator::estimateNowIfDue() {
+  std::array<std::vector<double>, 6> window;
+  {
+    const std::lock_guard<std::mutex> lock(mutex_);
+    if (received_ < next_due_) return false;
+    window = takeWindow();
+  }
+  store(estimate(window));
+  return true;
+}
+
 void PsrReestimator::run() {
   std::unique_lock<std::mutex> lock(mutex_);
   while (true) {
     wake_.wait(lock, [this] { return stopping_ || received_ >= next_due_; });
     if (stopping_) return;
-    std::array<std::vector<double>, 6> window;
-    for (auto& column : window)
-      column.reserve(samples_.size());
-    for (const auto& s : samples_)
-      for (std::size_t c = 0; c < 6; ++c)
-        window[c].push_back(s[c]);
-    next_due_ = received_ + options_.period_samples;
+    const std::array<std::vector<double>, 6> window = takeWindow();
     lock.unlock();  // the estimate runs without holding up the producer
-    const predict::PsrParameters p = estimate(window);
-    output_.store(p);
-    failed_axes_ += static_cast<std::uint64_t>(std::count(p.valid.begin(), p.valid.end(), false));
-    ++estimates_;
+    store(estimate(window));
     lock.lock();
   }
 }

@@ -1,6 +1,5 @@
 #include "walker/app/scenario.hpp"
 
-#include "walker/control/ilc_controller.hpp"
 
 namespace walker::app {
 
@@ -68,41 +67,46 @@ std::vector<std::string> controllerNames() {
   return {"tracking", "mpc", "ilc"};
 }
 
-std::unique_ptr<control::WheelController> makeController(const std::string& name,
-                                                         const model::RobotModel& model,
-                                                         const WalkerConfig& config) {
-  if (name == "tracking")
-    return std::make_unique<control::TrackingController>(model, config.tracking, config.limits);
-  if (name == "mpc")
-    return std::make_unique<control::MpcController>(model, config.mpc, config.limits);
-  if (name == "ilc")  // active training (paper 001): velocity decision + learning control
-    return std::make_unique<control::IlcController>(
-        model, activeTrainingParams(config.active, config.loop.rate_hz, config.sim.seed),
-        config.limits);
+void checkControllerName(const std::string& name) {
+  for (const auto& n : controllerNames())
+    if (n == name) return;
   std::string known;
   for (const auto& n : controllerNames())
     known += (known.empty() ? "" : ", ") + n;
   throw ConfigError("unknown controller \"" + name + "\" (known: " + known + ")");
 }
 
-ScenarioRun runScenario(const WalkerConfig& config, const std::string& scenario,
-                        const std::string& controller, double seconds,
-                        telemetry::TelemetrySink* sink, control::MpcQpObserver* qp_observer) {
-  const model::RobotModel model(config.robot);
-  auto ctrl = makeController(controller, model, config);
-  auto path = makePath(config.path);
-  if (auto* mpc = dynamic_cast<control::MpcController*>(ctrl.get())) {
-    mpc->setPath(path.get());
-    mpc->setQpObserver(qp_observer);
+SimSessionOptions sessionOptionsFor(const std::string& controller) {
+  checkControllerName(controller);
+  SimSessionOptions o;
+  if (controller == "ilc") {
+    o.start = control::Mode::kActive;  // TRACK's controller brakes at the end: the MPC
+  } else {
+    o.start = control::Mode::kTrack;
+    o.cycle.track_controller = controller;
   }
-  sim::SimulatedWalker walker(config.sim, path.get());  // the path a leading patient walks
-  sim::ClosedLoop loop(walker, *ctrl, *path, config.loop.rate_hz);
+  return o;
+}
+
+ScenarioRun runScenario(const WalkerConfig& config, const std::string& config_path,
+                        const std::string& scenario, const std::string& controller,
+                        double seconds, const std::string& telemetry_file,
+                        control::MpcQpObserver* qp_observer, const CycleCallback& each) {
+  SimSessionOptions o = sessionOptionsFor(controller);
+  o.telemetry_file = telemetry_file;
+  o.qp_observer = qp_observer;
+  o.on_cycle = each;
+  SimSession session(config, config_path, o);
   ScenarioRun run;
   run.scenario = scenario;
   run.controller = controller;
   run.seed = config.sim.seed;
-  run.true_cog_offset_m = walker.plant().params().body.cog_offset_m;
-  run.summary = loop.run(seconds, sink);
+  run.true_cog_offset_m = session.walker().plant().params().body.cog_offset_m;
+  session.run(seconds);
+  session.finish();
+  run.summary = session.summary();
+  run.events = session.events();
+  run.start_error = session.startError();
   return run;
 }
 

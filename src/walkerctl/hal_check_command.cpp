@@ -1,7 +1,8 @@
 // walkerctl hal-check: opens the devices of [hal] (or the in-process simulated walker with
-// --sim) and runs the device half of walkerd's control cycle against them for a while —
-// drain IMU, UDP and CAN, write the force command + heartbeat — then reports what every link
-// saw. The test client of the HAL and walkersim; on a real walker, the first thing to run.
+// --sim) and runs walkerd's own control loop against them for a while with the supervisor held
+// in IDLE — every input drained and decoded, the fall predictor and PSR running, zero force
+// with the drives disabled and the heartbeat alive — then reports what every link saw. The
+// test client of the HAL and walkersim; on a real walker, the first thing to run.
 #include <cmath>
 #include <cstdio>
 #include <iostream>
@@ -12,8 +13,8 @@
 #include <nlohmann/json.hpp>
 
 #include "commands.hpp"
-#include "walker/app/hal_loop.hpp"
-#include "walker/app/scenario.hpp"
+#include "walker/app/control_loop.hpp"
+#include "walker/app/cycle_setup.hpp"
 #include "walker/app/walker_config.hpp"
 #include "walker/hal/drive_link.hpp"
 #include "walker/hal/serial_port.hpp"
@@ -32,7 +33,6 @@ struct Options {
   std::string config = "config/walkerd.toml";
   std::vector<std::string> overrides;
   double seconds = 10.0;
-  std::string controller = "none";
   bool sim = false;
   bool json = false;
 };
@@ -68,7 +68,7 @@ struct ImuLossMeter {
   }
 };
 
-nlohmann::json report(const app::HalLoopStats& s, const hal::WitMotionImu& imu,
+nlohmann::json report(const app::LoopCounters& s, const hal::WitMotionImu& imu,
                       const ImuLossMeter& meter, const hal::UdpSpeedSource& udp,
                       const hal::DriveLink& drives, double seconds) {
   const auto& d = imu.decoder();
@@ -85,7 +85,8 @@ nlohmann::json report(const app::HalLoopStats& s, const hal::WitMotionImu& imu,
   return {{"seconds", seconds},
           {"loop",
            {{"cycles", s.cycles},
-            {"late_cycles", s.late_cycles},
+            {"late_cycles", s.overruns},
+            {"skipped_deadlines", s.skipped_deadlines},
             {"max_lateness_ms", static_cast<double>(s.max_lateness_ns) * 1e-6},
             {"write_failures", s.write_failures}}},
           {"imu",
@@ -122,21 +123,15 @@ nlohmann::json report(const app::HalLoopStats& s, const hal::WitMotionImu& imu,
             {"faults", ds.faults},
             {"bad_frames", ds.bad_frames},
             {"foreign_frames", ds.foreign_frames},
-            {"drive_state", static_cast<int>(drives.report().status.state)}}},
-          {"tracking",
-           {{"rms_position_error_m",
-             s.error_samples > 0 ? nlohmann::json(s.rms_position_error_m) : nlohmann::json()}}}};
+            {"drive_state", static_cast<int>(drives.report().status.state)}}}};
 }
 
 int runCheck(const Options& o) {
   const app::WalkerConfig cfg = app::loadConfig(o.config, o.overrides);
-  const model::RobotModel model(cfg.robot);
-  std::unique_ptr<control::WheelController> ctrl;
-  std::unique_ptr<path::Path> path;
-  if (o.controller != "none") {
-    ctrl = app::makeController(o.controller, model, cfg);
-    path = app::makePath(cfg.path);
-  }
+  app::CycleOptions co;
+  co.hold_idle = true;          // nothing moves
+  co.load_fall_model = false;   // a device check needs no fall model
+  cycle::ControlCycle cycle(app::makeCycleSetup(cfg, o.config, co));
   const auto auth = app::loadAuthenticator(cfg.hal.udp.hmac_key_file);
 
   // Real devices, or the simulated walker's wires: from here on the same code runs.
@@ -185,9 +180,18 @@ int runCheck(const Options& o) {
   hal::WitMotionImu imu(*imu_stream, *clock, app::witMotionConfig(cfg.hal.imu));
   hal::UdpSpeedSource udp(*channel, *clock, app::udpOptions(cfg.hal.udp, auth.get()));
   hal::DriveLink drives(*bus, *clock);
-  app::HalLoop loop({*clock, imu, udp, drives}, cfg.loop.rate_hz, ctrl.get(), path.get());
+  hal::MonotonicClock timer;
+  app::LoopOptions lo;
+  lo.rate_hz = cfg.loop.rate_hz;
+  lo.compute_overruns = !o.sim;
+  app::ControlLoop loop({*clock, imu, udp, drives}, cycle, timer, lo);
   ImuLossMeter meter{imu, cfg.hal.imu.rate_hz};
-  const auto stats = loop.run(o.seconds, [&](std::span<const msg::ImuSample>) { meter.observe(); });
+  const auto cycles = std::lround(o.seconds * cfg.loop.rate_hz);
+  for (long k = 0; k < cycles; ++k) {
+    loop.runCycle(control::OperatorCommand::kNone);
+    meter.observe();
+  }
+  const app::LoopCounters& stats = loop.counters();
   const auto j = report(stats, imu, meter, udp, drives, o.seconds);
   if (o.json) {
     std::cout << j.dump(2) << "\n";
@@ -207,8 +211,10 @@ int runCheck(const Options& o) {
                 static_cast<unsigned long long>(bus->stats().rx_frames),
                 static_cast<unsigned long long>(bus->stats().tx_frames),
                 static_cast<unsigned long long>(bus->stats().error_frames));
-    std::printf("loop: %ld cycles, %ld late, max lateness %.2f ms\n", stats.cycles,
-                stats.late_cycles, static_cast<double>(stats.max_lateness_ns) * 1e-6);
+    std::printf("loop: %llu cycles, %llu late, max lateness %.2f ms\n",
+                static_cast<unsigned long long>(stats.cycles),
+                static_cast<unsigned long long>(stats.overruns),
+                static_cast<double>(stats.max_lateness_ns) * 1e-6);
   }
   return kExitOk;
 }
@@ -223,8 +229,6 @@ void addHalCheckCommand(CLI::App& app, Action& run) {
   c->add_option("--set", o->overrides, "override a key: --set hal.imu.device=\"/dev/ttyUSB1\"");
   c->add_option("--seconds", o->seconds, "how long to run")
       ->check(CLI::PositiveNumber)
-      ->capture_default_str();
-  c->add_option("--controller", o->controller, "none (zero force, drives disabled) or tracking")
       ->capture_default_str();
   c->add_flag("--sim", o->sim, "the in-process simulated walker instead of the devices");
   c->add_flag("--json", o->json, "print the report as JSON");

@@ -12,7 +12,7 @@
 
 #include "commands.hpp"
 #include "walker/app/active_training.hpp"
-#include "walker/app/csv_telemetry.hpp"
+#include "walker/app/fall_model_file.hpp"
 #include "walker/app/qp_dump.hpp"
 #include "walker/app/qp_json.hpp"
 #include "walker/app/scenario.hpp"
@@ -68,6 +68,11 @@ nlohmann::json toJson(const app::ScenarioRun& r) {
   j["max_force_n"] = s.max_force_n;
   j["max_force_rate_nps"] = s.max_force_rate_nps;
   j["controller_faults"] = s.invalid_outputs;
+  nlohmann::json events = nlohmann::json::array();
+  for (const auto& e : r.events)
+    events.push_back(app::describe(e));
+  j["events"] = events;
+  if (!r.start_error.empty()) j["start_error"] = r.start_error;
   return j;
 }
 
@@ -77,6 +82,9 @@ void printText(const app::ScenarioRun& r) {
               r.scenario.c_str(), r.controller.c_str(), static_cast<unsigned long long>(r.seed),
               s.duration_s, s.cycles);
   if (!s.completed) std::printf("  SIMULATION STOPPED: %s\n", s.error.c_str());
+  if (!r.start_error.empty()) std::printf("  START FAILED: %s\n", r.start_error.c_str());
+  for (const auto& e : r.events)
+    std::printf("  %s\n", app::describe(e).c_str());
   if (s.event.kind == sim::IncoordinationKind::kNone) {
     std::printf("  incoordination: none\n");
   } else {
@@ -157,14 +165,12 @@ void printActive(const app::ActiveSession& s, double settle_s, double decision_s
 int runActive(const Options& o, app::WalkerConfig config) {
   if (o.seed) config.sim.seed = *o.seed;
   app::ActiveOptions a;
+  a.config_path = o.config;
   a.iterations = o.iterations;
   a.controller = o.controller_given ? o.controller : "ilc";
   a.learning_file = o.learning;
   a.telemetry_dir = o.plot;
-  if (!o.compare.empty()) {  // an unknown name is refused before anything runs
-    const model::RobotModel model(config.robot);
-    app::makeController(o.compare, model, config);
-  }
+  if (!o.compare.empty()) app::checkControllerName(o.compare);  // refused before anything runs
   if (!o.plot.empty()) std::filesystem::create_directories(o.plot);
   const std::string file = o.learning.empty() ? config.active.learning_file : o.learning;
   a.notice = [](const std::string& m) {
@@ -216,19 +222,17 @@ int runCommand(const Options& o) {
 
   std::vector<app::ScenarioRun> runs;
   int fell = 0;
+  app::checkControllerName(o.controller);
   for (int i = 0; i < o.seeds; ++i) {
     config.sim.seed = first + static_cast<std::uint64_t>(i);
-    std::unique_ptr<app::CsvTelemetryWriter> writer;
-    if (!o.telemetry.empty()) writer = std::make_unique<app::CsvTelemetryWriter>(o.telemetry);
     std::unique_ptr<app::QpDumpWriter> dump;
     if (!o.dump_qp.empty()) {
       if (o.controller != "mpc") throw app::ConfigError("--dump-qp needs --controller mpc");
       dump = std::make_unique<app::QpDumpWriter>(
           o.seeds > 1 ? o.dump_qp + "/seed_" + std::to_string(config.sim.seed) : o.dump_qp);
     }
-    runs.push_back(
-        app::runScenario(config, o.name, o.controller, o.seconds, writer.get(), dump.get()));
-    if (writer) writer->close();
+    runs.push_back(app::runScenario(config, o.config, o.name, o.controller, o.seconds,
+                                    o.telemetry, dump.get()));
     fell += runs.back().summary.fall.fell ? 1 : 0;
     if (!o.json) printText(runs.back());
   }
@@ -271,7 +275,9 @@ void addScenarioCommand(CLI::App& app, Action& run) {
   cmd->add_option("--seeds", o->seeds, "Run this many consecutive seeds and count the falls")
       ->check(CLI::Range(1, 100000));
   cmd->add_option("--controller", o->controller, "Wheel controller")->capture_default_str();
-  cmd->add_option("--telemetry", o->telemetry, "Write per-cycle telemetry CSV here");
+  cmd->add_option("--telemetry", o->telemetry,
+                  "Write the daemon's per-cycle telemetry here (CSV), and the simulator's truth "
+                  "beside it (FILE.truth.csv)");
   cmd->add_option("--dump-qp", o->dump_qp,
                   "Write every QP the mpc controller solves to DIR/qp_NNNNNN.json (not real-time)");
   cmd->add_option("--set", o->overrides, "Override a configuration key: key=value (TOML value)");
@@ -293,6 +299,12 @@ void addScenarioCommand(CLI::App& app, Action& run) {
       try {
         return runCommand(*o);
       } catch (const app::ConfigError& e) {
+        std::cerr << "walkerctl scenario: " << e.what() << "\n";
+        return kExitUsage;
+      } catch (const app::FallModelError& e) {
+        std::cerr << "walkerctl scenario: " << e.what() << "\n";
+        return kExitUsage;
+      } catch (const std::invalid_argument& e) {
         std::cerr << "walkerctl scenario: " << e.what() << "\n";
         return kExitUsage;
       } catch (const app::QpJsonError& e) {

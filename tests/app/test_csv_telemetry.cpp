@@ -19,17 +19,17 @@ TEST(CsvTelemetry, HeaderAndRowHaveTheSameNumberOfColumns) {
   const std::string h = telemetryCsvHeader();
   const std::string row = telemetryCsvRow(r);
   EXPECT_EQ(std::count(h.begin(), h.end(), ','), std::count(row.begin(), row.end(), ','));
-  EXPECT_EQ(h.rfind("t_s,mode,control_status,ref_x", 0), 0u);
+  EXPECT_EQ(h.rfind("t_s,mode,phase,armed,cause,control_status,ref_x", 0), 0u);
   EXPECT_NE(h.find("f1_cmd,f2_cmd,f3_cmd,f4_cmd"), std::string::npos);
 }
 
 TEST(CsvTelemetry, NumbersRoundTripExactly) {
   telemetry::TelemetryRecord r;
-  r.pose.x() = 0.1 + 0.2;  // not representable in few digits
+  r.measured_pose.x() = 0.1 + 0.2;  // not representable in few digits
   const std::string row = telemetryCsvRow(r);
-  // pose.x is column 10 (t, mode, status, 3 ref pose, 3 ref vel, then x).
+  // meas_x is column 13 (t, mode, phase, armed, cause, status, 3 ref pose, 3 ref vel, meas_x).
   std::size_t pos = 0;
-  for (int i = 0; i < 9; ++i)
+  for (int i = 0; i < 12; ++i)
     pos = row.find(',', pos) + 1;
   EXPECT_EQ(std::strtod(row.c_str() + pos, nullptr), 0.1 + 0.2);
 }

@@ -14,18 +14,17 @@
 namespace walker::app {
 namespace {
 
-struct Recorder final : telemetry::TelemetrySink {
-  void publish(const telemetry::TelemetryRecord& r) override { records.push_back(r); }
-  std::vector<telemetry::TelemetryRecord> records;
-};
-
 const std::vector<telemetry::TelemetryRecord>& walk() {
   static const std::vector<telemetry::TelemetryRecord> records = [] {
-    WalkerConfig c = loadConfig(std::string(WALKER_SOURCE_DIR) + "/config/walkerd.toml");
+    const std::string config = std::string(WALKER_SOURCE_DIR) + "/config/walkerd.toml";
+    WalkerConfig c = loadConfig(config);
     c.sim.seed = 31;
-    Recorder r;
-    runScenario(c, "ellipse", "tracking", 30.0, &r);
-    return r.records;
+    std::vector<telemetry::TelemetryRecord> r;
+    runScenario(c, config, "ellipse", "tracking", 30.0, "", nullptr,
+                [&](const cycle::CycleOutput& out, const sim::TruthRecord&) {
+                  r.push_back(out.record);
+                });
+    return r;
   }();
   return records;
 }

@@ -18,10 +18,15 @@ std::string errorOf(const std::string& toml_text) {
   return test::configErrorOf(toml_text);
 }
 
-struct Recorder final : telemetry::TelemetrySink {
-  void publish(const telemetry::TelemetryRecord& r) override { rows += telemetryCsvRow(r) + "\n"; }
+/// The telemetry of a short scenario, as CSV text.
+std::string telemetryOf(const WalkerConfig& c) {
   std::string rows;
-};
+  runScenario(c, kShipped, "x", "tracking", 5.0, "", nullptr,
+              [&](const cycle::CycleOutput& out, const sim::TruthRecord&) {
+                rows += telemetryCsvRow(out.record) + "\n";
+              });
+  return rows;
+}
 
 TEST(WalkerConfig, ShippedFileEqualsTheBuiltInDefaults) {
   const WalkerConfig shipped = loadConfig(kShipped);
@@ -33,14 +38,11 @@ TEST(WalkerConfig, ShippedFileEqualsTheBuiltInDefaults) {
   EXPECT_EQ(shipped.sim.patient.gait.yaw_oscillation_rad,
             defaults.sim.patient.gait.yaw_oscillation_rad);
   // Everything at once: the same closed loop under both gives the same bytes of telemetry.
-  Recorder a, b;
   WalkerConfig sa = shipped, sb = defaults;
   sa.sim.incoordination.enabled = sb.sim.incoordination.enabled = true;
   sa.sim.incoordination.earliest_s = sb.sim.incoordination.earliest_s = 1.0;
   sa.sim.incoordination.latest_s = sb.sim.incoordination.latest_s = 2.0;
-  runScenario(sa, "x", "tracking", 5.0, &a);
-  runScenario(sb, "x", "tracking", 5.0, &b);
-  EXPECT_EQ(a.rows, b.rows);
+  EXPECT_EQ(telemetryOf(sa), telemetryOf(sb));
 }
 
 TEST(WalkerConfig, NegativeMassIsRefusedNamingTheKey) {
@@ -153,9 +155,9 @@ TEST(MpcConfig, PaperScenarioRaisesTheSpeedLimitToThePapersPace) {
 }
 
 TEST(MpcConfig, MpcIsASelectableController) {
-  const WalkerConfig c = loadConfig(kShipped);
-  const model::RobotModel model(c.robot);
-  EXPECT_STREQ(makeController("mpc", model, c)->name(), "mpc");
+  EXPECT_NO_THROW(checkControllerName("mpc"));
+  EXPECT_THROW(checkControllerName("pid"), ConfigError);
+  EXPECT_EQ(sessionOptionsFor("mpc").cycle.track_controller, "mpc");
 }
 
 }  // namespace

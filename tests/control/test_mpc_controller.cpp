@@ -12,7 +12,7 @@
 
 #include "alloc_counter.hpp"
 #include "walker/path/path.hpp"
-#include "walker/sim/closed_loop.hpp"
+#include "controller_harness.hpp"
 
 namespace walker::control {
 namespace {
@@ -69,8 +69,7 @@ struct MpcRun {
     mpc.setPath(&path);
   }
   sim::RunSummary run(double seconds) {
-    sim::ClosedLoop loop(walker, probe, path_, 100.0);
-    return loop.run(seconds);
+    return test::runController(walker, probe, path_, 100.0, seconds);
   }
   MpcController mpc;
   sim::SimulatedWalker walker;
@@ -145,15 +144,14 @@ ControllerInput standing(double t) {
   return in;
 }
 
-TEST(MpcController, TracksAnExternalVelocityHorizon) {
+TEST(MpcController, TracksAVelocityHorizonGivenInItsInput) {
   MpcController mpc(kModel, {}, {});
-  mpc.selectReference(ReferenceSource::kExternal);
   std::vector<Vec3> horizon(mpc.referenceLength(), Vec3(0.3, -0.1, 0.0));
   // The plant here is the model itself, integrated by Euler at the loop period.
   ControllerInput in = standing(0.0);
+  in.velocity_horizon = horizon;
   ControllerOutput out;
   for (int k = 0; k < 500; ++k) {
-    ASSERT_TRUE(mpc.setReferenceHorizon(horizon));
     out = mpc.update(in);
     ASSERT_EQ(out.status, ControlStatus::kOk) << k;
     in.velocity += in.dt_s * kModel.acceleration(in.velocity, out.force_n, in.pose.z());
@@ -165,18 +163,19 @@ TEST(MpcController, TracksAnExternalVelocityHorizon) {
   EXPECT_NEAR(in.velocity.z(), 0.0, 1e-3);
 }
 
-TEST(MpcController, RefusesABadHorizonAndNeverReusesAStaleOne) {
+TEST(MpcController, RefusesAHorizonOfTheWrongLengthOrWithANaN) {
   MpcController mpc(kModel, {}, {});
-  mpc.selectReference(ReferenceSource::kExternal);
   std::vector<Vec3> horizon(mpc.referenceLength(), Vec3(0.3, 0.0, 0.0));
-  EXPECT_FALSE(mpc.setReferenceHorizon({horizon.data(), horizon.size() - 1}));
+  ControllerInput in = standing(0.0);
+  in.velocity_horizon = std::span<const Vec3>(horizon.data(), horizon.size() - 1);
+  EXPECT_EQ(mpc.update(in).status, ControlStatus::kInvalidInput);
   horizon[3].y() = std::numeric_limits<double>::quiet_NaN();
-  EXPECT_FALSE(mpc.setReferenceHorizon(horizon));
-  EXPECT_EQ(mpc.update(standing(0.0)).status, ControlStatus::kInvalidInput);
+  in.velocity_horizon = horizon;
+  EXPECT_EQ(mpc.update(in).status, ControlStatus::kInvalidInput);
   horizon[3].y() = 0.0;
-  ASSERT_TRUE(mpc.setReferenceHorizon(horizon));
-  EXPECT_EQ(mpc.update(standing(0.0)).status, ControlStatus::kOk);
-  EXPECT_EQ(mpc.update(standing(0.01)).status, ControlStatus::kInvalidInput);  // stale
+  EXPECT_EQ(mpc.update(in).status, ControlStatus::kOk);
+  // Without a horizon the same controller is back on its path (here: `desired`).
+  EXPECT_EQ(mpc.update(standing(0.01)).status, ControlStatus::kOk);
 }
 
 TEST(MpcController, SolverFailureHoldsTheLastInputAndFlagsTheCycle) {

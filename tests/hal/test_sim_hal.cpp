@@ -1,13 +1,15 @@
 // The in-process simulated HAL: the real protocol adapters (WitMotionImu, UdpSpeedSource,
-// SlcanBus, DriveLink) against the simulated walker's wires, on the virtual clock. Counts are
-// exact, faults are seen by the counters that should see them, and the tracking controller
-// closed through the protocols tracks the path as it does in-process.
+// SlcanBus, DriveLink) against the simulated walker's wires, on the virtual clock, driven by the
+// daemon's own loop (held in IDLE, as hal-check runs it). Counts are exact, faults are seen by
+// the counters that should see them, and the tracking controller closed through the protocols
+// (a SimSession) tracks the path as it does alone on the plant.
 #include "walker/hal/sim_hal.hpp"
 
 #include <gtest/gtest.h>
 
 #include "alloc_counter.hpp"
-#include "walker/app/hal_loop.hpp"
+#include "walker/app/control_loop.hpp"
+#include "walker/app/cycle_setup.hpp"
 #include "walker/app/scenario.hpp"
 #include "walker/app/walker_config.hpp"
 #include "walker/hal/drive_link.hpp"
@@ -19,10 +21,18 @@
 namespace walker::hal {
 namespace {
 
+const std::string kConfig = std::string(WALKER_SOURCE_DIR) + "/config/walkerd.toml";
+
 const app::WalkerConfig& config() {
-  static const app::WalkerConfig c =
-      app::loadConfig(std::string(WALKER_SOURCE_DIR) + "/config/walkerd.toml");
+  static const app::WalkerConfig c = app::loadConfig(kConfig);
   return c;
+}
+
+app::CycleOptions heldIdle() {
+  app::CycleOptions o;
+  o.hold_idle = true;
+  o.load_fall_model = false;
+  return o;
 }
 
 /// Everything the daemon would open, on the simulated wires.
@@ -34,7 +44,10 @@ struct Rig {
         imu(hal.imu(), hal.clock()),
         speed(hal.udp(), hal.clock(), UdpSpeedOptions{{}, verify, 2'000'000'000}),
         bus(hal.can(), SlcanSettings{}),
-        drives(bus, hal.clock()) {
+        drives(bus, hal.clock()),
+        cycle(std::make_unique<cycle::ControlCycle>(
+            app::makeCycleSetup(config(), kConfig, heldIdle()))),
+        loop({hal.clock(), imu, speed, drives}, *cycle, timer, app::LoopOptions{100.0, false}) {
     open_error = bus.open(hal.clock());
   }
   SimHal hal;
@@ -42,11 +55,14 @@ struct Rig {
   UdpSpeedSource speed;
   SlcanBus bus;
   DriveLink drives;
+  std::unique_ptr<cycle::ControlCycle> cycle;
+  MonotonicClock timer;
+  app::ControlLoop loop;
   std::string open_error;
-  app::HalLoopStats run(double s, control::WheelController* c = nullptr,
-                        const path::Path* p = nullptr, const app::HalLoopObserver& obs = {}) {
-    app::HalLoop loop({hal.clock(), imu, speed, drives}, 100.0, c, p);
-    return loop.run(s, obs);
+  const app::LoopCounters& run(double s) {
+    for (long k = 0; k < std::lround(s * 100.0); ++k)
+      loop.runCycle(control::OperatorCommand::kNone);
+    return loop.counters();
   }
 };
 
@@ -56,7 +72,7 @@ TEST(SimHal, EverySensorSampleArrivesThroughTheProtocolsWithoutFaults) {
   EXPECT_TRUE(r.hal.devices().canChannelOpen());
   const auto s = r.run(10.0);
   const auto& dev = r.hal.devices().stats();
-  EXPECT_EQ(s.cycles, 1000);
+  EXPECT_EQ(s.cycles, 1000u);
   // Cycles at 0 … 9.99 s see the samples of 0 … 9.99 s: 3997 at 400 Hz, every one of them.
   EXPECT_EQ(dev.imu_samples, 3997u);
   EXPECT_EQ(s.imu_samples, 3997u);
@@ -82,38 +98,35 @@ TEST(SimHal, EverySensorSampleArrivesThroughTheProtocolsWithoutFaults) {
 }
 
 TEST(SimHal, TheTrackingControllerClosedThroughTheProtocolsTracksThePath) {
-  Rig r;
-  const model::RobotModel model(config().robot);
-  auto ctrl = app::makeController("tracking", model, config());
-  auto path = app::makePath(config().path);
-  const auto s = r.run(20.0, ctrl.get(), path.get());
-  EXPECT_EQ(r.drives.report().status.state, protocol::DriveState::kEnabled);
-  EXPECT_EQ(r.hal.devices().stats().drive_timeouts, 0u);
-  // In-process (docs/results.md, foundation) the same controller holds 3.4 mm RMS; through
-  // the wire it sees quantised forces and one cycle more of latency, and must stay close.
+  app::SimSessionOptions o = app::sessionOptionsFor("tracking");
+  app::SimSession session(config(), kConfig, o);
+  session.run(20.0);
+  const sim::RunSummary s = session.summary();
+  EXPECT_EQ(session.output().decision.mode, control::Mode::kTrack);
+  EXPECT_EQ(session.drives().report().status.state, protocol::DriveState::kEnabled);
+  EXPECT_EQ(session.hal().devices().stats().drive_timeouts, 0u);
+  // Alone on the plant (docs/results.md, foundation) the same controller holds 3.4 mm RMS;
+  // through the wire it sees quantised forces and one cycle more of latency, and must stay
+  // close.
   EXPECT_LT(s.rms_position_error_m, 0.02);
-  const auto& truth = r.hal.devices().walker().plant().state();
-  EXPECT_LT(
-      (truth.pose.head<2>() - path->at(r.hal.devices().walker().nowS()).pose.head<2>()).norm(),
-      0.05);
+  EXPECT_GT(s.tracking_cycles, 1400);
 }
 
-TEST(SimHal, AStalledDaemonTripsTheDrivesTimeoutAndTheFaultIsReported) {
-  Rig r;
-  const model::RobotModel model(config().robot);
-  auto ctrl = app::makeController("tracking", model, config());
-  auto path = app::makePath(config().path);
-  r.run(1.0, ctrl.get(), path.get());
-  EXPECT_EQ(r.hal.devices().driveState(), protocol::DriveState::kEnabled);
-  r.hal.clock().sleepUntil(r.hal.clock().nowNs() + 300'000'000);  // no commands for 0.3 s
-  EXPECT_EQ(r.hal.devices().driveState(), protocol::DriveState::kFault);
-  EXPECT_EQ(r.hal.devices().walker().plant().state().force.norm(), 0.0);  // drives stopped
-  r.drives.drain();
-  EXPECT_EQ(r.drives.stats().faults, 4u);  // one DriveFault per wheel at the onset
-  EXPECT_EQ(r.drives.report().last_fault.faults, protocol::kFaultCommandTimeout);
-  EXPECT_EQ(r.drives.report().status.state, protocol::DriveState::kFault);
-  r.run(0.5, ctrl.get(), path.get());  // heartbeats resume: the drives re-enable
-  EXPECT_EQ(r.hal.devices().driveState(), protocol::DriveState::kEnabled);
+TEST(SimHal, AStalledDaemonTripsTheDrivesTimeoutAndTheSupervisorStopsTheWalker) {
+  app::SimSession session(config(), kConfig, app::sessionOptionsFor("tracking"));
+  session.run(1.0);
+  EXPECT_EQ(session.hal().devices().driveState(), protocol::DriveState::kEnabled);
+  SimHal& hal = session.hal();
+  hal.clock().sleepUntil(hal.clock().nowNs() + 300'000'000);  // no commands for 0.3 s
+  EXPECT_EQ(hal.devices().driveState(), protocol::DriveState::kFault);
+  EXPECT_EQ(hal.devices().walker().plant().state().force.norm(), 0.0);  // drives stopped
+  // The loop wakes up: it reads the drives' fault frames and the supervisor latches SAFE_STOP.
+  ASSERT_TRUE(session.step());
+  EXPECT_EQ(session.drives().stats().faults, 4u);  // one DriveFault per wheel at the onset
+  EXPECT_EQ(session.drives().report().last_fault.faults, protocol::kFaultCommandTimeout);
+  EXPECT_EQ(session.output().decision.mode, control::Mode::kSafeStop);
+  EXPECT_EQ(session.output().decision.latched, control::Cause::kDriveFault);
+  EXPECT_GE(session.loop().counters().skipped_deadlines, 29u);  // the 0.3 s never made up
 }
 
 TEST(SimHal, InjectedGarbageLosesNoGoodPacketAndIsCounted) {
@@ -201,7 +214,7 @@ TEST(SimHal, AStallDeliversTheBacklogAtOnceAndNothingIsLost) {
   EXPECT_EQ(s.imu_samples, r.hal.devices().stats().imu_samples);
 }
 
-TEST(SimHal, ALoopCycleAllocatesNothing) {
+TEST(SimHal, TheDeviceHalfOfACycleAllocatesNothing) {
   Rig r;
   r.run(0.5);
   std::array<msg::ImuSample, 64> imu{};

@@ -22,25 +22,22 @@ struct SimRun {
   std::vector<std::uint8_t> walking;
 };
 
-struct Recorder final : telemetry::TelemetrySink {
-  void publish(const telemetry::TelemetryRecord& r) override {
-    for (int a = 0; a < 3; ++a) {
-      run.x[a].push_back(r.imu_gyro_world[a]);
-      run.y[a].push_back(r.patient_velocity_measured[a]);
-    }
-    run.walking.push_back(r.patient_phase == 0 ? 1 : 0);
-  }
-  SimRun run;
-};
-
 SimRun simulate(const std::string& scenario, std::uint64_t seed) {
   const app::ScenarioDefinition& def = app::findScenario(scenario);
-  app::WalkerConfig c =
-      app::loadConfig(std::string(WALKER_SOURCE_DIR) + "/config/walkerd.toml", def.overrides);
+  const std::string config = std::string(WALKER_SOURCE_DIR) + "/config/walkerd.toml";
+  app::WalkerConfig c = app::loadConfig(config, def.overrides);
   c.sim.seed = seed;
-  Recorder r;
-  app::runScenario(c, scenario, "tracking", 60.0, &r);
-  return r.run;
+  SimRun run;
+  app::runScenario(c, config, scenario, "tracking", 60.0, "", nullptr,
+                   [&](const cycle::CycleOutput& out, const sim::TruthRecord& truth) {
+                     const telemetry::TelemetryRecord& r = out.record;
+                     for (int a = 0; a < 3; ++a) {
+                       run.x[a].push_back(r.imu_gyro_world[a]);
+                       run.y[a].push_back(r.patient_velocity_measured[a]);
+                     }
+                     run.walking.push_back(truth.patient_phase == 0 ? 1 : 0);
+                   });
+  return run;
 }
 
 void expectPsrWins(const SimRun& run, bool walking_only, const std::string& what) {

@@ -151,6 +151,7 @@ class IlcController final : public WheelController {
     Vec3 patient_velocity = Vec3::Zero();    // the walking-velocity estimate the decision saw
     Vec3 decided_velocity = Vec3::Zero();    // V
     Vec3 velocity_reference = Vec3::Zero();  // what e₂ was taken against: V, or ẋ_d
+    Vec3 path_velocity = Vec3::Zero();       // ẋ_d this cycle
     Vec3 e1 = Vec3::Zero();
     Vec3 z = Vec3::Zero();
     Vec3 eta = Vec3::Zero();    // η̂_k used this cycle

@@ -1,5 +1,6 @@
 #pragma once
 // Operating modes of the walker (SPEC §8). The numeric values are part of the telemetry format.
+#include <cstddef>
 #include <cstdint>
 
 namespace walker::control {
@@ -11,6 +12,8 @@ enum class Mode : std::uint8_t {
   kActive = 3,     // active training (paper 001)
   kSafeStop = 4,   // a fault: decelerate to standstill, then zero force, latched
 };
+
+inline constexpr std::size_t kModeCount = 5;
 
 const char* toString(Mode m) noexcept;
 

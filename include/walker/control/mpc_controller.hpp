@@ -15,18 +15,14 @@
 // even with ΔU = 0. Γ carries that known drift into the prediction; with a constant reference
 // it is zero and Φ is exactly eq. 29.
 //
-// Reference source. TRACK mode (the default, ReferenceSource::kPath) evaluates
-// ξ_r(k+i) = ẋ_d(t+iT) + K_p(x_d(t+iT) − x̂(k+i)) along the horizon, with the position error
-// predicted to decay as the reference makes it decay, x_d − x̂ = e(k)·exp(−K_p iT). FALL_GUARD
-// (later work) switches to ReferenceSource::kExternal and hands the controller the PSR
-// predictor's velocity horizon before every update():
-//
-//   mpc.selectReference(ReferenceSource::kExternal);
-//   ... each cycle:  mpc.setReferenceHorizon(xi);   // N_p + 1 samples Vec3 (vx, vy, ω),
-//                    mpc.update(input);             // xi[0] for cycle k, xi[i] for k + i
-//
-// An external horizon is used by exactly one update(); an update() in kExternal without a
-// fresh one is an invalid input (stale inputs are never used silently, SPEC §8).
+// Reference. With an empty ControllerInput::velocity_horizon (TRACK, ACTIVE's stand-in) it
+// evaluates ξ_r(k+i) = ẋ_d(t+iT) + K_p(x_d(t+iT) − x̂(k+i)) along the horizon, with the position
+// error predicted to decay as the reference makes it decay, x_d − x̂ = e(k)·exp(−K_p iT). With a
+// velocity horizon in the input (FALL_GUARD: the patient's predicted velocity; a controlled
+// stop: a deceleration ramp) it follows that: exactly referenceLength() = N_p + 1 finite
+// samples ξ_r(k) … ξ_r(k+N_p), else the input is invalid. The horizon is part of the cycle's
+// input, never state carried over from an earlier cycle (stale inputs are never used
+// silently, SPEC §8).
 //
 // Failure: when the QP is anything but optimal the controller holds u(k−1) and reports
 // ControlStatus::kSolverFailed; non-finite inputs ramp the forces towards zero
@@ -67,11 +63,6 @@ struct MpcParams {
   std::string validate() const;
 };
 
-enum class ReferenceSource : std::uint8_t {
-  kPath = 0,      // TRACK: the prescribed path with position feedback
-  kExternal = 1,  // a horizon handed in by setReferenceHorizon() before each update()
-};
-
 /// What the last update() did (telemetry, tests, benchmarks).
 struct MpcDiagnostics {
   qp::QpResult qp;                         // status, iterations, objective, KKT residual
@@ -102,14 +93,11 @@ class MpcController final : public WheelController {
   void reset(const Vec4& applied_force) noexcept override;
   const char* name() const noexcept override { return "mpc"; }
 
-  /// The prescribed path for kPath (not owned; must outlive the controller). Without one the
-  /// horizon is extrapolated from ControllerInput::desired (pose, velocity, acceleration).
+  /// The path the reference is evaluated on when the input brings no velocity horizon (not
+  /// owned; must outlive the controller). Without one the horizon is extrapolated from
+  /// ControllerInput::desired (pose, velocity, acceleration).
   void setPath(const path::Path* path) noexcept { path_ = path; }
-  void selectReference(ReferenceSource source) noexcept;
-  ReferenceSource referenceSource() const noexcept { return source_; }
-  /// Copies the velocity reference for the next update(): exactly referenceLength() finite
-  /// samples, else it is refused (false) and the next update() in kExternal is invalid.
-  bool setReferenceHorizon(std::span<const Vec3> xi_r) noexcept;
+  /// Samples a ControllerInput::velocity_horizon must hold: N_p + 1.
   int referenceLength() const noexcept { return np_ + 1; }
 
   const MpcDiagnostics& diagnostics() const noexcept { return diag_; }
@@ -138,8 +126,6 @@ class MpcController final : public WheelController {
   int nv_;       // 4·N_c + 1
   int nc_rows_;  // 4·N_c + 6·N_p
   const path::Path* path_ = nullptr;
-  ReferenceSource source_ = ReferenceSource::kPath;
-  bool external_fresh_ = false;
 
   std::unique_ptr<qp::WalkerQpProblem> problem_;
   std::unique_ptr<qp::WalkerQp> solver_;

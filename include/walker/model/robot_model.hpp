@@ -44,6 +44,10 @@ class RobotModel {
   /// Minimum-norm right inverse B⁺ = Bᵀ(BBᵀ)⁻¹ (B has full row rank for any θ since L > 0).
   Mat43 Bpinv(double theta) const noexcept;
 
+  /// ξ from the drives' rim speeds r = Bᵀ(θ) K(θ) ξ (wheel odometry): the least-squares
+  /// ξ = K⁻¹ (B⁺)ᵀ r of the four rim speeds, exact when they are consistent.
+  Vec3 velocityFromRimSpeeds(const Vec4& rim, double theta) const noexcept;
+
   /// c(ξ, θ) = [q θ̇², −p θ̇², 0]ᵀ, the centripetal term of the COG offset.
   Vec3 centripetal(const Vec3& xi, double theta) const noexcept;
   /// ξ̇ = f(ξ, u; θ) (eq. 20).

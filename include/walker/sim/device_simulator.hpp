@@ -82,9 +82,11 @@ class DeviceSimulator {
   static constexpr std::size_t kDatagramQueue = 64;
 
   /// Throws std::invalid_argument (naming the field) for invalid parameters. `auth`, when
-  /// given, signs every datagram and must outlive the simulator.
+  /// given, signs every datagram and must outlive the simulator; `patient_path` is the path a
+  /// leading patient walks (SimulatedWalker), and must outlive it too.
   DeviceSimulator(const SimParams& sim, const DeviceSimParams& devices,
-                  const protocol::MessageAuthenticator* auth = nullptr);
+                  const protocol::MessageAuthenticator* auth = nullptr,
+                  const path::Path* patient_path = nullptr);
 
   /// Runs the walker tick by tick up to `t_ns`, putting every sensor sample on its wire.
   /// False once the simulation failed (walker().error()).

@@ -197,6 +197,7 @@ ControllerOutput IlcController::update(const ControllerInput& in) noexcept {
   cycle_.patient_velocity = patient;
   cycle_.decided_velocity = v_decided;
   cycle_.velocity_reference = v_reference;
+  cycle_.path_velocity = in.desired.velocity;
   cycle_.e1 = e1;
   cycle_.z = z;
   cycle_.eta = eta;

@@ -89,23 +89,7 @@ MpcController::~MpcController() = default;
 void MpcController::reset(const Vec4& applied_force) noexcept {
   last_ = applied_force;
   solver_->clearWarmStart();
-  external_fresh_ = false;
   diag_ = {};
-}
-
-void MpcController::selectReference(ReferenceSource source) noexcept {
-  source_ = source;
-  external_fresh_ = false;
-}
-
-bool MpcController::setReferenceHorizon(std::span<const Vec3> xi_r) noexcept {
-  external_fresh_ = false;
-  if (static_cast<int>(xi_r.size()) != np_ + 1) return false;
-  for (const Vec3& v : xi_r)
-    if (!v.allFinite()) return false;
-  std::copy(xi_r.begin(), xi_r.end(), ref_.begin());
-  external_fresh_ = true;
-  return true;
 }
 
 ControllerOutput MpcController::invalid(double dt) noexcept {
@@ -116,10 +100,13 @@ ControllerOutput MpcController::invalid(double dt) noexcept {
 }
 
 bool MpcController::buildReference(const ControllerInput& in) noexcept {
-  if (source_ == ReferenceSource::kExternal) {
-    const bool fresh = external_fresh_;
-    external_fresh_ = false;  // one horizon, one cycle
-    return fresh;
+  if (!in.velocity_horizon.empty()) {  // a velocity to follow: FALL_GUARD, a controlled stop
+    if (static_cast<int>(in.velocity_horizon.size()) != np_ + 1) return false;
+    for (int i = 0; i <= np_; ++i) {
+      ref_[i] = in.velocity_horizon[static_cast<std::size_t>(i)];
+      if (!ref_[i].allFinite()) return false;
+    }
+    return true;
   }
   const double T = in.dt_s;
   // The error the reference feedback removes, predicted to decay as ė = −K_p e.
@@ -265,7 +252,7 @@ void MpcController::shiftWarmStart() noexcept {
 ControllerOutput MpcController::update(const ControllerInput& in) noexcept {
   const bool finite = in.pose.allFinite() && in.velocity.allFinite() && std::isfinite(in.t_s) &&
                       std::isfinite(in.dt_s) && in.dt_s > 0.0 &&
-                      (source_ == ReferenceSource::kExternal ||
+                      (!in.velocity_horizon.empty() ||
                        (in.desired.pose.allFinite() && in.desired.velocity.allFinite() &&
                         in.desired.acceleration.allFinite()));
   if (!finite || !buildReference(in)) return invalid(in.dt_s);

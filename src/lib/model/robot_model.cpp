@@ -62,6 +62,11 @@ Mat43 RobotModel::Bpinv(double theta) const noexcept {
   return b.transpose() * bbt.inverse();
 }
 
+Vec3 RobotModel::velocityFromRimSpeeds(const Vec4& rim, double theta) const noexcept {
+  // Bᵀ has full column rank, so (Bᵀ)⁺ = (BBᵀ)⁻¹B = (B⁺)ᵀ solves Bᵀ(Kξ) = r in least squares.
+  return Kinv(theta) * (Bpinv(theta).transpose() * rim);
+}
+
 Vec3 RobotModel::centripetal(const Vec3& xi, double theta) const noexcept {
   const double w2 = xi.z() * xi.z();
   return {q(theta) * w2, -p(theta) * w2, 0.0};

@@ -65,10 +65,11 @@ std::string DeviceSimParams::validate() const {
 }
 
 DeviceSimulator::DeviceSimulator(const SimParams& sim, const DeviceSimParams& devices,
-                                 const protocol::MessageAuthenticator* auth)
+                                 const protocol::MessageAuthenticator* auth,
+                                 const path::Path* patient_path)
     : params_(checked(devices)),
       auth_(auth),
-      walker_(sim),
+      walker_(sim, patient_path),
       fault_rng_(devices.fault_seed),
       feedback_every_(
           every(sim.base_rate_hz, devices.drive_feedback_rate_hz, "drive_feedback_rate_hz")),

@@ -15,8 +15,11 @@ namespace walker::hal {
 
 class SimHal {
  public:
+  /// `auth` signs the datagrams; `patient_path` is what a leading patient walks. Both must
+  /// outlive the simulated HAL.
   SimHal(const sim::SimParams& sim, const sim::DeviceSimParams& devices,
-         const protocol::MessageAuthenticator* auth = nullptr);
+         const protocol::MessageAuthenticator* auth = nullptr,
+         const path::Path* patient_path = nullptr);
   SimHal(const SimHal&) = delete;
   SimHal& operator=(const SimHal&) = delete;
 

@@ -6,8 +6,9 @@
 // configured, across restarts of the process. Iteration numbers k count every repetition ever
 // learned into that file, so a resumed run continues at the k where the last one stopped.
 //
-// The simulator restarts each repetition from X(0) (the real walker would be walked back to the
-// start); everything else is the closed loop of sim::ClosedLoop.
+// Each repetition is a SimSession (the daemon's cycle on the simulated HAL) that starts from X(0)
+// (the real walker would be walked back to the start) and enters ACTIVE; the repetition ends
+// when ACTIVE does, by itself, after active.repetition_s.
 #include <cstdint>
 #include <functional>
 #include <limits>
@@ -45,6 +46,7 @@ struct ActiveIteration {
 struct ActiveOptions {
   int iterations = 10;
   std::string controller = "ilc";
+  std::string config_path;  // the configuration's file (the fall model is found beside it)
   std::string learning_file;  // overrides active.learning_file when not empty
   std::string telemetry_dir;  // one CSV per repetition (CONTROLLER_KK.csv) when not empty
   std::function<void(const ActiveIteration&)> progress;  // after each repetition (and its save)

@@ -1,12 +1,14 @@
 #pragma once
 // Telemetry records to a CSV file: a header from visitFields(), then one row per record with
 // shortest round-trip number formatting (std::to_chars), so equal runs give equal bytes.
-#include <cstdio>
+#include <memory>
 #include <string>
 
 #include "walker/telemetry/telemetry_record.hpp"
 
 namespace walker::app {
+
+class CsvFile;
 
 class CsvTelemetryWriter final : public telemetry::TelemetrySink {
  public:
@@ -21,9 +23,7 @@ class CsvTelemetryWriter final : public telemetry::TelemetrySink {
   void close();
 
  private:
-  std::FILE* file_ = nullptr;
-  std::string path_;
-  bool failed_ = false;
+  std::unique_ptr<CsvFile> file_;
 };
 
 /// The CSV header line (no newline), for tools and tests.

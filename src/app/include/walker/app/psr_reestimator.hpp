@@ -52,6 +52,9 @@ class PsrReestimator final : public telemetry::TelemetrySink {
   void start();
   /// Asks the thread to finish its current estimate and joins it (idempotent).
   void stop();
+  /// Without the thread (a simulated run, which must not depend on thread timing): estimates
+  /// at once, on the caller's thread, when an estimate is due. True when one was stored.
+  bool estimateNowIfDue();
 
   /// One cycle's sample (non-real-time callers only: takes a mutex).
   void add(const Vec3& angular_rate_world, const Vec3& patient_velocity);
@@ -64,6 +67,8 @@ class PsrReestimator final : public telemetry::TelemetrySink {
 
  private:
   void run();
+  std::array<std::vector<double>, 6> takeWindow();  // with mutex_ held
+  void store(const predict::PsrParameters& p);
   predict::PsrParameters estimate(const std::array<std::vector<double>, 6>& window) const;
 
   PsrReestimatorOptions options_;

@@ -1,0 +1,358 @@
+#include "walker/cycle/control_cycle.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <stdexcept>
+#include <string>
+
+namespace walker::cycle {
+
+namespace {
+
+using control::Mode;
+using control::StopPhase;
+
+double ageS(std::int64_t now_ns, std::int64_t t_ns) noexcept {
+  if (t_ns == kNeverNs) return std::numeric_limits<double>::infinity();
+  return static_cast<double>(now_ns - t_ns) * 1e-9;
+}
+
+bool atRest(const Vec3& v, const StopLimits& s) noexcept {
+  return v.head<2>().norm() < s.at_rest_speed_mps && std::abs(v.z()) < s.at_rest_rate_rps;
+}
+
+/// Errors counted since the last cycle; a counter that went back (a device reopened) counts 0.
+std::uint64_t since(std::uint64_t now, std::uint64_t before) noexcept {
+  return now >= before ? now - before : 0;
+}
+
+bool finite(const msg::ImuSample& s) noexcept {
+  return s.accel_mps2.allFinite() && s.gyro_rps.allFinite() && s.angle_rad.allFinite();
+}
+
+CycleSetup checked(CycleSetup s) {
+  if (!(std::isfinite(s.rate_hz) && s.rate_hz > 0.0))
+    throw std::invalid_argument("loop.rate_hz must be > 0");
+  if (!(std::isfinite(s.imu_rate_hz) && s.imu_rate_hz > 0.0))
+    throw std::invalid_argument("hal.imu.rate_hz must be > 0");
+  if (!s.path) throw std::invalid_argument("the control cycle needs a prescribed path");
+  const StopLimits& st = s.stop;
+  for (const double v : {st.decel_mps2, st.angular_decel_rps2, st.at_rest_speed_mps,
+                         st.at_rest_rate_rps, st.at_rest_filter_s})
+    if (!(std::isfinite(v) && v > 0.0))
+      throw std::invalid_argument("stop: decelerations and at-rest thresholds must be > 0");
+  if (s.psr.history_samples > static_cast<int>(kPsrCapacity))
+    throw std::invalid_argument("psr.history_s: " + std::to_string(s.psr.history_samples) +
+                                " samples at the loop rate exceed the history capacity of " +
+                                std::to_string(kPsrCapacity));
+  if (std::abs(s.active.period_s * s.rate_hz - 1.0) > 1e-9)
+    throw std::invalid_argument("active: the learning memory's period must be the loop period");
+  return s;
+}
+
+}  // namespace
+
+ControlCycle::ControlCycle(CycleSetup setup)
+    : ControlCycle(checked(std::move(setup)), 0) {}
+
+ControlCycle::ControlCycle(CycleSetup s, int)
+    : dt_(1.0 / s.rate_hz),
+      imu_period_ns_(1e9 / s.imu_rate_hz),
+      model_(s.robot),
+      prescription_(std::move(s.path)),
+      limits_(s.limits),
+      stop_(s.stop),
+      join_(s.join),
+      mpc_owner_(std::make_unique<control::MpcController>(model_, s.mpc, s.limits)),
+      mpc_(*mpc_owner_),
+      tracking_(model_, s.tracking, s.limits),
+      ilc_(model_, s.active, s.limits),
+      track_(s.track == TrackControllerKind::kMpc ? static_cast<control::WheelController*>(&mpc_)
+                                                  : &tracking_),
+      supervisor_(s.supervisor),
+      psr_(s.psr, s.psr_initial),
+      np_(s.mpc.prediction_horizon) {
+  if (s.fall_model) fall_.emplace(*s.fall_model, s.fall);
+  mpc_.setPath(&join_);  // the MPC looks ahead along the joined reference
+}
+
+const CycleOutput& ControlCycle::step(const CycleInput& in) noexcept {
+  out_.fall_onset = false;
+  out_.learning_updated = false;
+  const ImuStage imu = takeImu(in);  // 1. IMU → fall predictor, decimation
+  const Ages ages = agesOf(in);      // 2.–3. UDP and CAN: the newest samples and their ages
+  if (in.pose.t_ns != kNeverNs && in.pose.pose.allFinite()) last_pose_ = in.pose.pose;
+  predictPatient(in);  // 4. PSR
+  const Motion motion = motionOf(in, ages);
+  const control::SupervisorDecision& d =
+      supervisor_.step(health(in, imu, ages, motion), in.command);  // 5. supervisor
+  if (d.entered) begin(in, d, motion);
+  const control::ControllerOutput u = drive(in, d, motion);  // 6. reference, controller, limits
+  out_.force_n = u.force_n;                                  // 7. (the loop writes the bus)
+  out_.enable = d.phase != StopPhase::kReleased;
+  out_.decision = d;
+  record(in, imu, ages, motion, u);  // 8. telemetry
+  return out_;
+}
+
+ControlCycle::ImuStage ControlCycle::takeImu(const CycleInput& in) noexcept {
+  ImuStage st;
+  const std::size_t n = std::min(in.imu.size(), kMaxImuPerCycle);
+  // Samples read together carry one receipt time, but left the sensor one period apart: space
+  // them back from their receipt so that the fall predictor sees the sensor's own rhythm.
+  std::array<std::int64_t, kMaxImuPerCycle> t{};
+  int run = 0;
+  for (std::size_t j = n; j-- > 0;) {
+    run = (j + 1 < n && in.imu[j].t_ns == in.imu[j + 1].t_ns) ? run + 1 : 0;
+    t[j] = in.imu[j].t_ns - std::llround(run * imu_period_ns_);
+  }
+  Vec3 accel = Vec3::Zero(), gyro = Vec3::Zero(), world = Vec3::Zero();
+  for (std::size_t i = 0; i < n; ++i) {
+    msg::ImuSample s = in.imu[i];
+    s.t_ns = imu_last_ns_ == kNeverNs ? t[i] : std::max(t[i], imu_last_ns_ + 1);
+    imu_last_ns_ = s.t_ns;
+    imu_received_ns_ = in.imu[i].t_ns;
+    if (!finite(s)) {
+      st.non_finite = true;
+      continue;
+    }
+    if (fall_) out_.fall_onset = fall_->push(s).onset || out_.fall_onset;
+    accel += s.accel_mps2;
+    gyro += s.gyro_rps;
+    world += predict::worldAngularRate(s.gyro_rps, s.angle_rad);
+    imu_angle_ = s.angle_rad;
+    ++st.count;
+  }
+  if (st.count > 0) {  // else the previous cycle's values are held
+    const double k = 1.0 / st.count;
+    imu_accel_ = k * accel;
+    imu_gyro_ = k * gyro;
+    imu_gyro_world_ = k * world;
+  }
+  return st;
+}
+
+ControlCycle::Ages ControlCycle::agesOf(const CycleInput& in) const noexcept {
+  return {ageS(in.now_ns, imu_received_ns_), ageS(in.now_ns, in.speed.t_ns),
+          ageS(in.now_ns, in.pose.t_ns), ageS(in.now_ns, in.drives.feedback_ns)};
+}
+
+void ControlCycle::predictPatient(const CycleInput& in) noexcept {
+  if (in.psr != nullptr) psr_.apply(*in.psr);
+  // One sample per cycle (the held values when a datagram was lost): the history is uniform.
+  if (in.speed.t_ns != kNeverNs) psr_.push(imu_gyro_world_, in.speed.velocity);
+  const auto n = static_cast<std::size_t>(np_);
+  psr_.predict(std::span<Vec3>(psr_out_.data(), n));
+  horizon_[0] = in.speed.velocity;  // ξ_r(k): the patient now; then PSR's k+1 … k+N_p
+  std::copy_n(psr_out_.begin(), n, horizon_.begin() + 1);
+}
+
+ControlCycle::Motion ControlCycle::motionOf(const CycleInput& in, const Ages& ages) const noexcept {
+  const control::SupervisorParams& p = supervisor_.params();
+  Motion m;
+  if (ages.pose_s <= p.pose_timeout_s && in.pose.pose.allFinite() && in.pose.velocity.allFinite()) {
+    m.pose = in.pose.pose;
+    m.velocity = in.pose.velocity;
+    m.fresh = true;
+    return m;
+  }
+  // No camera: the last pose it gave, and the velocity from the wheels (a controlled stop).
+  m.pose = last_pose_;
+  if (ages.drive_s <= p.drive_timeout_s && in.drives.wheel_speed_mps.allFinite()) {
+    m.velocity = model_.velocityFromRimSpeeds(in.drives.wheel_speed_mps, m.pose.z());
+    m.fresh = m.velocity.allFinite();
+  }
+  return m;
+}
+
+control::SupervisorInput ControlCycle::health(const CycleInput& in, const ImuStage& imu,
+                                              const Ages& ages, const Motion& motion) noexcept {
+  control::SupervisorInput h;
+  h.dt_s = dt_;
+  h.imu_age_s = ages.imu_s;
+  h.speed_age_s = ages.speed_s;
+  h.pose_age_s = ages.pose_s;
+  h.drive_age_s = ages.drive_s;
+  const bool inputs_finite = in.speed.velocity.allFinite() && in.pose.pose.allFinite() &&
+                             in.pose.velocity.allFinite() &&
+                             in.drives.wheel_speed_mps.allFinite();
+  h.non_finite = imu.non_finite || !inputs_finite ||
+                 last_status_ == control::ControlStatus::kInvalidInput || !force_.allFinite();
+  h.solver_failed = last_status_ == control::ControlStatus::kSolverFailed;
+  h.overrun = in.overrun;
+  const DriveInput& dr = in.drives;
+  h.drive_fault = !dr.bus_ok || dr.state == 2 /* protocol::DriveState::kFault */ ||
+                  dr.faults != 0 || dr.fault_frames > last_fault_frames_;
+  last_fault_frames_ = dr.fault_frames;
+  const LinkErrorCounts& e = in.link_errors;
+  h.link_errors = static_cast<std::uint32_t>(
+      std::min<std::uint64_t>(since(e.imu_checksum, last_errors_.imu_checksum) +
+                                  since(e.udp_corrupt, last_errors_.udp_corrupt) +
+                                  since(e.can_error_frames, last_errors_.can_error_frames),
+                              0xFFFFFFFFU));
+  last_errors_ = e;
+  h.fall_alarm = fall_ && fall_->alarmActive();
+  h.fall_model_loaded = fall_.has_value();
+  const double a = std::min(1.0, dt_ / stop_.at_rest_filter_s);
+  if (motion.fresh) walker_lp_ += a * (motion.velocity - walker_lp_);
+  if (in.speed.velocity.allFinite()) patient_lp_ += a * (in.speed.velocity - patient_lp_);
+  h.walker_at_rest = motion.fresh && atRest(walker_lp_, stop_);
+  h.patient_at_rest =
+      ages.speed_s <= supervisor_.params().speed_timeout_s && atRest(patient_lp_, stop_);
+  h.forces_released = (force_.array() == 0.0).all();
+  h.can_brake = motion.fresh;
+  h.repetition_done = repetition_done_;
+  return h;
+}
+
+control::WheelController& ControlCycle::controllerFor(Mode m) noexcept {
+  return m == Mode::kActive ? static_cast<control::WheelController&>(ilc_) : *track_;
+}
+
+void ControlCycle::begin(const CycleInput& in, const control::SupervisorDecision& d,
+                         const Motion& motion) noexcept {
+  mode_start_ns_ = in.deadline_ns;
+  if (d.transitioned && d.transition.from == Mode::kActive && d.transition.to != Mode::kActive) {
+    // A repetition that ran to its end is learned; one cut short is never trusted.
+    if (d.transition.cause == control::Cause::kRepetitionDone)
+      out_.learning_updated = ilc_.finishRepetition();
+    else
+      ilc_.abandonRepetition();
+  }
+  switch (d.mode) {
+    case Mode::kTrack:
+    case Mode::kActive: {
+      join_.start(*prescription_, motion.pose, motion.velocity);
+      repetition_done_ = false;
+      control::WheelController& c = controllerFor(d.mode);
+      c.reset(force_);
+      last_controller_ = &c;
+      break;
+    }
+    case Mode::kFallGuard:
+      break;  // the TRACK controller goes on, on the patient's velocity
+    default:
+      brake_from_ = motion.fresh ? motion.velocity : Vec3(Vec3::Zero());
+      break;
+  }
+}
+
+void ControlCycle::brakingHorizon(double t_s) noexcept {
+  // The walker's velocity at the start of the stop, ramped to zero at the stop deceleration:
+  // translation along its own direction, rotation on its own.
+  const double speed0 = brake_from_.head<2>().norm();
+  const double rate0 = std::abs(brake_from_.z());
+  for (int i = 0; i <= np_; ++i) {
+    const double t = t_s + i * dt_;
+    const double speed = std::max(0.0, speed0 - stop_.decel_mps2 * t);
+    const double rate = std::max(0.0, rate0 - stop_.angular_decel_rps2 * t);
+    Vec3& v = brake_[static_cast<std::size_t>(i)];
+    v.head<2>() = speed0 > 0.0 ? Vec2(brake_from_.head<2>() * (speed / speed0)) : Vec2::Zero();
+    v.z() = std::copysign(rate, brake_from_.z());
+  }
+}
+
+control::ControllerOutput ControlCycle::run(control::WheelController& c,
+                                            const control::ControllerInput& in) noexcept {
+  if (&c != last_controller_) {  // a hand-over continues from the force the wheels push now
+    c.reset(force_);
+    last_controller_ = &c;
+  }
+  control::ControllerOutput u = c.update(in);
+  if (!u.force_n.allFinite()) {
+    u.force_n = control::limitForce(Vec4::Zero(), force_, limits_, dt_);
+    u.status = control::ControlStatus::kInvalidInput;
+  }
+  return u;
+}
+
+control::ControllerOutput ControlCycle::drive(const CycleInput& in,
+                                              const control::SupervisorDecision& d,
+                                              const Motion& motion) noexcept {
+  control::ControllerInput& ci = ci_;
+  ci = control::ControllerInput{};
+  ci.t_s = static_cast<double>(in.deadline_ns - mode_start_ns_) * 1e-9;
+  ci.dt_s = dt_;
+  ci.pose = motion.pose;
+  ci.velocity = motion.velocity;
+  ci.patient_velocity = in.speed.velocity;
+  const std::span<const Vec3> patient(horizon_.data(), static_cast<std::size_t>(np_) + 1);
+  const std::span<const Vec3> braking(brake_.data(), static_cast<std::size_t>(np_) + 1);
+  control::ControllerOutput u{force_, control::ControlStatus::kOk};
+  switch (d.mode) {
+    case Mode::kTrack:
+      ci.desired = join_.at(ci.t_s);
+      u = run(*track_, ci);
+      break;
+    case Mode::kActive: {
+      ci.desired = join_.at(ci.t_s);
+      u = run(ilc_, ci);
+      const auto samples = static_cast<double>(ilc_.params().samples);
+      repetition_done_ = ci.t_s >= (samples - 1.5) * dt_;  // this was the memory's last sample
+      break;
+    }
+    case Mode::kFallGuard:
+      ci.desired.pose = motion.pose;
+      ci.desired.velocity = horizon_[0];
+      ci.velocity_horizon = patient;
+      u = run(*track_, ci);
+      break;
+    default:
+      if (d.phase == StopPhase::kBraking && motion.fresh) {
+        brakingHorizon(ci.t_s);
+        ci.desired.pose = motion.pose;
+        ci.desired.velocity = brake_[0];
+        ci.velocity_horizon = braking;
+        u = run(*track_, ci);
+      } else {
+        // Releasing (or braking blind): forces to zero at the rate limit; released: zero.
+        const bool ramp = d.phase == StopPhase::kBraking || d.phase == StopPhase::kReleasing;
+        u.force_n = ramp ? control::limitForce(Vec4::Zero(), force_, limits_, dt_)
+                         : Vec4(Vec4::Zero());
+        ci.desired.pose = motion.pose;
+        last_controller_ = nullptr;
+      }
+      break;
+  }
+  force_ = u.force_n;
+  last_status_ = u.status;
+  return u;
+}
+
+void ControlCycle::record(const CycleInput& in, const ImuStage& imu, const Ages& ages,
+                          const Motion& motion, const control::ControllerOutput& u) noexcept {
+  const control::SupervisorDecision& d = out_.decision;
+  if (d.transitioned) last_cause_ = d.transition.cause;
+  telemetry::TelemetryRecord& r = out_.record;
+  r.t_s = static_cast<double>(in.deadline_ns) * 1e-9;
+  r.mode = static_cast<std::uint8_t>(d.mode);
+  r.phase = static_cast<std::uint8_t>(d.phase);
+  r.armed = d.armed ? 1 : 0;
+  r.cause = static_cast<std::uint8_t>(last_cause_);
+  r.control_status = static_cast<std::uint8_t>(u.status);
+  r.ref_pose = ci_.desired.pose;
+  r.ref_velocity = ci_.desired.velocity;
+  r.measured_pose = motion.pose;
+  r.measured_velocity = motion.velocity;
+  r.force_command = u.force_n;
+  r.enable = out_.enable ? 1 : 0;
+  r.wheel_speed = in.drives.wheel_speed_mps;
+  r.patient_velocity_measured = in.speed.velocity;
+  r.imu_accel = imu_accel_;
+  r.imu_gyro = imu_gyro_;
+  r.imu_angle = imu_angle_;
+  r.imu_gyro_world = imu_gyro_world_;
+  r.imu_samples = static_cast<std::uint8_t>(std::min(imu.count, 255));
+  r.fall_probability = fall_ ? static_cast<double>(fall_->probability()) : 0.0;
+  r.fall_alarm = fall_ && fall_->alarmActive() ? 1 : 0;
+  r.psr_velocity = psr_out_[static_cast<std::size_t>(np_ - 1)];
+  r.imu_age_s = ages.imu_s;
+  r.speed_age_s = ages.speed_s;
+  r.pose_age_s = ages.pose_s;
+  r.drive_age_s = ages.drive_s;
+  const bool solved = last_controller_ == &mpc_ && mpc_.diagnostics().solved;
+  r.solver_iterations =
+      solved ? static_cast<std::uint16_t>(std::min(mpc_.diagnostics().qp.iterations, 65535)) : 0;
+}
+
+}  // namespace walker::cycle

@@ -1,0 +1,109 @@
+// The daemon's cycle on the in-process simulated walker (app::SimSession): the issue-2 and
+// issue-3 closed-loop figures through the wire protocols, the patient who falls under a
+// controller that ignores him, and bit-for-bit reproducibility.
+#include "walker/app/sim_session.hpp"
+
+#include <gtest/gtest.h>
+
+#include <fstream>
+#include <sstream>
+#include <string>
+
+#include "walker/app/scenario.hpp"
+
+namespace walker::app {
+namespace {
+
+const std::string kConfig = std::string(WALKER_SOURCE_DIR) + "/config/walkerd.toml";
+
+WalkerConfig config(const std::vector<std::string>& overrides = {}) {
+  return loadConfig(kConfig, overrides);
+}
+
+sim::RunSummary run(const WalkerConfig& c, const std::string& controller, double seconds,
+                    const std::string& telemetry = "") {
+  SimSessionOptions o = sessionOptionsFor(controller);
+  o.telemetry_file = telemetry;
+  SimSession s(c, kConfig, o);
+  s.run(seconds);
+  s.finish();
+  EXPECT_EQ(s.startError(), "");
+  return s.summary();
+}
+
+std::string slurp(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  std::ostringstream s;
+  s << in.rdbuf();
+  return s.str();
+}
+
+TEST(SimSession, TheTrackingControllerFollowsTheEllipseWithoutIncoordination) {
+  const sim::RunSummary s = run(config(), "tracking", 60.0);
+  ASSERT_TRUE(s.completed) << s.error;
+  RecordProperty("rms_position_error_m", std::to_string(s.rms_position_error_m));
+  EXPECT_LT(s.rms_position_error_m, 0.01);
+  EXPECT_LT(s.rms_velocity_error.head<2>().maxCoeff(), 0.01);
+  EXPECT_FALSE(s.fall.fell);
+  EXPECT_LE(s.max_force_n, 60.0);
+  EXPECT_LE(s.max_force_rate_nps, 600.0 + 1e-6);
+  EXPECT_EQ(s.invalid_outputs, 0);
+  EXPECT_GT(s.tracking_cycles, 5400);
+}
+
+TEST(SimSession, TheMpcFollowsTheEllipseDespitePlantMismatch) {
+  const sim::RunSummary s =
+      run(config({"sim.plant.mass_scale=1.2", "sim.plant.cog_offset_scale=2.0"}), "mpc", 60.0);
+  ASSERT_TRUE(s.completed) << s.error;
+  RecordProperty("rms_position_error_m", std::to_string(s.rms_position_error_m));
+  EXPECT_LT(s.rms_position_error_m, 0.01);
+  EXPECT_LE(s.max_force_rate_nps, 600.0 + 1e-6);
+  EXPECT_EQ(s.invalid_outputs, 0);
+}
+
+TEST(SimSession, ThePatientWhoseLegsGiveOutFallsUnderTheTrackingController) {
+  // The tracking-only controller ignores the patient (paper 000 §3.3): whenever the legs give
+  // out for good (fatigue) the patient falls; a stumble may be recovered.
+  int fell = 0, fatigue = 0;
+  for (std::uint64_t seed = 1; seed <= 10; ++seed) {
+    WalkerConfig c = config({"sim.incoordination.enabled=true"});
+    c.sim.seed = seed;
+    const sim::RunSummary s = run(c, "tracking", 60.0);
+    ASSERT_TRUE(s.completed) << s.error;
+    if (s.event.kind == sim::IncoordinationKind::kFatigue) {
+      ++fatigue;
+      EXPECT_TRUE(s.fall.fell) << "seed " << seed;
+    }
+    if (s.fall.fell) {
+      ++fell;
+      EXPECT_GT(s.fall.onset_s, s.event.onset_s);
+    }
+  }
+  RecordProperty("falls_of_10", std::to_string(fell));
+  EXPECT_GE(fell, 5);
+  EXPECT_EQ(fell, fatigue);
+}
+
+TEST(SimSession, TheSameSeedGivesIdenticalTelemetryAnotherSeedDoesNot) {
+  WalkerConfig c = config({"sim.incoordination.enabled=true", "sim.randomize_cog=true"});
+  c.sim.seed = 77;
+  const std::string dir = ::testing::TempDir();
+  run(c, "mpc", 20.0, dir + "/seed77a.csv");
+  run(c, "mpc", 20.0, dir + "/seed77b.csv");
+  c.sim.seed = 78;
+  run(c, "mpc", 20.0, dir + "/seed78.csv");
+  const std::string a = slurp(dir + "/seed77a.csv");
+  EXPECT_EQ(std::count(a.begin(), a.end(), '\n'), 2001);  // header + 2000 cycles
+  EXPECT_EQ(a, slurp(dir + "/seed77b.csv"));
+  EXPECT_EQ(slurp(dir + "/seed77a.truth.csv"), slurp(dir + "/seed77b.truth.csv"));
+  EXPECT_NE(a, slurp(dir + "/seed78.csv"));
+}
+
+TEST(SimSession, TruthPathsSitBesideTheTelemetry) {
+  EXPECT_EQ(truthPathFor("run.csv"), "run.truth.csv");
+  EXPECT_EQ(truthPathFor("/tmp/a.b/run.wtl"), "/tmp/a.b/run.truth.csv");
+  EXPECT_EQ(truthPathFor("/tmp/a.b/run"), "/tmp/a.b/run.truth.csv");
+}
+
+}  // namespace
+}  // namespace walker::app
