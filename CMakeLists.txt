@@ -44,3 +44,6 @@ add_subdirectory(bench)
 
 enable_testing()
 add_subdirectory(tests)
+
+# Install rules and the Debian package (make package).
+include(WalkerPackage)

@@ -75,3 +75,10 @@ soak-hal: build
 	tests/cli/walkersim_hal_check.sh $(BUILD)/bin $(CONFIG) 60 "c['imu']['lost'] == 0"
 	tests/cli/walkersim_hal_check.sh $(BUILD)/bin $(CONFIG) 60 "c['imu']['lost'] == 0" \
 	  --set walkersim.faults.imu_garbage_probability=0.01
+
+# The Debian package, build/walkerd_VERSION-1_ARCH.deb: the three programs, the systemd unit, the
+# default configuration and model (docs/daemon.md, "systemd and packaging").
+.PHONY: package
+package: configure
+	cmake --build $(BUILD) -j $(JOBS) --target walkerd walkerctl walkersim
+	cd $(BUILD) && cpack -G DEB

@@ -18,6 +18,9 @@ packages=(
   # can-utils for bench work); the SocketCAN VM test (qemu under TCG, busybox, modprobe).
   libsodium-dev python3-can python3-serial python3-canmatrix socat can-utils
   qemu-system-x86 busybox-static iproute2 kmod
+  # Issue 11: the Debian package (cpack's DEB generator runs dpkg-shlibdeps from dpkg-dev) and
+  # the unit's checks (systemd-analyze verify / security from systemd).
+  dpkg-dev systemd
 )
 if [[ " $* " == *" --with-training "* ]]; then
   packages+=(python3-torch)

@@ -257,3 +257,16 @@ add_test(NAME vm.socketcan_tests_and_python_can_inside_qemu
          COMMAND ${PROJECT_SOURCE_DIR}/tests/vm/run-socketcan-vm.sh ${PROJECT_BINARY_DIR})
 set_tests_properties(vm.socketcan_tests_and_python_can_inside_qemu
                      PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 900)
+
+# --- Issue 11: the Debian package and the systemd unit ------------------------------------------
+# `make package`'s .deb installed with apt-get into a scratch root (a copy-on-write overlay of this
+# system in a private mount namespace; the host is untouched): exact file list, computed Depends,
+# user and group, conffiles, the model where the config expects it, the unit verifying without a
+# line of output and exposure <= 2.0, purge; again without systemd-sysusers. Skipped, saying why,
+# without root, mount namespaces or the Debian tools.
+add_test(NAME pkg.deb_installs_verifies_and_purges_in_a_scratch_root
+         COMMAND ${PROJECT_SOURCE_DIR}/tests/pkg/check_package.sh ${PROJECT_BINARY_DIR}
+                 ${PROJECT_SOURCE_DIR} ${PROJECT_VERSION} ${CMAKE_CPACK_COMMAND})
+set_tests_properties(pkg.deb_installs_verifies_and_purges_in_a_scratch_root PROPERTIES
+                     SKIP_RETURN_CODE 77 TIMEOUT 300
+                     REQUIRED_FILES "$<TARGET_FILE:walkerd>;$<TARGET_FILE:walkerctl>;$<TARGET_FILE:walkersim>")
