@@ -19,5 +19,8 @@ void addPsrCommand(CLI::App& app, Action& run);
 void addEvalFallCommand(CLI::App& app, Action& run);
 void addHalCheckCommand(CLI::App& app, Action& run);
 void addCanFrameCommand(CLI::App& app, Action& run);
+/// status, monitor, mode, arm, disarm, reset-fault, ping, telemetry, request: walkerd's
+/// control socket (daemon_commands.cpp).
+void addDaemonCommands(CLI::App& app, Action& run);
 
 }  // namespace walker::ctl

@@ -257,3 +257,84 @@ add_test(NAME vm.socketcan_tests_and_python_can_inside_qemu
          COMMAND ${PROJECT_SOURCE_DIR}/tests/vm/run-socketcan-vm.sh ${PROJECT_BINARY_DIR})
 set_tests_properties(vm.socketcan_tests_and_python_can_inside_qemu
                      PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 900)
+
+# --- Issue 11: walkerctl's daemon commands against the real ControlServer ---------------------
+# control_test_server runs a ControlServer with a canned handler on a socket, runs the command
+# given after "--", then prints the server's counters and exits with the command's status.
+add_executable(control_test_server control_test_server.cpp)
+target_link_libraries(control_test_server PRIVATE walker_app)
+walker_target_defaults(control_test_server)
+set(CTLSRV $<TARGET_FILE:control_test_server>)
+set(SOCKDIR ${CMAKE_CURRENT_BINARY_DIR})
+add_test(NAME cli.daemon_status_renders_the_reply_as_indented_lines
+         COMMAND ${EXPECT} 0 "^  cycles: 4242$" -- ${CTLSRV} ${SOCKDIR}/status.sock --
+                 ${CTL} --socket ${SOCKDIR}/status.sock status)
+add_test(NAME cli.daemon_status_text_has_nested_objects_and_inline_arrays
+         COMMAND sh -c "out=$(${CTLSRV} ${SOCKDIR}/render.sock -- ${CTL} status \
+           --socket ${SOCKDIR}/render.sock) && printf '%s\\n' \"$out\" && \
+           printf '%s\\n' \"$out\" | grep -qx 'mode: IDLE' && \
+           printf '%s\\n' \"$out\" | grep -qx 'fall:' && \
+           printf '%s\\n' \"$out\" | grep -qx '  probability: 0.02' && \
+           printf '%s\\n' \"$out\" | grep -qx 'histogram_us: \\[1, 2, 3\\]' && \
+           printf '%s\\n' \"$out\" | grep -qx 'faults: \\[\\]' && \
+           ! printf '%s\\n' \"$out\" | grep -q '^ok'")
+add_test(NAME cli.daemon_status_json_prints_the_reply_as_is
+         COMMAND ${EXPECT} 0 "^\\{\"ok\":true,\"mode\":\"IDLE\",\"armed\":false,\"loop\":\\{" --
+                 ${CTLSRV} ${SOCKDIR}/json.sock -- ${CTL} --socket ${SOCKDIR}/json.sock status
+                 --json)
+add_test(NAME cli.daemon_mode_track_then_status_shows_track
+         COMMAND ${EXPECT} 0 "^mode: TRACK$" -- ${CTLSRV} ${SOCKDIR}/mode.sock -- sh -c
+                 "${CTL} --socket ${SOCKDIR}/mode.sock mode track >/dev/null && \
+                  ${CTL} --socket ${SOCKDIR}/mode.sock arm >/dev/null && \
+                  ${CTL} --socket ${SOCKDIR}/mode.sock status")
+add_test(NAME cli.daemon_ping_and_telemetry
+         COMMAND ${EXPECT} 0 "^path: /var/lib/walkerd/telemetry.csv$" -- ${CTLSRV}
+                 ${SOCKDIR}/ping.sock -- sh -c "${CTL} --socket ${SOCKDIR}/ping.sock ping | \
+                 grep -qx 'pong: true' && ${CTL} --socket ${SOCKDIR}/ping.sock telemetry")
+add_test(NAME cli.daemon_refused_request_exits_1_with_the_daemons_error
+         COMMAND ${EXPECT} 1 "walkerctl: walkerd refused \"reset-fault\": no fault is latched" --
+                 ${CTLSRV} ${SOCKDIR}/refuse.sock -- ${CTL} --socket ${SOCKDIR}/refuse.sock
+                 reset-fault)
+add_test(NAME cli.daemon_malformed_request_exits_2_and_is_counted_as_garbage
+         COMMAND sh -c "out=$(${EXPECT} 2 'walkerctl: walkerd refused \"jump\": unknown request \"jump\"' \
+           -- ${CTLSRV} ${SOCKDIR}/garbage.sock -- ${CTL} --socket ${SOCKDIR}/garbage.sock \
+           request jump) && printf '%s\\n' \"$out\" | grep -q 'closed_garbage=1 '")
+add_test(NAME cli.daemon_monitor_prints_plain_reports_when_not_a_terminal
+         COMMAND sh -c "out=$(${CTLSRV} ${SOCKDIR}/monitor.sock -- ${CTL} monitor --count 3 \
+           --interval 0.01 --socket ${SOCKDIR}/monitor.sock) && printf '%s\\n' \"$out\" && \
+           test $(printf '%s\\n' \"$out\" | grep -c '^--- [0-9][0-9]:') -eq 3 && \
+           test $(printf '%s\\n' \"$out\" | grep -cx 'mode: IDLE') -eq 3 && \
+           ! printf '%s\\n' \"$out\" | grep -q \"$(printf '\\033')\"")
+add_test(NAME cli.daemon_socket_comes_from_the_config
+         COMMAND sh -c "printf '[daemon]\\ncontrol_socket = \"%s\"\\n' ${SOCKDIR}/config.sock \
+           > daemon_socket.toml && ${EXPECT} 0 '^pong: true$' -- ${CTLSRV} \
+           ${SOCKDIR}/config.sock -- ${CTL} ping --config daemon_socket.toml"
+         WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR})
+add_test(NAME cli.daemon_not_running_names_the_socket
+         COMMAND ${EXPECT} 1
+                 "^walkerctl: walkerd is not running \\(no control socket at /nonexistent/walkerd/control.sock\\)$"
+                 -- ${CTL} --socket /nonexistent/walkerd/control.sock status)
+add_test(NAME cli.daemon_stale_socket_file_is_not_running
+         COMMAND sh -c "rm -f stale.sock && /usr/bin/python3 -c \"import socket; \
+           socket.socket(socket.AF_UNIX).bind('stale.sock')\" && ${EXPECT} 1 \
+           'walkerd is not running \\(nothing listens on the control socket at stale.sock\\)' \
+           -- ${CTL} ping --socket stale.sock"
+         WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR})
+add_test(NAME cli.daemon_second_server_on_the_socket_names_the_holder
+         COMMAND ${EXPECT} 1 "held.sock is held by control_test_se \\(pid [0-9]+\\)" -- ${CTLSRV}
+                 ${SOCKDIR}/held.sock -- ${CTLSRV} ${SOCKDIR}/held.sock -- true)
+add_test(NAME cli.daemon_socket_option_with_another_command_exits_2
+         COMMAND ${EXPECT} 2 "--socket: only the daemon commands" -- ${CTL} --socket /tmp/x.sock
+                 can-frame encode WheelCommand 1 2 3 4)
+add_test(NAME cli.daemon_bad_mode_exits_2
+         COMMAND ${EXPECT} 2 "fly not in \\{track,active,stop\\}" -- ${CTL} mode fly)
+# On a terminal (a pty from util-linux's script), monitor redraws one view in place.
+add_test(NAME cli.daemon_monitor_redraws_in_place_on_a_terminal
+         COMMAND sh -c "out=$(${CTLSRV} ${SOCKDIR}/tty.sock -- script -qec '${CTL} monitor \
+           --count 2 --interval 0.01 --socket ${SOCKDIR}/tty.sock' /dev/null) && \
+           printf '%s\\n' \"$out\" | grep -q 'walkerd status at' && \
+           test $(printf '%s' \"$out\" | grep -o \"$(printf '\\033')\\[H\" | wc -l) -eq 3")
+# A peer nobody here wrote: socat speaks the protocol (one line each way, then close).
+add_test(NAME cli.daemon_socat_speaks_the_protocol
+         COMMAND ${EXPECT} 0 "^\\{\"ok\":true,\"pong\":true\\}$" -- ${CTLSRV} ${SOCKDIR}/socat.sock --
+                 sh -c "printf 'PING\\r\\n' | socat -t 10 - UNIX-CONNECT:${SOCKDIR}/socat.sock")

@@ -1,0 +1,146 @@
+#include "walker/app/control_protocol.hpp"
+
+#include <array>
+#include <cstdio>
+#include <vector>
+
+#include <nlohmann/json.hpp>
+
+namespace walker::app {
+
+namespace {
+
+struct CommandEntry {
+  ControlCommand command;
+  const char* text;  // lower case, words separated by one space
+  bool moves;
+};
+
+constexpr std::array<CommandEntry, kControlCommandCount> kCommands = {{
+    {ControlCommand::kStatus, "status", false},
+    {ControlCommand::kModeTrack, "mode track", true},
+    {ControlCommand::kModeActive, "mode active", true},
+    {ControlCommand::kModeStop, "mode stop", false},
+    {ControlCommand::kArm, "arm", true},
+    {ControlCommand::kDisarm, "disarm", false},
+    {ControlCommand::kResetFault, "reset-fault", true},
+    {ControlCommand::kTelemetry, "telemetry", false},
+    {ControlCommand::kPing, "ping", false},
+}};
+
+constexpr const char* kExpected =
+    "(expected status, mode track|active|stop, arm, disarm, reset-fault, telemetry or ping)";
+
+bool isBlank(char c) noexcept {
+  return c == ' ' || c == '\t';
+}
+
+char lowerCase(char c) noexcept {
+  return c >= 'A' && c <= 'Z' ? static_cast<char>(c - 'A' + 'a') : c;
+}
+
+std::string lowerCase(std::string_view word) {
+  std::string out(word);
+  for (char& c : out)
+    c = lowerCase(c);
+  return out;
+}
+
+std::vector<std::string_view> splitWords(std::string_view line) {
+  std::vector<std::string_view> words;
+  std::size_t i = 0;
+  while (i < line.size()) {
+    while (i < line.size() && isBlank(line[i]))
+      ++i;
+    const std::size_t start = i;
+    while (i < line.size() && !isBlank(line[i]))
+      ++i;
+    if (i > start) words.push_back(line.substr(start, i - start));
+  }
+  return words;
+}
+
+// Strings are appended step by step here: GCC 12's -Wrestrict misfires on "literal" + temporary.
+std::string quoted(std::string_view word) {
+  std::string out = "\"";
+  out += word;
+  out += '"';
+  return out;
+}
+
+/// Why `words` (not a request) is wrong: the mode's argument, an extra argument, or the word.
+std::string explainUnknown(const std::vector<std::string_view>& words) {
+  const std::string first = lowerCase(words[0]);
+  if (first == "mode") {
+    if (words.size() == 1) return "\"mode\" needs one of track, active or stop";
+    if (words.size() == 2)
+      return "unknown mode " + quoted(words[1]) + " (expected track, active or stop)";
+    return "\"mode\" takes one argument, got " + std::to_string(words.size() - 1);
+  }
+  for (const auto& entry : kCommands)
+    if (std::string_view(entry.text) == first)
+      return quoted(entry.text) + " takes no argument, got " + quoted(words[1]);
+  return "unknown request " + quoted(words[0]) + " " + kExpected;
+}
+
+}  // namespace
+
+std::optional<ControlRequest> parseControlRequest(std::string_view line, std::string& error) {
+  if (line.size() >= kMaxControlLineBytes) {
+    error = "request of " + std::to_string(line.size()) + " bytes is too long (at most " +
+            std::to_string(kMaxControlLineBytes - 1) + " before the newline)";
+    return std::nullopt;
+  }
+  // Terminal programs (telnet, socat's crlf) end lines with "\r\n".
+  if (!line.empty() && line.back() == '\r') line.remove_suffix(1);
+  for (std::size_t i = 0; i < line.size(); ++i) {
+    const auto c = static_cast<unsigned char>(line[i]);
+    if (c != '\t' && (c < 0x20 || c > 0x7E)) {
+      char hex[8];
+      std::snprintf(hex, sizeof hex, "0x%02X", c);
+      error = std::string("byte ") + hex + " at offset " + std::to_string(i) +
+              " is not printable ASCII";
+      return std::nullopt;
+    }
+  }
+  const auto words = splitWords(line);
+  if (words.empty()) {
+    error = std::string("empty request ") + kExpected;
+    return std::nullopt;
+  }
+  std::string normalized = lowerCase(words[0]);
+  for (std::size_t i = 1; i < words.size(); ++i) {
+    normalized += ' ';
+    normalized += lowerCase(words[i]);
+  }
+  for (const auto& entry : kCommands)
+    if (std::string_view(entry.text) == normalized) return ControlRequest{entry.command};
+  error = explainUnknown(words);
+  return std::nullopt;
+}
+
+bool movesTheRobot(ControlCommand c) noexcept {
+  for (const auto& entry : kCommands)
+    if (entry.command == c) return entry.moves;
+  return true;  // an unknown value is treated as the dangerous kind
+}
+
+const char* toString(ControlCommand c) noexcept {
+  for (const auto& entry : kCommands)
+    if (entry.command == c) return entry.text;
+  return "unknown";
+}
+
+std::string controlOkReply() {
+  return R"({"ok":true})";
+}
+
+std::string controlErrorReply(std::string_view message, bool malformed) {
+  // ordered_json: "ok" first, as documented.
+  nlohmann::ordered_json reply = {{"ok", false}, {"error", std::string(message)}};
+  if (malformed) reply["malformed"] = true;
+  // Messages quote what a client sent; replace rather than throw on invalid UTF-8.
+  return reply.dump(-1, ' ', false, nlohmann::ordered_json::error_handler_t::replace);
+}
+
+}  // namespace walker::app

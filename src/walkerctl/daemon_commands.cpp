@@ -1,0 +1,277 @@
+// walkerctl's daemon commands: clients of walkerd's control socket (docs/daemon.md, "Control
+// socket"). One request, one reply; the daemon decides what a reply contains, walkerctl renders
+// any JSON object as indented "key: value" lines (or prints it as is with --json).
+//   walkerctl [--socket PATH] status [--json]      walkerctl monitor [--interval S] [--count N]
+//   walkerctl mode track|active|stop               walkerctl arm | disarm | reset-fault
+//   walkerctl ping | telemetry                     walkerctl request LINE   (any request line)
+// Exit codes: 0 ok; 1 no daemon, no reply, or an {"ok":false} reply; 2 bad usage, a
+// configuration that cannot be read, or a request the daemon refused as malformed.
+#include <unistd.h>
+
+#include <chrono>
+#include <ctime>
+#include <filesystem>
+#include <iostream>
+#include <memory>
+#include <sstream>
+#include <string>
+#include <thread>
+#include <vector>
+
+#include <nlohmann/json.hpp>
+
+#include "commands.hpp"
+#include "walker/app/config_reader.hpp"
+#include "walker/app/control_client.hpp"
+#include "walker/app/control_protocol.hpp"
+
+namespace walker::ctl {
+
+namespace {
+
+struct DaemonOptions {
+  std::string socket;  // --socket (top level, or after the sub-command)
+  std::string config = "config/walkerd.toml";
+  bool config_given = false;
+  bool json = false;
+  int timeout_ms = 2000;
+};
+
+/// --socket; else daemon.control_socket of --config; else (no such key, or the default config
+/// file absent) the daemon's default. Only that key is read: a client does not judge the rest
+/// of the daemon's configuration.
+std::string socketPath(const DaemonOptions& o) {
+  if (!o.socket.empty()) return o.socket;
+  if (!o.config_given && !std::filesystem::exists(o.config)) return app::kDefaultControlSocket;
+  const toml::table root = app::loadTomlFile(o.config);  // ConfigError names the file
+  const toml::node* node = root.at_path("daemon.control_socket").node();
+  if (node == nullptr) return app::kDefaultControlSocket;
+  const auto path = node->value<std::string>();
+  if (!path || path->empty())
+    throw app::ConfigError(o.config + ": daemon.control_socket: expected a non-empty string");
+  return *path;
+}
+
+// ordered_json: a reply is rendered in the daemon's order, which is the order it chose to show.
+using Json = nlohmann::ordered_json;
+
+/// A value on one line: strings bare, arrays inline, objects inside arrays as compact JSON.
+std::string inlineText(const Json& v) {
+  if (v.is_string()) return v.get<std::string>();
+  if (v.is_array()) {
+    std::string out = "[";
+    for (std::size_t i = 0; i < v.size(); ++i) {
+      if (i > 0) out += ", ";
+      out += v[i].is_object() ? v[i].dump() : inlineText(v[i]);
+    }
+    return out + "]";
+  }
+  return v.dump();
+}
+
+/// Nested objects as indented "key:" blocks, everything else as "key: value". The top-level
+/// "ok" is left out: the exit code says it.
+void renderObject(std::ostream& out, const Json& object, int indent) {
+  const std::string pad(static_cast<std::size_t>(indent), ' ');
+  for (const auto& [key, value] : object.items()) {
+    if (indent == 0 && key == "ok") continue;
+    if (value.is_object() && !value.empty()) {
+      out << pad << key << ":\n";
+      renderObject(out, value, indent + 2);
+    } else {
+      out << pad << key << ": " << (value.is_object() ? "{}" : inlineText(value)) << "\n";
+    }
+  }
+}
+
+std::string renderText(const Json& reply) {
+  std::ostringstream out;
+  renderObject(out, reply, 0);
+  const std::string text = out.str();
+  return text.empty() ? "ok\n" : text;
+}
+
+struct Outcome {
+  int code = kExitOk;
+  std::string raw;      // the reply line, when there was one
+  std::string text;     // the rendering, when ok
+  std::string problem;  // the message for stderr, when not ok
+};
+
+/// One request: the reply judged and rendered.
+Outcome ask(const std::string& socket, const std::string& line, int timeout_ms) {
+  Outcome o;
+  std::string error;
+  const auto reply = app::requestDaemon(socket, line, error, timeout_ms);
+  if (!reply) return {kExitFailure, {}, {}, error};
+  o.raw = *reply;
+  const auto parsed = Json::parse(*reply, nullptr, false);
+  if (parsed.is_discarded() || !parsed.is_object() || !parsed.contains("ok") ||
+      !parsed["ok"].is_boolean()) {
+    o.code = kExitFailure;
+    o.problem = "walkerd's reply to \"" + line +
+                "\" is not a control-protocol JSON object: " + reply->substr(0, 200);
+    return o;
+  }
+  if (!parsed["ok"].get<bool>()) {
+    const bool malformed = parsed.contains("malformed") && parsed["malformed"] == true;
+    o.code = malformed ? kExitUsage : kExitFailure;
+    const auto it = parsed.find("error");
+    o.problem = "walkerd refused \"" + line + "\": " +
+                (it != parsed.end() && it->is_string() ? it->get<std::string>()
+                                                       : std::string("(no error message)"));
+    return o;
+  }
+  o.text = renderText(parsed);
+  return o;
+}
+
+int requestOnce(const DaemonOptions& o, const std::string& line) {
+  const Outcome r = ask(socketPath(o), line, o.timeout_ms);
+  if (o.json && !r.raw.empty()) std::cout << r.raw << "\n";
+  if (r.code != kExitOk) {
+    std::cerr << "walkerctl: " << r.problem << "\n";
+  } else if (!o.json) {
+    std::cout << r.text;
+  }
+  return r.code;
+}
+
+std::string clockTime() {
+  const std::time_t now = std::time(nullptr);
+  std::tm local{};
+  localtime_r(&now, &local);
+  char text[16];
+  std::strftime(text, sizeof text, "%H:%M:%S", &local);
+  return text;
+}
+
+/// Every line ends by clearing the rest of it, so a shorter redraw leaves nothing behind.
+std::string clearingLineEnds(const std::string& text) {
+  std::string out;
+  for (const char c : text)
+    out += c == '\n' ? std::string("\x1b[K\n") : std::string(1, c);
+  return out;
+}
+
+int monitor(const DaemonOptions& o, double interval_s, long count) {
+  const std::string socket = socketPath(o);
+  // A terminal gets one view redrawn in place; a pipe or file gets plain successive reports.
+  const bool terminal = !o.json && ::isatty(STDOUT_FILENO) == 1;
+  if (terminal) std::cout << "\x1b[H\x1b[2J";
+  int last = kExitOk;
+  for (long i = 0; count == 0 || i < count; ++i) {
+    if (i > 0) std::this_thread::sleep_for(std::chrono::duration<double>(interval_s));
+    const Outcome r = ask(socket, "status", o.timeout_ms);
+    last = r.code;
+    if (o.json) {
+      if (!r.raw.empty()) std::cout << r.raw << "\n";
+      if (r.code != kExitOk) std::cerr << "walkerctl: " << r.problem << "\n";
+    } else if (terminal) {
+      std::ostringstream view;
+      view << "walkerd status at " << clockTime() << "  (" << socket << ", every " << interval_s
+           << " s; Ctrl-C quits)\n\n"
+           << (r.code == kExitOk ? r.text : r.problem + "\n");
+      std::cout << "\x1b[H" << clearingLineEnds(view.str()) << "\x1b[J";
+    } else {
+      std::cout << "--- " << clockTime() << "\n";
+      if (r.code == kExitOk)
+        std::cout << r.text;
+      else
+        std::cerr << "walkerctl: " << r.problem << "\n";
+    }
+    std::cout.flush();
+  }
+  return last;
+}
+
+/// The options every daemon command takes after its name.
+void addCommonOptions(CLI::App* c, DaemonOptions& o) {
+  c->add_option("--config", o.config,
+                "walkerd's configuration; its daemon.control_socket is the default socket")
+      ->each([&o](const std::string&) { o.config_given = true; });
+  c->add_option("--socket", o.socket, "walkerd's control socket (default: from --config)");
+  c->add_flag("--json", o.json, "print the daemon's reply as it is (one JSON object)");
+  c->add_option("--timeout", o.timeout_ms, "milliseconds to wait for the daemon")
+      ->check(CLI::Range(1, 600000));
+}
+
+}  // namespace
+
+void addDaemonCommands(CLI::App& app, Action& run) {
+  auto o = std::make_shared<DaemonOptions>();
+  app.add_option("--socket", o->socket,
+                 "walkerd's control socket, for the daemon commands (status, monitor, ...)");
+  std::vector<CLI::App*> commands;
+  const auto simple = [&](const char* name, const char* help, const char* request) {
+    CLI::App* c = app.add_subcommand(name, help);
+    addCommonOptions(c, *o);
+    c->callback([o, &run, line = std::string(request)] {
+      run = [o, line] { return requestOnce(*o, line); };
+    });
+    commands.push_back(c);
+  };
+  simple("status", "walkerd's mode, health and timing (the daemon decides the content)", "status");
+  simple("ping", "check that walkerd answers", "ping");
+  simple("telemetry", "the path of walkerd's telemetry file", "telemetry");
+  simple("arm", "arm the walker (needs root, walkerd's user or the control group)", "arm");
+  simple("disarm", "disarm the walker: stops it; allowed to anyone who may connect", "disarm");
+  simple("reset-fault",
+         "clear a latched SAFE_STOP (needs root, walkerd's user or the control group)",
+         "reset-fault");
+
+  CLI::App* mode = app.add_subcommand(
+      "mode", "track | active (need root, walkerd's user or the control group) | stop (anyone)");
+  auto mode_name = std::make_shared<std::string>();
+  mode->add_option("mode", *mode_name, "track (prescribed path), active (training), stop")
+      ->required()
+      ->check(CLI::IsMember({"track", "active", "stop"}));
+  addCommonOptions(mode, *o);
+  mode->callback([o, mode_name, &run] {
+    run = [o, mode_name] { return requestOnce(*o, "mode " + *mode_name); };
+  });
+  commands.push_back(mode);
+
+  CLI::App* raw = app.add_subcommand("request", "send one request line as it is (diagnostics)");
+  auto line = std::make_shared<std::string>();
+  raw->add_option("line", *line, "the request, e.g. \"status\"")->required();
+  addCommonOptions(raw, *o);
+  raw->callback([o, line, &run] {
+    run = [o, line] {
+      if (line->find('\n') != std::string::npos || line->size() >= app::kMaxControlLineBytes) {
+        std::cerr << "walkerctl: a request is one line of at most " << app::kMaxControlLineBytes - 1
+                  << " bytes\n";
+        return kExitUsage;
+      }
+      return requestOnce(*o, *line);
+    };
+  });
+  commands.push_back(raw);
+
+  CLI::App* mon = app.add_subcommand("monitor", "a live view of walkerd's status");
+  auto interval = std::make_shared<double>(1.0);
+  auto count = std::make_shared<long>(0);
+  mon->add_option("--interval", *interval, "seconds between refreshes")
+      ->check(CLI::Range(0.01, 3600.0));
+  mon->add_option("--count", *count, "refreshes before exiting (0: until interrupted)")
+      ->check(CLI::NonNegativeNumber);
+  addCommonOptions(mon, *o);
+  mon->callback([o, interval, count, &run] {
+    run = [o, interval, count] { return monitor(*o, *interval, *count); };
+  });
+  commands.push_back(mon);
+
+  // `walkerctl --socket P scenario ...` would silently ignore P: say so instead.
+  CLI::Option* top_socket = app.get_option("--socket");
+  app.parse_complete_callback([&app, top_socket, commands] {
+    if (top_socket->count() == 0) return;
+    for (const CLI::App* c : commands)
+      if (app.got_subcommand(c)) return;
+    throw CLI::ValidationError("--socket",
+                               "only the daemon commands (status, monitor, mode, "
+                               "arm, disarm, reset-fault, ping, telemetry, request) "
+                               "use it");
+  });
+}
+
+}  // namespace walker::ctl

@@ -1,0 +1,178 @@
+// The control socket's request parser: every command in every spelling the protocol allows,
+// and every kind of bad line refused with a message naming the byte, the word or the length.
+#include "walker/app/control_protocol.hpp"
+
+#include <gtest/gtest.h>
+
+#include <random>
+#include <string>
+
+#include <nlohmann/json.hpp>
+
+namespace walker::app {
+namespace {
+
+std::string errorOf(std::string_view line) {
+  std::string error;
+  const auto request = parseControlRequest(line, error);
+  EXPECT_FALSE(request) << "\"" << line << "\" parsed as " << toString(request->command);
+  return error;
+}
+
+ControlCommand commandOf(std::string_view line) {
+  std::string error;
+  const auto request = parseControlRequest(line, error);
+  EXPECT_TRUE(request) << "\"" << line << "\": " << error;
+  return request ? request->command : ControlCommand::kPing;
+}
+
+/// The request's words, lower case, joined by one space (the trailing '\r' dropped).
+std::string normalized(std::string line) {
+  if (!line.empty() && line.back() == '\r') line.pop_back();
+  std::string out, word;
+  line += ' ';
+  for (const char c : line) {
+    if (c == ' ' || c == '\t') {
+      if (!word.empty()) out += (out.empty() ? "" : " ") + word;
+      word.clear();
+    } else {
+      word += static_cast<char>(c >= 'A' && c <= 'Z' ? c - 'A' + 'a' : c);
+    }
+  }
+  return out;
+}
+
+struct Spelling {
+  const char* line;
+  ControlCommand command;
+  bool moves;
+};
+
+TEST(ControlProtocol, EveryCommandParsesAndSaysWhetherItMovesTheWalker) {
+  const Spelling all[] = {
+      {"status", ControlCommand::kStatus, false},
+      {"mode track", ControlCommand::kModeTrack, true},
+      {"mode active", ControlCommand::kModeActive, true},
+      {"mode stop", ControlCommand::kModeStop, false},
+      {"arm", ControlCommand::kArm, true},
+      {"disarm", ControlCommand::kDisarm, false},
+      {"reset-fault", ControlCommand::kResetFault, true},
+      {"telemetry", ControlCommand::kTelemetry, false},
+      {"ping", ControlCommand::kPing, false},
+  };
+  static_assert(std::size(all) == kControlCommandCount);
+  for (const auto& s : all) {
+    EXPECT_EQ(commandOf(s.line), s.command) << s.line;
+    EXPECT_STREQ(toString(s.command), s.line);
+    EXPECT_EQ(movesTheRobot(s.command), s.moves) << s.line;
+  }
+}
+
+TEST(ControlProtocol, CaseAndBlanksAroundAndBetweenWordsDoNotMatter) {
+  EXPECT_EQ(commandOf("STATUS"), ControlCommand::kStatus);
+  EXPECT_EQ(commandOf("Mode Track"), ControlCommand::kModeTrack);
+  EXPECT_EQ(commandOf("MODE ACTIVE"), ControlCommand::kModeActive);
+  EXPECT_EQ(commandOf("  mode \t\t stop  "), ControlCommand::kModeStop);
+  EXPECT_EQ(commandOf("\tarm"), ControlCommand::kArm);
+  EXPECT_EQ(commandOf("Reset-Fault "), ControlCommand::kResetFault);
+  // A terminal's "\r\n": the '\r' is part of the line the server hands over.
+  EXPECT_EQ(commandOf("ping\r"), ControlCommand::kPing);
+  EXPECT_EQ(commandOf("mode track \r"), ControlCommand::kModeTrack);
+}
+
+TEST(ControlProtocol, AnEmptyOrBlankLineIsRefused) {
+  EXPECT_NE(errorOf("").find("empty request (expected status, mode track|active|stop"),
+            std::string::npos);
+  EXPECT_NE(errorOf("  \t ").find("empty request"), std::string::npos);
+  EXPECT_NE(errorOf("\r").find("empty request"), std::string::npos);
+}
+
+TEST(ControlProtocol, AnUnknownWordIsNamedWithWhatIsExpected) {
+  EXPECT_EQ(errorOf("jump"),
+            "unknown request \"jump\" (expected status, mode track|active|stop, arm, disarm, "
+            "reset-fault, telemetry or ping)");
+  EXPECT_EQ(errorOf("reset fault").substr(0, 25), "unknown request \"reset\" (");
+  EXPECT_EQ(errorOf("statu").substr(0, 23), "unknown request \"statu\"");
+}
+
+TEST(ControlProtocol, ModeNeedsExactlyOneKnownArgument) {
+  EXPECT_EQ(errorOf("mode"), "\"mode\" needs one of track, active or stop");
+  EXPECT_EQ(errorOf("mode fly"), "unknown mode \"fly\" (expected track, active or stop)");
+  EXPECT_EQ(errorOf("mode track now"), "\"mode\" takes one argument, got 2");
+}
+
+TEST(ControlProtocol, CommandsWithoutArgumentsRefuseOne) {
+  EXPECT_EQ(errorOf("status now"), "\"status\" takes no argument, got \"now\"");
+  EXPECT_EQ(errorOf("ARM please"), "\"arm\" takes no argument, got \"please\"");
+  EXPECT_EQ(errorOf("reset-fault all"), "\"reset-fault\" takes no argument, got \"all\"");
+}
+
+TEST(ControlProtocol, NonAsciiAndControlBytesAreNamedWithTheirOffset) {
+  EXPECT_EQ(errorOf("stat\xC3\xBCs"), "byte 0xC3 at offset 4 is not printable ASCII");
+  EXPECT_EQ(errorOf("\x1b[A"), "byte 0x1B at offset 0 is not printable ASCII");
+  EXPECT_EQ(errorOf("ping\x7F"), "byte 0x7F at offset 4 is not printable ASCII");
+  // A '\r' is tolerated only as the last byte.
+  EXPECT_EQ(errorOf("sta\rtus"), "byte 0x0D at offset 3 is not printable ASCII");
+  EXPECT_EQ(errorOf("ping\r\r"), "byte 0x0D at offset 4 is not printable ASCII");
+}
+
+TEST(ControlProtocol, AnEmbeddedNulIsRefusedNotTruncatedAt) {
+  using namespace std::string_view_literals;
+  EXPECT_EQ(errorOf("sta\0tus"sv), "byte 0x00 at offset 3 is not printable ASCII");
+  // "arm\0anything" must not be read as "arm".
+  EXPECT_EQ(errorOf("arm\0 junk"sv), "byte 0x00 at offset 3 is not printable ASCII");
+  EXPECT_EQ(errorOf("\0"sv), "byte 0x00 at offset 0 is not printable ASCII");
+}
+
+TEST(ControlProtocol, ALineOf255BytesIsTheLongestAccepted) {
+  const std::string longest = "status" + std::string(kMaxControlLineBytes - 1 - 6, ' ');
+  ASSERT_EQ(longest.size(), 255u);
+  EXPECT_EQ(commandOf(longest), ControlCommand::kStatus);
+  EXPECT_EQ(errorOf(longest + " "),
+            "request of 256 bytes is too long (at most 255 before the newline)");
+  EXPECT_EQ(errorOf(std::string(10000, 'a')),
+            "request of 10000 bytes is too long (at most 255 before the newline)");
+}
+
+TEST(ControlProtocol, ErrorRepliesAreOneLineOfJsonWithOkFirst) {
+  const std::string reply = controlErrorReply("unknown mode \"fly\"\nsecond line \\ end", true);
+  EXPECT_EQ(reply.find('\n'), std::string::npos);
+  EXPECT_EQ(reply.rfind("{\"ok\":false,\"error\":", 0), 0u) << reply;
+  const auto parsed = nlohmann::json::parse(reply);
+  EXPECT_EQ(parsed["ok"], false);
+  EXPECT_EQ(parsed["error"], "unknown mode \"fly\"\nsecond line \\ end");
+  EXPECT_EQ(parsed["malformed"], true);
+  EXPECT_FALSE(nlohmann::json::parse(controlErrorReply("refused")).contains("malformed"));
+  // Invalid UTF-8 in a message is replaced, never thrown on.
+  EXPECT_NO_THROW(nlohmann::json::parse(controlErrorReply("bad \xFF byte")));
+  EXPECT_EQ(controlOkReply(), R"({"ok":true})");
+}
+
+TEST(ControlProtocol, RandomLinesEitherParseToACommandOrExplainWhyNot) {
+  // A seeded fuzz round: bytes biased towards the protocol's own characters.
+  std::mt19937 rng(20240611);
+  const std::string alphabet = "statusmodetrackivpngrf- \t\r\n\x01\x80\xFF\0MODESTOP";
+  std::uniform_int_distribution<std::size_t> length(0, 300), pick(0, alphabet.size() - 1);
+  std::size_t parsed = 0;
+  for (int i = 0; i < 20000; ++i) {
+    std::string line(length(rng), ' ');
+    for (char& c : line)
+      c = alphabet[pick(rng)];
+    if (i % 7 == 0) line = "mode " + line.substr(0, 6);                // reach the argument checks
+    if (i % 11 == 0) line = "  Mode\t StoP " + line.substr(0, i % 3);  // and the accepted
+    std::string error;
+    const auto request = parseControlRequest(line, error);
+    if (request) {
+      ++parsed;
+      EXPECT_LT(line.size(), kMaxControlLineBytes);
+      EXPECT_EQ(normalized(line), toString(request->command)) << "\"" << line << "\"";
+    } else {
+      EXPECT_FALSE(error.empty()) << "no reason for refusing \"" << line << "\"";
+    }
+  }
+  EXPECT_GT(parsed, 0u);
+  EXPECT_LT(parsed, 20000u);
+}
+
+}  // namespace
+}  // namespace walker::app
