@@ -55,6 +55,19 @@ std::string socketPath(const DaemonOptions& o) {
 // ordered_json: a reply is rendered in the daemon's order, which is the order it chose to show.
 using Json = nlohmann::ordered_json;
 
+/// Runs `action` with the socket's path; a configuration that cannot be read is bad input.
+template <typename SocketAction>
+int withSocket(const DaemonOptions& o, SocketAction action) {
+  std::string socket;
+  try {
+    socket = socketPath(o);
+  } catch (const app::ConfigError& e) {
+    std::cerr << "walkerctl: " << e.what() << "\n";
+    return kExitUsage;
+  }
+  return action(socket);
+}
+
 /// A value on one line: strings bare, arrays inline, objects inside arrays as compact JSON.
 std::string inlineText(const Json& v) {
   if (v.is_string()) return v.get<std::string>();
@@ -126,8 +139,8 @@ Outcome ask(const std::string& socket, const std::string& line, int timeout_ms) 
   return o;
 }
 
-int requestOnce(const DaemonOptions& o, const std::string& line) {
-  const Outcome r = ask(socketPath(o), line, o.timeout_ms);
+int requestOnce(const DaemonOptions& o, const std::string& socket, const std::string& line) {
+  const Outcome r = ask(socket, line, o.timeout_ms);
   if (o.json && !r.raw.empty()) std::cout << r.raw << "\n";
   if (r.code != kExitOk) {
     std::cerr << "walkerctl: " << r.problem << "\n";
@@ -154,8 +167,7 @@ std::string clearingLineEnds(const std::string& text) {
   return out;
 }
 
-int monitor(const DaemonOptions& o, double interval_s, long count) {
-  const std::string socket = socketPath(o);
+int monitor(const DaemonOptions& o, const std::string& socket, double interval_s, long count) {
   // A terminal gets one view redrawn in place; a pipe or file gets plain successive reports.
   const bool terminal = !o.json && ::isatty(STDOUT_FILENO) == 1;
   if (terminal) std::cout << "\x1b[H\x1b[2J";
@@ -207,7 +219,10 @@ void addDaemonCommands(CLI::App& app, Action& run) {
     CLI::App* c = app.add_subcommand(name, help);
     addCommonOptions(c, *o);
     c->callback([o, &run, line = std::string(request)] {
-      run = [o, line] { return requestOnce(*o, line); };
+      run = [o, line] {
+        return withSocket(*o,
+                          [&](const std::string& socket) { return requestOnce(*o, socket, line); });
+      };
     });
     commands.push_back(c);
   };
@@ -228,7 +243,11 @@ void addDaemonCommands(CLI::App& app, Action& run) {
       ->check(CLI::IsMember({"track", "active", "stop"}));
   addCommonOptions(mode, *o);
   mode->callback([o, mode_name, &run] {
-    run = [o, mode_name] { return requestOnce(*o, "mode " + *mode_name); };
+    run = [o, mode_name] {
+      return withSocket(*o, [&](const std::string& socket) {
+        return requestOnce(*o, socket, "mode " + *mode_name);
+      });
+    };
   });
   commands.push_back(mode);
 
@@ -243,7 +262,8 @@ void addDaemonCommands(CLI::App& app, Action& run) {
                   << " bytes\n";
         return kExitUsage;
       }
-      return requestOnce(*o, *line);
+      return withSocket(*o,
+                        [&](const std::string& socket) { return requestOnce(*o, socket, *line); });
     };
   });
   commands.push_back(raw);
@@ -257,7 +277,10 @@ void addDaemonCommands(CLI::App& app, Action& run) {
       ->check(CLI::NonNegativeNumber);
   addCommonOptions(mon, *o);
   mon->callback([o, interval, count, &run] {
-    run = [o, interval, count] { return monitor(*o, *interval, *count); };
+    run = [o, interval, count] {
+      return withSocket(
+          *o, [&](const std::string& socket) { return monitor(*o, socket, *interval, *count); });
+    };
   });
   commands.push_back(mon);
 

@@ -310,6 +310,14 @@ add_test(NAME cli.daemon_socket_comes_from_the_config
            > daemon_socket.toml && ${EXPECT} 0 '^pong: true$' -- ${CTLSRV} \
            ${SOCKDIR}/config.sock -- ${CTL} ping --config daemon_socket.toml"
          WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR})
+add_test(NAME cli.daemon_missing_config_exits_2
+         COMMAND ${EXPECT} 2 "/nonexistent.toml: cannot open" -- ${CTL} status
+                 --config /nonexistent.toml)
+add_test(NAME cli.daemon_non_string_socket_key_exits_2_naming_it
+         COMMAND sh -c "printf '[daemon]\\ncontrol_socket = 5\\n' > daemon_bad_socket.toml && \
+           ${EXPECT} 2 'daemon_bad_socket.toml: daemon.control_socket: expected a non-empty string' \
+           -- ${CTL} status --config daemon_bad_socket.toml"
+         WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR})
 add_test(NAME cli.daemon_not_running_names_the_socket
          COMMAND ${EXPECT} 1
                  "^walkerctl: walkerd is not running \\(no control socket at /nonexistent/walkerd/control.sock\\)$"
