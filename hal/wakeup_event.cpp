@@ -26,11 +26,6 @@ void WakeupEvent::signal() noexcept {
   [[maybe_unused]] const ssize_t n = ::write(fd_, &one, sizeof one);
 }
 
-void WakeupEvent::clear() noexcept {
-  std::uint64_t count = 0;
-  [[maybe_unused]] const ssize_t n = ::read(fd_, &count, sizeof count);
-}
-
 void WakeupEvent::close() noexcept {
   if (fd_ >= 0) ::close(fd_);
   fd_ = -1;

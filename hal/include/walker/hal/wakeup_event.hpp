@@ -16,10 +16,8 @@ class WakeupEvent {
   std::string open();
   /// Makes fd() readable; safe from any thread, async-signal-safe.
   void signal() noexcept;
-  /// Makes fd() unreadable again.
-  void clear() noexcept;
   void close() noexcept;
-  /// For poll(): readable while signalled.
+  /// For poll(): readable once signalled (a one-shot: the server's stop).
   int fd() const noexcept { return fd_; }
 
  private:

@@ -55,7 +55,7 @@ struct ControlServerOptions {
 /// Counters since the server was constructed; readable from any thread.
 struct ControlServerStats {
   std::uint64_t accepted = 0;            // connections accepted (including those refused)
-  std::uint64_t requests = 0;            // well-formed requests answered
+  std::uint64_t requests = 0;            // well-formed requests (permission refusals too)
   std::uint64_t refused_permission = 0;  // moving requests from peers that may not move
   std::uint64_t closed_garbage = 0;      // non-ASCII byte or a line that does not parse
   std::uint64_t closed_overlong = 0;     // kMaxControlLineBytes without a newline
