@@ -26,7 +26,7 @@ std::uint64_t AllocationCounter::count() const noexcept {
 
 }  // namespace walker::test
 
-#if defined(__SANITIZE_ADDRESS__)
+#if defined(__SANITIZE_ADDRESS__) || defined(__SANITIZE_THREAD__)
 #define WALKER_COUNT_MALLOC 0
 #else
 #define WALKER_COUNT_MALLOC 1
