@@ -18,6 +18,8 @@ packages=(
   # can-utils for bench work); the SocketCAN VM test (qemu under TCG, busybox, modprobe).
   libsodium-dev python3-can python3-serial python3-canmatrix socat can-utils
   qemu-system-x86 busybox-static iproute2 kmod
+  # Issue 11: walkerd's log lines to journald with their priorities (spdlog's systemd sink).
+  libsystemd-dev
 )
 if [[ " $* " == *" --with-training "* ]]; then
   packages+=(python3-torch)

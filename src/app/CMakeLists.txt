@@ -9,3 +9,7 @@ target_link_libraries(walker_app PRIVATE LibArchive::LibArchive ZLIB::ZLIB)
 walker_target_defaults(walker_app)
 # `walkerctl scenario active --plot` runs tools/plot_active.py (WALKER_TOOLS_DIR overrides).
 target_compile_definitions(walker_app PRIVATE WALKER_TOOLS_DIR="${PROJECT_SOURCE_DIR}/tools")
+# The log's journald sink: spdlog's systemd sink calls sd_journal_send() of libsystemd.
+find_package(PkgConfig REQUIRED)
+pkg_check_modules(SYSTEMD REQUIRED IMPORTED_TARGET libsystemd)
+target_link_libraries(walker_app PRIVATE PkgConfig::SYSTEMD)
