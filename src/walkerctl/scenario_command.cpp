@@ -12,10 +12,10 @@
 
 #include "commands.hpp"
 #include "walker/app/active_training.hpp"
-#include "walker/app/csv_telemetry.hpp"
 #include "walker/app/qp_dump.hpp"
 #include "walker/app/qp_json.hpp"
 #include "walker/app/scenario.hpp"
+#include "walker/app/telemetry_file.hpp"
 
 namespace walker::ctl {
 
@@ -218,8 +218,8 @@ int runCommand(const Options& o) {
   int fell = 0;
   for (int i = 0; i < o.seeds; ++i) {
     config.sim.seed = first + static_cast<std::uint64_t>(i);
-    std::unique_ptr<app::CsvTelemetryWriter> writer;
-    if (!o.telemetry.empty()) writer = std::make_unique<app::CsvTelemetryWriter>(o.telemetry);
+    std::unique_ptr<app::TelemetryFileWriter> writer;
+    if (!o.telemetry.empty()) writer = app::openTelemetryFile(o.telemetry);
     std::unique_ptr<app::QpDumpWriter> dump;
     if (!o.dump_qp.empty()) {
       if (o.controller != "mpc") throw app::ConfigError("--dump-qp needs --controller mpc");
@@ -271,7 +271,8 @@ void addScenarioCommand(CLI::App& app, Action& run) {
   cmd->add_option("--seeds", o->seeds, "Run this many consecutive seeds and count the falls")
       ->check(CLI::Range(1, 100000));
   cmd->add_option("--controller", o->controller, "Wheel controller")->capture_default_str();
-  cmd->add_option("--telemetry", o->telemetry, "Write per-cycle telemetry CSV here");
+  cmd->add_option("--telemetry", o->telemetry,
+                  "Write per-cycle telemetry here: CSV for *.csv, else binary (*.wtl)");
   cmd->add_option("--dump-qp", o->dump_qp,
                   "Write every QP the mpc controller solves to DIR/qp_NNNNNN.json (not real-time)");
   cmd->add_option("--set", o->overrides, "Override a configuration key: key=value (TOML value)");

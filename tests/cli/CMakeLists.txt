@@ -257,3 +257,49 @@ add_test(NAME vm.socketcan_tests_and_python_can_inside_qemu
          COMMAND ${PROJECT_SOURCE_DIR}/tests/vm/run-socketcan-vm.sh ${PROJECT_BINARY_DIR})
 set_tests_properties(vm.socketcan_tests_and_python_can_inside_qemu
                      PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 900)
+
+# walkerctl telemetry (issue 11): a binary telemetry file converts to the very CSV the same run
+# writes; a torn tail is ignored and said so (exit 0); a damaged block is named with what was
+# recovered (exit 1); a file that is not telemetry this reader can read exits 2.
+set(TL_RUN "${CTL} scenario ellipse --config ${CFG} --seconds 2 --seed 3 --telemetry")
+add_test(NAME cli.telemetry_binary_converts_to_the_csv_of_the_same_run
+         COMMAND sh -c "${TL_RUN} tl_same.csv >/dev/null && ${TL_RUN} tl_same.wtl >/dev/null && \
+           ${CTL} telemetry tl_same.wtl -o tl_same_back.csv && cmp tl_same.csv tl_same_back.csv && \
+           ${CTL} telemetry tl_same.wtl 2>/dev/null | cmp - tl_same.csv"
+         WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR})
+add_test(NAME cli.telemetry_truncated_tail_is_ignored_and_reported
+         COMMAND ${EXPECT} 0 "tl_cut.wtl: truncated: an unfinished last block ignored at byte" --
+                 sh -c "${TL_RUN} tl_cut_full.wtl >/dev/null && \
+                   head -c -1000 tl_cut_full.wtl > tl_cut.wtl && \
+                   ${CTL} telemetry tl_cut.wtl -o tl_cut.csv"
+         WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR})
+# 2 s at 100 Hz: two blocks of 100 records; byte 5000 lies in the first.
+set(TL_CORRUPT "${TL_RUN} tl_bad.wtl >/dev/null && \
+    printf '\\377' | dd of=tl_bad.wtl bs=1 seek=5000 conv=notrunc 2>/dev/null && \
+    ${CTL} telemetry tl_bad.wtl -o tl_bad.csv")
+add_test(NAME cli.telemetry_corrupt_block_is_named_with_the_records_it_cost
+         COMMAND ${EXPECT} 1 "tl_bad.wtl: corrupt: skipped at byte [0-9]+ \\([0-9]+ bytes\\): CRC mismatch; 100 records lost"
+                 -- sh -c "${TL_CORRUPT}"
+         WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR})
+add_test(NAME cli.telemetry_corrupt_file_still_yields_the_intact_records
+         COMMAND ${EXPECT} 1 "tl_bad.wtl: 100 records \\([0-9]+ fields\\) in 1 intact blocks"
+                 -- sh -c "${TL_CORRUPT} ; rc=$? ; test $(wc -l < tl_bad.csv) -eq 101 || exit 9 ; exit $rc"
+         WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR})
+set_tests_properties(cli.telemetry_corrupt_block_is_named_with_the_records_it_cost
+                     cli.telemetry_corrupt_file_still_yields_the_intact_records
+                     PROPERTIES RESOURCE_LOCK telemetry_tl_bad)
+add_test(NAME cli.telemetry_future_version_exits_2
+         COMMAND ${EXPECT} 2 "tl_future.wtl: format version 2 is newer than this reader understands \\(1\\)" --
+                 sh -c "${TL_RUN} tl_future.wtl >/dev/null && \
+                   printf '\\002' | dd of=tl_future.wtl bs=1 seek=8 conv=notrunc 2>/dev/null && \
+                   ${CTL} telemetry tl_future.wtl"
+         WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR})
+add_test(NAME cli.telemetry_not_a_telemetry_file_exits_2
+         COMMAND ${EXPECT} 2 "walkerd.toml: not a walker telemetry file" -- ${CTL} telemetry ${CFG})
+add_test(NAME cli.telemetry_empty_file_exits_2
+         COMMAND ${EXPECT} 2 "tl_empty.wtl: empty file: not walker telemetry" --
+                 sh -c ": > tl_empty.wtl && ${CTL} telemetry tl_empty.wtl"
+         WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR})
+add_test(NAME cli.telemetry_missing_file_exits_2
+         COMMAND ${EXPECT} 2 "/nonexistent.wtl: cannot open: No such file or directory" -- ${CTL}
+                 telemetry /nonexistent.wtl)

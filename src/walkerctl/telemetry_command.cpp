@@ -1,0 +1,79 @@
+// walkerctl telemetry FILE [-o OUT.csv]: a binary telemetry file (docs/telemetry.md) as the CSV
+// that `--telemetry run.csv` would have written, on stdout or in OUT. What was read and anything
+// the reader had to skip go to stderr, naming the file. Exit codes: 0 converted (an unfinished
+// last block — the writer was killed — is ignored and said so); 1 damaged blocks were skipped
+// (the CSV holds every intact record) or the output could not be written; 2 not a telemetry
+// file this reader can read (signature, version, header), unreadable, or bad usage.
+#include <filesystem>
+#include <fstream>
+#include <iostream>
+#include <memory>
+#include <string>
+
+#include "commands.hpp"
+#include "walker/app/binary_telemetry.hpp"
+
+namespace walker::ctl {
+
+namespace {
+
+struct Options {
+  std::string file;
+  std::string output;
+};
+
+bool sameFile(const std::string& a, const std::string& b) {
+  std::error_code ec;
+  return std::filesystem::equivalent(a, b, ec);
+}
+
+int runCommand(const Options& o) {
+  std::unique_ptr<app::BinaryTelemetryReader> reader;
+  try {
+    reader = std::make_unique<app::BinaryTelemetryReader>(o.file);
+  } catch (const std::runtime_error& e) {  // TelemetryFormatError included
+    std::cerr << "walkerctl telemetry: " << e.what() << "\n";
+    return kExitUsage;
+  }
+  if (!o.output.empty() && sameFile(o.file, o.output)) {
+    std::cerr << "walkerctl telemetry: -o " << o.output << " is the input file itself\n";
+    return kExitUsage;
+  }
+  std::ofstream file;
+  if (!o.output.empty()) {
+    file.open(o.output, std::ios::binary | std::ios::trunc);
+    if (!file) {
+      std::cerr << "walkerctl telemetry: " << o.output << ": cannot create\n";
+      return kExitFailure;
+    }
+  }
+  std::ostream& out = o.output.empty() ? std::cout : file;
+  app::TelemetryReadReport report;
+  try {
+    report = app::convertTelemetryToCsv(*reader, out);
+  } catch (const std::runtime_error& e) {
+    if (!out) {
+      std::cerr << "walkerctl telemetry: " << (o.output.empty() ? "stdout" : o.output)
+                << ": write failed\n";
+    } else {
+      std::cerr << "walkerctl telemetry: " << e.what() << "\n";  // a read error, naming the file
+    }
+    return kExitFailure;
+  }
+  std::cerr << report.describe(o.file);
+  return report.corrupt() ? kExitFailure : kExitOk;
+}
+
+}  // namespace
+
+void addTelemetryCommand(CLI::App& app, Action& run) {
+  auto o = std::make_shared<Options>();
+  CLI::App* cmd = app.add_subcommand(
+      "telemetry", "Convert a binary telemetry file (.wtl) to CSV, reporting any damage");
+  cmd->add_option("file", o->file, "Binary telemetry file written by walkerd or --telemetry")
+      ->required();
+  cmd->add_option("-o,--output", o->output, "Write the CSV here (default: stdout)");
+  cmd->callback([o, &run] { run = [o] { return runCommand(*o); }; });
+}
+
+}  // namespace walker::ctl
