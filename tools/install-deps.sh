@@ -21,6 +21,8 @@ packages=(
   # Issue 11: the Debian package (cpack's DEB generator runs dpkg-shlibdeps from dpkg-dev) and
   # the unit's checks (systemd-analyze verify / security from systemd).
   dpkg-dev systemd
+  # Issue 11: walkerd's log lines to journald with their priorities (spdlog's systemd sink).
+  libsystemd-dev
 )
 if [[ " $* " == *" --with-training "* ]]; then
   packages+=(python3-torch)

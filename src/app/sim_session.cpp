@@ -4,7 +4,7 @@
 #include <cstdio>
 
 #include "walker/app/csv_record.hpp"
-#include "walker/app/csv_telemetry.hpp"
+#include "walker/app/telemetry_file.hpp"
 #include "walker/app/psr_reestimator.hpp"
 #include "walker/hal/sim_hal.hpp"
 #include "walker/hal/slcan_bus.hpp"
@@ -46,7 +46,7 @@ std::string truthPathFor(const std::string& telemetry_file) {
 }
 
 struct SimSession::Pipeline {
-  std::unique_ptr<CsvTelemetryWriter> telemetry;
+  std::unique_ptr<TelemetryFileWriter> telemetry;
   std::unique_ptr<CsvRecordWriter<sim::TruthRecord>> truth;
   util::SeqLock<predict::PsrParameters> psr_out;
   std::unique_ptr<PsrReestimator> reestimator;
@@ -84,7 +84,7 @@ SimSession::SimSession(const WalkerConfig& config, const std::string& config_pat
   observer_ = std::make_unique<sim::TruthObserver>(
       hal_->devices().walker(), cycle_->prescription(), cycle_->periodS(), options.settle_s);
   if (!options.telemetry_file.empty()) {
-    pipeline_->telemetry = std::make_unique<CsvTelemetryWriter>(options.telemetry_file);
+    pipeline_->telemetry = openTelemetryFile(options.telemetry_file);
     pipeline_->truth = std::make_unique<CsvRecordWriter<sim::TruthRecord>>(
         truthPathFor(options.telemetry_file));
   }
@@ -173,7 +173,7 @@ void SimSession::afterCycle(const cycle::CycleOutput& out, control::OperatorComm
   if (options_.on_cycle) options_.on_cycle(out, truth);
   Pipeline& p = *pipeline_;
   if (p.telemetry) {
-    p.telemetry->publish(out.record);
+    p.telemetry->write(out.record);
     p.truth->write(truth);
   }
   if (p.reestimator) {

@@ -22,5 +22,6 @@ void addCanFrameCommand(CLI::App& app, Action& run);
 /// status, monitor, mode, arm, disarm, reset-fault, ping, telemetry, request: walkerd's
 /// control socket (daemon_commands.cpp).
 void addDaemonCommands(CLI::App& app, Action& run);
+void addTelemetryCommand(CLI::App& app, Action& run);
 
 }  // namespace walker::ctl

@@ -3,7 +3,7 @@
 // any JSON object as indented "key: value" lines (or prints it as is with --json).
 //   walkerctl [--socket PATH] status [--json]      walkerctl monitor [--interval S] [--count N]
 //   walkerctl mode track|active|stop               walkerctl arm | disarm | reset-fault
-//   walkerctl ping | telemetry                     walkerctl request LINE   (any request line)
+//   walkerctl ping                                 walkerctl request LINE   (any request line)
 // Exit codes: 0 ok; 1 no daemon, no reply, or an {"ok":false} reply; 2 bad usage, a
 // configuration that cannot be read, or a request the daemon refused as malformed.
 #include <unistd.h>
@@ -228,7 +228,6 @@ void addDaemonCommands(CLI::App& app, Action& run) {
   };
   simple("status", "walkerd's mode, health and timing (the daemon decides the content)", "status");
   simple("ping", "check that walkerd answers", "ping");
-  simple("telemetry", "the path of walkerd's telemetry file", "telemetry");
   simple("arm", "arm the walker (needs root, walkerd's user or the control group)", "arm");
   simple("disarm", "disarm the walker: stops it; allowed to anyone who may connect", "disarm");
   simple("reset-fault",
@@ -292,7 +291,7 @@ void addDaemonCommands(CLI::App& app, Action& run) {
       if (app.got_subcommand(c)) return;
     throw CLI::ValidationError("--socket",
                                "only the daemon commands (status, monitor, mode, "
-                               "arm, disarm, reset-fault, ping, telemetry, request) "
+                               "arm, disarm, reset-fault, ping, request) and telemetry "
                                "use it");
   });
 }

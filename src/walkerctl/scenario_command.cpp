@@ -16,6 +16,7 @@
 #include "walker/app/qp_dump.hpp"
 #include "walker/app/qp_json.hpp"
 #include "walker/app/scenario.hpp"
+#include "walker/app/telemetry_file.hpp"
 
 namespace walker::ctl {
 
@@ -276,8 +277,8 @@ void addScenarioCommand(CLI::App& app, Action& run) {
       ->check(CLI::Range(1, 100000));
   cmd->add_option("--controller", o->controller, "Wheel controller")->capture_default_str();
   cmd->add_option("--telemetry", o->telemetry,
-                  "Write the daemon's per-cycle telemetry here (CSV), and the simulator's truth "
-                  "beside it (FILE.truth.csv)");
+                  "Write the daemon's per-cycle telemetry here (CSV for *.csv, else binary, "
+                  "*.wtl), and the simulator's truth beside it (FILE.truth.csv)");
   cmd->add_option("--dump-qp", o->dump_qp,
                   "Write every QP the mpc controller solves to DIR/qp_NNNNNN.json (not real-time)");
   cmd->add_option("--set", o->overrides, "Override a configuration key: key=value (TOML value)");

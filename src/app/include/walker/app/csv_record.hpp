@@ -1,40 +1,33 @@
 #pragma once
-// Any record with a visitFields() (telemetry::TelemetryRecord, sim::TruthRecord) as CSV: a
-// header from the field names, then one row per record in shortest round-trip number form
-// (std::to_chars), so equal runs give equal bytes.
-#include <charconv>
+// Any record with a visitFields() (sim::TruthRecord, telemetry::TelemetryRecord) as CSV, in the
+// same number format as the telemetry writer (csv_telemetry.hpp: shortest round trip), and a
+// plain CSV file of such records (the simulator's truth beside a run's telemetry).
 #include <cstdio>
 #include <string>
+#include <vector>
+
+#include "walker/app/csv_telemetry.hpp"
 
 namespace walker::app {
 
 template <typename Record>
 std::string csvHeader() {
-  std::string out;
-  visitFields(Record{}, [&](const char* name, double) {
-    if (!out.empty()) out += ',';
-    out += name;
-  });
-  return out;
+  std::vector<std::string> names;
+  visitFields(Record{}, [&](const char* name, double) { names.emplace_back(name); });
+  return csvHeaderOf(names);
 }
 
 template <typename Record>
 std::string csvRow(const Record& record) {
+  std::vector<double> values;
+  visitFields(record, [&](const char*, double v) { values.push_back(v); });
   std::string out;
-  out.reserve(512);
-  bool first = true;
-  visitFields(record, [&](const char*, double v) {
-    if (!first) out += ',';
-    first = false;
-    char buf[32];
-    const auto res = std::to_chars(buf, buf + sizeof buf, v);
-    out.append(buf, res.ptr);
-  });
+  appendCsvRow(out, values);
   return out;
 }
 
-/// A CSV file of lines; close() reports (throws std::runtime_error naming the path) if anything
-/// could not be written.
+/// A CSV file of lines; close() throws std::runtime_error naming the path if anything could
+/// not be written.
 class CsvFile {
  public:
   /// Creates `path` and writes `header`; throws std::runtime_error naming the path.

@@ -1,0 +1,126 @@
+// walkerctl telemetry [FILE] [-o OUT.csv] [--socket PATH]: a binary telemetry file
+// (docs/telemetry.md) as the CSV that `--telemetry run.csv` would have written, on stdout or in
+// OUT; without FILE, the file the running walkerd writes (asked over its control socket; a CSV
+// file is copied as it is). What was read and anything
+// the reader had to skip go to stderr, naming the file. Exit codes: 0 converted (an unfinished
+// last block — the writer was killed — is ignored and said so); 1 damaged blocks were skipped
+// (the CSV holds every intact record) or the output could not be written; 2 not a telemetry
+// file this reader can read (signature, version, header), unreadable, or bad usage.
+#include <filesystem>
+#include <fstream>
+#include <iostream>
+#include <memory>
+#include <string>
+
+#include "commands.hpp"
+#include <nlohmann/json.hpp>
+
+#include "walker/app/binary_telemetry.hpp"
+#include "walker/app/control_client.hpp"
+
+namespace walker::ctl {
+
+namespace {
+
+struct Options {
+  std::string file;
+  std::string output;
+  std::string socket = app::kDefaultControlSocket;
+};
+
+/// The telemetry file of the running daemon, or "" with the reason in `error`.
+std::string daemonTelemetryFile(const std::string& socket, std::string& error) {
+  const auto reply = app::requestDaemon(socket, "telemetry", error);
+  if (!reply) return "";
+  const auto j = nlohmann::json::parse(*reply, nullptr, false);
+  if (j.is_discarded() || !j.value("ok", false) || !j.contains("file") || !j["file"].is_string()) {
+    error = "walkerd answered without a telemetry file: " + *reply;
+    return "";
+  }
+  const std::string file = j["file"].get<std::string>();
+  if (file.empty()) error = "walkerd writes no telemetry (daemon.telemetry_file is empty)";
+  return file;
+}
+
+bool isCsv(const std::string& path) {
+  return path.size() >= 4 && path.compare(path.size() - 4, 4, ".csv") == 0;
+}
+
+bool sameFile(const std::string& a, const std::string& b) {
+  std::error_code ec;
+  return std::filesystem::equivalent(a, b, ec);
+}
+
+int runCommand(Options o) {
+  if (o.file.empty()) {
+    std::string error;
+    o.file = daemonTelemetryFile(o.socket, error);
+    if (o.file.empty()) {
+      std::cerr << "walkerctl telemetry: " << error << "\n";
+      return kExitFailure;
+    }
+  }
+  if (isCsv(o.file)) {  // already CSV: as it is
+    std::ifstream in(o.file, std::ios::binary);
+    std::ofstream file;
+    if (!o.output.empty()) file.open(o.output, std::ios::binary | std::ios::trunc);
+    std::ostream& out = o.output.empty() ? std::cout : file;
+    out << in.rdbuf();
+    if (!in || !out) {
+      std::cerr << "walkerctl telemetry: " << o.file << ": cannot copy\n";
+      return kExitFailure;
+    }
+    return kExitOk;
+  }
+  std::unique_ptr<app::BinaryTelemetryReader> reader;
+  try {
+    reader = std::make_unique<app::BinaryTelemetryReader>(o.file);
+  } catch (const std::runtime_error& e) {  // TelemetryFormatError included
+    std::cerr << "walkerctl telemetry: " << e.what() << "\n";
+    return kExitUsage;
+  }
+  if (!o.output.empty() && sameFile(o.file, o.output)) {
+    std::cerr << "walkerctl telemetry: -o " << o.output << " is the input file itself\n";
+    return kExitUsage;
+  }
+  std::ofstream file;
+  if (!o.output.empty()) {
+    file.open(o.output, std::ios::binary | std::ios::trunc);
+    if (!file) {
+      std::cerr << "walkerctl telemetry: " << o.output << ": cannot create\n";
+      return kExitFailure;
+    }
+  }
+  std::ostream& out = o.output.empty() ? std::cout : file;
+  app::TelemetryReadReport report;
+  try {
+    report = app::convertTelemetryToCsv(*reader, out);
+  } catch (const std::runtime_error& e) {
+    if (!out) {
+      std::cerr << "walkerctl telemetry: " << (o.output.empty() ? "stdout" : o.output)
+                << ": write failed\n";
+    } else {
+      std::cerr << "walkerctl telemetry: " << e.what() << "\n";  // a read error, naming the file
+    }
+    return kExitFailure;
+  }
+  std::cerr << report.describe(o.file);
+  return report.corrupt() ? kExitFailure : kExitOk;
+}
+
+}  // namespace
+
+void addTelemetryCommand(CLI::App& app, Action& run) {
+  auto o = std::make_shared<Options>();
+  CLI::App* cmd = app.add_subcommand(
+      "telemetry", "Convert a binary telemetry file (.wtl) to CSV, reporting any damage");
+  cmd->add_option("file", o->file,
+                  "Telemetry file written by walkerd or --telemetry (default: ask the running "
+                  "walkerd for its file)");
+  cmd->add_option("-o,--output", o->output, "Write the CSV here (default: stdout)");
+  cmd->add_option("--socket", o->socket, "walkerd's control socket (without FILE)")
+      ->capture_default_str();
+  cmd->callback([o, &run] { run = [o] { return runCommand(*o); }; });
+}
+
+}  // namespace walker::ctl
