@@ -103,6 +103,7 @@ ScenarioRun runScenario(const WalkerConfig& config, const std::string& config_pa
   run.seed = config.sim.seed;
   run.true_cog_offset_m = session.walker().plant().params().body.cog_offset_m;
   session.run(seconds);
+  session.stop();  // every session ends as the daemon's does: stopped, forces released
   session.finish();
   run.summary = session.summary();
   run.events = session.events();

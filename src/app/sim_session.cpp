@@ -188,6 +188,16 @@ void SimSession::run(double seconds) {
     if (!step()) break;
 }
 
+bool SimSession::stop(double limit_s) {
+  if (!step(control::OperatorCommand::kShutdown)) return false;
+  const auto cycles = std::lround(limit_s / cycle_->periodS());
+  for (long k = 0; k < cycles; ++k) {
+    if (output().decision.phase == control::StopPhase::kReleased) return true;
+    if (!step()) return false;
+  }
+  return output().decision.phase == control::StopPhase::kReleased;
+}
+
 void SimSession::finish() {
   if (pipeline_->telemetry) {
     pipeline_->telemetry->close();

@@ -15,6 +15,8 @@
 #include "commands.hpp"
 #include "walker/app/control_loop.hpp"
 #include "walker/app/cycle_setup.hpp"
+#include "walker/app/devices.hpp"
+#include "walker/app/sim_session.hpp"
 #include "walker/app/walker_config.hpp"
 #include "walker/hal/drive_link.hpp"
 #include "walker/hal/serial_port.hpp"
@@ -36,15 +38,6 @@ struct Options {
   bool sim = false;
   bool json = false;
 };
-
-/// A device that could not be opened: exit 1 with the message naming it.
-struct DeviceError : std::runtime_error {
-  using std::runtime_error::runtime_error;
-};
-
-void require(const std::string& error, const std::string& key) {
-  if (!error.empty()) throw DeviceError(key + ": " + error);
-}
 
 /// Tracks the IMU's device time packets to count samples that never arrived.
 struct ImuLossMeter {
@@ -126,67 +119,15 @@ nlohmann::json report(const app::LoopCounters& s, const hal::WitMotionImu& imu,
             {"drive_state", static_cast<int>(drives.report().status.state)}}}};
 }
 
-int runCheck(const Options& o) {
-  const app::WalkerConfig cfg = app::loadConfig(o.config, o.overrides);
-  app::CycleOptions co;
-  co.hold_idle = true;          // nothing moves
-  co.load_fall_model = false;   // a device check needs no fall model
-  cycle::ControlCycle cycle(app::makeCycleSetup(cfg, o.config, co));
-  const auto auth = app::loadAuthenticator(cfg.hal.udp.hmac_key_file);
-
-  // Real devices, or the simulated walker's wires: from here on the same code runs.
-  hal::MonotonicClock mono;
-  std::unique_ptr<hal::SimHal> simhal;
-  std::unique_ptr<hal::SerialPort> imu_port, can_port;
-  std::unique_ptr<hal::UdpSocket> socket;
-  std::unique_ptr<hal::WheelBus> bus;
-  hal::ByteStream* imu_stream = nullptr;
-  hal::DatagramChannel* channel = nullptr;
-  hal::Clock* clock = &mono;
-  // The simulated sensors sign as walkersim would: with walkersim.hmac_key_file, else with
-  // hal.udp.hmac_key_file.
-  const auto sign = app::loadAuthenticator(cfg.walkersim.hmac_key_file);
-  if (o.sim) {
-    simhal = std::make_unique<hal::SimHal>(cfg.sim, cfg.walkersim.devices,
-                                           sign ? sign.get() : auth.get());
-    clock = &simhal->clock();
-    imu_stream = &simhal->imu();
-    channel = &simhal->udp();
-    auto slcan = std::make_unique<hal::SlcanBus>(simhal->can(), hal::SlcanSettings{});
-    require(slcan->open(*clock), "hal.can");
-    bus = std::move(slcan);
-  } else {
-    imu_port = std::make_unique<hal::SerialPort>(app::imuSerialSettings(cfg.hal.imu));
-    require(imu_port->open(clock->nowNs()), "hal.imu.device");
-    imu_stream = imu_port.get();
-    socket = std::make_unique<hal::UdpSocket>();
-    require(socket->bind(app::udpEndpoint(cfg.hal.udp.bind, "hal.udp.bind")), "hal.udp.bind");
-    channel = socket.get();
-    if (cfg.hal.can.transport == "slcan") {
-      can_port = std::make_unique<hal::SerialPort>(app::canSerialSettings(cfg.hal.can));
-      require(can_port->open(clock->nowNs()), "hal.can.device");
-      hal::SlcanSettings st;
-      st.bitrate = static_cast<std::uint32_t>(cfg.hal.can.bitrate);
-      st.expect_replies = cfg.hal.can.slcan_replies;
-      auto slcan = std::make_unique<hal::SlcanBus>(*can_port, st);
-      require(slcan->open(*clock), "hal.can.device " + cfg.hal.can.device);
-      bus = std::move(slcan);
-    } else {
-      auto sc = std::make_unique<hal::SocketCanBus>();
-      require(sc->open(cfg.hal.can.interface), "hal.can.interface");
-      bus = std::move(sc);
-    }
-  }
-  hal::WitMotionImu imu(*imu_stream, *clock, app::witMotionConfig(cfg.hal.imu));
-  hal::UdpSpeedSource udp(*channel, *clock, app::udpOptions(cfg.hal.udp, auth.get()));
-  hal::DriveLink drives(*bus, *clock);
-  hal::MonotonicClock timer;
-  app::LoopOptions lo;
-  lo.rate_hz = cfg.loop.rate_hz;
-  lo.compute_overruns = !o.sim;
-  app::ControlLoop loop({*clock, imu, udp, drives}, cycle, timer, lo);
-  ImuLossMeter meter{imu, cfg.hal.imu.rate_hz};
-  const auto cycles = std::lround(o.seconds * cfg.loop.rate_hz);
+/// Runs `loop` (its cycle's supervisor held in IDLE) for o.seconds, then the report.
+int check(const Options& o, app::ControlLoop& loop, double rate_hz, double imu_rate_hz) {
+  const app::LoopDevices& devices = loop.devices();
+  const hal::WitMotionImu& imu = devices.imu;
+  const hal::UdpSpeedSource& udp = devices.speed;
+  const hal::DriveLink& drives = devices.drives;
+  const hal::WheelBus* bus = &drives.bus();
+  ImuLossMeter meter{imu, imu_rate_hz};
+  const auto cycles = std::lround(o.seconds * rate_hz);
   for (long k = 0; k < cycles; ++k) {
     loop.runCycle(control::OperatorCommand::kNone);
     meter.observe();
@@ -219,6 +160,25 @@ int runCheck(const Options& o) {
   return kExitOk;
 }
 
+int runCheck(const Options& o) {
+  const app::WalkerConfig cfg = app::loadConfig(o.config, o.overrides);
+  app::CycleOptions co;
+  co.hold_idle = true;         // nothing moves
+  co.load_fall_model = false;  // a device check needs no fall model
+  if (o.sim) {  // the simulated walker's wires: from here on the same code runs
+    app::SimSessionOptions so;
+    so.cycle = co;
+    so.start = control::Mode::kIdle;
+    app::SimSession session(cfg, o.config, so);
+    return check(o, session.loop(), cfg.loop.rate_hz, cfg.hal.imu.rate_hz);
+  }
+  app::Devices devices(cfg);
+  cycle::ControlCycle cycle(app::makeCycleSetup(cfg, o.config, co));
+  hal::MonotonicClock timer;
+  app::ControlLoop loop(devices.loopDevices(), cycle, timer, app::LoopOptions{cfg.loop.rate_hz});
+  return check(o, loop, cfg.loop.rate_hz, cfg.hal.imu.rate_hz);
+}
+
 }  // namespace
 
 void addHalCheckCommand(CLI::App& app, Action& run) {
@@ -239,7 +199,7 @@ void addHalCheckCommand(CLI::App& app, Action& run) {
       } catch (const app::ConfigError& e) {
         std::cerr << "walkerctl: " << e.what() << "\n";
         return kExitUsage;
-      } catch (const DeviceError& e) {
+      } catch (const app::DeviceError& e) {
         std::cerr << "walkerctl: " << e.what() << "\n";
         return kExitFailure;
       }

@@ -58,8 +58,8 @@ telemetry::TelemetryRecord recordOf(int i) {
   telemetry::TelemetryRecord r;
   r.t_s = 0.01 * i;
   r.mode = static_cast<std::uint8_t>(i % 5);
-  r.pose = Vec3(0.1 + 0.2 * i, -0.0, 1e300 * i);
-  r.velocity = Vec3(std::numeric_limits<double>::quiet_NaN(),
+  r.measured_pose = Vec3(0.1 + 0.2 * i, -0.0, 1e300 * i);
+  r.measured_velocity = Vec3(std::numeric_limits<double>::quiet_NaN(),
                     i % 2 == 0 ? std::numeric_limits<double>::infinity()
                                : -std::numeric_limits<double>::infinity(),
                     std::numeric_limits<double>::denorm_min() * i);

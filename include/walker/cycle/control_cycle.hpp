@@ -21,9 +21,9 @@
 //   ACTIVE      the iterative learning controller (paper 001) on the joined prescription
 //   FALL_GUARD  the TRACK controller on a velocity horizon: the patient's measured velocity
 //               now, PSR's prediction after
-//   braking     the TRACK controller on a velocity horizon that ramps the walker's velocity at
-//               the start of the stop down to zero at the stop deceleration; without a fresh
-//               velocity measurement the forces are released instead
+//   braking     the TRACK controller on a velocity horizon that ramps the walker's velocity
+//               down to zero at the stop deceleration, planned afresh every cycle; without a
+//               fresh velocity measurement the forces are released instead
 //   releasing   forces ramp to zero at the rate limit;   released: zero force, drives disabled
 #include <array>
 #include <cstdint>
@@ -178,7 +178,7 @@ class ControlCycle {
   control::WheelController& controllerFor(control::Mode m) noexcept;
   control::ControllerOutput run(control::WheelController& c,
                                 const control::ControllerInput& in) noexcept;
-  void brakingHorizon(double t_s) noexcept;
+  void brakingHorizon(const Vec3& from) noexcept;
   void record(const CycleInput& in, const ImuStage& imu, const Ages& ages, const Motion& motion,
               const control::ControllerOutput& u) noexcept;
 
@@ -211,7 +211,7 @@ class ControlCycle {
   Vec4 force_ = Vec4::Zero();  // the last command
   control::WheelController* last_controller_ = nullptr;
   std::int64_t mode_start_ns_ = 0;  // entry of the current mode (or braking)
-  Vec3 brake_from_ = Vec3::Zero();  // the velocity braking started from
+  Vec3 brake_from_ = Vec3::Zero();  // the velocity this cycle's braking ramp starts from
   Vec3 last_pose_ = Vec3::Zero();   // the newest camera pose (braking on odometry uses it)
   Vec3 walker_lp_ = Vec3::Zero();   // low-passed velocities for "at rest"
   Vec3 patient_lp_ = Vec3::Zero();

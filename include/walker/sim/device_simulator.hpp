@@ -102,6 +102,11 @@ class DeviceSimulator {
   /// The next datagram for the host (its size), 0 when none is pending.
   std::size_t takeDatagram(std::span<std::uint8_t> out) noexcept;
 
+  /// Changes the injected wire faults from now on (a test's or the soak's fault schedule).
+  /// Refuses (false) faults that do not validate.
+  bool setFaults(const WireFaults& faults) noexcept;
+  const WireFaults& faults() const noexcept { return params_.faults; }
+
   SimulatedWalker& walker() noexcept { return walker_; }
   const SimulatedWalker& walker() const noexcept { return walker_; }
   const DeviceSimStats& stats() const noexcept { return stats_; }

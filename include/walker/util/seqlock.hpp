@@ -26,7 +26,7 @@ namespace walker::util {
 template <typename T>
 class SeqLock {
   static_assert(std::is_trivially_copyable_v<T>, "SeqLock copies its value bytewise");
-  static_assert(sizeof(T) <= 512, "SeqLock is for small values (parameters, not buffers)");
+  static_assert(sizeof(T) <= 4096, "SeqLock is for small values (parameters, snapshots)");
   static constexpr std::size_t kWords =
       (sizeof(T) + sizeof(std::uint64_t) - 1) / sizeof(std::uint64_t);
 

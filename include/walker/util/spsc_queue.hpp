@@ -29,8 +29,11 @@ namespace walker::util {
 
 template <typename T, std::size_t N>
 class SpscQueue {
-  static_assert(std::is_trivially_copyable_v<T>,
-                "SpscQueue copies items bytewise between threads: T must be trivially copyable");
+  // Items are copied by assignment inside the slot array. A type that owns no resource (a
+  // trivial destructor: no heap, no handle) cannot allocate or block when copied — plain
+  // structs and Eigen's fixed-size vectors qualify, std::string and std::vector do not.
+  static_assert(std::is_trivially_destructible_v<T> && std::is_copy_assignable_v<T>,
+                "SpscQueue items must own no resources (trivially destructible, copyable)");
   static_assert(N >= 2 && (N & (N - 1)) == 0, "SpscQueue capacity must be a power of two >= 2");
   static constexpr std::size_t kCacheLine = 64;
   static constexpr std::uint64_t kMask = N - 1;

@@ -232,18 +232,20 @@ void ControlCycle::begin(const CycleInput& in, const control::SupervisorDecision
     case Mode::kFallGuard:
       break;  // the TRACK controller goes on, on the patient's velocity
     default:
-      brake_from_ = motion.fresh ? motion.velocity : Vec3(Vec3::Zero());
-      break;
+      break;  // braking plans from the walker's velocity every cycle
   }
 }
 
-void ControlCycle::brakingHorizon(double t_s) noexcept {
-  // The walker's velocity at the start of the stop, ramped to zero at the stop deceleration:
-  // translation along its own direction, rotation on its own.
+void ControlCycle::brakingHorizon(const Vec3& from) noexcept {
+  // The walker's velocity now, ramped to zero at the stop deceleration — translation along its
+  // own direction, rotation on its own — and planned afresh every cycle from where the walker
+  // is (a ramp fixed at the start of the stop would make the MPC catch up with it, harder than
+  // the deceleration allows, whenever the walker lags behind the ramp).
+  brake_from_ = from;
   const double speed0 = brake_from_.head<2>().norm();
   const double rate0 = std::abs(brake_from_.z());
   for (int i = 0; i <= np_; ++i) {
-    const double t = t_s + i * dt_;
+    const double t = i * dt_;
     const double speed = std::max(0.0, speed0 - stop_.decel_mps2 * t);
     const double rate = std::max(0.0, rate0 - stop_.angular_decel_rps2 * t);
     Vec3& v = brake_[static_cast<std::size_t>(i)];
@@ -299,7 +301,7 @@ control::ControllerOutput ControlCycle::drive(const CycleInput& in,
       break;
     default:
       if (d.phase == StopPhase::kBraking && motion.fresh) {
-        brakingHorizon(ci.t_s);
+        brakingHorizon(motion.velocity);
         ci.desired.pose = motion.pose;
         ci.desired.velocity = brake_[0];
         ci.velocity_horizon = braking;

@@ -79,6 +79,19 @@ DeviceSimulator::DeviceSimulator(const SimParams& sim, const DeviceSimParams& de
   pumpSensors();  // the sensors' samples at t = 0 are on the wire from the start
 }
 
+bool DeviceSimulator::setFaults(const WireFaults& faults) noexcept {
+  try {
+    if (!faults.validate().empty()) return false;
+  } catch (...) {  // validate() builds a message; out of memory is a refusal too
+    return false;
+  }
+  params_.faults = faults;
+  next_stall_ns_ = faults.imu_stall_period_s > 0.0
+                       ? walker_.nowNs() + std::llround(faults.imu_stall_period_s * 1e9)
+                       : -1;
+  return true;
+}
+
 bool DeviceSimulator::advanceTo(std::int64_t t_ns) noexcept {
   while (walker_.nowNs() < t_ns) {
     if (!walker_.advanceTo(walker_.nowNs() + walker_.tickNs())) return false;

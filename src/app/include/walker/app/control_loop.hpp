@@ -70,6 +70,7 @@ class ControlLoop {
   /// The deadline of the next cycle.
   std::int64_t nextDeadlineNs() const noexcept { return deadline_; }
   const cycle::ControlCycle& cycle() const noexcept { return cycle_; }
+  const LoopDevices& devices() const noexcept { return d_; }
 
  private:
   LoopDevices d_;

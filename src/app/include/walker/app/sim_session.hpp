@@ -71,6 +71,9 @@ class SimSession {
   bool step(control::OperatorCommand command = control::OperatorCommand::kNone);
   /// Runs for `seconds` of simulated time, stopping early if the simulation fails.
   void run(double seconds);
+  /// Ends the session as the daemon ends on SIGTERM: the controlled stop (brake, release the
+  /// forces), run until the forces are released (or `limit_s` passes). False if it did not.
+  bool stop(double limit_s = 10.0);
   /// Flushes and closes the telemetry files; throws std::runtime_error naming a file that could
   /// not be written.
   void finish();

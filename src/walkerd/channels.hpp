@@ -1,0 +1,48 @@
+#pragma once
+// Everything the real-time loop and the daemon's other threads share (SPEC §2): fixed-capacity
+// lock-free queues and sequence locks only. The loop is the single producer of records, events,
+// status and command replies; the control socket's thread the single producer of commands; the
+// main thread (signals, reloads) writes the stop flag and the reloaded supervisor parameters.
+// Nothing here blocks the loop: a full queue drops (and counts) what does not fit.
+#include <atomic>
+#include <cstdint>
+
+#include "walker/app/sim_session.hpp"
+#include "walker/control/supervisor.hpp"
+#include "walker/telemetry/telemetry_record.hpp"
+#include "walker/util/seqlock.hpp"
+#include "walker/util/spsc_queue.hpp"
+#include "status.hpp"
+
+namespace walker::daemon {
+
+/// An operator command with the number its reply will carry.
+struct CommandRequest {
+  std::uint64_t seq = 0;
+  control::OperatorCommand command = control::OperatorCommand::kNone;
+};
+
+/// What the loop made of command `seq` (the supervisor's answer).
+struct CommandReply {
+  std::uint64_t seq = 0;
+  control::CommandResult result = control::CommandResult::kNone;
+  control::Cause refused_by = control::Cause::kNone;
+  control::Mode mode = control::Mode::kIdle;
+};
+
+struct Channels {
+  util::SpscQueue<telemetry::TelemetryRecord, 1024> records;  // 10 s at 100 Hz
+  util::SpscQueue<app::SessionEvent, 256> events;
+  util::SpscQueue<CommandRequest, 64> commands;
+  util::SeqLock<StatusSnapshot> status;
+  util::SeqLock<CommandReply> reply;
+  util::SeqLock<control::SupervisorParams> supervisor;  // a reload's new limits
+  util::SeqLock<predict::PsrParameters> psr;            // the re-estimation's τ, k
+  std::atomic<bool> stop{false};             // SIGTERM / SIGINT / --duration
+  std::atomic<bool> finished{false};         // the loop has stopped the walker and returned
+  std::atomic<bool> healthy_once{false};     // a cycle with every input fresh: READY=1
+  std::atomic<std::uint64_t> cycles{0};      // the watchdog's evidence of life
+  std::atomic<std::uint64_t> next_seq{1};    // the control thread's command numbers
+};
+
+}  // namespace walker::daemon

@@ -1,0 +1,106 @@
+#include "command_handler.hpp"
+
+#include <chrono>
+#include <thread>
+
+#include "walker/app/control_protocol.hpp"
+
+namespace walker::daemon {
+
+namespace {
+
+control::OperatorCommand operatorCommand(app::ControlCommand c) {
+  switch (c) {
+    case app::ControlCommand::kModeTrack:
+      return control::OperatorCommand::kTrack;
+    case app::ControlCommand::kModeActive:
+      return control::OperatorCommand::kActive;
+    case app::ControlCommand::kModeStop:
+      return control::OperatorCommand::kStop;
+    case app::ControlCommand::kArm:
+      return control::OperatorCommand::kArm;
+    case app::ControlCommand::kDisarm:
+      return control::OperatorCommand::kDisarm;
+    case app::ControlCommand::kResetFault:
+      return control::OperatorCommand::kResetFault;
+    default:
+      return control::OperatorCommand::kNone;
+  }
+}
+
+}  // namespace
+
+CommandHandler::CommandHandler(Channels& channels, DaemonInfo info, int reply_timeout_ms)
+    : ch_(channels), info_(std::move(info)), reply_timeout_ms_(reply_timeout_ms) {}
+
+std::string CommandHandler::status() const {
+  StatusSnapshot s;
+  bool loaded = false;
+  for (int i = 0; i < 1000 && !loaded; ++i) {  // a store is a few hundred ns: rarely retried
+    loaded = ch_.status.tryLoad(s);
+    if (!loaded) std::this_thread::yield();
+  }
+  nlohmann::ordered_json j;
+  j["ok"] = true;
+  j["walkerd"] = {{"version", info_.version},
+                  {"pid", info_.pid},
+                  {"config", info_.config},
+                  {"simulated", info_.sim},
+                  {"telemetry_file", info_.telemetry_file},
+                  {"realtime_warnings", info_.realtime_warnings}};
+  if (!loaded || ch_.status.version() <= 1) {
+    j["loop"] = "starting";
+    return j.dump();
+  }
+  const nlohmann::ordered_json body = statusJson(s);
+  for (auto it = body.begin(); it != body.end(); ++it)
+    j[it.key()] = it.value();
+  return j.dump();
+}
+
+std::string CommandHandler::command(control::OperatorCommand c, const char* name) {
+  const std::uint64_t seq = ch_.next_seq.fetch_add(1);
+  if (!ch_.commands.tryPush({seq, c}))
+    return app::controlErrorReply(std::string(name) + ": the loop's command queue is full");
+  const auto deadline =
+      std::chrono::steady_clock::now() + std::chrono::milliseconds(reply_timeout_ms_);
+  CommandReply r;
+  while (std::chrono::steady_clock::now() < deadline) {
+    if (ch_.reply.tryLoad(r) && r.seq == seq) {
+      if (r.result == control::CommandResult::kAccepted) {
+        nlohmann::ordered_json j;
+        j["ok"] = true;
+        j["command"] = name;
+        j["mode"] = control::toString(r.mode);
+        return j.dump();
+      }
+      std::string why = std::string(name) + " refused: " + control::toString(r.result);
+      if (r.refused_by != control::Cause::kNone)
+        why += std::string(" (") + control::toString(r.refused_by) + ")";
+      return app::controlErrorReply(why);
+    }
+    std::this_thread::sleep_for(std::chrono::milliseconds(1));
+  }
+  return app::controlErrorReply(std::string(name) + ": the loop did not answer within " +
+                                std::to_string(reply_timeout_ms_) + " ms");
+}
+
+std::string CommandHandler::handle(const app::ControlRequest& request,
+                                   const app::PeerCredentials&) {
+  switch (request.command) {
+    case app::ControlCommand::kStatus:
+      return status();
+    case app::ControlCommand::kPing:
+      return R"({"ok":true,"pong":true})";
+    case app::ControlCommand::kTelemetry: {
+      nlohmann::ordered_json j;
+      j["ok"] = true;
+      j["file"] = info_.telemetry_file;
+      return j.dump();
+    }
+    default:
+      return command(operatorCommand(request.command), app::toString(request.command));
+  }
+}
+
+}  // namespace walker::daemon

@@ -1,0 +1,37 @@
+#pragma once
+// walkerd's answers on its control socket (docs/daemon.md, "Control socket"): status from the
+// loop's last snapshot, the telemetry file's path, and the operator's commands — queued to the
+// loop, which answers each at its next cycle with what the supervisor made of it. Runs on the
+// control server's thread; it never touches the loop's state, only Channels.
+#include <string>
+
+#include "channels.hpp"
+#include "walker/app/control_server.hpp"
+
+namespace walker::daemon {
+
+struct DaemonInfo {
+  std::string version;
+  std::string config;
+  std::string telemetry_file;
+  bool sim = false;
+  long pid = 0;
+  std::vector<std::string> realtime_warnings;
+};
+
+class CommandHandler final : public app::ControlHandler {
+ public:
+  CommandHandler(Channels& channels, DaemonInfo info, int reply_timeout_ms = 2000);
+  std::string handle(const app::ControlRequest& request,
+                     const app::PeerCredentials& peer) override;
+
+ private:
+  std::string status() const;
+  std::string command(control::OperatorCommand c, const char* name);
+
+  Channels& ch_;
+  DaemonInfo info_;
+  int reply_timeout_ms_;
+};
+
+}  // namespace walker::daemon

@@ -1,0 +1,305 @@
+#include "daemon.hpp"
+
+#include <unistd.h>
+
+#include <csignal>
+#include <cstdio>
+#include <ctime>
+#include <iostream>
+#include <memory>
+#include <thread>
+
+#include <spdlog/spdlog.h>
+
+#include "command_handler.hpp"
+#include "daemon_settings.hpp"
+#include "housekeeping.hpp"
+#include "loop_runner.hpp"
+#include "walker/app/cycle_setup.hpp"
+#include "walker/app/devices.hpp"
+#include "walker/app/fall_model_file.hpp"
+#include "walker/app/ilc_store.hpp"
+#include "walker/app/logging.hpp"
+#include "walker/app/psr_reestimator.hpp"
+#include "walker/app/sim_session.hpp"
+#include "walker/hal/instance_lock.hpp"
+#include "walker/hal/process_info.hpp"
+#include "walker/hal/realtime.hpp"
+#include "walker/hal/service_notifier.hpp"
+
+#ifndef WALKERD_VERSION
+#define WALKERD_VERSION "unknown"
+#endif
+
+namespace walker::daemon {
+
+namespace {
+
+constexpr int kExitOk = 0;
+constexpr int kExitFailure = 1;
+constexpr int kExitUsage = 2;
+
+/// An error that ends the start with exit code 1 (devices, sockets, locks).
+struct StartError : std::runtime_error {
+  using std::runtime_error::runtime_error;
+};
+
+/// The signals the main thread waits for; blocked everywhere else (threads inherit the mask).
+sigset_t controlSignals() {
+  sigset_t s;
+  sigemptyset(&s);
+  sigaddset(&s, SIGTERM);
+  sigaddset(&s, SIGINT);
+  sigaddset(&s, SIGHUP);
+  return s;
+}
+
+/// Waits for the loop to finish; SIGTERM/SIGINT stop it, SIGHUP reloads.
+void waitForTheLoop(Channels& ch, const std::function<void()>& reload) {
+  const sigset_t set = controlSignals();
+  const timespec poll{0, 50'000'000};
+  while (!ch.finished.load()) {
+    const int sig = sigtimedwait(&set, nullptr, &poll);
+    if (sig == SIGTERM || sig == SIGINT) {
+      if (!ch.stop.exchange(true))
+        spdlog::info("{}: stopping the walker, then exiting", sig == SIGTERM ? "SIGTERM" : "SIGINT");
+    } else if (sig == SIGHUP) {
+      reload();
+    }
+  }
+}
+
+void printSummary(const std::vector<app::SessionEvent>& events, const LoopRunner& runner,
+                  const app::LoopCounters& c, const sim::RunSummary* truth, double rate_hz) {
+  std::printf("walkerd: session summary (%s)\n", truth != nullptr ? "simulated walker" : "walker");
+  std::printf("  events:\n");
+  for (const auto& e : events)
+    std::printf("  %s\n", app::describe(e).c_str());
+  if (truth != nullptr) {
+    const sim::RunSummary& s = *truth;
+    if (s.fall.fell)
+      std::printf("  patient: FELL - balance lost at %.2f s, impact at %.2f s\n", s.fall.onset_s,
+                  s.fall.impact_s);
+    else
+      std::printf("  patient: did not fall (largest distance from the support point %.3f m)\n",
+                  s.max_displacement_m);
+    std::printf("  tracking in TRACK after %.0f s: RMS position error %.4f m (max %.4f m)\n",
+                s.settle_s, s.rms_position_error_m, s.max_position_error_m);
+    std::printf("  forces: max |f| %.1f N, max |df/dt| %.0f N/s\n", s.max_force_n,
+                s.max_force_rate_nps);
+  }
+  const auto us = [](std::int64_t ns) { return static_cast<double>(ns) * 1e-3; };
+  const util::LatencyHistogram& l = runner.lateness();
+  const util::LatencyHistogram& k = runner.compute();
+  std::printf("  loop: %llu cycles at %.0f Hz, %llu overruns, %llu deadlines skipped\n",
+              static_cast<unsigned long long>(c.cycles), rate_hz,
+              static_cast<unsigned long long>(c.overruns),
+              static_cast<unsigned long long>(c.skipped_deadlines));
+  if (l.count() > 0)
+    std::printf(
+        "  timing: wake-up lateness p50 %.1f / p99 %.1f / max %.1f us; compute p50 %.1f / "
+        "p99 %.1f / max %.1f us\n",
+        us(l.percentile(50)), us(l.percentile(99)), us(l.max()), us(k.percentile(50)),
+        us(k.percentile(99)), us(k.max()));
+  std::fflush(stdout);
+}
+
+/// What both kinds of run share once their loop exists.
+struct Run {
+  Channels ch;
+  hal::ServiceNotifier notifier = hal::ServiceNotifier::fromEnvironment();
+  std::unique_ptr<app::ControlServer> server;
+  std::unique_ptr<CommandHandler> handler;
+};
+
+void startControlServer(Run& run, const DaemonSettings& s, const DaemonInfo& info) {
+  if (s.control_socket.empty()) return;
+  run.handler = std::make_unique<CommandHandler>(run.ch, info);
+  app::ControlServerOptions so;
+  so.path = s.control_socket;
+  so.group = s.control_group;
+  std::string missing;
+  if (!so.group.empty() && !hal::lookupGroup(so.group, missing)) {
+    // Fails closed: without the group only root and walkerd's own user may move the walker.
+    spdlog::warn("control socket: {}; moving commands are for root and uid {} only", missing,
+                 static_cast<long>(getuid()));
+    so.group.clear();
+  }
+  run.server = std::make_unique<app::ControlServer>(
+      so, *run.handler, [](const std::string& m) { spdlog::warn("control socket: {}", m); });
+  if (auto e = run.server->start(); !e.empty()) throw StartError("control socket: " + e);
+  spdlog::info("control socket {}", s.control_socket);
+}
+
+/// Saves what active training learned (the housekeeping thread, after the loop's kLearned).
+std::function<void()> learningSaver(const app::WalkerConfig& c, cycle::ControlCycle& cycle) {
+  if (c.active.learning_file.empty()) return {};
+  const control::ActiveTrainingParams p = cycle.ilc().params();
+  const app::LearningIdentity id =
+      app::learningIdentity(cycle.prescription(), p.samples, p.period_s);
+  return [file = c.active.learning_file, id, &cycle] {
+    // The loop wrote this learning before it announced it and touches it again only at the end
+    // of the next repetition, seconds later.
+    try {
+      app::saveLearning(file, cycle.ilc().learning(), id);
+      spdlog::info("learning saved to {}", file);
+    } catch (const std::exception& e) {
+      spdlog::error("learning not saved: {}", e.what());
+    }
+  };
+}
+
+int runSimulated(const app::WalkerConfig& cfg, const DaemonOptions& o, const DaemonSettings& s) {
+  Run run;
+  app::SimSessionOptions so;
+  so.cycle = s.cycle;
+  so.start = s.auto_start;
+  so.telemetry_file = s.telemetry_file;
+  app::SimSession session(cfg, o.config, so);
+  DaemonInfo info{WALKERD_VERSION, o.config, s.telemetry_file, true, static_cast<long>(getpid()),
+                  {}};
+  startControlServer(run, s, info);
+  Housekeeping house(run.ch, {nullptr, nullptr, &run.notifier,
+                              learningSaver(cfg, session.cycle())});
+  house.start();
+
+  LoopRunner runner(run.ch, session.cycle(), cfg.loop.rate_hz,
+                    static_cast<std::uint64_t>(std::llround(o.duration_s * cfg.loop.rate_hz)),
+                    s.stop_limit_s);
+  bool failed = false;
+  std::thread loop([&] {
+    hal::MonotonicClock pace;
+    const std::int64_t t0 = pace.nowNs();
+    const auto period = std::llround(1e9 / cfg.loop.rate_hz);
+    for (std::int64_t k = 1; !runner.done(); ++k) {
+      const control::OperatorCommand cmd = runner.before();
+      if (!session.step(cmd)) {
+        failed = true;
+        break;
+      }
+      runner.after(session.output(), session.loop(), false);
+      if (!o.fast) pace.sleepUntil(t0 + k * period);  // simulated time = real time
+    }
+    run.ch.finished.store(true);
+  });
+  waitForTheLoop(run.ch, [] { spdlog::warn("SIGHUP: a simulated run does not reload"); });
+  loop.join();
+  house.stop();
+  if (run.server) run.server->stop();
+  session.finish();
+  run.notifier.stopping();
+  const sim::RunSummary truth = session.summary();
+  printSummary(house.events(), runner, session.loop().counters(), &truth, cfg.loop.rate_hz);
+  if (failed) {
+    std::cerr << "walkerd: simulation stopped: " << truth.error << "\n";
+    return kExitFailure;
+  }
+  return kExitOk;
+}
+
+int runOnDevices(const app::WalkerConfig& cfg, const DaemonOptions& o, const DaemonSettings& s) {
+  // A second walkerd must not touch these devices at all: lock before opening.
+  std::vector<hal::InstanceLock> locks;
+  for (const auto& r : app::deviceResources(cfg)) {
+    auto got = hal::InstanceLock::acquire(s.lock_dir, r);
+    if (!got.lock) throw StartError(got.error);
+    locks.push_back(std::move(*got.lock));
+  }
+  Run run;
+  app::Devices devices(cfg);
+  auto cycle = std::make_unique<cycle::ControlCycle>(app::makeCycleSetup(cfg, o.config, s.cycle));
+  hal::MonotonicClock timer;
+  app::ControlLoop loop(devices.loopDevices(), *cycle, timer, app::LoopOptions{cfg.loop.rate_hz});
+  std::unique_ptr<app::TelemetryFileWriter> telemetry;
+  if (!s.telemetry_file.empty()) telemetry = app::openTelemetryFile(s.telemetry_file);
+  app::PsrReestimator reestimator(app::psrReestimatorOptions(cfg.psr, cfg.loop.rate_hz),
+                                  run.ch.psr);
+  reestimator.start();
+  DaemonInfo info{WALKERD_VERSION, o.config, s.telemetry_file, false,
+                  static_cast<long>(getpid()), {}};
+
+  // The real-time thread: set up first (its warnings are logged from there, before the loop).
+  LoopRunner runner(run.ch, *cycle, cfg.loop.rate_hz,
+                    static_cast<std::uint64_t>(std::llround(o.duration_s * cfg.loop.rate_hz)),
+                    s.stop_limit_s);
+  std::vector<std::string> rt_warnings;
+  std::atomic<bool> rt_ready{false};
+  std::thread rt([&] {
+    rt_warnings = hal::setUpRealtime(s.realtime).warnings;
+    rt_ready.store(true);
+    while (!runner.done()) {
+      const control::OperatorCommand cmd = runner.before();
+      const cycle::CycleOutput& out = loop.runCycle(cmd, runner.psrUpdate());
+      runner.after(out, loop, true);
+    }
+    run.ch.finished.store(true);
+  });
+  while (!rt_ready.load())
+    std::this_thread::sleep_for(std::chrono::milliseconds(1));
+  for (const auto& w : rt_warnings)
+    spdlog::warn("real-time set-up: {}", w);
+  info.realtime_warnings = rt_warnings;
+  startControlServer(run, s, info);
+  Housekeeping house(run.ch,
+                     {telemetry.get(), &reestimator, &run.notifier, learningSaver(cfg, *cycle)});
+  house.start();
+  waitForTheLoop(run.ch, [&] { reloadConfig(o, run.ch); });
+  rt.join();
+  house.stop();
+  reestimator.stop();
+  if (run.server) run.server->stop();
+  run.notifier.stopping();
+  printSummary(house.events(), runner, loop.counters(), nullptr, cfg.loop.rate_hz);
+  if (telemetry) telemetry->close();
+  return kExitOk;
+}
+
+int run(const DaemonOptions& o) {
+  // Before any thread exists: every thread inherits the mask, only the main thread waits.
+  const sigset_t set = controlSignals();
+  pthread_sigmask(SIG_BLOCK, &set, nullptr);
+  std::signal(SIGPIPE, SIG_IGN);  // a vanished peer is an error return, not a death
+  std::signal(SIGXFSZ, SIG_IGN);  // a file-size limit is a full disk for the telemetry writer
+
+  const app::WalkerConfig cfg = app::loadConfig(o.config, o.overrides);
+  const DaemonSettings s = daemonSettings(cfg, o);
+  app::LogOptions lo;
+  lo.level = app::parseLogLevel(s.log_level);
+  app::setUpLogging(lo);
+  spdlog::info("walkerd {} starting ({}; config {})", WALKERD_VERSION,
+               o.sim ? (o.fast ? "simulated walker, as fast as possible" : "simulated walker")
+                     : "devices of [hal]",
+               o.config);
+  const int rc = o.sim ? runSimulated(cfg, o, s) : runOnDevices(cfg, o, s);
+  spdlog::info("walkerd stopped");
+  app::shutdownLogging();
+  return rc;
+}
+
+}  // namespace
+
+int runDaemon(const DaemonOptions& o) {
+  try {
+    return run(o);
+  } catch (const app::ConfigError& e) {
+    std::cerr << "walkerd: " << e.what() << "\n";
+    return kExitUsage;
+  } catch (const app::FallModelError& e) {
+    std::cerr << "walkerd: " << e.what() << "\n";
+    return kExitUsage;
+  } catch (const std::invalid_argument& e) {  // parameters that do not fit together
+    std::cerr << "walkerd: " << e.what() << "\n";
+    return kExitUsage;
+  } catch (const StartError& e) {
+    std::cerr << "walkerd: " << e.what() << "\n";
+    return kExitFailure;
+  } catch (const app::DeviceError& e) {
+    std::cerr << "walkerd: " << e.what() << "\n";
+    return kExitFailure;
+  } catch (const std::exception& e) {
+    std::cerr << "walkerd: " << e.what() << "\n";
+    return kExitFailure;
+  }
+}
+
+}  // namespace walker::daemon

@@ -1,0 +1,134 @@
+#include "status.hpp"
+
+#include <cmath>
+
+#include "walker/hal/drive_link.hpp"
+#include "walker/hal/udp_speed_source.hpp"
+#include "walker/hal/witmotion_imu.hpp"
+
+namespace walker::daemon {
+
+TimingSummary summarize(const util::LatencyHistogram& h) noexcept {
+  TimingSummary t;
+  t.count = h.count();
+  if (t.count == 0) return t;
+  t.p50_ns = h.percentile(50.0);
+  t.p99_ns = h.percentile(99.0);
+  t.p999_ns = h.percentile(99.9);
+  t.max_ns = h.max();
+  return t;
+}
+
+void snapshot(StatusSnapshot& s, const cycle::CycleOutput& out, const app::ControlLoop& loop,
+              const util::LatencyHistogram& lateness, const util::LatencyHistogram& compute,
+              std::uint64_t records_dropped, std::uint64_t events_dropped) noexcept {
+  const telemetry::TelemetryRecord& r = out.record;
+  const control::Supervisor& sup = loop.cycle().supervisor();
+  s.t_s = r.t_s;
+  s.cycles = loop.counters().cycles;
+  s.mode = r.mode;
+  s.phase = r.phase;
+  s.armed = r.armed;
+  s.latched = static_cast<std::uint8_t>(out.decision.latched);
+  s.last_cause = r.cause;
+  s.health = static_cast<std::uint8_t>(sup.health());
+  s.fall_probability = static_cast<float>(r.fall_probability);
+  s.fall_alarm = r.fall_alarm;
+  const predict::FallPredictor* fall = loop.cycle().fallPredictor();
+  s.fall_model = fall != nullptr ? 1 : 0;
+  s.fall_alarms = fall != nullptr ? fall->counters().alarms : 0;
+  s.imu_age_s = r.imu_age_s;
+  s.speed_age_s = r.speed_age_s;
+  s.pose_age_s = r.pose_age_s;
+  s.drive_age_s = r.drive_age_s;
+  const app::LoopCounters& c = loop.counters();
+  s.overruns = c.overruns;
+  s.skipped_deadlines = c.skipped_deadlines;
+  const app::LoopDevices& d = loop.devices();
+  s.imu_samples = d.imu.decoder().samples;
+  s.imu_checksum_errors = d.imu.decoder().checksum_errors;
+  s.imu_lost = d.imu.decoder().gaps;
+  s.imu_disconnects = d.imu.link().disconnects;
+  s.udp_received = d.speed.stats().received;
+  s.udp_accepted = d.speed.stats().accepted;
+  s.udp_rejected = d.speed.stats().rejectedTotal();
+  const hal::WheelBusStats& bus = d.drives.bus().stats();
+  s.can_rx = bus.rx_frames;
+  s.can_tx = bus.tx_frames;
+  s.can_error_frames = bus.error_frames;
+  s.drive_fault_frames = d.drives.stats().faults;
+  s.bus_state = static_cast<std::uint8_t>(d.drives.bus().busState());
+  s.records_dropped = records_dropped;
+  s.events_dropped = events_dropped;
+  for (std::size_t i = 0; i < control::kCauseCount; ++i)
+    s.transitions[i] = sup.transitionsBy(static_cast<control::Cause>(i));
+  s.lateness = summarize(lateness);
+  s.compute = summarize(compute);
+}
+
+namespace {
+
+nlohmann::ordered_json age(double a) {
+  return std::isfinite(a) ? nlohmann::ordered_json(a) : nlohmann::ordered_json();  // null: never
+}
+
+nlohmann::ordered_json timing(const TimingSummary& t) {
+  return {{"count", t.count},
+          {"p50_us", static_cast<double>(t.p50_ns) * 1e-3},
+          {"p99_us", static_cast<double>(t.p99_ns) * 1e-3},
+          {"p999_us", static_cast<double>(t.p999_ns) * 1e-3},
+          {"max_us", static_cast<double>(t.max_ns) * 1e-3}};
+}
+
+}  // namespace
+
+nlohmann::ordered_json statusJson(const StatusSnapshot& s) {
+  using control::Cause;
+  nlohmann::ordered_json transitions = nlohmann::ordered_json::object();
+  for (std::size_t i = 1; i < control::kCauseCount; ++i)
+    if (s.transitions[i] > 0) transitions[control::toString(static_cast<Cause>(i))] = s.transitions[i];
+  const auto latched = static_cast<Cause>(s.latched);
+  return {
+      {"t_s", s.t_s},
+      {"mode", control::toString(static_cast<control::Mode>(s.mode))},
+      {"phase", control::toString(static_cast<control::StopPhase>(s.phase))},
+      {"armed", s.armed != 0},
+      {"latched_fault",
+       latched == Cause::kNone ? nlohmann::ordered_json() : nlohmann::ordered_json(toString(latched))},
+      {"health", control::toString(static_cast<Cause>(s.health))},
+      {"last_transition", control::toString(static_cast<Cause>(s.last_cause))},
+      {"fall",
+       {{"model_loaded", s.fall_model != 0},
+        {"probability", s.fall_probability},
+        {"alarm", s.fall_alarm != 0},
+        {"alarms", s.fall_alarms}}},
+      {"inputs",
+       {{"imu",
+         {{"age_s", age(s.imu_age_s)},
+          {"samples", s.imu_samples},
+          {"lost", s.imu_lost},
+          {"checksum_errors", s.imu_checksum_errors},
+          {"disconnects", s.imu_disconnects}}},
+        {"patient_speed", {{"age_s", age(s.speed_age_s)}}},
+        {"robot_pose", {{"age_s", age(s.pose_age_s)}}},
+        {"udp",
+         {{"received", s.udp_received}, {"accepted", s.udp_accepted}, {"rejected", s.udp_rejected}}},
+        {"drives",
+         {{"age_s", age(s.drive_age_s)},
+          {"bus", hal::toString(static_cast<hal::BusState>(s.bus_state))},
+          {"rx_frames", s.can_rx},
+          {"tx_frames", s.can_tx},
+          {"error_frames", s.can_error_frames},
+          {"fault_frames", s.drive_fault_frames}}}}},
+      {"loop",
+       {{"cycles", s.cycles},
+        {"overruns", s.overruns},
+        {"skipped_deadlines", s.skipped_deadlines},
+        {"records_dropped", s.records_dropped},
+        {"events_dropped", s.events_dropped},
+        {"lateness", timing(s.lateness)},
+        {"compute", timing(s.compute)}}},
+      {"transitions", transitions}};
+}
+
+}  // namespace walker::daemon

@@ -1,0 +1,50 @@
+#pragma once
+// What `walkerctl status` shows, as the real-time loop last published it: a small, trivially
+// copyable snapshot the loop stores into a util::SeqLock every few cycles (wait-free for the
+// loop) and the control socket's thread reads and renders as JSON. Nothing here touches the
+// loop's own state from another thread.
+#include <array>
+#include <cstdint>
+
+#include <nlohmann/json.hpp>
+
+#include "walker/app/control_loop.hpp"
+#include "walker/control/supervisor.hpp"
+#include "walker/util/histogram.hpp"
+
+namespace walker::daemon {
+
+struct TimingSummary {
+  std::uint64_t count = 0;
+  std::int64_t p50_ns = 0, p99_ns = 0, p999_ns = 0, max_ns = 0;
+};
+TimingSummary summarize(const util::LatencyHistogram& h) noexcept;
+
+struct StatusSnapshot {
+  double t_s = 0.0;
+  std::uint64_t cycles = 0;
+  std::uint8_t mode = 0, phase = 0, armed = 0, latched = 0, last_cause = 0, health = 0;
+  float fall_probability = 0.0F;
+  std::uint8_t fall_alarm = 0;
+  std::uint8_t fall_model = 0;
+  double imu_age_s = 0.0, speed_age_s = 0.0, pose_age_s = 0.0, drive_age_s = 0.0;
+  std::uint64_t overruns = 0, skipped_deadlines = 0;
+  std::uint64_t imu_samples = 0, imu_checksum_errors = 0, imu_lost = 0, imu_disconnects = 0;
+  std::uint64_t udp_received = 0, udp_accepted = 0, udp_rejected = 0;
+  std::uint64_t can_rx = 0, can_tx = 0, can_error_frames = 0, drive_fault_frames = 0;
+  std::uint8_t bus_state = 0;
+  std::uint64_t records_dropped = 0, events_dropped = 0;
+  std::uint64_t fall_alarms = 0;
+  std::array<std::uint64_t, control::kCauseCount> transitions{};
+  TimingSummary lateness, compute;
+};
+
+/// Fills `s` from the loop (allocation-free; the loop's thread only).
+void snapshot(StatusSnapshot& s, const cycle::CycleOutput& out, const app::ControlLoop& loop,
+              const util::LatencyHistogram& lateness, const util::LatencyHistogram& compute,
+              std::uint64_t records_dropped, std::uint64_t events_dropped) noexcept;
+
+/// The snapshot as the `status` reply's body.
+nlohmann::ordered_json statusJson(const StatusSnapshot& s);
+
+}  // namespace walker::daemon

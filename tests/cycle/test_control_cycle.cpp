@@ -1,0 +1,231 @@
+// The control cycle (SPEC §2): allocation-free over 100 000 cycles of the real loop, the
+// supervisor's faults as the cycle detects them, controlled stops within the stop limits, a
+// non-finite input never reaching the wheels, the IMU's samples spaced back to its own rhythm.
+#include "walker/cycle/control_cycle.hpp"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <limits>
+#include <memory>
+
+#include "alloc_counter.hpp"
+#include "walker/app/control_loop.hpp"
+#include "walker/app/cycle_setup.hpp"
+#include "walker/app/scenario.hpp"
+#include "walker/app/sim_session.hpp"
+#include "walker/hal/sim_hal.hpp"
+
+namespace walker::cycle {
+namespace {
+
+using control::Cause;
+using control::Mode;
+using control::OperatorCommand;
+using control::StopPhase;
+
+const std::string kConfig = std::string(WALKER_SOURCE_DIR) + "/config/walkerd.toml";
+
+app::WalkerConfig config(const std::vector<std::string>& overrides = {}) {
+  return app::loadConfig(kConfig, overrides);
+}
+
+/// A walker standing still, every input fresh, fed to the cycle by hand (no plant): the pure
+/// cycle's reactions, cycle by cycle.
+class Bench {
+ public:
+  Bench() : cycle_(std::make_unique<ControlCycle>(app::makeCycleSetup(config(), kConfig))) {}
+
+  /// One cycle 10 ms after the last, with `spoil` applied to the fresh inputs.
+  const CycleOutput& step(OperatorCommand c = OperatorCommand::kNone,
+                          const std::function<void(CycleInput&)>& spoil = {}) {
+    t_ += 10'000'000;
+    for (int i = 0; i < 4; ++i) {
+      imu_[static_cast<std::size_t>(i)].t_ns = t_;
+      imu_[static_cast<std::size_t>(i)].accel_mps2 = Vec3(0.0, 0.0, 9.81);
+    }
+    in_ = CycleInput{};
+    in_.deadline_ns = in_.now_ns = t_;
+    in_.imu = std::span<const msg::ImuSample>(imu_.data(), 4);
+    in_.speed = {t_, Vec3::Zero()};
+    in_.pose = {t_, Vec3(20.0, 0.0, 0.7853981633974483), Vec3::Zero()};
+    in_.drives.feedback_ns = t_;
+    in_.command = c;
+    if (spoil) spoil(in_);
+    return cycle_->step(in_);
+  }
+  ControlCycle& cycle() { return *cycle_; }
+
+ private:
+  std::unique_ptr<ControlCycle> cycle_;
+  std::int64_t t_ = 0;
+  std::array<msg::ImuSample, 4> imu_{};
+  CycleInput in_;
+};
+
+TEST(ControlCycle, ArmedAndHealthyItEntersTrackAndDrives) {
+  Bench b;
+  EXPECT_EQ(b.step(OperatorCommand::kArm).decision.command, control::CommandResult::kAccepted);
+  const CycleOutput& out = b.step(OperatorCommand::kTrack);
+  EXPECT_EQ(out.decision.mode, Mode::kTrack);
+  EXPECT_TRUE(out.enable);
+  EXPECT_EQ(out.record.mode, static_cast<std::uint8_t>(Mode::kTrack));
+  EXPECT_EQ(out.record.imu_samples, 4);
+  EXPECT_EQ(out.record.pose_age_s, 0.0);
+}
+
+TEST(ControlCycle, ANonFiniteInputStopsTheWalkerAndNeverReachesTheWheels) {
+  Bench b;
+  b.step(OperatorCommand::kArm);
+  b.step(OperatorCommand::kTrack);
+  for (int i = 0; i < 100; ++i)
+    b.step();
+  const double nan = std::numeric_limits<double>::quiet_NaN();
+  const std::function<void(CycleInput&)> spoilers[] = {
+      [&](CycleInput& in) { in.pose.pose.x() = nan; },
+      [&](CycleInput& in) { in.pose.velocity.z() = nan; },
+      [&](CycleInput& in) { in.speed.velocity.y() = nan; },
+      [&](CycleInput& in) { in.drives.wheel_speed_mps[2] = nan; }};
+  for (const auto& spoil : spoilers) {
+    Bench c;
+    c.step(OperatorCommand::kArm);
+    c.step(OperatorCommand::kTrack);
+    for (int i = 0; i < 50; ++i)
+      c.step();
+    const CycleOutput& out = c.step(OperatorCommand::kNone, spoil);
+    EXPECT_EQ(out.decision.mode, Mode::kSafeStop);  // detected in the same cycle
+    EXPECT_EQ(out.decision.latched, Cause::kNonFinite);
+    EXPECT_TRUE(out.force_n.allFinite());
+  }
+}
+
+TEST(ControlCycle, AnInputThatStopsArrivingIsATimeoutWithinACycleOfItsLimit) {
+  Bench b;
+  b.step(OperatorCommand::kArm);
+  b.step(OperatorCommand::kTrack);
+  // The camera's last sample is at the next cycle; pose_timeout_s = 0.1 s = 10 cycles.
+  std::int64_t frozen = -1;
+  int cycles = 0;
+  while (b.cycle().output().decision.mode == Mode::kTrack && cycles < 100) {
+    b.step(OperatorCommand::kNone, [&](CycleInput& in) {
+      if (frozen < 0) frozen = in.pose.t_ns;
+      in.pose.t_ns = frozen;
+    });
+    ++cycles;
+  }
+  EXPECT_EQ(b.cycle().output().decision.latched, Cause::kPoseTimeout);
+  // Ages 0.00 … 0.10 s are within the timeout; the 12th cycle (0.11 s) is not.
+  EXPECT_EQ(cycles, 12);
+}
+
+TEST(ControlCycle, SamplesReadTogetherAreSpacedBackToTheSensorsRate) {
+  // Four samples stamped with one receipt time reach the fall predictor 2.5 ms apart, so a
+  // 50 Hz model step gets 8 of them: 200 samples in 0.5 s are 25 model steps, not 12.
+  Bench b;
+  for (int i = 0; i < 50; ++i)
+    b.step();
+  ASSERT_NE(b.cycle().fallPredictor(), nullptr);
+  EXPECT_EQ(b.cycle().fallPredictor()->counters().samples, 200u);
+  EXPECT_GE(b.cycle().fallPredictor()->counters().steps, 24u);
+  EXPECT_EQ(b.cycle().fallPredictor()->counters().invalid_samples, 0u);
+}
+
+/// The MPC on the simulated walker, TRACK entered; then `fault` at 10 s.
+struct StopRun {
+  double max_decel = 0.0;      // along the walker's velocity, m/s², true
+  double max_rate_step = 0.0;  // |Δf| per cycle, N
+  Mode mode = Mode::kIdle;
+  StopPhase phase = StopPhase::kNone;
+  Cause latched = Cause::kNone;
+  double speed_at_end = 0.0;
+};
+
+StopRun stopAfterTenSeconds(const std::function<OperatorCommand(app::SimSession&)>& fault) {
+  app::SimSession s(config(), kConfig, app::sessionOptionsFor("mpc"));
+  s.run(10.0);
+  EXPECT_EQ(s.output().decision.mode, Mode::kTrack);
+  StopRun r;
+  Vec3 v_last = s.walker().plant().state().velocity;
+  Vec4 f_last = s.output().force_n;
+  OperatorCommand c = fault(s);
+  for (int k = 0; k < 400; ++k) {
+    s.step(c);
+    c = OperatorCommand::kNone;
+    const Vec3 v = s.walker().plant().state().velocity;
+    const double speed = v.head<2>().norm();
+    if (speed > 1e-3) {
+      const double decel = -(v - v_last).head<2>().dot(v.head<2>() / speed) / 0.01;
+      r.max_decel = std::max(r.max_decel, decel);
+    }
+    r.max_rate_step = std::max(r.max_rate_step, (s.output().force_n - f_last).cwiseAbs().maxCoeff());
+    v_last = v;
+    f_last = s.output().force_n;
+  }
+  std::printf("max deceleration %.3f m/s2, max force step %.2f N\n", r.max_decel, r.max_rate_step);
+  r.mode = s.output().decision.mode;
+  r.phase = s.output().decision.phase;
+  r.latched = s.output().decision.latched;
+  r.speed_at_end = s.walker().plant().state().velocity.head<2>().norm();
+  return r;
+}
+
+TEST(ControlCycle, AnOperatorStopBrakesWithinTheStopDecelerationThenReleases) {
+  const StopRun r = stopAfterTenSeconds([](app::SimSession&) { return OperatorCommand::kStop; });
+  EXPECT_EQ(r.mode, Mode::kIdle);
+  EXPECT_EQ(r.phase, StopPhase::kReleased);
+  EXPECT_LT(r.speed_at_end, 0.03);
+  EXPECT_LE(r.max_decel, 0.5 * 1.2);  // stop.decel_mps2 = 0.5, plus the plant's own friction
+  EXPECT_LE(r.max_rate_step, 6.0 + 1e-9);  // 600 N/s at 100 Hz
+}
+
+TEST(ControlCycle, LosingTheCameraStopsSafelyOnWheelOdometry) {
+  const StopRun r = stopAfterTenSeconds([](app::SimSession& s) {
+    sim::WireFaults f = s.hal().devices().faults();
+    f.udp_loss_probability = 1.0;  // camera and IR both gone
+    EXPECT_TRUE(s.hal().devices().setFaults(f));
+    return OperatorCommand::kNone;
+  });
+  EXPECT_EQ(r.mode, Mode::kSafeStop);
+  EXPECT_EQ(r.latched, Cause::kPoseTimeout);
+  EXPECT_EQ(r.phase, StopPhase::kReleased);
+  EXPECT_LT(r.speed_at_end, 0.03);
+  EXPECT_LE(r.max_decel, 0.5 * 1.2);
+  EXPECT_LE(r.max_rate_step, 6.0 + 1e-9);
+}
+
+TEST(ControlCycle, OneHundredThousandCyclesOfTheRealLoopAllocateNothing) {
+  // The daemon's loop — drain and decode the wires, the whole cycle, encode the command — on
+  // the simulated HAL, through every mode: TRACK, a fall (FALL_GUARD and the end of the
+  // session), a stop, ACTIVE and its end, SAFE_STOP and its reset.
+  app::WalkerConfig c = config({"sim.incoordination.enabled=true", "sim.incoordination.earliest_s=30.0",
+                                "sim.incoordination.latest_s=31.0"});
+  c.sim.seed = 2;
+  app::SimSessionOptions o = app::sessionOptionsFor("mpc");
+  app::SimSession s(c, kConfig, o);
+  s.run(1.0);  // warm-up: the first cycles of every stage
+  hal::SimHal& hal = s.hal();
+  app::ControlLoop& loop = s.loop();
+  std::uint64_t allocations = 0;
+  std::array<std::uint64_t, control::kModeCount> cycles_in{};
+  OperatorCommand next = OperatorCommand::kNone;
+  for (int k = 0; k < 100000; ++k) {
+    // The operator's script: every 60 s arm and start again, alternating TRACK and ACTIVE.
+    const int phase = k % 6000;
+    next = phase == 100 ? OperatorCommand::kResetFault
+           : phase == 110 ? OperatorCommand::kArm
+           : phase == 120 ? ((k / 6000) % 2 == 0 ? OperatorCommand::kTrack : OperatorCommand::kActive)
+           : phase == 5000 ? OperatorCommand::kStop
+                           : OperatorCommand::kNone;
+    if (phase == 4000 && (k / 6000) % 3 == 2) hal.clock().sleepUntil(hal.clock().nowNs() + 300'000'000);
+    test::AllocationCounter count;
+    const CycleOutput& out = loop.runCycle(next);
+    allocations += count.count();
+    ++cycles_in[static_cast<std::size_t>(out.decision.mode)];
+  }
+  EXPECT_EQ(allocations, 0u);
+  for (std::size_t m = 0; m < control::kModeCount; ++m)
+    EXPECT_GT(cycles_in[m], 0u) << control::toString(static_cast<Mode>(m));
+}
+
+}  // namespace
+}  // namespace walker::cycle
