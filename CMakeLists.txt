@@ -25,7 +25,7 @@ find_package(nlohmann_json 3 REQUIRED)
 find_package(GTest REQUIRED)
 find_package(benchmark REQUIRED)
 find_package(Threads REQUIRED)
-# The fall predictor: SisFall .tar.xz archives (libarchive) and the model file's CRC-32 (zlib).
+# SisFall .tar.xz archives (libarchive); CRC-32 of the speed datagram and the files (zlib).
 find_package(LibArchive REQUIRED)
 find_package(ZLIB REQUIRED)
 

@@ -4,8 +4,8 @@ add_library(walker_app STATIC ${WALKER_APP_SOURCES})
 target_include_directories(walker_app PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(walker_app PUBLIC walker_core walker_hal tomlplusplus::tomlplusplus
                                         nlohmann_json::nlohmann_json spdlog::spdlog)
-# eval-fall reads SisFall archives directly; the fall-model file carries a CRC-32.
-target_link_libraries(walker_app PRIVATE LibArchive::LibArchive ZLIB::ZLIB)
+# eval-fall reads SisFall archives directly.
+target_link_libraries(walker_app PRIVATE LibArchive::LibArchive)
 walker_target_defaults(walker_app)
 # `walkerctl scenario active --plot` runs tools/plot_active.py (WALKER_TOOLS_DIR overrides).
 target_compile_definitions(walker_app PRIVATE WALKER_TOOLS_DIR="${PROJECT_SOURCE_DIR}/tools")

@@ -1,13 +1,13 @@
 #include "walker/app/fall_model_file.hpp"
 
-#include <zlib.h>
-
 #include <bit>
 #include <cstdint>
 #include <cstring>
 #include <fstream>
 #include <iterator>
 #include <vector>
+
+#include "walker/protocol/crc32.hpp"
 
 namespace walker::app {
 
@@ -37,18 +37,6 @@ class Reader {
 
 }  // namespace
 
-std::uint32_t fallModelCrc(std::span<const unsigned char> bytes) {
-  uLong crc = crc32(0L, Z_NULL, 0);
-  // zlib takes uInt lengths; a model file is far below 4 GiB, but feed it in pieces anyway.
-  std::size_t done = 0;
-  while (done < bytes.size()) {
-    const std::size_t n = std::min<std::size_t>(bytes.size() - done, 1u << 30);
-    crc = crc32(crc, bytes.data() + done, static_cast<uInt>(n));
-    done += n;
-  }
-  return static_cast<std::uint32_t>(crc);
-}
-
 predict::FallModel parseFallModel(std::span<const unsigned char> bytes, const std::string& source) {
   const Reader r(bytes, source);
   if (bytes.size() < 8 || std::memcmp(bytes.data(), kFallModelMagic, 8) != 0)
@@ -74,7 +62,7 @@ predict::FallModel parseFallModel(std::span<const unsigned char> bytes, const st
   if (bytes.size() > expected)
     r.fail(std::to_string(bytes.size() - expected) + " bytes of trailing garbage after the CRC");
   const auto stored_crc = r.at<std::uint32_t>(bytes.size() - 4);
-  const std::uint32_t crc = fallModelCrc(bytes.first(bytes.size() - 4));
+  const std::uint32_t crc = protocol::crc32(bytes.first(bytes.size() - 4));
   if (crc != stored_crc) r.fail("CRC mismatch: the file is corrupt");
 
   predict::FallModel m;

@@ -10,8 +10,11 @@
 #include <cstring>
 #include <fstream>
 #include <iterator>
+#include <span>
 #include <stdexcept>
 #include <vector>
+
+#include "walker/protocol/crc32.hpp"
 
 namespace walker::app {
 
@@ -70,17 +73,6 @@ std::string directoryOf(const std::string& file) {
 
 }  // namespace
 
-std::uint32_t crc32(const void* data, std::size_t size, std::uint32_t crc) noexcept {
-  const auto* p = static_cast<const unsigned char*>(data);
-  crc = ~crc;
-  for (std::size_t i = 0; i < size; ++i) {
-    crc ^= p[i];
-    for (int b = 0; b < 8; ++b)
-      crc = (crc >> 1) ^ (0xEDB88320U & (0U - (crc & 1U)));
-  }
-  return ~crc;
-}
-
 LearningIdentity learningIdentity(const path::Path& path, std::size_t samples, double period_s) {
   LearningIdentity id;
   id.samples = static_cast<std::uint32_t>(samples);
@@ -92,7 +84,7 @@ LearningIdentity learningIdentity(const path::Path& path, std::size_t samples, d
     for (int a = 0; a < 3; ++a)
       putF64(poses, pose[a]);
   }
-  id.path_crc = crc32(poses.data(), poses.size());
+  id.path_crc = protocol::crc32(poses);
   return id;
 }
 
@@ -113,7 +105,7 @@ void saveLearning(const std::string& file, const control::ActiveLearning& learni
     for (const auto& row : table)
       for (double v : row)
         putF64(bytes, v);
-  putU32(bytes, crc32(bytes.data(), bytes.size()));
+  putU32(bytes, protocol::crc32(bytes));
 
   const std::string tmp = file + ".tmp";
   const int fd = ::open(tmp.c_str(), O_WRONLY | O_CREAT | O_TRUNC | O_CLOEXEC, 0644);
@@ -179,7 +171,7 @@ LoadedLearning loadLearning(const std::string& file, const LearningIdentity& exp
     return out;
   }
   const std::size_t body = bytes.size() - 4;
-  if (crc32(bytes.data(), body) != getU32(&bytes[body])) {
+  if (protocol::crc32(std::span(bytes).first(body)) != getU32(&bytes[body])) {
     out.message = "its CRC-32 does not match: the file is corrupt";
     return out;
   }

@@ -9,6 +9,7 @@
 #include <vector>
 
 #include "walker/predict/fall_predictor.hpp"
+#include "walker/protocol/crc32.hpp"
 
 namespace walker::app {
 namespace {
@@ -43,12 +44,12 @@ std::vector<unsigned char> validFile(std::uint16_t hidden1 = predict::kFallHidde
   for (std::size_t i = 0; i < n; ++i)
     put<float>(b, 128 + 4 * i, 0.01F * static_cast<float>(i % 7));
   std::memcpy(b.data() + 128 + 4 * n, meta.data(), meta.size());
-  put<std::uint32_t>(b, b.size() - 4, fallModelCrc(std::span(b).first(b.size() - 4)));
+  put<std::uint32_t>(b, b.size() - 4, protocol::crc32(std::span(b).first(b.size() - 4)));
   return b;
 }
 
 void reseal(std::vector<unsigned char>& b) {
-  put<std::uint32_t>(b, b.size() - 4, fallModelCrc(std::span(b).first(b.size() - 4)));
+  put<std::uint32_t>(b, b.size() - 4, protocol::crc32(std::span(b).first(b.size() - 4)));
 }
 
 std::string errorOf(const std::vector<unsigned char>& b) {

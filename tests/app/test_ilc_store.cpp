@@ -60,12 +60,6 @@ class LearningFile : public ::testing::Test {
   std::unique_ptr<control::ActiveLearning> learning_;
 };
 
-TEST(Crc32, IsTheIeeeCheckValue) {
-  const char check[] = "123456789";
-  EXPECT_EQ(crc32(check, 9), 0xCBF43926U);
-  EXPECT_EQ(crc32(check + 4, 5, crc32(check, 4)), 0xCBF43926U);  // continues across calls
-}
-
 TEST_F(LearningFile, RoundTripsBitForBit) {
   saveLearning(file_, *learning_, id_);
   const LoadedLearning l = loadLearning(file_, id_);

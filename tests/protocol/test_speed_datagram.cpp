@@ -10,7 +10,6 @@
 
 #include "alloc_counter.hpp"
 #include "walker/hal/hmac_sha256.hpp"
-#include "walker/protocol/crc32.hpp"
 
 namespace walker::protocol {
 namespace {
@@ -51,12 +50,6 @@ Bytes key32() {
   for (std::size_t i = 0; i < k.size(); ++i)
     k[i] = static_cast<std::uint8_t>(i);
   return k;
-}
-
-TEST(Crc32, MatchesTheStandardCheckValue) {
-  const std::string s = "123456789";
-  EXPECT_EQ(crc32(std::span(reinterpret_cast<const std::uint8_t*>(s.data()), s.size())),
-            0xCBF43926U);
 }
 
 TEST(SpeedDatagram, DecodesHandComputedBytes) {

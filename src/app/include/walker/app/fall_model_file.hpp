@@ -28,7 +28,4 @@ predict::FallModel parseFallModel(std::span<const unsigned char> bytes, const st
 /// Reads and parses `path`.
 predict::FallModel loadFallModel(const std::string& path);
 
-/// CRC-32 (IEEE 802.3, zlib's crc32) of `bytes`, as the file's trailer holds it.
-std::uint32_t fallModelCrc(std::span<const unsigned char> bytes);
-
 }  // namespace walker::app

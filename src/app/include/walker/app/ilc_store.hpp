@@ -48,7 +48,4 @@ struct LoadedLearning {
 /// Reads `file`; a missing file is kMissing, any problem kRefused with the reason.
 LoadedLearning loadLearning(const std::string& file, const LearningIdentity& expected);
 
-/// CRC-32 (IEEE 802.3, reflected, as zlib's crc32) of `size` bytes, continuing from `crc`.
-std::uint32_t crc32(const void* data, std::size_t size, std::uint32_t crc = 0) noexcept;
-
 }  // namespace walker::app
