@@ -6,17 +6,20 @@
 #        tools/install-deps.sh --with-libtorch      (libtorch-dev, for the optional libtorch bench)
 set -euo pipefail
 
+# Each one is used: by the build (CMake's find_package / pkg-config), a test, a tool, or a
+# command the docs give. No OpenSSL: the datagram HMAC is libsodium's (hal/hmac_sha256.hpp).
 packages=(
-  build-essential cmake ninja-build pkg-config
+  build-essential cmake ninja-build pkg-config  # pkg-config finds libsodium (hal/CMakeLists.txt)
   libeigen3-dev libspdlog-dev libcli11-dev libgtest-dev libgmock-dev libbenchmark-dev
-  libtomlplusplus-dev nlohmann-json3-dev libarchive-dev libssl-dev
-  clang-format clang-tidy cppcheck
-  python3 python3-numpy python3-matplotlib
-  zlib1g-dev  # CRC-32 of the fall-model file (libarchive-dev above reads the SisFall archives)
+  libtomlplusplus-dev nlohmann-json3-dev libarchive-dev
+  clang-format clang-tidy cppcheck  # tools/lint.sh (clang-tidy also brings run-clang-tidy)
+  python3 python3-numpy python3-matplotlib  # tools/ and the CLI tests that run them
+  zlib1g-dev  # CRC-32 (walker_core's protocol/crc32; libarchive-dev reads the SisFall archives)
   # Issue 6 (hal/): HMAC of the speed datagrams; peers for the interoperability tests
-  # (python-can over SLCAN and SocketCAN, canmatrix reads walker.dbc, socat pty pairs,
-  # can-utils for bench work); the SocketCAN VM test (qemu under TCG, busybox, modprobe).
-  libsodium-dev python3-can python3-serial python3-canmatrix socat can-utils
+  # (python-can over SLCAN and SocketCAN — it brings python3-serial —, canmatrix reads
+  # walker.dbc, socat pty pairs, can-utils' candump/cansend in docs/protocols.md); the
+  # SocketCAN VM test (qemu under TCG, busybox, modprobe, iproute2's ip).
+  libsodium-dev python3-can python3-canmatrix socat can-utils
   qemu-system-x86 busybox-static iproute2 kmod
 )
 if [[ " $* " == *" --with-training "* ]]; then
