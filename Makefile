@@ -75,3 +75,10 @@ soak-hal: build
 	tests/cli/walkersim_hal_check.sh $(BUILD)/bin $(CONFIG) 60 "c['imu']['lost'] == 0"
 	tests/cli/walkersim_hal_check.sh $(BUILD)/bin $(CONFIG) 60 "c['imu']['lost'] == 0" \
 	  --set walkersim.faults.imu_garbage_probability=0.01
+
+# Regenerates config/walkerd.toml from the configuration table (src/app/config_keys_*.cpp);
+# test_config_table fails while the committed file differs from it.
+.PHONY: config-defaults
+config-defaults: configure
+	cmake --build $(BUILD) --target walkerctl
+	$(BUILD)/bin/walkerctl config defaults > config/walkerd.toml

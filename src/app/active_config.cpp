@@ -2,41 +2,19 @@
 
 #include <cmath>
 
+#include "walker/app/config_table.hpp"
+
 namespace walker::app {
 
 void readActive(ConfigReader& r, ActiveConfig& c, double rate_hz) {
-  r.number("active.repetition_s", c.repetition_s, Range::positive());
-  r.number("active.settle_s", c.settle_s, Range::nonNegative());
-  r.number("active.decision_settle_s", c.decision_settle_s, Range::nonNegative());
-  r.string("active.learning_file", c.learning_file);
+  WalkerConfig all;
+  all.active = c;
+  readConfigKeys(r, all, "active.");
+  c = all.active;
+  checkActive(r, c, rate_hz);
+}
 
-  control::VelocityDecisionParams& d = c.decision;
-  r.number("active.decision.learning_rate", d.learning_rate);
-  r.number("active.decision.discount", d.discount);
-  r.number("active.decision.greedy_probability", d.greedy_probability);
-  r.vec3("active.decision.step", d.step);
-  r.vec3("active.decision.tolerance", d.tolerance);
-  r.vec3("active.decision.limit", d.limit);
-  r.boolean("active.decision.hold_when_matched", d.hold_when_matched);
-  r.boolean("active.decision.follow_prescription", d.follow_prescription);
-  r.number("active.decision.patient_velocity_window_s", c.patient_velocity_window_s,
-           Range::closed(0.0, 10.0));
-  if (auto e = d.validate(); !e.empty()) r.fail("active.decision." + e);
-
-  control::IlcParams& g = c.ilc;
-  r.number("active.ilc.omega", g.omega);
-  r.vec3("active.ilc.r1", g.r1);
-  r.vec3("active.ilc.r2", g.r2);
-  r.number("active.ilc.varpi", g.varpi);
-  r.number("active.ilc.learning_gain", g.learning_gain);
-  r.number("active.ilc.delta_e", g.delta_e);
-  r.number("active.ilc.delta_z", g.delta_z);
-  r.number("active.ilc.sigma_max", g.sigma_max);
-  r.vec3("active.ilc.eta_max", g.eta_max);
-  r.boolean("active.ilc.freeze_when_saturated", g.freeze_when_saturated);
-  r.number("active.ilc.learning_smoothing_s", g.learning_smoothing_s);
-  r.boolean("active.ilc.track_decided_velocity", g.track_decided_velocity);
-  if (auto e = g.validate(); !e.empty()) r.fail("active.ilc." + e);
+void checkActive(ConfigReader& r, const ActiveConfig& c, double rate_hz) {
   const control::ActiveTrainingParams p = activeTrainingParams(c, rate_hz, 0);
   if (p.samples > control::kIlcMaxSamples)
     r.fail("active.repetition_s: " + std::to_string(p.samples) + " loop periods at loop.rate_hz " +

@@ -2,33 +2,46 @@
 
 #include <cmath>
 #include <fstream>
-#include <functional>
 #include <sstream>
 
 namespace walker::app {
 
 namespace {
-std::string rangeText(const Range& r) {
-  std::ostringstream s;
-  if (std::isfinite(r.min)) s << (r.min_inclusive ? ">= " : "> ") << r.min;
-  if (std::isfinite(r.min) && std::isfinite(r.max)) s << " and ";
-  if (std::isfinite(r.max)) s << (r.max_inclusive ? "<= " : "< ") << r.max;
-  return s.str();
-}
-
-bool inRange(double v, const Range& r) {
-  const bool lo = r.min_inclusive ? v >= r.min : v > r.min;
-  const bool hi = r.max_inclusive ? v <= r.max : v < r.max;
-  return lo && hi;
-}
-
 std::string where(const toml::node& n) {
   const auto& src = n.source();
   std::ostringstream s;
   if (src.begin.line > 0) s << " (line " << src.begin.line << ")";
   return s.str();
 }
+
+std::string joinProblems(const std::string& source, const std::vector<std::string>& problems) {
+  std::string msg = source + ": invalid configuration";
+  for (const auto& p : problems)
+    msg += "\n  " + p;
+  return msg;
+}
 }  // namespace
+
+ConfigError::ConfigError(const std::string& source, std::vector<std::string> problems)
+    : std::runtime_error(joinProblems(source, problems)), problems_(std::move(problems)) {}
+
+bool Range::contains(double v) const noexcept {
+  const bool lo = min_inclusive ? v >= min : v > min;
+  const bool hi = max_inclusive ? v <= max : v < max;
+  return lo && hi;
+}
+
+bool Range::bounded() const noexcept {
+  return std::isfinite(min) || std::isfinite(max);
+}
+
+std::string Range::text() const {
+  std::ostringstream s;
+  if (std::isfinite(min)) s << (min_inclusive ? ">= " : "> ") << min;
+  if (std::isfinite(min) && std::isfinite(max)) s << " and ";
+  if (std::isfinite(max)) s << (max_inclusive ? "<= " : "< ") << max;
+  return s.str();
+}
 
 ConfigReader::ConfigReader(const toml::table& root, std::string source)
     : root_(root), source_(std::move(source)) {}
@@ -60,18 +73,23 @@ bool ConfigReader::readNumber(const toml::node& n, std::string_view key, double&
   return false;
 }
 
-void ConfigReader::number(std::string_view key, double& out, const Range& range) {
-  const toml::node* n = find(key);
-  if (n == nullptr) return;
+bool ConfigReader::readInRange(const toml::node& n, std::string_view key, const Range& range,
+                               double& out) {
   double v = 0.0;
-  if (!readNumber(*n, key, v)) return;
-  if (!inRange(v, range)) {
+  if (!readNumber(n, key, v)) return false;
+  if (!range.contains(v)) {
     std::ostringstream s;
-    s << key << ": must be " << rangeText(range) << ", got " << v << where(*n);
+    s << key << ": must be " << range.text() << ", got " << v << where(n);
     fail(s.str());
-    return;
+    return false;
   }
   out = v;
+  return true;
+}
+
+void ConfigReader::number(std::string_view key, double& out, const Range& range) {
+  const toml::node* n = find(key);
+  if (n != nullptr) readInRange(*n, key, range, out);
 }
 
 void ConfigReader::integer(std::string_view key, int& out, long min, long max) {
@@ -137,40 +155,34 @@ void ConfigReader::string(std::string_view key, std::string& out,
   out = *v;
 }
 
-namespace {
 template <int N>
-bool readVector(ConfigReader& r, const toml::node& n, std::string_view key,
-                Eigen::Matrix<double, N, 1>& out,
-                const std::function<bool(const toml::node&, double&)>& num) {
+bool ConfigReader::readVector(const toml::node& n, std::string_view key, const Range& range,
+                              Eigen::Matrix<double, N, 1>& out) {
   const toml::array* a = n.as_array();
   if (a == nullptr || static_cast<int>(a->size()) != N) {
-    r.fail(std::string(key) + ": must be an array of " + std::to_string(N) + " numbers" + where(n));
+    fail(std::string(key) + ": must be an array of " + std::to_string(N) + " numbers" + where(n));
     return false;
   }
   Eigen::Matrix<double, N, 1> v;
   for (int i = 0; i < N; ++i) {
-    if (!num((*a)[static_cast<std::size_t>(i)], v[i])) return false;
+    const std::string element = std::string(key) + "[" + std::to_string(i) + "]";
+    if (!readInRange((*a)[static_cast<std::size_t>(i)], element, range, v[i])) return false;
   }
   out = v;
   return true;
 }
-}  // namespace
 
-void ConfigReader::vec2(std::string_view key, Vec2& out) {
+void ConfigReader::vec2(std::string_view key, Vec2& out, const Range& range) {
   const toml::node* n = find(key);
-  if (n == nullptr) return;
-  readVector<2>(*this, *n, key, out,
-                [&](const toml::node& e, double& d) { return readNumber(e, key, d); });
+  if (n != nullptr) readVector<2>(*n, key, range, out);
 }
 
-void ConfigReader::vec3(std::string_view key, Vec3& out) {
+void ConfigReader::vec3(std::string_view key, Vec3& out, const Range& range) {
   const toml::node* n = find(key);
-  if (n == nullptr) return;
-  readVector<3>(*this, *n, key, out,
-                [&](const toml::node& e, double& d) { return readNumber(e, key, d); });
+  if (n != nullptr) readVector<3>(*n, key, range, out);
 }
 
-void ConfigReader::vec3List(std::string_view key, std::vector<Vec3>& out) {
+void ConfigReader::vec3List(std::string_view key, std::vector<Vec3>& out, const Range& range) {
   const toml::node* n = find(key);
   if (n == nullptr) return;
   const toml::array* a = n->as_array();
@@ -179,11 +191,9 @@ void ConfigReader::vec3List(std::string_view key, std::vector<Vec3>& out) {
     return;
   }
   std::vector<Vec3> list;
-  for (const auto& e : *a) {
+  for (std::size_t i = 0; i < a->size(); ++i) {
     Vec3 v;
-    if (!readVector<3>(*this, e, key, v,
-                       [&](const toml::node& x, double& d) { return readNumber(x, key, d); }))
-      return;
+    if (!readVector<3>((*a)[i], std::string(key) + "[" + std::to_string(i) + "]", range, v)) return;
     list.push_back(v);
   }
   out = std::move(list);
@@ -206,8 +216,41 @@ void ConfigReader::stringList(std::string_view key, std::vector<std::string>& ou
   out = std::move(list);
 }
 
+void ConfigReader::integerList(std::string_view key, std::vector<int>& out, long min, long max) {
+  const toml::node* n = find(key);
+  if (n == nullptr) return;
+  const toml::array* a = n->as_array();
+  if (a == nullptr) {
+    fail(std::string(key) + ": must be an array of integers" + where(*n));
+    return;
+  }
+  std::vector<int> list;
+  for (std::size_t i = 0; i < a->size(); ++i) {
+    const auto v = (*a)[i].value_exact<std::int64_t>();
+    if (!v || *v < min || *v > max) {
+      std::ostringstream s;
+      s << key << "[" << i << "]: must be an integer in [" << min << ", " << max << "]"
+        << where((*a)[i]);
+      fail(s.str());
+      return;
+    }
+    list.push_back(static_cast<int>(*v));
+  }
+  out = std::move(list);
+}
+
 void ConfigReader::fail(const std::string& message) {
   errors_.push_back(message);
+}
+
+void ConfigReader::crossCheck(const std::string& prefix, const std::string& problem) {
+  if (!problem.empty() && !failed(prefix)) fail(prefix + problem);
+}
+
+bool ConfigReader::failed(std::string_view key_prefix) const {
+  for (const auto& e : errors_)
+    if (std::string_view(e).substr(0, key_prefix.size()) == key_prefix) return true;
+  return false;
 }
 
 void ConfigReader::collectUnknown(const toml::table& t, const std::string& prefix) {
@@ -225,11 +268,7 @@ void ConfigReader::collectUnknown(const toml::table& t, const std::string& prefi
 
 void ConfigReader::finish() {
   collectUnknown(root_, "");
-  if (errors_.empty()) return;
-  std::string msg = source_ + ": invalid configuration";
-  for (const auto& e : errors_)
-    msg += "\n  " + e;
-  throw ConfigError(msg);
+  if (!errors_.empty()) throw ConfigError(source_, errors_);
 }
 
 toml::table parseToml(std::string_view text, const std::string& source) {

@@ -3,6 +3,8 @@
 #include <filesystem>
 #include <sstream>
 
+#include "walker/app/config_table.hpp"
+
 namespace walker::app {
 
 predict::FallPredictorConfig FallConfig::predictorConfig() const {
@@ -13,12 +15,14 @@ predict::FallPredictorConfig FallConfig::predictorConfig() const {
 }
 
 void readFallConfig(ConfigReader& r, FallConfig& c) {
-  r.boolean("fall.enabled", c.enabled);
-  r.string("fall.model_file", c.model_file);
-  r.string("fall.axis_map", c.axis_map);
-  r.vec3("fall.mount_rpy_rad", c.mount_rpy_rad);
-  r.number("fall.max_gap_s", c.max_gap_s, {0.0, 10.0, false, true});
-  if (c.model_file.empty()) r.fail("fall.model_file: must name the model file");
+  WalkerConfig all;
+  all.fall = c;
+  readConfigKeys(r, all, "fall.");
+  c = all.fall;
+  checkFallConfig(r, c);
+}
+
+void checkFallConfig(ConfigReader& r, FallConfig& c) {
   std::istringstream in(c.axis_map);
   std::array<std::string, 3> entries;
   std::string extra;

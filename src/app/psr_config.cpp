@@ -3,36 +3,25 @@
 #include <algorithm>
 #include <cmath>
 
+#include "walker/app/config_table.hpp"
+
 namespace walker::app {
 
 void readPsrConfig(ConfigReader& r, PsrConfig& c) {
-  const std::string s = "psr.";
-  r.number(s + "history_s", c.history_s, Range::closed(0.5, 60.0));
-  r.number(s + "min_history_s", c.min_history_s, Range::positive());
-  if (c.min_history_s > c.history_s) r.fail(s + "min_history_s: must be <= psr.history_s");
-  r.integer(s + "neighbours", c.neighbours, 3, predict::kPsrMaxNeighbours);
-  r.number(s + "ridge", c.ridge, {0.0, 1.0, true, false});
-  r.number(s + "min_rcond", c.min_rcond, {0.0, 1.0, false, false});
-  r.string(s + "method", c.method, {"direct", "iterated"});
-  r.number(s + "blend_alpha", c.blend_alpha, {0.0, 1.0, true, false});
-  r.number(s + "initial_delay_s", c.initial_delay_s, Range::positive());
-  r.integer(s + "initial_dimension", c.initial_dimension, 1, predict::kPsrMaxDimension);
-  r.number(s + "max_delay_s", c.max_delay_s, Range::positive());
-  r.integer(s + "max_dimension", c.max_dimension, 1, predict::kPsrMaxDimension);
-  r.integer(s + "mi_bins", c.mi_bins, 0, 1024);
-  if (c.mi_bins == 1) r.fail(s + "mi_bins: must be 0 (rule) or >= 2");
-  r.number(s + "minimum_half_window_s", c.minimum_half_window_s, Range::positive());
-  r.number(s + "minimum_drop", c.minimum_drop, {0.0, 1.0, true, false});
-  r.integer(s + "entropy_bins", c.entropy_bins, 2, 64);
-  r.number(s + "entropy_epsilon", c.entropy_epsilon, {0.0, 1.0, false, false});
-  r.number(s + "estimation_window_s", c.estimation_window_s, Range::positive());
-  r.number(s + "first_estimate_s", c.first_estimate_s, Range::positive());
-  r.number(s + "reestimate_period_s", c.reestimate_period_s, Range::positive());
-  r.number(s + "baseline_trend_s", c.baseline_trend_s, Range::positive());
+  WalkerConfig all;
+  all.psr = c;
+  readConfigKeys(r, all, "psr.");
+  c = all.psr;
+  checkPsrConfig(r, c);
+}
+
+void checkPsrConfig(ConfigReader& r, const PsrConfig& c) {
+  if (c.min_history_s > c.history_s) r.fail("psr.min_history_s: must be <= psr.history_s");
+  if (c.mi_bins == 1) r.fail("psr.mi_bins: must be 0 (rule) or >= 2");
   if (c.initial_delay_s * (c.initial_dimension - 1) >= c.history_s)
-    r.fail(s +
-           "initial_delay_s: (initial_dimension - 1) * initial_delay_s must be shorter than "
-           "psr.history_s");
+    r.fail(
+        "psr.initial_delay_s: (initial_dimension - 1) * initial_delay_s must be shorter than "
+        "psr.history_s");
 }
 
 int samplesOf(double seconds, double rate_hz, int min) {

@@ -19,5 +19,6 @@ void addPsrCommand(CLI::App& app, Action& run);
 void addEvalFallCommand(CLI::App& app, Action& run);
 void addHalCheckCommand(CLI::App& app, Action& run);
 void addCanFrameCommand(CLI::App& app, Action& run);
+void addConfigCommand(CLI::App& app, Action& run);
 
 }  // namespace walker::ctl

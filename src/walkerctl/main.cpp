@@ -14,6 +14,7 @@ int main(int argc, char** argv) {
   walker::ctl::addEvalFallCommand(app, run);
   walker::ctl::addHalCheckCommand(app, run);
   walker::ctl::addCanFrameCommand(app, run);
+  walker::ctl::addConfigCommand(app, run);
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {

@@ -167,45 +167,8 @@ TEST(ActiveTraining, ComparesWithAnyRegisteredController) {
   EXPECT_THROW(run(activeConfig(), 1, "", nullptr, "pid"), ConfigError);
 }
 
-TEST(ActiveConfig, ShippedFileEqualsTheBuiltInDefaults) {
-  const WalkerConfig shipped = loadConfig(kShipped);
-  const WalkerConfig defaults = readConfig(toml::table{}, "<defaults>");
-  const ActiveConfig &a = shipped.active, &b = defaults.active;
-  EXPECT_EQ(a.repetition_s, b.repetition_s);
-  EXPECT_EQ(a.settle_s, b.settle_s);
-  EXPECT_EQ(a.decision_settle_s, b.decision_settle_s);
-  EXPECT_EQ(a.patient_velocity_window_s, b.patient_velocity_window_s);
-  EXPECT_EQ(a.learning_file, b.learning_file);
-  EXPECT_EQ(a.decision.learning_rate, b.decision.learning_rate);
-  EXPECT_EQ(a.decision.discount, b.decision.discount);
-  EXPECT_EQ(a.decision.greedy_probability, b.decision.greedy_probability);
-  EXPECT_EQ(a.decision.step, b.decision.step);
-  EXPECT_EQ(a.decision.tolerance, b.decision.tolerance);
-  EXPECT_EQ(a.decision.limit, b.decision.limit);
-  EXPECT_EQ(a.decision.hold_when_matched, b.decision.hold_when_matched);
-  EXPECT_EQ(a.decision.follow_prescription, b.decision.follow_prescription);
-  EXPECT_EQ(a.ilc.omega, b.ilc.omega);
-  EXPECT_EQ(a.ilc.r1, b.ilc.r1);
-  EXPECT_EQ(a.ilc.r2, b.ilc.r2);
-  EXPECT_EQ(a.ilc.varpi, b.ilc.varpi);
-  EXPECT_EQ(a.ilc.learning_gain, b.ilc.learning_gain);
-  EXPECT_EQ(a.ilc.delta_e, b.ilc.delta_e);
-  EXPECT_EQ(a.ilc.delta_z, b.ilc.delta_z);
-  EXPECT_EQ(a.ilc.sigma_max, b.ilc.sigma_max);
-  EXPECT_EQ(a.ilc.eta_max, b.ilc.eta_max);
-  EXPECT_EQ(a.ilc.freeze_when_saturated, b.ilc.freeze_when_saturated);
-  EXPECT_EQ(a.ilc.learning_smoothing_s, b.ilc.learning_smoothing_s);
-  EXPECT_EQ(a.ilc.track_decided_velocity, b.ilc.track_decided_velocity);
-  EXPECT_TRUE(a.ilc.track_decided_velocity);  // eq. 8 as printed is the default
-  EXPECT_EQ(shipped.path.training_start_m, defaults.path.training_start_m);
-  EXPECT_EQ(shipped.path.training_velocity_mps, defaults.path.training_velocity_mps);
-  EXPECT_EQ(shipped.path.training_rate_per_s, defaults.path.training_rate_per_s);
-  EXPECT_EQ(shipped.path.training_heading_rad, defaults.path.training_heading_rad);
-  EXPECT_EQ(shipped.sim.patient.leading, defaults.sim.patient.leading);
-  EXPECT_EQ(shipped.sim.patient.lead_pace, defaults.sim.patient.lead_pace);
-  // and the library's own defaults are what the file documents
-  EXPECT_EQ(a.ilc.omega, control::IlcParams{}.omega);
-  EXPECT_EQ(a.decision.tolerance, control::VelocityDecisionParams{}.tolerance);
+TEST(ActiveConfig, TheShippedFileTracksTheDecidedVelocityOfEquation8) {
+  EXPECT_TRUE(loadConfig(kShipped).active.ilc.track_decided_velocity);
 }
 
 TEST(ActiveConfig, RepetitionLongerThanTheMemoryIsRefusedNamingTheKey) {

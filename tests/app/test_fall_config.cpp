@@ -1,4 +1,4 @@
-// The [fall] section: shipped file equals the defaults; mounting errors name the key.
+// The [fall] section: the shipped mounting, the model path, errors that name the key.
 #include "walker/app/fall_config.hpp"
 
 #include <gtest/gtest.h>
@@ -22,14 +22,8 @@ std::string errorOf(const std::string& toml_text) {
   return "accepted";
 }
 
-TEST(FallConfig, ShippedSectionEqualsTheBuiltInDefaults) {
+TEST(FallConfig, TheShippedMountingIsTheIdentity) {
   const WalkerConfig shipped = loadConfig(std::string(WALKER_SOURCE_DIR) + "/config/walkerd.toml");
-  const FallConfig d;
-  EXPECT_EQ(shipped.fall.enabled, d.enabled);
-  EXPECT_EQ(shipped.fall.model_file, d.model_file);
-  EXPECT_EQ(shipped.fall.axis_map, d.axis_map);
-  EXPECT_EQ(shipped.fall.mount_rpy_rad, d.mount_rpy_rad);
-  EXPECT_EQ(shipped.fall.max_gap_s, d.max_gap_s);
   EXPECT_TRUE(shipped.fall.predictorConfig().body_from_sensor.isIdentity());
 }
 

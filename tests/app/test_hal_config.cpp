@@ -1,5 +1,5 @@
-// [hal] and [walkersim]: the shipped file equals the built-in defaults, and bad values are
-// refused naming the key.
+// [hal] and [walkersim]: bad values are refused naming the key (that the shipped file equals
+// the built-in defaults is test_config_table.cpp's, for every key).
 #include "walker/app/hal_config.hpp"
 
 #include <gtest/gtest.h>
@@ -14,52 +14,6 @@ namespace {
 
 std::string errorOf(const std::string& toml_text) {
   return test::configErrorOf(toml_text);
-}
-
-TEST(HalConfig, ShippedFileEqualsTheBuiltInDefaults) {
-  const WalkerConfig s = loadConfig(std::string(WALKER_SOURCE_DIR) + "/config/walkerd.toml");
-  const WalkerConfig d = readConfig(toml::table{}, "<defaults>");
-  const HalConfig& a = s.hal;
-  const HalConfig& b = d.hal;
-  EXPECT_EQ(a.imu.device, b.imu.device);
-  EXPECT_EQ(a.imu.baud, b.imu.baud);
-  EXPECT_EQ(a.imu.rate_hz, b.imu.rate_hz);
-  EXPECT_EQ(a.imu.require_angle, b.imu.require_angle);
-  EXPECT_EQ(a.imu.reopen_min_s, b.imu.reopen_min_s);
-  EXPECT_EQ(a.imu.reopen_max_s, b.imu.reopen_max_s);
-  EXPECT_EQ(a.udp.bind, b.udp.bind);
-  EXPECT_EQ(a.udp.allow, b.udp.allow);
-  EXPECT_EQ(a.udp.hmac_key_file, b.udp.hmac_key_file);
-  EXPECT_EQ(a.udp.restart_after_s, b.udp.restart_after_s);
-  EXPECT_EQ(a.can.transport, b.can.transport);
-  EXPECT_EQ(a.can.interface, b.can.interface);
-  EXPECT_EQ(a.can.device, b.can.device);
-  EXPECT_EQ(a.can.baud, b.can.baud);
-  EXPECT_EQ(a.can.bitrate, b.can.bitrate);
-  EXPECT_EQ(a.can.slcan_replies, b.can.slcan_replies);
-  EXPECT_EQ(a.can.reopen_min_s, b.can.reopen_min_s);
-  EXPECT_EQ(a.can.reopen_max_s, b.can.reopen_max_s);
-  const WalkersimConfig& w = s.walkersim;
-  const WalkersimConfig& v = d.walkersim;
-  EXPECT_EQ(w.imu_link, v.imu_link);
-  EXPECT_EQ(w.can_link, v.can_link);
-  EXPECT_EQ(w.udp_target, v.udp_target);
-  EXPECT_EQ(w.hmac_key_file, v.hmac_key_file);
-  EXPECT_EQ(w.devices.imu_time_packets, v.devices.imu_time_packets);
-  EXPECT_EQ(w.devices.drive_feedback_rate_hz, v.devices.drive_feedback_rate_hz);
-  EXPECT_EQ(w.devices.drive_status_rate_hz, v.devices.drive_status_rate_hz);
-  EXPECT_EQ(w.devices.drive_timeout_s, v.devices.drive_timeout_s);
-  EXPECT_EQ(w.devices.fault_seed, v.devices.fault_seed);
-  const sim::WireFaults& f = w.devices.faults;
-  const sim::WireFaults& g = v.devices.faults;
-  EXPECT_EQ(f.imu_garbage_probability, g.imu_garbage_probability);
-  EXPECT_EQ(f.imu_drop_probability, g.imu_drop_probability);
-  EXPECT_EQ(f.imu_stall_period_s, g.imu_stall_period_s);
-  EXPECT_EQ(f.imu_stall_s, g.imu_stall_s);
-  EXPECT_EQ(f.udp_loss_probability, g.udp_loss_probability);
-  EXPECT_EQ(f.udp_duplicate_probability, g.udp_duplicate_probability);
-  EXPECT_EQ(f.udp_reorder_probability, g.udp_reorder_probability);
-  EXPECT_EQ(f.can_error_probability, g.can_error_probability);
 }
 
 TEST(HalConfig, BadValuesAreRefusedNamingTheKey) {

@@ -1,4 +1,4 @@
-// [psr]: the shipped file equals the defaults, bad values are refused by name; the CSV column
+// [psr]: the defaults are the library's, bad values are refused by name; the CSV column
 // reader behind `walkerctl psr`.
 #include "walker/app/psr_config.hpp"
 
@@ -18,30 +18,10 @@ std::string errorOf(const std::string& toml_text) {
   return test::configErrorOf(toml_text);
 }
 
-TEST(PsrConfig, ShippedFileEqualsTheBuiltInDefaults) {
-  const PsrConfig s = loadConfig(std::string(WALKER_SOURCE_DIR) + "/config/walkerd.toml").psr;
+// The configuration's defaults (the shipped file, test_config_table.cpp) are what the library
+// uses by itself at 100 Hz.
+TEST(PsrConfig, TheDefaultsAreTheLibrarysAt100Hz) {
   const PsrConfig d;
-  EXPECT_EQ(s.history_s, d.history_s);
-  EXPECT_EQ(s.min_history_s, d.min_history_s);
-  EXPECT_EQ(s.neighbours, d.neighbours);
-  EXPECT_EQ(s.ridge, d.ridge);
-  EXPECT_EQ(s.min_rcond, d.min_rcond);
-  EXPECT_EQ(s.method, d.method);
-  EXPECT_EQ(s.blend_alpha, d.blend_alpha);
-  EXPECT_EQ(s.initial_delay_s, d.initial_delay_s);
-  EXPECT_EQ(s.initial_dimension, d.initial_dimension);
-  EXPECT_EQ(s.max_delay_s, d.max_delay_s);
-  EXPECT_EQ(s.max_dimension, d.max_dimension);
-  EXPECT_EQ(s.mi_bins, d.mi_bins);
-  EXPECT_EQ(s.minimum_half_window_s, d.minimum_half_window_s);
-  EXPECT_EQ(s.minimum_drop, d.minimum_drop);
-  EXPECT_EQ(s.entropy_bins, d.entropy_bins);
-  EXPECT_EQ(s.entropy_epsilon, d.entropy_epsilon);
-  EXPECT_EQ(s.estimation_window_s, d.estimation_window_s);
-  EXPECT_EQ(s.first_estimate_s, d.first_estimate_s);
-  EXPECT_EQ(s.reestimate_period_s, d.reestimate_period_s);
-  EXPECT_EQ(s.baseline_trend_s, d.baseline_trend_s);
-  // And the library defaults are what the configuration turns into at 100 Hz.
   const predict::PsrOptions o = psrOptions(d, 100.0);
   const predict::PsrOptions lib;
   EXPECT_EQ(o.history_samples, lib.history_samples);

@@ -23,16 +23,11 @@ struct Recorder final : telemetry::TelemetrySink {
   std::string rows;
 };
 
-TEST(WalkerConfig, ShippedFileEqualsTheBuiltInDefaults) {
+// Key by key, config/walkerd.toml equals the defaults (test_config_table.cpp); here the same
+// closed loop under both gives the same bytes of telemetry.
+TEST(WalkerConfig, ShippedFileAndBuiltInDefaultsRunTheSameClosedLoop) {
   const WalkerConfig shipped = loadConfig(kShipped);
   const WalkerConfig defaults = readConfig(toml::table{}, "<defaults>");
-  EXPECT_EQ(shipped.robot.robot_mass_kg, defaults.robot.robot_mass_kg);
-  EXPECT_EQ(shipped.robot.cog_direction_rad, defaults.robot.cog_direction_rad);
-  EXPECT_EQ(shipped.limits.max_force_n, defaults.limits.max_force_n);
-  EXPECT_EQ(shipped.sim.sensors.imu.gyro_density_rps, defaults.sim.sensors.imu.gyro_density_rps);
-  EXPECT_EQ(shipped.sim.patient.gait.yaw_oscillation_rad,
-            defaults.sim.patient.gait.yaw_oscillation_rad);
-  // Everything at once: the same closed loop under both gives the same bytes of telemetry.
   Recorder a, b;
   WalkerConfig sa = shipped, sb = defaults;
   sa.sim.incoordination.enabled = sb.sim.incoordination.enabled = true;
@@ -106,6 +101,39 @@ TEST(WalkerConfig, OverridesApplyDottedKeys) {
   EXPECT_THROW(applyOverride(t, "no_equals_sign"), ConfigError);
 }
 
+TEST(WalkerConfig, RulesThatSpanKeysAreCheckedAfterTheTable) {
+  EXPECT_NE(errorOf("[loop]\nrate_hz = 150.0\n")
+                .find("loop.rate_hz: must be an integer that divides sim.base_rate_hz"),
+            std::string::npos);
+  EXPECT_NE(errorOf("[loop]\nrate_hz = 100.5\n").find("loop.rate_hz: must be an integer"),
+            std::string::npos);
+  EXPECT_NE(errorOf("[sim.sensors]\ncamera_rate_hz = 300.0\n")
+                .find("sim.sensors.camera_rate_hz: must be an integer that divides "
+                      "sim.base_rate_hz (2000 Hz)"),
+            std::string::npos);
+  EXPECT_NE(errorOf("[sim]\ncog_offset_min_m = 0.05\ncog_offset_max_m = 0.03\n")
+                .find("sim.cog_offset_max_m: must be >= sim.cog_offset_min_m"),
+            std::string::npos);
+  EXPECT_NE(errorOf("[sim]\nrandomize_cog = true\ncog_offset_max_m = 0.5\n")
+                .find("sim.cog_offset_min_m/cog_offset_max_m must satisfy"),
+            std::string::npos);
+  EXPECT_NE(errorOf("[path]\nkind = \"polyline\"\n[path.polyline]\nwaypoints = [[0, 0, 0]]\n")
+                .find("path.polyline.waypoints: a polyline needs at least 2 waypoints"),
+            std::string::npos);
+  EXPECT_EQ(errorOf("[path]\nkind = \"polyline\"\n[path.polyline]\n"
+                    "waypoints = [[0, 0, 0], [1, 0, 0]]\n"),
+            "accepted");
+  EXPECT_NE(errorOf("[path]\nkind = \"csv\"\n").find("path.csv.file: required"), std::string::npos);
+  EXPECT_NE(errorOf("[robot]\ncog_offset_m = 0.4\n").find("robot.cog_offset_m must be"),
+            std::string::npos);
+  EXPECT_NE(errorOf("[sim.incoordination]\nearliest_s = 50.0\n")
+                .find("sim.incoordination.earliest_s and latest_s must satisfy"),
+            std::string::npos);
+  // A struct's own check is not heard twice for what the table already refused.
+  const std::string e = errorOf("[robot]\nrobot_mass_kg = -3.0\n");
+  EXPECT_EQ(e.find("robot_mass_kg must be"), std::string::npos) << e;
+}
+
 TEST(WalkerConfig, PathKindsBuildTheirPaths) {
   WalkerConfig c = readConfig(toml::table{}, "d");
   EXPECT_NEAR(makePath(c.path)->at(0).pose.x(), 20.0, 1e-12);
@@ -116,23 +144,7 @@ TEST(WalkerConfig, PathKindsBuildTheirPaths) {
   EXPECT_THROW(makePath(c.path), ConfigError);
 }
 
-// [mpc] (issue 3): shipped = defaults, bad values named, the paper scenario's speed limit.
-TEST(MpcConfig, ShippedFileEqualsTheBuiltInDefaults) {
-  const control::MpcParams shipped = loadConfig(kShipped).mpc;
-  const control::MpcParams defaults;
-  EXPECT_EQ(shipped.prediction_horizon, defaults.prediction_horizon);
-  EXPECT_EQ(shipped.control_horizon, defaults.control_horizon);
-  EXPECT_EQ(shipped.velocity_weight, defaults.velocity_weight);
-  EXPECT_EQ(shipped.force_rate_weight, defaults.force_rate_weight);
-  EXPECT_EQ(shipped.slack_weight, defaults.slack_weight);
-  EXPECT_EQ(shipped.max_slack, defaults.max_slack);
-  EXPECT_EQ(shipped.max_velocity, defaults.max_velocity);
-  EXPECT_EQ(shipped.kp, defaults.kp);
-  EXPECT_EQ(shipped.max_iterations, defaults.max_iterations);
-  EXPECT_EQ(shipped.warm_start, defaults.warm_start);
-  EXPECT_EQ(readConfig(toml::table{}, "<defaults>").mpc.slack_weight, defaults.slack_weight);
-}
-
+// [mpc] (issue 3): bad values named, the paper scenario's speed limit.
 TEST(MpcConfig, BadValuesAreRefusedNamingTheKey) {
   EXPECT_NE(errorOf("[mpc]\nprediction_horizon = 61\n").find("mpc.prediction_horizon"),
             std::string::npos);

@@ -257,3 +257,49 @@ add_test(NAME vm.socketcan_tests_and_python_can_inside_qemu
          COMMAND ${PROJECT_SOURCE_DIR}/tests/vm/run-socketcan-vm.sh ${PROJECT_BINARY_DIR})
 set_tests_properties(vm.socketcan_tests_and_python_can_inside_qemu
                      PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 900)
+
+# walkerctl config (issue 11): check as walkerd does at start, the generated default file, diff.
+add_test(NAME cli.config_check_shipped_file_is_valid
+         COMMAND ${EXPECT} 0 "walkerd.toml: valid$" -- ${CTL} config check ${CFG})
+add_test(NAME cli.config_check_names_the_key_exit_2
+         COMMAND ${EXPECT} 2 "walkerd.toml: walkersim.faults.udp_loss_probability: must be >= 0 and <= 1, got 1.5" --
+                 ${CTL} config check ${CFG} --set walkersim.faults.udp_loss_probability=1.5)
+# One line per problem: two bad keys give two lines, each naming its key, and nothing else.
+add_test(NAME cli.config_check_one_line_per_problem
+         COMMAND sh -c "${CTL} config check ${CFG} --set robot.robot_mass_kg=-5.0 \
+           --set supervisor.imu_timeout_s=0.0 >out_config_check.txt 2>&1; rc=$?; \
+           cat out_config_check.txt; test $rc -eq 2 && test $(wc -l <out_config_check.txt) -eq 2 && \
+           grep -q '^.*walkerd.toml: robot.robot_mass_kg: must be > 0, got -5' out_config_check.txt && \
+           grep -q '^.*walkerd.toml: supervisor.imu_timeout_s: must be > 0 and <= 10, got 0' out_config_check.txt"
+         WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR})
+add_test(NAME cli.config_check_unknown_key_exit_2
+         COMMAND ${EXPECT} 2 "supervisor.imu_timeout: unknown key" -- ${CTL} config check ${CFG}
+                 --set supervisor.imu_timeout=0.5)
+add_test(NAME cli.config_check_missing_file_exit_2
+         COMMAND ${EXPECT} 2 "/nonexistent.toml: cannot open" -- ${CTL} config check
+                 /nonexistent.toml)
+add_test(NAME cli.config_check_missing_fall_model_names_the_key
+         COMMAND ${EXPECT} 2 "fall.model_file: .*nonexistent_model.bin" -- ${CTL} config check ${CFG}
+                 --set "fall.model_file=\"nonexistent_model.bin\"")
+add_test(NAME cli.config_check_missing_path_file_names_the_key
+         COMMAND ${EXPECT} 2 "path.csv.file: /nonexistent.csv: cannot open path file" -- ${CTL}
+                 config check ${CFG} --set "path.kind=\"csv\"" --set "path.csv.file=\"/nonexistent.csv\"")
+add_test(NAME cli.config_defaults_is_the_shipped_file
+         COMMAND sh -c "${CTL} config defaults | cmp - ${CFG}")
+add_test(NAME cli.config_diff_says_what_needs_a_restart
+         COMMAND sh -c "printf '[supervisor]\\nimu_timeout_s = 0.3\\n[hal.imu]\\nbaud = 115200\\n' \
+           > diff_new.toml && ${EXPECT} 0 'hal.imu.baud: 921600 -> 115200 \\(needs a restart\\)' \
+           -- ${CTL} config diff ${CFG} diff_new.toml && ${EXPECT} 0 \
+           'supervisor.imu_timeout_s: 0.1 -> 0.3 \\(reloadable\\)' -- ${CTL} config diff ${CFG} diff_new.toml"
+         WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR})
+# The generated default file runs every scenario (--iterations is active training's length;
+# the others run --seconds). Each in its own folder, beside a copy of the fall model it names.
+foreach(scenario ellipse fall paper active active-paper)
+  add_test(NAME cli.config_generated_file_runs_scenario_${scenario}
+           COMMAND sh -c "mkdir -p generated_${scenario} && cd generated_${scenario} && \
+             ${CTL} config defaults > walkerd.toml && \
+             cp ${PROJECT_SOURCE_DIR}/config/fall_model.bin . && \
+             ${CTL} config check walkerd.toml && \
+             ${CTL} scenario ${scenario} --config walkerd.toml --seconds 5 --iterations 1 >/dev/null"
+           WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR})
+endforeach()

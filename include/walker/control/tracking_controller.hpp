@@ -17,7 +17,6 @@ namespace walker::control {
 struct TrackingGains {
   Vec3 kp = Vec3::Constant(1.0);  // 1/s, position → velocity reference
   Vec3 kv = Vec3::Constant(4.0);  // 1/s, velocity error → acceleration
-  std::string validate() const;
 };
 
 class TrackingController final : public WheelController {

@@ -1,7 +1,6 @@
 #include "walker/control/tracking_controller.hpp"
 
 #include <cmath>
-#include <sstream>
 
 #include "walker/util/angle.hpp"
 
@@ -17,15 +16,6 @@ const char* toString(ControlStatus s) noexcept {
       return "solver_failed";
   }
   return "unknown";
-}
-
-std::string TrackingGains::validate() const {
-  std::ostringstream s;
-  if (!kp.allFinite() || (kp.array() < 0.0).any())
-    s << "kp must be finite and >= 0";
-  else if (!kv.allFinite() || (kv.array() <= 0.0).any())
-    s << "kv must be finite and > 0";
-  return s.str();
 }
 
 Vec3 trackingVelocityReference(const path::PathSample& desired, const Vec3& pose,

@@ -1,6 +1,7 @@
 #pragma once
 // The [active] section: active training (SPEC §7, paper 001) — the velocity decision, the
-// iterative learning controller and its repetitions. config/walkerd.toml documents every key.
+// iterative learning controller and its repetitions. Its keys are in the configuration table
+// (config_keys_active.cpp), which also documents them in config/walkerd.toml.
 #include <string>
 
 #include "walker/app/config_reader.hpp"
@@ -18,9 +19,12 @@ struct ActiveConfig {
   control::VelocityDecisionParams decision;
 };
 
-/// Reads [active] into `c` (keys named in messages), validating through ConfigReader; a
-/// repetition must fit the learning memory at the loop rate `rate_hz`.
+/// Reads [active] into `c` through the configuration table (keys named in messages), then
+/// checkActive().
 void readActive(ConfigReader& r, ActiveConfig& c, double rate_hz);
+/// What spans keys of [active]: a repetition must fit the learning memory, and the walking
+/// velocity's window the filter, at the loop rate `rate_hz`.
+void checkActive(ConfigReader& r, const ActiveConfig& c, double rate_hz);
 
 /// The controller's parameters for a loop period and seed.
 control::ActiveTrainingParams activeTrainingParams(const ActiveConfig& cfg, double rate_hz,

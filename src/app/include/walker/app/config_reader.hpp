@@ -2,7 +2,8 @@
 // Reads a TOML document into typed values with errors that name the key: a wrong type, a
 // non-finite number, an out-of-range value or an unknown key ("robot.mass_kg: unknown key") are
 // all collected, and finish() throws one ConfigError listing every problem. Nothing is started
-// on a bad configuration (SPEC §10).
+// on a bad configuration (SPEC §10). Which keys exist, with which type and range, is the
+// configuration table's business (config_table.hpp); this reader only checks one value.
 #include <limits>
 #include <stdexcept>
 #include <string>
@@ -19,6 +20,14 @@ namespace walker::app {
 class ConfigError : public std::runtime_error {
  public:
   explicit ConfigError(const std::string& what) : std::runtime_error(what) {}
+  /// "SOURCE: invalid configuration" and one line per problem; problems() lists them alone.
+  ConfigError(const std::string& source, std::vector<std::string> problems);
+  /// Each problem, naming its key ("robot.robot_mass_kg: must be > 0, got -3 (line 2)"); for
+  /// an error that is not a list of problems (a syntax error, a missing file), what() alone.
+  const std::vector<std::string>& problems() const noexcept { return problems_; }
+
+ private:
+  std::vector<std::string> problems_;
 };
 
 struct Range {
@@ -29,6 +38,11 @@ struct Range {
   static Range positive() { return {0.0, std::numeric_limits<double>::infinity(), false, true}; }
   static Range nonNegative() { return {0.0, std::numeric_limits<double>::infinity(), true, true}; }
   static Range closed(double lo, double hi) { return {lo, hi, true, true}; }
+  static Range leftOpen(double lo, double hi) { return {lo, hi, false, true}; }  // (lo, hi]
+  bool contains(double v) const noexcept;
+  bool bounded() const noexcept;
+  /// ">= 0 and <= 1", "> 0", "" when unbounded.
+  std::string text() const;
 };
 
 class ConfigReader {
@@ -43,22 +57,36 @@ class ConfigReader {
   void unsignedInteger(std::string_view key, std::uint64_t& out);
   void boolean(std::string_view key, bool& out);
   void string(std::string_view key, std::string& out, const std::vector<std::string>& allowed = {});
-  void vec2(std::string_view key, Vec2& out);
-  void vec3(std::string_view key, Vec3& out);
+  /// Vectors and lists check `range` on every element ("mpc.max_velocity[1]: must be > 0").
+  void vec2(std::string_view key, Vec2& out, const Range& range = {});
+  void vec3(std::string_view key, Vec3& out, const Range& range = {});
   /// An array of [x, y, θ] triples.
-  void vec3List(std::string_view key, std::vector<Vec3>& out);
+  void vec3List(std::string_view key, std::vector<Vec3>& out, const Range& range = {});
   /// An array of strings.
   void stringList(std::string_view key, std::vector<std::string>& out);
+  /// An array of integers, each in [min, max].
+  void integerList(std::string_view key, std::vector<int>& out, long min, long max);
   bool has(std::string_view key) const;
 
-  /// Records a problem found by a later check (a struct's validate()) under `key_prefix`.
+  /// Records a problem found by a later check (a struct's validate()); it starts with the key.
   void fail(const std::string& message);
+  /// Whether a problem was recorded for a key starting with `key_prefix` ("robot.").
+  bool failed(std::string_view key_prefix) const;
+  /// Records `prefix + problem` from a struct's validate(), which guards its constructor in the
+  /// library and re-checks the ranges the table has already refused: heard only where nothing
+  /// under `prefix` failed, it adds the rules a range cannot state (cog_offset_m <
+  /// wheel_distance_m, control_horizon <= prediction_horizon). Empty `problem`: nothing.
+  void crossCheck(const std::string& prefix, const std::string& problem);
   /// Throws ConfigError if any problem was found or any key of the document was never read.
   void finish();
 
  private:
   const toml::node* find(std::string_view key);
   bool readNumber(const toml::node& n, std::string_view key, double& out);
+  bool readInRange(const toml::node& n, std::string_view key, const Range& range, double& out);
+  template <int N>
+  bool readVector(const toml::node& n, std::string_view key, const Range& range,
+                  Eigen::Matrix<double, N, 1>& out);
   void collectUnknown(const toml::table& t, const std::string& prefix);
 
   const toml::table& root_;

@@ -16,11 +16,15 @@ struct FallConfig {
   Vec3 mount_rpy_rad = Vec3::Zero();          // then roll, pitch, yaw of the sensor on the body
   double max_gap_s = 0.1;                     // longer IMU dropouts reset the predictor
 
-  predict::AxisMap axes;  // parsed from axis_map by readFallConfig
+  predict::AxisMap axes;  // parsed from axis_map by checkFallConfig
   predict::FallPredictorConfig predictorConfig() const;
 };
 
+/// Reads [fall] through the configuration table, then checkFallConfig().
 void readFallConfig(ConfigReader& r, FallConfig& c);
+/// Parses axis_map into `axes`; a map that is not three signed axes forming a rotation is a
+/// problem of fall.axis_map.
+void checkFallConfig(ConfigReader& r, FallConfig& c);
 
 /// The model file's path: `model_file` as is when absolute, else beside `config_path`.
 std::string fallModelPath(const FallConfig& c, const std::string& config_path);

@@ -59,8 +59,14 @@ struct WalkersimConfig {
   sim::DeviceSimParams devices;
 };
 
+/// Read [hal] / [walkersim] through the configuration table, then check them (below).
 void readHalConfig(ConfigReader& r, HalConfig& hal);
 void readWalkersimConfig(ConfigReader& r, WalkersimConfig& w);
+/// What a range cannot say of [hal]: baud rates termios supports, a bitrate with an SLCAN code,
+/// parseable addresses, reopen_max_s >= reopen_min_s.
+void checkHalConfig(ConfigReader& r, const HalConfig& hal);
+/// [walkersim]: a parseable udp_target, an IMU stall shorter than its period.
+void checkWalkersimConfig(ConfigReader& r, const WalkersimConfig& w);
 
 protocol::WitMotionConfig witMotionConfig(const ImuConfig& c);
 hal::SerialSettings imuSerialSettings(const ImuConfig& c);

@@ -37,8 +37,12 @@ struct PsrConfig {
   double baseline_trend_s = 0.1;
 };
 
-/// Reads [psr] (every key optional; problems are collected by the reader, naming the key).
+/// Reads [psr] through the configuration table (every key optional; problems are collected by
+/// the reader, naming the key), then checkPsrConfig().
 void readPsrConfig(ConfigReader& r, PsrConfig& c);
+/// What spans keys of [psr]: min_history_s <= history_s, mi_bins 0 or >= 2, the initial
+/// embedding's span shorter than the history.
+void checkPsrConfig(ConfigReader& r, const PsrConfig& c);
 
 /// Samples of `seconds` at `rate_hz`, at least `min`.
 int samplesOf(double seconds, double rate_hz, int min = 1);

@@ -1,12 +1,15 @@
 #pragma once
-// The daemon's and simulator's configuration (config/walkerd.toml documents every key).
-// Defaults here equal the shipped file; a test keeps them equal.
+// The daemon's and simulator's configuration. Every key is described once, in the
+// configuration table (config_table.hpp), which fills these structs and generates the
+// documented default file config/walkerd.toml from their defaults (a test keeps the committed
+// file identical to it).
 #include <memory>
 #include <string>
 #include <vector>
 
 #include "walker/app/active_config.hpp"
 #include "walker/app/config_reader.hpp"
+#include "walker/app/daemon_config.hpp"
 #include "walker/app/fall_config.hpp"
 #include "walker/app/hal_config.hpp"
 #include "walker/app/psr_config.hpp"
@@ -21,6 +24,7 @@ namespace walker::app {
 
 struct LoopConfig {
   double rate_hz = 100.0;  // SPEC §2: 50–1000 Hz
+  int overrun_streak = 5;  // consecutive deadline overruns that stop the walker (SAFE_STOP)
 };
 
 struct PathConfig {
@@ -70,9 +74,16 @@ struct WalkerConfig {
   FallConfig fall;  // [fall]: the fall predictor's model file and IMU mounting
   HalConfig hal;
   WalkersimConfig walkersim;
+  // The daemon's sections (daemon_config.hpp).
+  ControlConfig control;
+  SupervisorConfig supervisor;
+  JoinConfig join;
+  StopConfig stop;
+  DaemonConfig daemon;
 };
 
-/// Reads and validates a configuration document; throws ConfigError listing every problem.
+/// Reads and validates a configuration document through the table, then checks the rules that
+/// span keys; throws ConfigError listing every problem, each naming its key.
 WalkerConfig readConfig(const toml::table& root, const std::string& source);
 /// Loads `path` (and the "key=value" overrides, applied in order) into a WalkerConfig.
 WalkerConfig loadConfig(const std::string& path, const std::vector<std::string>& overrides = {});

@@ -1,0 +1,122 @@
+// The configuration table, part 5: the daemon's supervisor (SPEC §8), how the reference joins
+// the path and how the walker stops, and the process set-up (SPEC §10).
+#include "config_table_builder.hpp"
+
+namespace walker::app::table {
+
+namespace {
+
+void supervisorKeys(Builder& b) {
+  using S = SupervisorConfig;
+  b.section("supervisor",
+            kRule +
+                "\nThe daemon (SPEC §8, §10). The supervisor: every input has an age and a "
+                "timeout; a timeout, a fault streak or a storm of bad frames stops the walker "
+                "(SAFE_STOP).");
+  auto s = b.keysOf([](auto& c) -> auto& { return c.supervisor; });
+  s.key("imu_timeout_s", &S::imu_timeout_s)
+      .leftOpen(0.0, 10.0)
+      .unit("s")
+      .reloadable()
+      .doc("chest IMU");
+  s.key("speed_timeout_s", &S::speed_timeout_s)
+      .leftOpen(0.0, 10.0)
+      .unit("s")
+      .reloadable()
+      .doc("IR patient speed");
+  s.key("pose_timeout_s", &S::pose_timeout_s)
+      .leftOpen(0.0, 10.0)
+      .unit("s")
+      .reloadable()
+      .doc("camera pose");
+  s.key("drive_timeout_s", &S::drive_timeout_s)
+      .leftOpen(0.0, 10.0)
+      .unit("s")
+      .reloadable()
+      .doc("drive feedback");
+  s.key("solver_failure_streak", &S::solver_failure_streak)
+      .closed(1, 1000)
+      .reloadable()
+      .doc("consecutive QP failures");
+  s.key("crc_storm_errors", &S::crc_storm_errors)
+      .closed(1, 1000000)
+      .reloadable()
+      .doc("checksum/CRC/error frames within crc_storm_window_s");
+  s.key("crc_storm_window_s", &S::crc_storm_window_s).leftOpen(0.0, 60.0).unit("s").reloadable();
+  s.key("fall_guard", &S::fall_guard)
+      .doc("enter FALL_GUARD on the fall alarm (false: alarms are only counted)");
+  s.key("auto_arm", &S::auto_arm)
+      .doc("--sim only: arm and enter start_mode at start (refused on real devices)");
+  s.key("start_mode", &S::start_mode).oneOf({"idle", "track", "active"}).doc("with auto_arm");
+  s.key("at_rest_speed_mps", &S::at_rest_speed_mps)
+      .leftOpen(0.0, 1.0)
+      .unit("m/s")
+      .doc("standing still below this");
+  s.key("at_rest_rate_rps", &S::at_rest_rate_rps).leftOpen(0.0, 1.0).unit("rad/s");
+  s.key("fall_guard_stop_hold_s", &S::fall_guard_stop_hold_s)
+      .leftOpen(0.0, 60.0)
+      .unit("s")
+      .doc("FALL_GUARD ends (gentle stop, IDLE) once walker and patient stood this long");
+}
+
+void motionKeys(Builder& b) {
+  using J = JoinConfig;
+  b.section("join",
+            "Entering TRACK or ACTIVE: the reference joins the path from the walker's own state "
+            "within these limits.");
+  auto j = b.keysOf([](auto& c) -> auto& { return c.join; });
+  j.key("enabled", &J::enabled).doc("false: the paper's step start");
+  j.key("max_speed_mps", &J::max_speed_mps).leftOpen(0.0, 5.0).unit("m/s");
+  j.key("max_accel_mps2", &J::max_accel_mps2).leftOpen(0.0, 10.0).unit("m/s^2");
+  j.key("max_jerk_mps3", &J::max_jerk_mps3).leftOpen(0.0, 100.0).unit("m/s^3");
+  j.key("max_rate_rps", &J::max_rate_rps).leftOpen(0.0, 5.0).unit("rad/s");
+  j.key("max_angular_accel_rps2", &J::max_angular_accel_rps2).leftOpen(0.0, 10.0).unit("rad/s^2");
+  j.key("max_angular_jerk_rps3", &J::max_angular_jerk_rps3).leftOpen(0.0, 100.0).unit("rad/s^3");
+
+  using S = StopConfig;
+  b.section("stop", "Controlled stops (SAFE_STOP, stop/disarm, SIGTERM).");
+  auto s = b.keysOf([](auto& c) -> auto& { return c.stop; });
+  s.key("decel_mps2", &S::decel_mps2).leftOpen(0.0, 10.0).unit("m/s^2");
+  s.key("angular_decel_rps2", &S::angular_decel_rps2).leftOpen(0.0, 10.0).unit("rad/s^2");
+  s.key("timeout_s", &S::timeout_s)
+      .leftOpen(0.0, 60.0)
+      .unit("s")
+      .doc("braking lasts at most this long, then the forces ramp to zero");
+}
+
+void processKeys(Builder& b) {
+  using D = DaemonConfig;
+  b.section("daemon");
+  auto d = b.keysOf([](auto& c) -> auto& { return c.daemon; });
+  d.key("telemetry_file", &D::telemetry_file)
+      .doc("per-cycle telemetry (\"\" = none); relative paths from this file's folder");
+  d.key("control_socket", &D::control_socket).nonEmpty().doc("Unix socket for walkerctl (0660)");
+  d.key("control_group", &D::control_group)
+      .nonEmpty()
+      .doc("this group (and root) may send moving commands");
+  d.key("lock_dir", &D::lock_dir).nonEmpty().doc("instance locks of the devices and the socket");
+  d.key("log_level", &D::log_level).oneOf({"trace", "debug", "info", "warn", "error"}).reloadable();
+
+  using R = RealtimeConfig;
+  b.section("daemon.realtime", {}, "when permitted; else a warning and normal scheduling");
+  auto r = b.keysOf([](auto& c) -> auto& { return c.daemon.realtime; });
+  r.key("lock_memory", &R::lock_memory).doc("mlockall");
+  r.key("prefault_stack_kib", &R::prefault_stack_kib).closed(0, 65536).unit("KiB");
+  r.key("prefault_heap_kib", &R::prefault_heap_kib).closed(0, 1048576).unit("KiB");
+  r.key("fifo_priority", &R::fifo_priority)
+      .closed(0, 99)
+      .doc("SCHED_FIFO priority of the loop thread (0 = normal scheduling)");
+  r.key("cpu_affinity", &R::cpu_affinity)
+      .closed(0, 1023)
+      .doc("CPUs for the loop thread; empty = any");
+}
+
+}  // namespace
+
+void addDaemonKeys(Builder& b) {
+  supervisorKeys(b);
+  motionKeys(b);
+  processKeys(b);
+}
+
+}  // namespace walker::app::table

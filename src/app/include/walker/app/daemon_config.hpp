@@ -1,0 +1,69 @@
+#pragma once
+// The daemon's own sections of walkerd.toml (SPEC §8, §10): which controller TRACK mode runs,
+// the supervisor's timeouts and fault streaks, how the reference joins the path and how the
+// walker stops, and the process set-up (sockets, locks, logging, real-time). Keys, ranges and
+// documentation are in the configuration table (src/app/config_keys_daemon.cpp); the defaults
+// here are the documented ones.
+#include <string>
+#include <vector>
+
+namespace walker::app {
+
+struct ControlConfig {
+  std::string track_controller = "mpc";  // TRACK mode's wheel controller: mpc | tracking
+};
+
+/// SPEC §8: every input has an age and a timeout; streaks and storms of faults stop the walker.
+struct SupervisorConfig {
+  double imu_timeout_s = 0.1;    // chest IMU
+  double speed_timeout_s = 0.2;  // IR patient speed
+  double pose_timeout_s = 0.1;   // camera pose
+  double drive_timeout_s = 0.1;  // drive feedback
+  int solver_failure_streak = 3;
+  int crc_storm_errors = 20;  // checksum/CRC/error frames within crc_storm_window_s → SAFE_STOP
+  double crc_storm_window_s = 1.0;
+  bool fall_guard = true;           // false: fall alarms are only counted
+  bool auto_arm = false;            // --sim only: arm and enter start_mode at start
+  std::string start_mode = "idle";  // with auto_arm: idle | track | active
+  double at_rest_speed_mps = 0.02;  // standing still below this
+  double at_rest_rate_rps = 0.02;
+  double fall_guard_stop_hold_s = 1.0;  // FALL_GUARD ends after both stood still this long
+};
+
+/// Entering TRACK/ACTIVE: the reference joins the path from the walker's own state within these
+/// limits instead of stepping onto it (the paper's step start).
+struct JoinConfig {
+  bool enabled = true;
+  double max_speed_mps = 0.5;
+  double max_accel_mps2 = 0.5;
+  double max_jerk_mps3 = 1.0;
+  double max_rate_rps = 0.5;
+  double max_angular_accel_rps2 = 0.5;
+  double max_angular_jerk_rps3 = 1.0;
+};
+
+/// Controlled stops (SAFE_STOP, stop/disarm, SIGTERM).
+struct StopConfig {
+  double decel_mps2 = 0.5;
+  double angular_decel_rps2 = 0.5;
+  double timeout_s = 3.0;  // braking lasts at most this long, then the forces ramp to zero
+};
+
+struct RealtimeConfig {
+  bool lock_memory = true;  // mlockall
+  int prefault_stack_kib = 512;
+  int prefault_heap_kib = 4096;
+  int fifo_priority = 80;         // SCHED_FIFO priority of the loop thread (0 = normal scheduling)
+  std::vector<int> cpu_affinity;  // CPUs for the loop thread; empty = any
+};
+
+struct DaemonConfig {
+  std::string telemetry_file;  // "" = none; relative paths from the configuration's folder
+  std::string control_socket = "/run/walkerd/control.sock";
+  std::string control_group = "walkerd";  // this group (and root) may send moving commands
+  std::string lock_dir = "/run/lock";     // instance locks of the devices and the socket
+  std::string log_level = "info";         // trace | debug | info | warn | error
+  RealtimeConfig realtime;
+};
+
+}  // namespace walker::app
