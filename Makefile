@@ -82,3 +82,10 @@ soak-hal: build
 package: configure
 	cmake --build $(BUILD) -j $(JOBS) --target walkerd walkerctl walkersim
 	cd $(BUILD) && cpack -G DEB
+
+# Regenerates config/walkerd.toml from the configuration table (src/app/config_keys_*.cpp);
+# test_config_table fails while the committed file differs from it.
+.PHONY: config-defaults
+config-defaults: configure
+	cmake --build $(BUILD) --target walkerctl
+	$(BUILD)/bin/walkerctl config defaults > config/walkerd.toml

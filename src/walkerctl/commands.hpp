@@ -23,5 +23,6 @@ void addCanFrameCommand(CLI::App& app, Action& run);
 /// control socket (daemon_commands.cpp).
 void addDaemonCommands(CLI::App& app, Action& run);
 void addTelemetryCommand(CLI::App& app, Action& run);
+void addConfigCommand(CLI::App& app, Action& run);
 
 }  // namespace walker::ctl

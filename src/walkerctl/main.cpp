@@ -16,6 +16,7 @@ int main(int argc, char** argv) {
   walker::ctl::addCanFrameCommand(app, run);
   walker::ctl::addDaemonCommands(app, run);
   walker::ctl::addTelemetryCommand(app, run);
+  walker::ctl::addConfigCommand(app, run);
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
