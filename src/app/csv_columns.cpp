@@ -1,5 +1,6 @@
 #include "walker/app/csv_columns.hpp"
 
+#include <algorithm>
 #include <charconv>
 #include <cmath>
 #include <fstream>
@@ -54,8 +55,49 @@ std::vector<std::string> readCsvHeader(const std::string& path) {
   return columns;
 }
 
+namespace {
+
+/// FILE.csv → FILE.truth.csv (the simulator's truth beside a run's telemetry).
+std::string truthBeside(const std::string& path) {
+  const auto dot = path.find_last_of('.');
+  const auto slash = path.find_last_of('/');
+  const bool has_ext = dot != std::string::npos && (slash == std::string::npos || dot > slash);
+  return (has_ext ? path.substr(0, dot) : path) + ".truth.csv";
+}
+
+std::map<std::string, std::vector<double>> readColumnsOf(const std::string& path,
+                                                         const std::vector<std::string>& names);
+
+}  // namespace
+
 std::map<std::string, std::vector<double>> readCsvColumns(const std::string& path,
                                                           const std::vector<std::string>& names) {
+  // Columns the file lacks are taken from its truth file when there is one (a simulated run's
+  // telemetry holds what the daemon measured; FILE.truth.csv what the simulator knows).
+  const std::string truth = truthBeside(path);
+  std::ifstream probe(truth);
+  if (!probe || truth == path) return readColumnsOf(path, names);
+  const std::vector<std::string> own = readCsvHeader(path);
+  std::vector<std::string> here, there;
+  for (const auto& n : names)
+    (std::find(own.begin(), own.end(), n) != own.end() ? here : there).push_back(n);
+  if (there.empty()) return readColumnsOf(path, names);
+  auto out = readColumnsOf(path, here);
+  const auto more = readColumnsOf(truth, there);
+  const std::size_t rows = here.empty() ? more.begin()->second.size() : out.begin()->second.size();
+  for (const auto& [name, column] : more) {
+    if (column.size() != rows)
+      throw CsvError(truth + ": " + std::to_string(column.size()) + " rows, " + path + " has " +
+                     std::to_string(rows));
+    out[name] = column;
+  }
+  return out;
+}
+
+namespace {
+
+std::map<std::string, std::vector<double>> readColumnsOf(const std::string& path,
+                                                         const std::vector<std::string>& names) {
   const std::vector<std::string> columns = readCsvHeader(path);
   std::ifstream in(path);
   std::string line;
@@ -101,5 +143,7 @@ std::map<std::string, std::vector<double>> readCsvColumns(const std::string& pat
   }
   return out;
 }
+
+}  // namespace
 
 }  // namespace walker::app

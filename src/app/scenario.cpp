@@ -8,6 +8,7 @@ namespace {
 /// COG offset, a leading patient who can walk the path's √2 m/s.
 std::vector<std::string> activeOverrides() {
   return {"path.kind=\"training\"",
+          "join.enabled=false",  // the paper's step start: the walker at X(0), the path at x_d(0)
           "sim.initial_pose=[3.0, 4.0, 0.9]",
           "sim.initial_velocity=[0.0, 0.0, 0.0]",
           "sim.randomize_cog=true",
@@ -36,11 +37,12 @@ const std::vector<ScenarioDefinition>& scenarios() {
        "at a random instant",
        {"sim.incoordination.enabled=true"}},
       {"paper",
-       "the paper's own pace (s = 1, up to 2 m/s) and start X(0) = [20, 0, 0], dX(0) = [0, 1, 0]; "
-       "a patient who can walk that fast",
+       "the paper's own pace (s = 1, up to 2 m/s) and its step start X(0) = [20, 0, 0], "
+       "dX(0) = [0, 1, 0] (no join); a patient who can walk that fast",
        {"path.kind=\"ellipse\"", "path.ellipse.pace=1.0", "sim.initial_pose=[20.0, 0.0, 0.0]",
         "sim.initial_velocity=[0.0, 1.0, 0.0]", "sim.patient.max_speed_mps=2.5",
-        "sim.incoordination.enabled=false", "mpc.max_velocity=[2.5, 2.5, 1.0]"}},
+        "sim.incoordination.enabled=false", "mpc.max_velocity=[2.5, 2.5, 1.0]",
+        "join.enabled=false"}},
       {"active",
        "active training (paper 001 §4): the patient leads on x_d = y_d = t + 2e^(-0.5t), "
        "theta_d = pi/4 from X(0) = [3, 4, 0.9], V(0) = 0, with an uncertain COG offset; "

@@ -289,6 +289,7 @@ void addDaemonCommands(CLI::App& app, Action& run) {
     if (top_socket->count() == 0) return;
     for (const CLI::App* c : commands)
       if (app.got_subcommand(c)) return;
+    if (app.got_subcommand("telemetry")) return;  // without a FILE it asks the daemon
     throw CLI::ValidationError("--socket",
                                "only the daemon commands (status, monitor, mode, "
                                "arm, disarm, reset-fault, ping, request) and telemetry "

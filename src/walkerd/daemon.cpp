@@ -243,7 +243,9 @@ int runOnDevices(const app::WalkerConfig& cfg, const DaemonOptions& o, const Dae
   Housekeeping house(run.ch,
                      {telemetry.get(), &reestimator, &run.notifier, learningSaver(cfg, *cycle)});
   house.start();
-  waitForTheLoop(run.ch, [&] { reloadConfig(o, run.ch); });
+  // A reload compares with the configuration the daemon started with: what needs a restart is
+  // named on every SIGHUP until walkerd is restarted.
+  waitForTheLoop(run.ch, [&] { reloadConfig(o, cfg, run.ch); });
   rt.join();
   house.stop();
   reestimator.stop();

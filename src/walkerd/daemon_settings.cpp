@@ -4,6 +4,7 @@
 
 #include <spdlog/spdlog.h>
 
+#include "walker/app/config_table.hpp"
 #include "walker/app/logging.hpp"
 
 namespace walker::daemon {
@@ -17,26 +18,57 @@ std::string besideConfig(const std::string& path, const std::string& config) {
 }  // namespace
 
 DaemonSettings daemonSettings(const app::WalkerConfig& c, const DaemonOptions& o) {
+  if (o.fast && !o.sim)
+    throw app::ConfigError("--fast: only a simulated walker (--sim) runs faster than real time");
+  if (c.supervisor.auto_arm && !o.sim)
+    throw app::ConfigError(
+        "supervisor.auto_arm: only a simulated walker (--sim) may arm itself; a real walker is "
+        "armed by its operator (walkerctl arm)");
   DaemonSettings s;
-  (void)c;
-  if (o.fast && !o.sim) throw app::ConfigError("--fast: only a simulated walker (--sim) runs faster than real time");
-  s.telemetry_file = o.telemetry_file ? *o.telemetry_file : std::string();
-  s.control_socket = o.control_socket ? *o.control_socket : std::string("/run/walkerd/control.sock");
-  s.control_group = "walkerd";
-  s.lock_dir = "/run/lock";
-  s.log_level = "info";
-  s.telemetry_file = o.telemetry_file ? *o.telemetry_file : besideConfig("", o.config);
-  if (o.sim) s.auto_start = control::Mode::kTrack;  // TODO(config merge): supervisor.auto_arm
+  const app::DaemonConfig& d = c.daemon;
+  s.telemetry_file = besideConfig(o.telemetry_file ? *o.telemetry_file : d.telemetry_file, o.config);
+  s.control_socket = o.control_socket ? *o.control_socket : d.control_socket;
+  s.control_group = d.control_group;
+  s.lock_dir = d.lock_dir;
+  s.log_level = d.log_level;
+  const app::RealtimeConfig& rt = d.realtime;
+  s.realtime.lock_memory = rt.lock_memory;
+  s.realtime.prefault_stack_kib = static_cast<std::size_t>(rt.prefault_stack_kib);
+  s.realtime.prefault_heap_kib = static_cast<std::size_t>(rt.prefault_heap_kib);
+  s.realtime.fifo_priority = rt.fifo_priority;
+  s.realtime.cpus = rt.cpu_affinity;
+  if (auto e = hal::checkRealtimeOptions(s.realtime); !e.empty())
+    throw app::ConfigError("daemon.realtime." + e);
+  s.stop_limit_s = c.stop.timeout_s + 2.0;  // braking, then the release at the rate limit
+  if (o.sim && c.supervisor.auto_arm)
+    s.auto_start = c.supervisor.start_mode == "track"    ? control::Mode::kTrack
+                   : c.supervisor.start_mode == "active" ? control::Mode::kActive
+                                                         : control::Mode::kIdle;
   return s;
 }
 
-void reloadConfig(const DaemonOptions& o, Channels&) {
+void reloadConfig(const DaemonOptions& o, const app::WalkerConfig& running, Channels& ch) {
+  app::WalkerConfig next;
   try {
-    app::loadConfig(o.config, o.overrides);
-    spdlog::info("SIGHUP: {} reloaded", o.config);
+    next = app::loadConfig(o.config, o.overrides);
   } catch (const std::exception& e) {
     spdlog::error("SIGHUP: reload refused, the running configuration stays: {}", e.what());
+    return;
   }
+  std::string reloaded, restart;
+  for (const app::ConfigChange& change : app::diffConfig(running, next)) {
+    std::string& list = change.reloadable ? reloaded : restart;
+    list += (list.empty() ? "" : ", ") + change.key + " = " + change.to;
+  }
+  if (reloaded.empty() && restart.empty()) {
+    spdlog::info("SIGHUP: {} unchanged", o.config);
+    return;
+  }
+  ch.supervisor.store(app::supervisorParams(next));
+  spdlog::set_level(spdlog::level::from_str(next.daemon.log_level));
+  if (!reloaded.empty()) spdlog::info("SIGHUP: reloaded {}", reloaded);
+  if (!restart.empty())
+    spdlog::warn("SIGHUP: not reloaded (needs a restart of walkerd): {}", restart);
 }
 
 }  // namespace walker::daemon

@@ -31,6 +31,7 @@ DaemonSettings daemonSettings(const app::WalkerConfig& config, const DaemonOptio
 /// SIGHUP: reads the configuration again; hands the reloadable values to the loop and the
 /// logger, and logs (by key) what changed but needs a restart. A configuration that does not
 /// load is refused and logged; the running one stays.
-void reloadConfig(const DaemonOptions& options, Channels& channels);
+void reloadConfig(const DaemonOptions& options, const app::WalkerConfig& running,
+                  Channels& channels);
 
 }  // namespace walker::daemon

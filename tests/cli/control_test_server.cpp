@@ -58,7 +58,7 @@ class CannedWalkerd final : public walker::app::ControlHandler {
       case ControlCommand::kResetFault:
         return walker::app::controlErrorReply("no fault is latched");
       case ControlCommand::kTelemetry:
-        reply["path"] = "/var/lib/walkerd/telemetry.csv";
+        reply["file"] = "/var/lib/walkerd/telemetry.csv";
         break;
       case ControlCommand::kPing:
         reply["pong"] = true;

@@ -2,8 +2,8 @@
 # walkersim_hal_check.sh BIN CONFIG SECONDS CHECK [--set key=value ...]
 #
 # Starts walkersim (IMU and SLCAN pseudo-terminals linked into a temporary directory, UDP to a
-# free loopback port), runs `walkerctl hal-check --controller tracking` against it over those
-# real devices for SECONDS, stops walkersim, and evaluates CHECK — a Python expression over
+# free loopback port), runs `walkerctl hal-check` (walkerd's loop held in IDLE) against it over
+# those real devices for SECONDS, stops walkersim, and evaluates CHECK — a Python expression over
 # `c` (hal-check's report) and `s` (walkersim's counters) — printing both reports.
 # The --set options go to walkersim (fault injection).
 set -euo pipefail
@@ -31,7 +31,7 @@ done
 grep -q '^walkersim: running' "$dir/sim.out" || { cat "$dir/sim.out" "$dir/sim.err"; exit 1; }
 head -4 "$dir/sim.out"
 
-"$bin/walkerctl" hal-check --config "$cfg" --seconds "$seconds" --json --controller tracking \
+"$bin/walkerctl" hal-check --config "$cfg" --seconds "$seconds" --json \
   "${udp[@]}" --set "hal.imu.device=\"$dir/imu\"" --set 'hal.can.transport="slcan"' \
   --set "hal.can.device=\"$dir/can\"" >"$dir/check.json"
 kill -TERM "$sim_pid"

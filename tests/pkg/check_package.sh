@@ -227,7 +227,12 @@ for soname in "${!library_of[@]}"; do
     [[ -z $package ]] || break
   done < <(candidates "${library_of[$soname]}")
   [[ -n $package ]] || fail "no package owns ${library_of[$soname]} ($soname)"
-  grep -qx -- "$package" <<<"$depends_names" ||
+  # Depends may name the package itself or a virtual package it provides (dpkg-shlibdeps writes
+  # spdlog as libspdlog1.10-fmt9, which libspdlog1.10 provides).
+  provides=$(dpkg-query -W -f='${Provides}' "$package" 2>/dev/null | tr ',' '\n' |
+    sed 's/(.*//; s/ //g')
+  { grep -qx -- "$package" <<<"$depends_names" ||
+    { [[ -n $provides ]] && grep -qxF -f <(printf '%s\n' "$provides") <<<"$depends_names"; }; } ||
     fail "$soname comes from package $package, which Depends does not name"
 done
 step "every library the programs link is in Depends"

@@ -9,10 +9,13 @@
 namespace walker::app {
 
 struct CycleOptions {
-  std::string track_controller = "mpc";  // TRACK's controller: mpc | tracking
+  std::string track_controller;          // TRACK's: mpc | tracking; "" = control.track_controller
   bool hold_idle = false;                // the supervisor never leaves IDLE (hal-check)
   bool load_fall_model = true;           // false: none (then nothing may move; hal-check)
 };
+
+/// The supervisor's parameters of a configuration (also what a reload hands the loop).
+control::SupervisorParams supervisorParams(const WalkerConfig& config, bool hold_idle = false);
 
 /// Builds the setup; loads the fall model named by fall.model_file (relative to the folder of
 /// `config_path`) unless fall.enabled is false. Throws ConfigError for an unknown controller and
