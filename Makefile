@@ -41,14 +41,20 @@ lint: configure
 format:
 	@tools/lint.sh --fix $(BUILD)
 
-# 60 simulated seconds on the elliptic path with a speed-incoordination event, under the MPC.
+# The daemon itself on the simulated walker (walkerd --sim): 60 simulated seconds on the elliptic
+# path with a speed-incoordination event (the `fall` scenario), armed and in TRACK by itself, as
+# fast as the CPU allows (DEMO_FLAGS= --fast; empty it to run in real time and watch it with
+# `walkerctl --socket $(DEMO_DIR)/walkerd.sock monitor`). It prints the session: mode changes and
+# their causes, the alarm, the patient's outcome, tracking, forces, the loop's timing.
+DEMO_FLAGS ?= --fast
 demo: build
 	@mkdir -p $(DEMO_DIR)
-	$(BUILD)/bin/walkerctl scenario fall --config $(CONFIG) --seconds 60 --seed $(SEED) \
-	  --controller mpc \
-	  --telemetry $(DEMO_DIR)/run.csv
+	$(BUILD)/bin/walkerd --config $(CONFIG) --sim $(DEMO_FLAGS) --duration 60 \
+	  --control-socket $(DEMO_DIR)/walkerd.sock --telemetry $(DEMO_DIR)/run.csv \
+	  --set sim.incoordination.enabled=true --set sim.seed=$(SEED) \
+	  --set supervisor.auto_arm=true --set 'supervisor.start_mode="track"'
 	$(PYTHON) tools/plot_run.py $(DEMO_DIR)/run.csv -o $(DEMO_DIR)/run.png
-	@echo "demo: telemetry $(DEMO_DIR)/run.csv, plot $(DEMO_DIR)/run.png"
+	@echo "demo: telemetry $(DEMO_DIR)/run.csv (+ run.truth.csv, the simulator's truth), plot $(DEMO_DIR)/run.png"
 
 # Address + undefined-behaviour sanitizers over the whole suite.
 asan: deps
@@ -69,6 +75,12 @@ train:
 
 clean:
 	rm -rf $(BUILD) build-asan
+
+# walkerd + walkersim as two processes for 60 s on the elliptic path: tracked, 0 IMU samples lost,
+# 0 overruns (issue 11; run it on a quiet machine: it judges real-time behaviour).
+.PHONY: hil
+hil: build
+	/usr/bin/python3 tests/cli/walkerd_checks.py hil $(BUILD)/bin $(CONFIG) $(BUILD)/hil 60
 
 # walkersim + walkerctl hal-check for 60 s each: clean, and with 1 % IMU garbage (docs/results.md).
 soak-hal: build

@@ -284,7 +284,10 @@ int runDaemon(const DaemonOptions& o) {
   try {
     return run(o);
   } catch (const app::ConfigError& e) {
-    std::cerr << "walkerd: " << e.what() << "\n";
+    // One line per problem, each naming the file and the key.
+    if (e.problems().empty()) std::cerr << "walkerd: " << e.what() << "\n";
+    for (const auto& p : e.problems())
+      std::cerr << "walkerd: " << o.config << ": " << p << "\n";
     return kExitUsage;
   } catch (const app::FallModelError& e) {
     std::cerr << "walkerd: " << e.what() << "\n";

@@ -26,7 +26,10 @@ DaemonSettings daemonSettings(const app::WalkerConfig& c, const DaemonOptions& o
         "armed by its operator (walkerctl arm)");
   DaemonSettings s;
   const app::DaemonConfig& d = c.daemon;
-  s.telemetry_file = besideConfig(o.telemetry_file ? *o.telemetry_file : d.telemetry_file, o.config);
+  // A path on the command line is the shell's (the working directory); one in the file is
+  // taken from the file's folder, as fall.model_file is.
+  s.telemetry_file =
+      o.telemetry_file ? *o.telemetry_file : besideConfig(d.telemetry_file, o.config);
   s.control_socket = o.control_socket ? *o.control_socket : d.control_socket;
   s.control_group = d.control_group;
   s.lock_dir = d.lock_dir;

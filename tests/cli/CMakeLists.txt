@@ -452,3 +452,19 @@ foreach(scenario ellipse fall paper active active-paper)
              ${CTL} scenario ${scenario} --config walkerd.toml --seconds 5 --iterations 1 >/dev/null"
            WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR})
 endforeach()
+
+# --- Issue 11: walkerd from the outside (tests/cli/walkerd_checks.py) ---------------------------
+set(WALKERD_CHECKS ${CMAKE_CURRENT_SOURCE_DIR}/walkerd_checks.py)
+foreach(check identical notify control second badinput)
+  add_test(NAME cli.walkerd_${check}
+           COMMAND /usr/bin/python3 ${WALKERD_CHECKS} ${check} ${BIN} ${CFG}
+                   ${CMAKE_CURRENT_BINARY_DIR}/walkerd_${check})
+endforeach()
+set_tests_properties(cli.walkerd_identical PROPERTIES TIMEOUT 300)
+# walkerd + walkersim as two processes over ptys, UDP and SLCAN: reaches TRACK, tracks, loses no IMU
+# sample, reloads on SIGHUP. Overruns are reported, not judged (a shared machine stalls processes);
+# `make hil` runs the 60 s version that also requires 0 overruns, on a quiet machine.
+add_test(NAME cli.walkerd_against_walkersim_over_ptys_and_udp
+         COMMAND /usr/bin/python3 ${WALKERD_CHECKS} walkersim ${BIN} ${CFG}
+                 ${CMAKE_CURRENT_BINARY_DIR}/walkerd_walkersim 20)
+set_tests_properties(cli.walkerd_against_walkersim_over_ptys_and_udp PROPERTIES TIMEOUT 240)
