@@ -82,6 +82,13 @@ clean:
 hil: build
 	/usr/bin/python3 tests/cli/walkerd_checks.py hil $(BUILD)/bin $(CONFIG) $(BUILD)/hil 60
 
+# The live loop's wake-up lateness beside cyclictest's, 100/400/1000 Hz, idle and one core
+# loaded, 60 s each (about 13 min; docs/results.md). Run on a quiet machine.
+.PHONY: latency
+latency: build
+	@tools/install-deps.sh --with-latency
+	$(PYTHON) tools/latency_compare.py --bin $(BUILD)/bin --config $(CONFIG) --json $(BUILD)/latency.json
+
 # walkersim + walkerctl hal-check for 60 s each: clean, and with 1 % IMU garbage (docs/results.md).
 soak-hal: build
 	tests/cli/walkersim_hal_check.sh $(BUILD)/bin $(CONFIG) 60 "c['imu']['lost'] == 0"

@@ -13,9 +13,9 @@
 #include <vector>
 
 #include "bench_support.hpp"
+#include "controller_harness.hpp"
 #include "walker/app/qp_json.hpp"
 #include "walker/qp/active_set_qp.hpp"
-#include "controller_harness.hpp"
 
 namespace walker::bench {
 

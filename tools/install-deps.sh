@@ -30,6 +30,10 @@ packages=(
 if [[ " $* " == *" --with-training "* ]]; then
   packages+=(python3-torch)
 fi
+# `make latency` (tools/latency_compare.py): cyclictest beside walkerd's own loop.
+if [[ " $* " == *" --with-latency "* ]]; then
+  packages+=(rt-tests)
+fi
 if [[ " $* " == *" --with-qp-fixtures "* ]]; then
   packages+=(python3-cvxopt python3-scipy)
 fi

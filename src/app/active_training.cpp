@@ -106,8 +106,8 @@ class IterationRecorder {
     }
     if (csv_ == nullptr) return;
     std::string row = telemetryCsvRow(r) + "," + csvRow(truth).substr(csvRow(truth).find(',') + 1);
-    const std::array<const Vec3*, 5> extra = {&c.patient_velocity, &c.decided_velocity, &c.e1,
-                                              &c.z, &c.eta};
+    const std::array<const Vec3*, 5> extra = {&c.patient_velocity, &c.decided_velocity, &c.e1, &c.z,
+                                              &c.eta};
     for (const Vec3* v : extra)
       for (int i = 0; i < kDof; ++i)
         appendNumber(row, (*v)[i]);
@@ -252,7 +252,8 @@ ActiveSession runActiveTraining(const WalkerConfig& config, const ActiveOptions&
         options.telemetry_dir.empty() ? "" : csvName(options.telemetry_dir, options.controller, k));
     if (ilc && learning->repetitions > 0) {
       const std::string refusal = run.cycle().ilc().restore(*learning);
-      if (!refusal.empty()) throw std::runtime_error("learning could not be carried on: " + refusal);
+      if (!refusal.empty())
+        throw std::runtime_error("learning could not be carried on: " + refusal);
     }
     IterationRecorder* rec = recorder.get();
     run.setCycleObserver([rec](const cycle::CycleOutput& out, const sim::TruthRecord& truth) {
@@ -266,8 +267,8 @@ ActiveSession runActiveTraining(const WalkerConfig& config, const ActiveOptions&
       const bool in_mode = out.decision.mode == o.start;
       entered = entered || in_mode;
       const bool stop = !ilc && in_mode && rec->cycles() >= static_cast<long>(params.samples);
-      if ((entered && !in_mode && c > 0) || !run.step(stop ? control::OperatorCommand::kStop
-                                                           : control::OperatorCommand::kNone))
+      if ((entered && !in_mode && c > 0) ||
+          !run.step(stop ? control::OperatorCommand::kStop : control::OperatorCommand::kNone))
         break;
     }
     run.finish();

@@ -85,7 +85,10 @@ const cycle::CycleOutput& ControlLoop::runCycle(control::OperatorCommand command
   counters_.last_lateness_ns = lateness;
   counters_.last_compute_ns = compute;
   counters_.max_lateness_ns = std::max(counters_.max_lateness_ns, lateness);
-  counters_.max_compute_ns = std::max(counters_.max_compute_ns, compute);
+  if (compute > counters_.max_compute_ns) {
+    counters_.max_compute_ns = compute;
+    counters_.max_compute_cycle = counters_.cycles;
+  }
   overrun_ = lateness > period_ns_ || (options_.compute_overruns && compute > period_ns_);
   counters_.overruns += overrun_ ? 1 : 0;
   deadline_ += period_ns_;

@@ -86,9 +86,13 @@ std::map<std::string, std::vector<double>> readCsvColumns(const std::string& pat
   const auto more = readColumnsOf(truth, there);
   const std::size_t rows = here.empty() ? more.begin()->second.size() : out.begin()->second.size();
   for (const auto& [name, column] : more) {
-    if (column.size() != rows)
-      throw CsvError(truth + ": " + std::to_string(column.size()) + " rows, " + path + " has " +
-                     std::to_string(rows));
+    if (column.size() != rows) {
+      std::string message = truth;
+      message += ": " + std::to_string(column.size()) + " rows, ";
+      message += path;
+      message += " has " + std::to_string(rows);
+      throw CsvError(message);
+    }
     out[name] = column;
   }
   return out;

@@ -35,8 +35,8 @@ Devices::Devices(const WalkerConfig& cfg) {
     bus_ = std::move(sc);
   }
   imu_ = std::make_unique<hal::WitMotionImu>(*imu_port_, clock_, witMotionConfig(cfg.hal.imu));
-  speed_ = std::make_unique<hal::UdpSpeedSource>(*socket_, clock_,
-                                                 udpOptions(cfg.hal.udp, auth_.get()));
+  speed_ =
+      std::make_unique<hal::UdpSpeedSource>(*socket_, clock_, udpOptions(cfg.hal.udp, auth_.get()));
   drives_ = std::make_unique<hal::DriveLink>(*bus_, clock_);
 }
 

@@ -1,6 +1,5 @@
 #include "walker/app/scenario.hpp"
 
-
 namespace walker::app {
 
 namespace {
@@ -91,9 +90,9 @@ SimSessionOptions sessionOptionsFor(const std::string& controller) {
 }
 
 ScenarioRun runScenario(const WalkerConfig& config, const std::string& config_path,
-                        const std::string& scenario, const std::string& controller,
-                        double seconds, const std::string& telemetry_file,
-                        control::MpcQpObserver* qp_observer, const CycleCallback& each) {
+                        const std::string& scenario, const std::string& controller, double seconds,
+                        const std::string& telemetry_file, control::MpcQpObserver* qp_observer,
+                        const CycleCallback& each) {
   SimSessionOptions o = sessionOptionsFor(controller);
   o.telemetry_file = telemetry_file;
   o.qp_observer = qp_observer;

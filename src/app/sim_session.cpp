@@ -4,8 +4,8 @@
 #include <cstdio>
 
 #include "walker/app/csv_record.hpp"
-#include "walker/app/telemetry_file.hpp"
 #include "walker/app/psr_reestimator.hpp"
+#include "walker/app/telemetry_file.hpp"
 #include "walker/hal/sim_hal.hpp"
 #include "walker/hal/slcan_bus.hpp"
 
@@ -74,19 +74,20 @@ SimSession::SimSession(const WalkerConfig& config, const std::string& config_pat
   if (auto e = bus_->open(hal_->clock()); !e.empty())
     throw std::runtime_error("simulated SLCAN adapter: " + e);
   drives_ = std::make_unique<hal::DriveLink>(*bus_, hal_->clock());
-  cycle_ = std::make_unique<cycle::ControlCycle>(makeCycleSetup(config, config_path, options.cycle));
+  cycle_ =
+      std::make_unique<cycle::ControlCycle>(makeCycleSetup(config, config_path, options.cycle));
   cycle_->mpc().setQpObserver(options.qp_observer);
   LoopOptions lo;
   lo.rate_hz = config.loop.rate_hz;
   lo.compute_overruns = false;  // virtual time: the machine's speed must not change the run
   loop_ = std::make_unique<ControlLoop>(LoopDevices{hal_->clock(), *imu_, *speed_, *drives_},
                                         *cycle_, timer_, lo);
-  observer_ = std::make_unique<sim::TruthObserver>(
-      hal_->devices().walker(), cycle_->prescription(), cycle_->periodS(), options.settle_s);
+  observer_ = std::make_unique<sim::TruthObserver>(hal_->devices().walker(), cycle_->prescription(),
+                                                   cycle_->periodS(), options.settle_s);
   if (!options.telemetry_file.empty()) {
     pipeline_->telemetry = openTelemetryFile(options.telemetry_file);
-    pipeline_->truth = std::make_unique<CsvRecordWriter<sim::TruthRecord>>(
-        truthPathFor(options.telemetry_file));
+    pipeline_->truth =
+        std::make_unique<CsvRecordWriter<sim::TruthRecord>>(truthPathFor(options.telemetry_file));
   }
   if (options.reestimate_psr)
     pipeline_->reestimator = std::make_unique<PsrReestimator>(
@@ -155,8 +156,8 @@ void SimSession::afterCycle(const cycle::CycleOutput& out, control::OperatorComm
     e.transition = d.transition;
     events_.push_back(e);
   }
-  const bool refused = d.command != control::CommandResult::kNone &&
-                       d.command != control::CommandResult::kAccepted;
+  const bool refused =
+      d.command != control::CommandResult::kNone && d.command != control::CommandResult::kAccepted;
   // The start script's retries while the inputs come up are not news.
   const bool retry = scripted && d.command == control::CommandResult::kUnhealthy;
   if (refused && !retry) {

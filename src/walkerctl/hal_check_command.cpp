@@ -165,7 +165,7 @@ int runCheck(const Options& o) {
   app::CycleOptions co;
   co.hold_idle = true;         // nothing moves
   co.load_fall_model = false;  // a device check needs no fall model
-  if (o.sim) {  // the simulated walker's wires: from here on the same code runs
+  if (o.sim) {                 // the simulated walker's wires: from here on the same code runs
     app::SimSessionOptions so;
     so.cycle = co;
     so.start = control::Mode::kIdle;

@@ -232,8 +232,8 @@ int runCommand(const Options& o) {
       dump = std::make_unique<app::QpDumpWriter>(
           o.seeds > 1 ? o.dump_qp + "/seed_" + std::to_string(config.sim.seed) : o.dump_qp);
     }
-    runs.push_back(app::runScenario(config, o.config, o.name, o.controller, o.seconds,
-                                    o.telemetry, dump.get()));
+    runs.push_back(app::runScenario(config, o.config, o.name, o.controller, o.seconds, o.telemetry,
+                                    dump.get()));
     fell += runs.back().summary.fall.fell ? 1 : 0;
     if (!o.json) printText(runs.back());
   }

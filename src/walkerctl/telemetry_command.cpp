@@ -12,8 +12,8 @@
 #include <memory>
 #include <string>
 
-#include "commands.hpp"
 #include <nlohmann/json.hpp>
+#include "commands.hpp"
 
 #include "walker/app/binary_telemetry.hpp"
 #include "walker/app/control_client.hpp"
@@ -37,7 +37,7 @@ std::string daemonTelemetryFile(const std::string& socket, std::string& error) {
     error = "walkerd answered without a telemetry file: " + *reply;
     return "";
   }
-  const std::string file = j["file"].get<std::string>();
+  std::string file = j["file"].get<std::string>();
   if (file.empty()) error = "walkerd writes no telemetry (daemon.telemetry_file is empty)";
   return file;
 }
@@ -122,7 +122,8 @@ void addTelemetryCommand(CLI::App& app, Action& run) {
       ->capture_default_str();
   CLI::Option* top_socket = app.get_option_no_throw("--socket");  // walkerctl --socket P telemetry
   cmd->callback([o, &run, top_socket, cmd] {
-    if (top_socket != nullptr && top_socket->count() > 0 && cmd->get_option("--socket")->count() == 0)
+    if (top_socket != nullptr && top_socket->count() > 0 &&
+        cmd->get_option("--socket")->count() == 0)
       o->socket = top_socket->as<std::string>();
     run = [o] { return runCommand(*o); };
   });

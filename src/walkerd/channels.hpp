@@ -7,12 +7,12 @@
 #include <atomic>
 #include <cstdint>
 
+#include "status.hpp"
 #include "walker/app/sim_session.hpp"
 #include "walker/control/supervisor.hpp"
 #include "walker/telemetry/telemetry_record.hpp"
 #include "walker/util/seqlock.hpp"
 #include "walker/util/spsc_queue.hpp"
-#include "status.hpp"
 
 namespace walker::daemon {
 
@@ -38,11 +38,11 @@ struct Channels {
   util::SeqLock<CommandReply> reply;
   util::SeqLock<control::SupervisorParams> supervisor;  // a reload's new limits
   util::SeqLock<predict::PsrParameters> psr;            // the re-estimation's τ, k
-  std::atomic<bool> stop{false};             // SIGTERM / SIGINT / --duration
-  std::atomic<bool> finished{false};         // the loop has stopped the walker and returned
-  std::atomic<bool> healthy_once{false};     // a cycle with every input fresh: READY=1
-  std::atomic<std::uint64_t> cycles{0};      // the watchdog's evidence of life
-  std::atomic<std::uint64_t> next_seq{1};    // the control thread's command numbers
+  std::atomic<bool> stop{false};                        // SIGTERM / SIGINT / --duration
+  std::atomic<bool> finished{false};       // the loop has stopped the walker and returned
+  std::atomic<bool> healthy_once{false};   // a cycle with every input fresh: READY=1
+  std::atomic<std::uint64_t> cycles{0};    // the watchdog's evidence of life
+  std::atomic<std::uint64_t> next_seq{1};  // the control thread's command numbers
 };
 
 }  // namespace walker::daemon

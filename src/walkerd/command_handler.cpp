@@ -48,6 +48,18 @@ std::string CommandHandler::status() const {
                   {"simulated", info_.sim},
                   {"telemetry_file", info_.telemetry_file},
                   {"realtime_warnings", info_.realtime_warnings}};
+  if (server_ != nullptr) {
+    const app::ControlServerStats c = server_->stats();
+    j["control_socket"] = {{"connected", c.connected},
+                           {"accepted", c.accepted},
+                           {"requests", c.requests},
+                           {"refused_permission", c.refused_permission},
+                           {"closed_garbage", c.closed_garbage},
+                           {"closed_overlong", c.closed_overlong},
+                           {"closed_stalled", c.closed_stalled},
+                           {"closed_too_many", c.closed_too_many},
+                           {"errors", c.errors}};
+  }
   if (!loaded || ch_.status.version() <= 1) {
     j["loop"] = "starting";
     return j.dump();

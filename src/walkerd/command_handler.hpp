@@ -22,8 +22,9 @@ struct DaemonInfo {
 class CommandHandler final : public app::ControlHandler {
  public:
   CommandHandler(Channels& channels, DaemonInfo info, int reply_timeout_ms = 2000);
-  std::string handle(const app::ControlRequest& request,
-                     const app::PeerCredentials& peer) override;
+  std::string handle(const app::ControlRequest& request, const app::PeerCredentials& peer) override;
+  /// The server whose counters `status` reports (set once it runs).
+  void setServer(const app::ControlServer* server) noexcept { server_ = server; }
 
  private:
   std::string status() const;
@@ -31,6 +32,7 @@ class CommandHandler final : public app::ControlHandler {
 
   Channels& ch_;
   DaemonInfo info_;
+  const app::ControlServer* server_ = nullptr;
   int reply_timeout_ms_;
 };
 

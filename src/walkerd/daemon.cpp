@@ -3,6 +3,7 @@
 #include <unistd.h>
 
 #include <csignal>
+#include <filesystem>
 #include <cstdio>
 #include <ctime>
 #include <iostream>
@@ -62,7 +63,8 @@ void waitForTheLoop(Channels& ch, const std::function<void()>& reload) {
     const int sig = sigtimedwait(&set, nullptr, &poll);
     if (sig == SIGTERM || sig == SIGINT) {
       if (!ch.stop.exchange(true))
-        spdlog::info("{}: stopping the walker, then exiting", sig == SIGTERM ? "SIGTERM" : "SIGINT");
+        spdlog::info("{}: stopping the walker, then exiting",
+                     sig == SIGTERM ? "SIGTERM" : "SIGINT");
     } else if (sig == SIGHUP) {
       reload();
     }
@@ -71,6 +73,7 @@ void waitForTheLoop(Channels& ch, const std::function<void()>& reload) {
 
 void printSummary(const std::vector<app::SessionEvent>& events, const LoopRunner& runner,
                   const app::LoopCounters& c, const sim::RunSummary* truth, double rate_hz) {
+  const auto us = [](std::int64_t ns) { return static_cast<double>(ns) * 1e-3; };
   std::printf("walkerd: session summary (%s)\n", truth != nullptr ? "simulated walker" : "walker");
   std::printf("  events:\n");
   for (const auto& e : events)
@@ -88,13 +91,15 @@ void printSummary(const std::vector<app::SessionEvent>& events, const LoopRunner
     std::printf("  forces: max |f| %.1f N, max |df/dt| %.0f N/s\n", s.max_force_n,
                 s.max_force_rate_nps);
   }
-  const auto us = [](std::int64_t ns) { return static_cast<double>(ns) * 1e-3; };
   const util::LatencyHistogram& l = runner.lateness();
   const util::LatencyHistogram& k = runner.compute();
-  std::printf("  loop: %llu cycles at %.0f Hz, %llu overruns, %llu deadlines skipped\n",
-              static_cast<unsigned long long>(c.cycles), rate_hz,
-              static_cast<unsigned long long>(c.overruns),
-              static_cast<unsigned long long>(c.skipped_deadlines));
+  std::printf(
+      "  loop: %llu cycles at %.0f Hz, %llu overruns, %llu deadlines skipped; longest cycle "
+      "%.1f us (cycle %llu)\n",
+      static_cast<unsigned long long>(c.cycles), rate_hz,
+      static_cast<unsigned long long>(c.overruns),
+      static_cast<unsigned long long>(c.skipped_deadlines), us(c.max_compute_ns),
+      static_cast<unsigned long long>(c.max_compute_cycle));
   if (l.count() > 0)
     std::printf(
         "  timing: wake-up lateness p50 %.1f / p99 %.1f / max %.1f us; compute p50 %.1f / "
@@ -128,6 +133,7 @@ void startControlServer(Run& run, const DaemonSettings& s, const DaemonInfo& inf
   run.server = std::make_unique<app::ControlServer>(
       so, *run.handler, [](const std::string& m) { spdlog::warn("control socket: {}", m); });
   if (auto e = run.server->start(); !e.empty()) throw StartError("control socket: " + e);
+  run.handler->setServer(run.server.get());
   spdlog::info("control socket {}", s.control_socket);
 }
 
@@ -156,11 +162,11 @@ int runSimulated(const app::WalkerConfig& cfg, const DaemonOptions& o, const Dae
   so.start = s.auto_start;
   so.telemetry_file = s.telemetry_file;
   app::SimSession session(cfg, o.config, so);
-  DaemonInfo info{WALKERD_VERSION, o.config, s.telemetry_file, true, static_cast<long>(getpid()),
-                  {}};
+  DaemonInfo info{
+      WALKERD_VERSION, o.config, s.telemetry_file, true, static_cast<long>(getpid()), {}};
   startControlServer(run, s, info);
-  Housekeeping house(run.ch, {nullptr, nullptr, &run.notifier,
-                              learningSaver(cfg, session.cycle())});
+  Housekeeping house(run.ch,
+                     {nullptr, nullptr, &run.notifier, learningSaver(cfg, session.cycle())});
   house.start();
 
   LoopRunner runner(run.ch, session.cycle(), cfg.loop.rate_hz,
@@ -199,6 +205,9 @@ int runSimulated(const app::WalkerConfig& cfg, const DaemonOptions& o, const Dae
 
 int runOnDevices(const app::WalkerConfig& cfg, const DaemonOptions& o, const DaemonSettings& s) {
   // A second walkerd must not touch these devices at all: lock before opening.
+  std::error_code ec;
+  std::filesystem::create_directories(s.lock_dir, ec);
+  if (ec) throw StartError("daemon.lock_dir: " + s.lock_dir + ": " + ec.message());
   std::vector<hal::InstanceLock> locks;
   for (const auto& r : app::deviceResources(cfg)) {
     auto got = hal::InstanceLock::acquire(s.lock_dir, r);
@@ -215,8 +224,8 @@ int runOnDevices(const app::WalkerConfig& cfg, const DaemonOptions& o, const Dae
   app::PsrReestimator reestimator(app::psrReestimatorOptions(cfg.psr, cfg.loop.rate_hz),
                                   run.ch.psr);
   reestimator.start();
-  DaemonInfo info{WALKERD_VERSION, o.config, s.telemetry_file, false,
-                  static_cast<long>(getpid()), {}};
+  DaemonInfo info{
+      WALKERD_VERSION, o.config, s.telemetry_file, false, static_cast<long>(getpid()), {}};
 
   // The real-time thread: set up first (its warnings are logged from there, before the loop).
   LoopRunner runner(run.ch, *cycle, cfg.loop.rate_hz,

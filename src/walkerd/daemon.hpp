@@ -12,12 +12,12 @@ namespace walker::daemon {
 
 struct DaemonOptions {
   std::string config = "/etc/walkerd/walkerd.toml";
-  std::vector<std::string> overrides;          // --set KEY=VALUE
-  bool sim = false;                            // the in-process simulated walker
-  bool fast = false;                           // --sim only: as fast as the CPU allows
-  double duration_s = 0.0;                     // 0: until SIGTERM / SIGINT
-  std::optional<std::string> control_socket;   // overrides daemon.control_socket
-  std::optional<std::string> telemetry_file;   // overrides daemon.telemetry_file
+  std::vector<std::string> overrides;         // --set KEY=VALUE
+  bool sim = false;                           // the in-process simulated walker
+  bool fast = false;                          // --sim only: as fast as the CPU allows
+  double duration_s = 0.0;                    // 0: until SIGTERM / SIGINT
+  std::optional<std::string> control_socket;  // overrides daemon.control_socket
+  std::optional<std::string> telemetry_file;  // overrides daemon.telemetry_file
 };
 
 /// Runs the daemon; returns the exit code: 0 after a clean stop, 1 for a runtime failure

@@ -25,7 +25,8 @@ class LoopRunner {
   /// New τ, k since the last cycle, or nullptr.
   const predict::PsrParameters* psrUpdate() noexcept;
   /// After a cycle: timing, record (when `push_record`), events, reply, status.
-  void after(const cycle::CycleOutput& out, const app::ControlLoop& loop, bool push_record) noexcept;
+  void after(const cycle::CycleOutput& out, const app::ControlLoop& loop,
+             bool push_record) noexcept;
   /// The walker has been stopped after a shutdown (or the stop took too long): leave the loop.
   bool done() const noexcept { return done_; }
 

@@ -60,9 +60,9 @@ telemetry::TelemetryRecord recordOf(int i) {
   r.mode = static_cast<std::uint8_t>(i % 5);
   r.measured_pose = Vec3(0.1 + 0.2 * i, -0.0, 1e300 * i);
   r.measured_velocity = Vec3(std::numeric_limits<double>::quiet_NaN(),
-                    i % 2 == 0 ? std::numeric_limits<double>::infinity()
-                               : -std::numeric_limits<double>::infinity(),
-                    std::numeric_limits<double>::denorm_min() * i);
+                             i % 2 == 0 ? std::numeric_limits<double>::infinity()
+                                        : -std::numeric_limits<double>::infinity(),
+                             std::numeric_limits<double>::denorm_min() * i);
   r.force_command = Vec4(i, -i, 1.0 / 3.0, 60.0);
   r.fall_probability = 1.0 / (1 + i);
   return r;

@@ -20,10 +20,9 @@ const std::vector<telemetry::TelemetryRecord>& walk() {
     WalkerConfig c = loadConfig(config);
     c.sim.seed = 31;
     std::vector<telemetry::TelemetryRecord> r;
-    runScenario(c, config, "ellipse", "tracking", 30.0, "", nullptr,
-                [&](const cycle::CycleOutput& out, const sim::TruthRecord&) {
-                  r.push_back(out.record);
-                });
+    runScenario(
+        c, config, "ellipse", "tracking", 30.0, "", nullptr,
+        [&](const cycle::CycleOutput& out, const sim::TruthRecord&) { r.push_back(out.record); });
     return r;
   }();
   return records;

@@ -5,6 +5,9 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
 #include <fstream>
 #include <sstream>
 #include <string>
@@ -97,6 +100,47 @@ TEST(SimSession, TheSameSeedGivesIdenticalTelemetryAnotherSeedDoesNot) {
   EXPECT_EQ(a, slurp(dir + "/seed77b.csv"));
   EXPECT_EQ(slurp(dir + "/seed77a.truth.csv"), slurp(dir + "/seed77b.truth.csv"));
   EXPECT_NE(a, slurp(dir + "/seed78.csv"));
+}
+
+/// The first 5 s of TRACK from the default start (the walker at the path's start, heading 0, the
+/// path's heading 45°): the largest true yaw rate, yaw acceleration and wheel force.
+struct Arming {
+  double max_rate = 0.0, max_accel = 0.0, max_force = 0.0;
+};
+
+Arming armFrom(const WalkerConfig& c) {
+  SimSessionOptions o = sessionOptionsFor("mpc");
+  Arming a;
+  double last_rate = 0.0;
+  o.on_cycle = [&](const cycle::CycleOutput& out, const sim::TruthRecord& truth) {
+    if (truth.t_s > 5.0) return;
+    a.max_rate = std::max(a.max_rate, std::abs(truth.velocity.z()));
+    a.max_accel = std::max(a.max_accel, std::abs(truth.velocity.z() - last_rate) / 0.01);
+    last_rate = truth.velocity.z();
+    a.max_force = std::max(a.max_force, out.force_n.cwiseAbs().maxCoeff());
+  };
+  SimSession s(c, kConfig, o);
+  s.run(5.0);
+  return a;
+}
+
+TEST(SimSession, ArmingJoinsThePathWithinTheJoinLimitsInsteadOfAStep) {
+  const WalkerConfig c = config();
+  const Arming join = armFrom(c);
+  const Arming step = armFrom(config({"join.enabled=false"}));
+  RecordProperty("join_max_yaw_rate", std::to_string(join.max_rate));
+  RecordProperty("step_max_yaw_rate", std::to_string(step.max_rate));
+  std::printf("arming: join max yaw rate %.3f rad/s, yaw accel %.2f rad/s2, force %.1f N; "
+              "step start %.3f rad/s, %.2f rad/s2, %.1f N\n",
+              join.max_rate, join.max_accel, join.max_force, step.max_rate, step.max_accel,
+              step.max_force);
+  // The reference turns within 0.5 rad/s and 0.5 rad/s²; the walker follows it closely.
+  EXPECT_LE(join.max_rate, c.join.max_rate_rps * 1.1);
+  EXPECT_LE(join.max_accel, c.join.max_angular_accel_rps2 * 1.5);
+  EXPECT_LT(join.max_force, 0.5 * c.limits.max_force_n);
+  // The paper's step start: full force and a spin beyond the join's limit.
+  EXPECT_GT(step.max_rate, c.join.max_rate_rps * 1.2);
+  EXPECT_GE(step.max_force, c.limits.max_force_n - 1e-6);
 }
 
 TEST(SimSession, TruthPathsSitBesideTheTelemetry) {

@@ -174,6 +174,25 @@ def check_control(bin_dir, cfg, work):
     if r.returncode != 1 or "no fault to reset" not in r.stderr:
         fail(f"reset-fault without a fault: {r.returncode} {r.stderr}")
     r = ctl(bin_dir, sock, "telemetry", "-o", os.path.join(work, "live.csv"))
+    # Garbage, an over-long request and a client that floods without reading: each connection
+    # closed and counted, the loop unaffected.
+    before = status(bin_dir, sock)["loop"]["cycles"]
+    for payload in (b"\x00\xff garbage\n", b"x" * 300, b"status\n" * 20000):
+        c = socket.socket(socket.AF_UNIX, socket.SOCK_STREAM)
+        c.connect(sock)
+        c.setblocking(False)
+        try:
+            c.sendall(payload)
+        except (BlockingIOError, BrokenPipeError, ConnectionResetError):
+            pass
+        time.sleep(0.2)
+        c.close()
+    s = status(bin_dir, sock)
+    cs = s["control_socket"]
+    if cs["closed_garbage"] < 1 or cs["closed_overlong"] < 1:
+        fail(f"the control socket did not count the bad clients: {cs}")
+    if s["loop"]["cycles"] <= before or s["loop"]["overruns"] != 0:
+        fail(f"the loop was disturbed: {s['loop']}")
     ctl(bin_dir, sock, "mode", "track")
     wait_for(lambda: status(bin_dir, sock)["mode"] == "TRACK", "TRACK again")
     rc = d.stop()
@@ -283,6 +302,13 @@ def check_walkersim(bin_dir, cfg, work, seconds, strict):
     try:
         wait_for(lambda: os.path.exists(sock), "the control socket")
         wait_for(lambda: status(bin_dir, sock).get("health") == "none", "fresh inputs")
+        # A second walkerd on the same devices refuses, naming the device and the holder.
+        r = subprocess.run([os.path.join(bin_dir, "walkerd"), *args[:2], "--control-socket", "",
+                            *args[4:]],
+                           capture_output=True, text=True, timeout=60)
+        if r.returncode != 1 or f"held by walkerd (pid {d.proc.pid})" not in r.stderr:
+            fail(f"second walkerd on the devices: exit {r.returncode}: {r.stderr}")
+        print(r.stderr.strip().splitlines()[-1])
         ctl(bin_dir, sock, "arm")
         ctl(bin_dir, sock, "mode", "track")
         t0 = time.monotonic()

@@ -11,8 +11,8 @@
 #include <vector>
 
 #include "alloc_counter.hpp"
-#include "walker/path/path.hpp"
 #include "controller_harness.hpp"
+#include "walker/path/path.hpp"
 
 namespace walker::control {
 namespace {

@@ -403,7 +403,7 @@ TEST(Supervisor, WithoutAVelocityToBrakeOnTheForcesAreReleasedAtOnce) {
   Rig r;
   r.enter(C::kTrack);
   SupervisorInput blind = healthy();
-  blind.pose_age_s = 1.0;  // the camera went: SAFE_STOP
+  blind.pose_age_s = 1.0;   // the camera went: SAFE_STOP
   blind.can_brake = false;  // and the wheels report nothing either
   EXPECT_EQ(r.step(C::kNone, blind).phase, StopPhase::kReleasing);
   EXPECT_EQ(r.sup.decision().mode, Mode::kSafeStop);

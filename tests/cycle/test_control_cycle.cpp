@@ -157,7 +157,8 @@ StopRun stopAfterTenSeconds(const std::function<OperatorCommand(app::SimSession&
       const double decel = -(v - v_last).head<2>().dot(v.head<2>() / speed) / 0.01;
       r.max_decel = std::max(r.max_decel, decel);
     }
-    r.max_rate_step = std::max(r.max_rate_step, (s.output().force_n - f_last).cwiseAbs().maxCoeff());
+    r.max_rate_step =
+        std::max(r.max_rate_step, (s.output().force_n - f_last).cwiseAbs().maxCoeff());
     v_last = v;
     f_last = s.output().force_n;
   }
@@ -174,7 +175,7 @@ TEST(ControlCycle, AnOperatorStopBrakesWithinTheStopDecelerationThenReleases) {
   EXPECT_EQ(r.mode, Mode::kIdle);
   EXPECT_EQ(r.phase, StopPhase::kReleased);
   EXPECT_LT(r.speed_at_end, 0.03);
-  EXPECT_LE(r.max_decel, 0.5 * 1.2);  // stop.decel_mps2 = 0.5, plus the plant's own friction
+  EXPECT_LE(r.max_decel, 0.5 * 1.2);       // stop.decel_mps2 = 0.5, plus the plant's own friction
   EXPECT_LE(r.max_rate_step, 6.0 + 1e-9);  // 600 N/s at 100 Hz
 }
 
@@ -197,8 +198,9 @@ TEST(ControlCycle, OneHundredThousandCyclesOfTheRealLoopAllocateNothing) {
   // The daemon's loop — drain and decode the wires, the whole cycle, encode the command — on
   // the simulated HAL, through every mode: TRACK, a fall (FALL_GUARD and the end of the
   // session), a stop, ACTIVE and its end, SAFE_STOP and its reset.
-  app::WalkerConfig c = config({"sim.incoordination.enabled=true", "sim.incoordination.earliest_s=30.0",
-                                "sim.incoordination.latest_s=31.0"});
+  app::WalkerConfig c =
+      config({"sim.incoordination.enabled=true", "sim.incoordination.earliest_s=30.0",
+              "sim.incoordination.latest_s=31.0"});
   c.sim.seed = 2;
   app::SimSessionOptions o = app::sessionOptionsFor("mpc");
   app::SimSession s(c, kConfig, o);
@@ -211,12 +213,14 @@ TEST(ControlCycle, OneHundredThousandCyclesOfTheRealLoopAllocateNothing) {
   for (int k = 0; k < 100000; ++k) {
     // The operator's script: every 60 s arm and start again, alternating TRACK and ACTIVE.
     const int phase = k % 6000;
-    next = phase == 100 ? OperatorCommand::kResetFault
+    next = phase == 100   ? OperatorCommand::kResetFault
            : phase == 110 ? OperatorCommand::kArm
-           : phase == 120 ? ((k / 6000) % 2 == 0 ? OperatorCommand::kTrack : OperatorCommand::kActive)
+           : phase == 120
+               ? ((k / 6000) % 2 == 0 ? OperatorCommand::kTrack : OperatorCommand::kActive)
            : phase == 5000 ? OperatorCommand::kStop
                            : OperatorCommand::kNone;
-    if (phase == 4000 && (k / 6000) % 3 == 2) hal.clock().sleepUntil(hal.clock().nowNs() + 300'000'000);
+    if (phase == 4000 && (k / 6000) % 3 == 2)
+      hal.clock().sleepUntil(hal.clock().nowNs() + 300'000'000);
     test::AllocationCounter count;
     const CycleOutput& out = loop.runCycle(next);
     allocations += count.count();

@@ -102,12 +102,12 @@ struct SupervisorParams {
   double drive_timeout_s = 0.1;
   int solver_failure_streak = 3;
   int overrun_streak = 5;
-  int crc_storm_errors = 20;      // link errors within crc_storm_window_s that are a fault
+  int crc_storm_errors = 20;  // link errors within crc_storm_window_s that are a fault
   double crc_storm_window_s = 1.0;
-  bool fall_guard = true;      // false: alarms are counted, the mode does not change
-  double stop_hold_s = 1.0;    // FALL_GUARD: standing still this long ends the session
+  bool fall_guard = true;       // false: alarms are counted, the mode does not change
+  double stop_hold_s = 1.0;     // FALL_GUARD: standing still this long ends the session
   double stop_timeout_s = 3.0;  // braking lasts at most this long, then the forces are released
-  bool hold_idle = false;      // never leave IDLE (walkerctl hal-check)
+  bool hold_idle = false;       // never leave IDLE (walkerctl hal-check)
   /// Empty when usable, else the first problem naming the field.
   std::string validate() const;
 };
@@ -120,10 +120,10 @@ struct SupervisorInput {
   double speed_age_s = 0.0;
   double pose_age_s = 0.0;
   double drive_age_s = 0.0;
-  bool non_finite = false;     // an input, state or output of this cycle was NaN/Inf
-  bool solver_failed = false;  // the mode's controller could not solve this cycle
-  bool overrun = false;        // the loop missed its deadline this cycle
-  bool drive_fault = false;    // a drive reports a fault, or the bus is off / down
+  bool non_finite = false;        // an input, state or output of this cycle was NaN/Inf
+  bool solver_failed = false;     // the mode's controller could not solve this cycle
+  bool overrun = false;           // the loop missed its deadline this cycle
+  bool drive_fault = false;       // a drive reports a fault, or the bus is off / down
   std::uint32_t link_errors = 0;  // new checksum / CRC errors and CAN error frames this cycle
   bool fall_alarm = false;        // FALL_PREDICTED
   bool fall_model_loaded = true;
@@ -160,7 +160,7 @@ class Supervisor {
 
   /// One control period: faults first, then the operator's command, then the session's own
   /// events, then the stop phases. Allocation-free, never throws.
-  const SupervisorDecision& step(const SupervisorInput& in, OperatorCommand command) noexcept;
+  const SupervisorDecision& step(const SupervisorInput& in, OperatorCommand cmd) noexcept;
 
   const SupervisorDecision& decision() const noexcept { return d_; }
   /// Transitions so far, by [from][to] and by cause; command results by result.

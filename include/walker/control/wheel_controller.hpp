@@ -15,13 +15,13 @@ namespace walker::control {
 /// patient's predicted velocity, a controlled stop a deceleration ramp). The horizon travels in
 /// the input, so a controller never uses one that was meant for another cycle.
 struct ControllerInput {
-  double t_s = 0.0;                      // time since the reference started (mode entry)
-  double dt_s = 0.01;                    // loop period
-  Vec3 pose = Vec3::Zero();              // measured robot pose (world)
-  Vec3 velocity = Vec3::Zero();          // measured robot velocity ξ (world)
-  path::PathSample desired;              // reference pose/velocity/acceleration for this cycle
+  double t_s = 0.0;                        // time since the reference started (mode entry)
+  double dt_s = 0.01;                      // loop period
+  Vec3 pose = Vec3::Zero();                // measured robot pose (world)
+  Vec3 velocity = Vec3::Zero();            // measured robot velocity ξ (world)
+  path::PathSample desired;                // reference pose/velocity/acceleration for this cycle
   std::span<const Vec3> velocity_horizon;  // non-empty: follow this velocity instead of the path
-  Vec3 patient_velocity = Vec3::Zero();  // measured patient velocity (world)
+  Vec3 patient_velocity = Vec3::Zero();    // measured patient velocity (world)
 };
 
 enum class ControlStatus : std::uint8_t {

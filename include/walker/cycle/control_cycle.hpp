@@ -65,8 +65,8 @@ struct DriveInput {
 
 /// Cumulative error counters of the links; the cycle counts what is new.
 struct LinkErrorCounts {
-  std::uint64_t imu_checksum = 0;    // WitMotion packets that failed their checksum
-  std::uint64_t udp_corrupt = 0;     // datagrams with a bad CRC or HMAC
+  std::uint64_t imu_checksum = 0;  // WitMotion packets that failed their checksum
+  std::uint64_t udp_corrupt = 0;   // datagrams with a bad CRC or HMAC
   std::uint64_t can_error_frames = 0;
 };
 
@@ -79,7 +79,7 @@ struct CycleInput {
   DriveInput drives;
   LinkErrorCounts link_errors;
   control::OperatorCommand command = control::OperatorCommand::kNone;
-  bool overrun = false;                          // the loop missed its deadline
+  bool overrun = false;                         // the loop missed its deadline
   const predict::PsrParameters* psr = nullptr;  // new τ, k from the re-estimation, if any
 };
 
@@ -137,9 +137,7 @@ class ControlCycle {
 
   const control::Supervisor& supervisor() const noexcept { return supervisor_; }
   control::Supervisor& supervisor() noexcept { return supervisor_; }
-  const predict::FallPredictor* fallPredictor() const noexcept {
-    return fall_ ? &*fall_ : nullptr;
-  }
+  const predict::FallPredictor* fallPredictor() const noexcept { return fall_ ? &*fall_ : nullptr; }
   const control::IlcController& ilc() const noexcept { return ilc_; }
   control::IlcController& ilc() noexcept { return ilc_; }
   const control::MpcController& mpc() const noexcept { return mpc_; }

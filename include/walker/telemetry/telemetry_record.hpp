@@ -11,19 +11,19 @@
 namespace walker::telemetry {
 
 struct TelemetryRecord {
-  double t_s = 0.0;                  // the cycle's deadline on the loop clock
-  std::uint8_t mode = 0;             // control::Mode
-  std::uint8_t phase = 0;            // control::StopPhase
+  double t_s = 0.0;        // the cycle's deadline on the loop clock
+  std::uint8_t mode = 0;   // control::Mode
+  std::uint8_t phase = 0;  // control::StopPhase
   std::uint8_t armed = 0;
-  std::uint8_t cause = 0;            // control::Cause of the latest transition
-  std::uint8_t control_status = 0;   // control::ControlStatus
-  Vec3 ref_pose = Vec3::Zero();      // the reference followed (joined path; a velocity reference
-  Vec3 ref_velocity = Vec3::Zero();  //  leaves the pose at the measured one)
+  std::uint8_t cause = 0;             // control::Cause of the latest transition
+  std::uint8_t control_status = 0;    // control::ControlStatus
+  Vec3 ref_pose = Vec3::Zero();       // the reference followed (joined path; a velocity reference
+  Vec3 ref_velocity = Vec3::Zero();   //  leaves the pose at the measured one)
   Vec3 measured_pose = Vec3::Zero();  // camera
   Vec3 measured_velocity = Vec3::Zero();
-  Vec4 force_command = Vec4::Zero();  // N
-  std::uint8_t enable = 0;            // the drives were told to apply it
-  Vec4 wheel_speed = Vec4::Zero();    // drive feedback, rim speed m/s
+  Vec4 force_command = Vec4::Zero();              // N
+  std::uint8_t enable = 0;                        // the drives were told to apply it
+  Vec4 wheel_speed = Vec4::Zero();                // drive feedback, rim speed m/s
   Vec3 patient_velocity_measured = Vec3::Zero();  // IR sensor
   // Chest IMU decimated to the loop rate: mean of the samples of the cycle (body frame FLU), so
   // consumers at the loop rate (PSR) see an anti-aliased rate; attitude of the newest sample.

@@ -76,8 +76,10 @@ QuinticOffset<N> shortestWithin(const typename QuinticOffset<N>::V& o0,
 std::string JoinLimits::validate() const {
   std::ostringstream s;
   const std::pair<const char*, double> values[] = {
-      {"max_speed_mps", max_speed_mps},   {"max_accel_mps2", max_accel_mps2},
-      {"max_jerk_mps3", max_jerk_mps3},   {"max_rate_rps", max_rate_rps},
+      {"max_speed_mps", max_speed_mps},
+      {"max_accel_mps2", max_accel_mps2},
+      {"max_jerk_mps3", max_jerk_mps3},
+      {"max_rate_rps", max_rate_rps},
       {"max_angular_accel_rps2", max_angular_accel_rps2},
       {"max_angular_jerk_rps3", max_angular_jerk_rps3}};
   for (const auto& [name, v] : values)
@@ -150,10 +152,10 @@ void ReferenceJoin::start(const path::Path& prescription, const Vec3& pose,
   xy_ = shortestWithin<2>(pose.head<2>() - d.pose.head<2>(),
                           velocity.head<2>() - d.velocity.head<2>(), -d.acceleration.head<2>(),
                           {limits_.max_speed_mps, limits_.max_accel_mps2, limits_.max_jerk_mps3});
-  th_ = shortestWithin<1>(Vec1(util::wrapAngle(pose.z() - d.pose.z())),
-                          Vec1(velocity.z() - d.velocity.z()), Vec1(-d.acceleration.z()),
-                          {limits_.max_rate_rps, limits_.max_angular_accel_rps2,
-                           limits_.max_angular_jerk_rps3});
+  th_ = shortestWithin<1>(
+      Vec1(util::wrapAngle(pose.z() - d.pose.z())), Vec1(velocity.z() - d.velocity.z()),
+      Vec1(-d.acceleration.z()),
+      {limits_.max_rate_rps, limits_.max_angular_accel_rps2, limits_.max_angular_jerk_rps3});
 }
 
 path::PathSample ReferenceJoin::at(double t_s) const noexcept {

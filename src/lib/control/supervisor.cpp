@@ -129,13 +129,11 @@ const char* toString(CommandResult r) noexcept {
 
 std::string SupervisorParams::validate() const {
   std::ostringstream s;
-  const std::pair<const char*, double> times[] = {{"imu_timeout_s", imu_timeout_s},
-                                                  {"speed_timeout_s", speed_timeout_s},
-                                                  {"pose_timeout_s", pose_timeout_s},
-                                                  {"drive_timeout_s", drive_timeout_s},
-                                                  {"crc_storm_window_s", crc_storm_window_s},
-                                                  {"stop_hold_s", stop_hold_s},
-                                                  {"stop_timeout_s", stop_timeout_s}};
+  const std::pair<const char*, double> times[] = {
+      {"imu_timeout_s", imu_timeout_s},           {"speed_timeout_s", speed_timeout_s},
+      {"pose_timeout_s", pose_timeout_s},         {"drive_timeout_s", drive_timeout_s},
+      {"crc_storm_window_s", crc_storm_window_s}, {"stop_hold_s", stop_hold_s},
+      {"stop_timeout_s", stop_timeout_s}};
   for (const auto& [name, v] : times)
     if (!positiveFinite(v)) {
       s << name << " must be a finite number > 0, got " << v;
@@ -310,8 +308,7 @@ const SupervisorDecision& Supervisor::step(const SupervisorInput& in,
 
   health_ = detectFault(in);
   // Faults stop whatever may be pushing the wheels: a moving mode, or an IDLE still braking.
-  const bool pushing =
-      moving() || (d_.mode == Mode::kIdle && d_.phase != StopPhase::kReleased);
+  const bool pushing = moving() || (d_.mode == Mode::kIdle && d_.phase != StopPhase::kReleased);
   if (health_ != Cause::kNone && pushing) {
     go(Mode::kSafeStop, StopPhase::kBraking, health_);
     d_.latched = health_;

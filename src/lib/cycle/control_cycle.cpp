@@ -52,8 +52,7 @@ CycleSetup checked(CycleSetup s) {
 
 }  // namespace
 
-ControlCycle::ControlCycle(CycleSetup setup)
-    : ControlCycle(checked(std::move(setup)), 0) {}
+ControlCycle::ControlCycle(CycleSetup setup) : ControlCycle(checked(std::move(setup)), 0) {}
 
 ControlCycle::ControlCycle(CycleSetup s, int)
     : dt_(1.0 / s.rate_hz),
@@ -174,8 +173,7 @@ control::SupervisorInput ControlCycle::health(const CycleInput& in, const ImuSta
   h.pose_age_s = ages.pose_s;
   h.drive_age_s = ages.drive_s;
   const bool inputs_finite = in.speed.velocity.allFinite() && in.pose.pose.allFinite() &&
-                             in.pose.velocity.allFinite() &&
-                             in.drives.wheel_speed_mps.allFinite();
+                             in.pose.velocity.allFinite() && in.drives.wheel_speed_mps.allFinite();
   h.non_finite = imu.non_finite || !inputs_finite ||
                  last_status_ == control::ControlStatus::kInvalidInput || !force_.allFinite();
   h.solver_failed = last_status_ == control::ControlStatus::kSolverFailed;
@@ -229,10 +227,10 @@ void ControlCycle::begin(const CycleInput& in, const control::SupervisorDecision
       last_controller_ = &c;
       break;
     }
-    case Mode::kFallGuard:
-      break;  // the TRACK controller goes on, on the patient's velocity
     default:
-      break;  // braking plans from the walker's velocity every cycle
+      // FALL_GUARD: the TRACK controller goes on, on the patient's velocity; a stop: braking
+      // plans from the walker's velocity every cycle.
+      break;
   }
 }
 
@@ -309,8 +307,8 @@ control::ControllerOutput ControlCycle::drive(const CycleInput& in,
       } else {
         // Releasing (or braking blind): forces to zero at the rate limit; released: zero.
         const bool ramp = d.phase == StopPhase::kBraking || d.phase == StopPhase::kReleasing;
-        u.force_n = ramp ? control::limitForce(Vec4::Zero(), force_, limits_, dt_)
-                         : Vec4(Vec4::Zero());
+        u.force_n =
+            ramp ? control::limitForce(Vec4::Zero(), force_, limits_, dt_) : Vec4(Vec4::Zero());
         ci.desired.pose = motion.pose;
         last_controller_ = nullptr;
       }

@@ -46,7 +46,7 @@ struct ActiveIteration {
 struct ActiveOptions {
   int iterations = 10;
   std::string controller = "ilc";
-  std::string config_path;  // the configuration's file (the fall model is found beside it)
+  std::string config_path;    // the configuration's file (the fall model is found beside it)
   std::string learning_file;  // overrides active.learning_file when not empty
   std::string telemetry_dir;  // one CSV per repetition (CONTROLLER_KK.csv) when not empty
   std::function<void(const ActiveIteration&)> progress;  // after each repetition (and its save)

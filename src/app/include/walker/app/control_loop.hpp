@@ -49,6 +49,7 @@ struct LoopCounters {
   std::uint64_t write_failures = 0;
   std::int64_t max_lateness_ns = 0;
   std::int64_t max_compute_ns = 0;
+  std::uint64_t max_compute_cycle = 0;  // which cycle it was (0 = the first)
   std::int64_t last_lateness_ns = 0;
   std::int64_t last_compute_ns = 0;
 };

@@ -9,9 +9,9 @@
 namespace walker::app {
 
 struct CycleOptions {
-  std::string track_controller;          // TRACK's: mpc | tracking; "" = control.track_controller
-  bool hold_idle = false;                // the supervisor never leaves IDLE (hal-check)
-  bool load_fall_model = true;           // false: none (then nothing may move; hal-check)
+  std::string track_controller;  // TRACK's: mpc | tracking; "" = control.track_controller
+  bool hold_idle = false;        // the supervisor never leaves IDLE (hal-check)
+  bool load_fall_model = true;   // false: none (then nothing may move; hal-check)
 };
 
 /// The supervisor's parameters of a configuration (also what a reload hands the loop).

@@ -61,7 +61,7 @@ struct DaemonConfig {
   std::string telemetry_file;  // "" = none; relative paths from the configuration's folder
   std::string control_socket = "/run/walkerd/control.sock";
   std::string control_group = "walkerd";  // this group (and root) may send moving commands
-  std::string lock_dir = "/run/lock";     // instance locks of the devices and the socket
+  std::string lock_dir = "/run/walkerd";  // instance locks of the devices (created if missing)
   std::string log_level = "info";         // trace | debug | info | warn | error
   RealtimeConfig realtime;
 };

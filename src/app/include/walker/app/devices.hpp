@@ -27,8 +27,8 @@ class DeviceError : public std::runtime_error {
 
 class Devices {
  public:
-  /// Opens every device of `config.hal`; throws DeviceError (ConfigError for a bad key file).
-  explicit Devices(const WalkerConfig& config);
+  /// Opens every device of `cfg.hal`; throws DeviceError (ConfigError for a bad key file).
+  explicit Devices(const WalkerConfig& cfg);
   ~Devices();
   Devices(const Devices&) = delete;
   Devices& operator=(const Devices&) = delete;
@@ -51,9 +51,9 @@ class Devices {
   std::unique_ptr<hal::DriveLink> drives_;
 };
 
-/// The resources `config.hal` names, to lock against a second walkerd before anything is
+/// The resources `cfg.hal` names, to lock against a second walkerd before anything is
 /// opened (hal::InstanceLock): the IMU's serial device, "udp:ADDRESS:PORT", the CAN device or
 /// interface.
-std::vector<std::string> deviceResources(const WalkerConfig& config);
+std::vector<std::string> deviceResources(const WalkerConfig& cfg);
 
 }  // namespace walker::app

@@ -46,8 +46,8 @@ struct ScenarioRun {
 /// "mpc" controller solves goes to `qp_observer` when given (a dumping run is not real-time).
 /// `each` sees every cycle's output and truth.
 ScenarioRun runScenario(const WalkerConfig& config, const std::string& config_path,
-                        const std::string& scenario, const std::string& controller,
-                        double seconds, const std::string& telemetry_file = "",
+                        const std::string& scenario, const std::string& controller, double seconds,
+                        const std::string& telemetry_file = "",
                         control::MpcQpObserver* qp_observer = nullptr,
                         const CycleCallback& each = {});
 
