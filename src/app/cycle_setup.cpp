@@ -50,9 +50,7 @@ cycle::CycleSetup makeCycleSetup(const WalkerConfig& c, const std::string& confi
   s.active = activeTrainingParams(c.active, c.loop.rate_hz, c.sim.seed);
   s.supervisor = supervisorParams(c, o.hold_idle);
   const SupervisorConfig& sc = c.supervisor;
-  const JoinConfig& j = c.join;
-  s.join = {j.enabled,      j.max_speed_mps,          j.max_accel_mps2,       j.max_jerk_mps3,
-            j.max_rate_rps, j.max_angular_accel_rps2, j.max_angular_jerk_rps3};
+  s.join = c.join;
   s.stop.decel_mps2 = c.stop.decel_mps2;
   s.stop.angular_decel_rps2 = c.stop.angular_decel_rps2;
   s.stop.at_rest_speed_mps = sc.at_rest_speed_mps;

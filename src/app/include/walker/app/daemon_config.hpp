@@ -7,6 +7,8 @@
 #include <string>
 #include <vector>
 
+#include "walker/control/reference_join.hpp"
+
 namespace walker::app {
 
 struct ControlConfig {
@@ -31,16 +33,9 @@ struct SupervisorConfig {
 };
 
 /// Entering TRACK/ACTIVE: the reference joins the path from the walker's own state within these
-/// limits instead of stepping onto it (the paper's step start).
-struct JoinConfig {
-  bool enabled = true;
-  double max_speed_mps = 0.5;
-  double max_accel_mps2 = 0.5;
-  double max_jerk_mps3 = 1.0;
-  double max_rate_rps = 0.5;
-  double max_angular_accel_rps2 = 0.5;
-  double max_angular_jerk_rps3 = 1.0;
-};
+/// limits instead of stepping onto it (the paper's step start): the pure library's own parameters
+/// (control/reference_join.hpp), read straight from [join].
+using JoinConfig = control::JoinLimits;
 
 /// Controlled stops (SAFE_STOP, stop/disarm, SIGTERM).
 struct StopConfig {
