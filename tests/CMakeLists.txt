@@ -14,6 +14,15 @@ target_include_directories(walker_controller_harness PUBLIC ${CMAKE_CURRENT_SOUR
 target_link_libraries(walker_controller_harness PUBLIC walker_core)
 walker_target_defaults(walker_controller_harness)
 
+# walkerd's loop recorded on the simulated walker at the wires, and replayed (the whole-cycle
+# benchmark and its fidelity test).
+add_library(walker_cycle_replay STATIC ${CMAKE_CURRENT_SOURCE_DIR}/harness/loop_rig.cpp
+                                       ${CMAKE_CURRENT_SOURCE_DIR}/harness/cycle_recording.cpp
+                                       ${CMAKE_CURRENT_SOURCE_DIR}/harness/cycle_replay.cpp)
+target_include_directories(walker_cycle_replay PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/harness)
+target_link_libraries(walker_cycle_replay PUBLIC walker_app)
+walker_target_defaults(walker_cycle_replay)
+
 file(GLOB_RECURSE WALKER_TESTS CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*/test_*.cpp)
 foreach(test_source ${WALKER_TESTS})
   get_filename_component(test_name ${test_source} NAME_WE)
@@ -28,6 +37,7 @@ foreach(test_source ${WALKER_TESTS})
   gtest_discover_tests(${test_name} DISCOVERY_TIMEOUT 60
                        PROPERTIES ENVIRONMENT "WALKER_SOURCE_DIR=${PROJECT_SOURCE_DIR}")
 endforeach()
+target_link_libraries(test_cycle_replay PRIVATE walker_cycle_replay)
 
 # Script-level tests (CLI behaviour, tools) are registered by tests/cli/CMakeLists.txt.
 if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/cli/CMakeLists.txt)
