@@ -17,11 +17,12 @@ import os
 import re
 import shutil
 import signal
-import socket
 import subprocess
 import sys
 import tempfile
 import time
+
+from walker_rig import device_args, free_udp_port, start_walkersim
 
 
 def percentile(hist, p):
@@ -57,36 +58,17 @@ def cyclictest(period_us, seconds, priority):
             "max_us": overflow_max if overflow_max is not None else max(hist)}
 
 
-def free_udp_port():
-    s = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
-    s.bind(("127.0.0.1", 0))
-    port = s.getsockname()[1]
-    s.close()
-    return port
-
-
 def walkerd(bin_dir, cfg, rate, seconds, priority):
     """walkerd against walkersim for `seconds` at `rate`; its own lateness summary."""
     work = tempfile.mkdtemp(prefix="walkerd-latency-")
     port = free_udp_port()
-    sim_out = open(os.path.join(work, "sim.out"), "w+")
-    sim = subprocess.Popen(
-        [os.path.join(bin_dir, "walkersim"), "--config", cfg, "--seconds", str(seconds + 60),
-         "--set", f'hal.udp.bind="127.0.0.1:{port}"', "--set", f'walkersim.imu_link="{work}/imu"',
-         "--set", f'walkersim.can_link="{work}/can"'], stdout=sim_out, stderr=subprocess.DEVNULL)
-    for _ in range(300):
-        sim_out.seek(0)
-        if "walkersim: running" in sim_out.read():
-            break
-        time.sleep(0.05)
+    sim, _ = start_walkersim(bin_dir, cfg, work, port, seconds + 60)
     sock = os.path.join(work, "c.sock")
     model = os.path.join(os.path.dirname(os.path.abspath(cfg)), "fall_model.bin")
     d = subprocess.Popen(
         [os.path.join(bin_dir, "walkerd"), "--config", cfg, "--duration", str(seconds + 2),
          "--control-socket", sock, "--set", f"loop.rate_hz={float(rate)}",
-         "--set", f'fall.model_file="{model}"', "--set", f'hal.udp.bind="127.0.0.1:{port}"',
-         "--set", f'hal.imu.device="{work}/imu"', "--set", 'hal.can.transport="slcan"',
-         "--set", f'hal.can.device="{work}/can"', "--set", f'daemon.lock_dir="{work}"',
+         "--set", f'fall.model_file="{model}"', *device_args(work, port),
          "--set", f"daemon.realtime.fifo_priority={priority}"],
         stdout=subprocess.PIPE, stderr=subprocess.DEVNULL, text=True)
     ctl = os.path.join(bin_dir, "walkerctl")

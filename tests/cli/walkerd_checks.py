@@ -22,6 +22,9 @@ import subprocess
 import sys
 import time
 
+sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "..", "tools"))
+from walker_rig import device_args, free_udp_port, start_walkersim  # noqa: E402
+
 
 def fail(message):
     print(f"FAIL: {message}")
@@ -259,29 +262,6 @@ def check_badinput(bin_dir, cfg, work):
         fail(f"missing config: exit {r.returncode} {r.stderr}")
 
 
-def start_walkersim(bin_dir, cfg, work, port, seconds):
-    out = open(os.path.join(work, "sim.out"), "w+")
-    err = open(os.path.join(work, "sim.err"), "w+")
-    proc = subprocess.Popen(
-        [os.path.join(bin_dir, "walkersim"), "--config", cfg, "--seconds", str(seconds), "--json",
-         "--set", f'hal.udp.bind="127.0.0.1:{port}"', "--set", f'walkersim.imu_link="{work}/imu"',
-         "--set", f'walkersim.can_link="{work}/can"'], stdout=out, stderr=err)
-
-    def running():
-        out.seek(0)
-        return "walkersim: running" in out.read()
-    wait_for(running, "walkersim")
-    return proc, out
-
-
-def free_udp_port():
-    s = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
-    s.bind(("127.0.0.1", 0))
-    port = s.getsockname()[1]
-    s.close()
-    return port
-
-
 def check_walkersim(bin_dir, cfg, work, seconds, strict):
     port = free_udp_port()
     sim, sim_out = start_walkersim(bin_dir, cfg, work, port, seconds + 60)
@@ -294,10 +274,7 @@ def check_walkersim(bin_dir, cfg, work, seconds, strict):
         f.write(text)
     model = os.path.join(os.path.dirname(os.path.abspath(cfg)), "fall_model.bin")
     args = ["--config", conf, "--control-socket", sock, "--telemetry", tl,
-            "--set", f'fall.model_file="{model}"',
-            "--set", f'hal.udp.bind="127.0.0.1:{port}"', "--set", f'hal.imu.device="{work}/imu"',
-            "--set", 'hal.can.transport="slcan"', "--set", f'hal.can.device="{work}/can"',
-            "--set", f'daemon.lock_dir="{work}"']
+            "--set", f'fall.model_file="{model}"', *device_args(work, port)]
     d = Daemon(bin_dir, args, work)
     try:
         wait_for(lambda: os.path.exists(sock), "the control socket")

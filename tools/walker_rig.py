@@ -1,0 +1,44 @@
+"""walkersim in the background for tools and tests that run walkerd against it (over its IMU
+and SLCAN pseudo-terminals and UDP loopback): tools/latency_compare.py, tests/cli/walkerd_checks.py.
+"""
+import os
+import socket
+import subprocess
+import time
+
+
+def free_udp_port():
+    """A loopback UDP port nobody uses now."""
+    s = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
+    s.bind(("127.0.0.1", 0))
+    port = s.getsockname()[1]
+    s.close()
+    return port
+
+
+def start_walkersim(bin_dir, cfg, work, port, seconds, timeout=30.0):
+    """walkersim for `seconds`, its IMU and CAN ptys linked as WORK/imu and WORK/can, datagrams to
+    127.0.0.1:PORT. Returns (process, stdout file) once it says it is running."""
+    out = open(os.path.join(work, "sim.out"), "w+")
+    err = open(os.path.join(work, "sim.err"), "w+")
+    proc = subprocess.Popen(
+        [os.path.join(bin_dir, "walkersim"), "--config", cfg, "--seconds", str(seconds), "--json",
+         "--set", f'hal.udp.bind="127.0.0.1:{port}"', "--set", f'walkersim.imu_link="{work}/imu"',
+         "--set", f'walkersim.can_link="{work}/can"'], stdout=out, stderr=err)
+    deadline = time.monotonic() + timeout
+    while time.monotonic() < deadline:
+        out.seek(0)
+        if "walkersim: running" in out.read():
+            return proc, out
+        if proc.poll() is not None:
+            break
+        time.sleep(0.05)
+    err.seek(0)
+    raise RuntimeError(f"walkersim did not start: {err.read()}")
+
+
+def device_args(work, port):
+    """walkerd's --set options for the devices start_walkersim made."""
+    return ["--set", f'hal.udp.bind="127.0.0.1:{port}"', "--set", f'hal.imu.device="{work}/imu"',
+            "--set", 'hal.can.transport="slcan"', "--set", f'hal.can.device="{work}/can"',
+            "--set", f'daemon.lock_dir="{work}"']
