@@ -28,15 +28,18 @@ build: configure
 
 # The whole suite: set-up, build, lint, then every test through ctest.
 test: build
-	@$(MAKE) --no-print-directory lint
+	@tools/lint.sh $(BUILD)
 	ctest --test-dir $(BUILD) --output-on-failure -j $(JOBS) --timeout 600
 	@grep -h '^SKIPPED: ' $(BUILD)/Testing/Temporary/LastTest.log 2>/dev/null | sort -u || true
 
 unit: build
 	ctest --test-dir $(BUILD) --output-on-failure -j $(JOBS)
 
-lint: configure
-	@tools/lint.sh $(BUILD)
+# The full lint: clang-tidy on every product source; records the clean verdicts in
+# tools/clang-tidy.cache, which lets `make test` (tools/lint.sh without --record) look again only at
+# what changed since. Run it before submitting.
+lint: build
+	@tools/lint.sh --record $(BUILD)
 
 format:
 	@tools/lint.sh --fix $(BUILD)

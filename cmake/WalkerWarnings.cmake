@@ -16,3 +16,14 @@ function(walker_target_defaults target)
     target_link_options(${target} PRIVATE -fsanitize=address,undefined)
   endif()
 endfunction()
+
+# Targets whose own code is not on any hot path (test executables, the command-line front-ends)
+# compile at -O1: most of a clean build's time is spent optimising GoogleTest, CLI11 and
+# nlohmann/json code in them at -O3, and `make test` from a clean clone has a time budget. The
+# libraries they link — everything that runs in the loop or the simulator — stay at the build
+# type's optimisation.
+function(walker_quick_compile target)
+  if(CMAKE_BUILD_TYPE STREQUAL "Release")
+    target_compile_options(${target} PRIVATE -O1)
+  endif()
+endfunction()

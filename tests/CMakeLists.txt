@@ -34,8 +34,17 @@ foreach(test_source ${WALKER_TESTS})
                              WALKER_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
                              WALKER_BINARY_DIR="${PROJECT_BINARY_DIR}")
   walker_target_defaults(${test_name})
+  walker_quick_compile(${test_name})
   gtest_discover_tests(${test_name} DISCOVERY_TIMEOUT 60
                        PROPERTIES ENVIRONMENT "WALKER_SOURCE_DIR=${PROJECT_SOURCE_DIR}")
+endforeach()
+# The daemon's pieces (src/walkerd, library walker_daemon) for the tests of tests/daemon/.
+foreach(test_source ${WALKER_TESTS})
+  get_filename_component(test_dir ${test_source} DIRECTORY)
+  get_filename_component(test_name ${test_source} NAME_WE)
+  if(test_dir MATCHES "/daemon$")
+    target_link_libraries(${test_name} PRIVATE walker_daemon)
+  endif()
 endforeach()
 target_link_libraries(test_cycle_replay PRIVATE walker_cycle_replay)
 

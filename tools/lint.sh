@@ -4,7 +4,12 @@
 set -euo pipefail
 cd "$(dirname "$0")/.."
 fix=0
+record=0
 if [[ "${1:-}" == "--fix" ]]; then fix=1; shift; fi
+# --record: clang-tidy on every product source, and the clean verdicts kept in
+# tools/clang-tidy.cache (tools/tidy_cache.py); without it only the sources whose content, headers,
+# flags or checks changed since a clean verdict are looked at again.
+if [[ "${1:-}" == "--record" ]]; then record=1; shift; fi
 build=${1:-build}
 jobs=$(nproc)
 
@@ -39,12 +44,27 @@ cppcheck --quiet --std=c++20 --language=c++ --enable=warning,performance,portabi
   -I include -I hal/include -I src/app/include \
   "${product[@]}" || status=1
 
-echo "lint: clang-tidy on ${#product[@]} sources"
-# Only files the build knows (compile_commands.json); tidy output is printed only on findings.
-run-clang-tidy -quiet -p "$build" -j "$jobs" "$(pwd)/(src|hal)/" >"$build/clang-tidy.log" 2>&1 || {
-  grep -E 'warning:|error:' "$build/clang-tidy.log" | sort -u >&2 || cat "$build/clang-tidy.log" >&2
-  status=1
-}
+mapfile -t tidy < <(printf '%s\n' "${product[@]}" | grep -E '^(src|hal)/')
+if [[ $record -eq 1 ]]; then
+  todo=("${tidy[@]}")
+else
+  mapfile -t todo < <(/usr/bin/python3 tools/tidy_cache.py "$build" --stale "${tidy[@]}")
+fi
+echo "lint: clang-tidy on ${#todo[@]} of ${#tidy[@]} sources (the others: unchanged since a clean verdict)"
+# Tidy output is printed only on findings.
+: >"$build/clang-tidy.log"
+if [[ ${#todo[@]} -gt 0 ]]; then
+  printf '%s\n' "${todo[@]}" | xargs -P "$jobs" -n 1 clang-tidy -p "$build" --quiet \
+    >>"$build/clang-tidy.log" 2>&1 || true
+  if grep -qE 'warning:|error:' "$build/clang-tidy.log"; then
+    grep -E 'warning:|error:' "$build/clang-tidy.log" | sort -u >&2
+    status=1
+  fi
+fi
+if [[ $status -eq 0 && $record -eq 1 ]]; then
+  /usr/bin/python3 tools/tidy_cache.py "$build" --record "${tidy[@]}"
+  echo "lint: tools/clang-tidy.cache updated"
+fi
 
 if [[ $status -eq 0 ]]; then echo "lint: clean"; else echo "lint: FAILED" >&2; fi
 exit $status

@@ -94,8 +94,11 @@ void processKeys(Builder& b) {
   d.key("control_group", &D::control_group)
       .nonEmpty()
       .doc("this group (and root) may send moving commands");
-  d.key("lock_dir", &D::lock_dir).nonEmpty().doc("instance locks of the devices; created if missing (walkerd's own: "
-           "the unit's RuntimeDirectory)");
+  d.key("lock_dir", &D::lock_dir)
+      .nonEmpty()
+      .doc(
+          "instance locks of the devices; created if missing (walkerd's own: "
+          "the unit's RuntimeDirectory)");
   d.key("log_level", &D::log_level).oneOf({"trace", "debug", "info", "warn", "error"}).reloadable();
 
   using R = RealtimeConfig;

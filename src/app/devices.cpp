@@ -9,36 +9,54 @@
 namespace walker::app {
 
 namespace {
+
 void require(const std::string& error, const std::string& what) {
   if (!error.empty()) throw DeviceError(what + ": " + error);
 }
+
+std::unique_ptr<hal::SerialPort> openSerial(const hal::SerialSettings& settings, hal::Clock& clock,
+                                            const std::string& key) {
+  auto port = std::make_unique<hal::SerialPort>(settings);
+  require(port->open(clock.nowNs()), key);
+  return port;
+}
+
+std::unique_ptr<hal::UdpSocket> openUdp(const std::string& bind) {
+  auto socket = std::make_unique<hal::UdpSocket>();
+  require(socket->bind(udpEndpoint(bind, "hal.udp.bind")), "hal.udp.bind");
+  return socket;
+}
+
+/// SLCAN over `port` (when the transport is slcan), else SocketCAN.
+std::unique_ptr<hal::WheelBus> openBus(const CanConfig& can, hal::SerialPort* port,
+                                       hal::Clock& clock) {
+  if (port != nullptr) {
+    hal::SlcanSettings st;
+    st.bitrate = static_cast<std::uint32_t>(can.bitrate);
+    st.expect_replies = can.slcan_replies;
+    auto slcan = std::make_unique<hal::SlcanBus>(*port, st);
+    require(slcan->open(clock), "hal.can.device " + can.device);
+    return slcan;
+  }
+  auto sc = std::make_unique<hal::SocketCanBus>();
+  require(sc->open(can.interface), "hal.can.interface");
+  return sc;
+}
+
 }  // namespace
 
-Devices::Devices(const WalkerConfig& cfg) {
-  auth_ = loadAuthenticator(cfg.hal.udp.hmac_key_file);
-  imu_port_ = std::make_unique<hal::SerialPort>(imuSerialSettings(cfg.hal.imu));
-  require(imu_port_->open(clock_.nowNs()), "hal.imu.device");
-  socket_ = std::make_unique<hal::UdpSocket>();
-  require(socket_->bind(udpEndpoint(cfg.hal.udp.bind, "hal.udp.bind")), "hal.udp.bind");
-  if (cfg.hal.can.transport == "slcan") {
-    can_port_ = std::make_unique<hal::SerialPort>(canSerialSettings(cfg.hal.can));
-    require(can_port_->open(clock_.nowNs()), "hal.can.device");
-    hal::SlcanSettings st;
-    st.bitrate = static_cast<std::uint32_t>(cfg.hal.can.bitrate);
-    st.expect_replies = cfg.hal.can.slcan_replies;
-    auto slcan = std::make_unique<hal::SlcanBus>(*can_port_, st);
-    require(slcan->open(clock_), "hal.can.device " + cfg.hal.can.device);
-    bus_ = std::move(slcan);
-  } else {
-    auto sc = std::make_unique<hal::SocketCanBus>();
-    require(sc->open(cfg.hal.can.interface), "hal.can.interface");
-    bus_ = std::move(sc);
-  }
-  imu_ = std::make_unique<hal::WitMotionImu>(*imu_port_, clock_, witMotionConfig(cfg.hal.imu));
-  speed_ =
-      std::make_unique<hal::UdpSpeedSource>(*socket_, clock_, udpOptions(cfg.hal.udp, auth_.get()));
-  drives_ = std::make_unique<hal::DriveLink>(*bus_, clock_);
-}
+Devices::Devices(const WalkerConfig& cfg)
+    : auth_(loadAuthenticator(cfg.hal.udp.hmac_key_file)),
+      imu_port_(openSerial(imuSerialSettings(cfg.hal.imu), clock_, "hal.imu.device")),
+      can_port_(cfg.hal.can.transport == "slcan"
+                    ? openSerial(canSerialSettings(cfg.hal.can), clock_, "hal.can.device")
+                    : nullptr),
+      socket_(openUdp(cfg.hal.udp.bind)),
+      bus_(openBus(cfg.hal.can, can_port_.get(), clock_)),
+      imu_(std::make_unique<hal::WitMotionImu>(*imu_port_, clock_, witMotionConfig(cfg.hal.imu))),
+      speed_(std::make_unique<hal::UdpSpeedSource>(*socket_, clock_,
+                                                   udpOptions(cfg.hal.udp, auth_.get()))),
+      drives_(std::make_unique<hal::DriveLink>(*bus_, clock_)) {}
 
 Devices::~Devices() = default;
 

@@ -1,6 +1,7 @@
 #include "status.hpp"
 
 #include <cmath>
+#include <stdexcept>
 
 #include "walker/hal/drive_link.hpp"
 #include "walker/hal/udp_speed_source.hpp"
@@ -12,10 +13,13 @@ TimingSummary summarize(const util::LatencyHistogram& h) noexcept {
   TimingSummary t;
   t.count = h.count();
   if (t.count == 0) return t;
-  t.p50_ns = h.percentile(50.0);
-  t.p99_ns = h.percentile(99.0);
-  t.p999_ns = h.percentile(99.9);
   t.max_ns = h.max();
+  try {  // percentile() refuses only a p outside [0, 100], which these are not
+    t.p50_ns = h.percentile(50.0);
+    t.p99_ns = h.percentile(99.0);
+    t.p999_ns = h.percentile(99.9);
+  } catch (const std::invalid_argument&) {
+  }
   return t;
 }
 

@@ -130,10 +130,10 @@ TEST(SimSession, ArmingJoinsThePathWithinTheJoinLimitsInsteadOfAStep) {
   const Arming step = armFrom(config({"join.enabled=false"}));
   RecordProperty("join_max_yaw_rate", std::to_string(join.max_rate));
   RecordProperty("step_max_yaw_rate", std::to_string(step.max_rate));
-  std::printf("arming: join max yaw rate %.3f rad/s, yaw accel %.2f rad/s2, force %.1f N; "
-              "step start %.3f rad/s, %.2f rad/s2, %.1f N\n",
-              join.max_rate, join.max_accel, join.max_force, step.max_rate, step.max_accel,
-              step.max_force);
+  std::printf(
+      "arming: join max yaw rate %.3f rad/s, yaw accel %.2f rad/s2, force %.1f N; "
+      "step start %.3f rad/s, %.2f rad/s2, %.1f N\n",
+      join.max_rate, join.max_accel, join.max_force, step.max_rate, step.max_accel, step.max_force);
   // The reference turns within 0.5 rad/s and 0.5 rad/s²; the walker follows it closely.
   EXPECT_LE(join.max_rate, c.join.max_rate_rps * 1.1);
   EXPECT_LE(join.max_accel, c.join.max_angular_accel_rps2 * 1.5);

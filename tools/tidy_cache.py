@@ -1,0 +1,137 @@
+#!/usr/bin/python3
+"""Which product sources clang-tidy must look at again (tools/lint.sh).
+
+clang-tidy is the slowest step of `make test` (about 10 s per Eigen-heavy file on the project's
+2-core machine). Its verdict on a file depends only on what the compiler sees: the file, every
+header of the project it includes, the compile command, the .clang-tidy files that apply, and
+clang-tidy's own version. This script hashes exactly those into one key per file;
+tools/clang-tidy.cache holds the keys of files that passed clang-tidy clean. A file whose key is in
+the cache would get the same (clean) verdict again, so lint skips it; any change to it, to a
+header it includes, to its flags or to the checks changes its key, and it is checked again.
+
+  tidy_cache.py BUILD --stale FILE...    print the files whose key is not in the cache
+  tidy_cache.py BUILD --record FILE...   store the keys of FILE... (all just passed clang-tidy)
+
+The include lists come from the build's own dependency records (`ninja -t deps`), so BUILD must
+have been built. A file the build does not know is always stale.
+"""
+import hashlib
+import json
+import os
+import subprocess
+import sys
+
+ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+CACHE = os.path.join(ROOT, "tools", "clang-tidy.cache")
+
+
+def ninja_deps(build):
+    """{object file (relative to BUILD): [dependency paths]}."""
+    out = subprocess.run(["ninja", "-C", build, "-t", "deps"], capture_output=True, text=True,
+                         check=True).stdout
+    deps, current = {}, None
+    for line in out.splitlines():
+        if line and not line.startswith(" "):
+            current = line.split(":")[0]
+            deps[current] = []
+        elif line.strip() and current is not None:
+            deps[current].append(line.strip())
+    return deps
+
+
+def tidy_configs(source):
+    """The .clang-tidy files from the source's folder up to the repository root."""
+    found, folder = [], os.path.dirname(source)
+    while folder.startswith(ROOT):
+        path = os.path.join(folder, ".clang-tidy")
+        if os.path.exists(path):
+            found.append(path)
+        if folder == ROOT:
+            break
+        folder = os.path.dirname(folder)
+    return found
+
+
+def read(path):
+    with open(path, "rb") as f:
+        return f.read()
+
+
+def keys(build, files):
+    commands = {}
+    with open(os.path.join(build, "compile_commands.json")) as f:
+        for e in json.load(f):
+            commands[os.path.realpath(os.path.join(e["directory"], e["file"]))] = e
+    deps = ninja_deps(build)
+    version = subprocess.run(["clang-tidy", "--version"], capture_output=True, text=True).stdout
+    result = {}
+    for rel in files:
+        source = os.path.realpath(os.path.join(ROOT, rel))
+        entry = commands.get(source)
+        if entry is None:
+            continue
+        command = entry.get("command") or " ".join(entry["arguments"])
+        words = command.split()
+        # The output paths say nothing about the verdict; everything else of the command does.
+        flags = [w for i, w in enumerate(words) if w not in ("-o", "-MF", "-MT") and
+                 (i == 0 or words[i - 1] not in ("-o", "-MF", "-MT"))]
+        obj = os.path.relpath(os.path.join(entry["directory"], entry["output"]), build) \
+            if "output" in entry else None
+        if obj is None:
+            for i, w in enumerate(words):
+                if w == "-o":
+                    obj = os.path.relpath(os.path.join(entry["directory"], words[i + 1]), build)
+        if obj not in deps:
+            continue
+        # Where the checkout and the build live says nothing about the verdict either.
+        build_dir = os.path.realpath(build)
+        normal = " ".join(flags).replace(build_dir, "<build>").replace(ROOT, "<root>")
+        h = hashlib.sha256()
+        h.update(version.encode())
+        h.update(normal.encode())
+        for cfg in tidy_configs(source):
+            h.update(read(cfg))
+        h.update(read(source))
+        project = sorted({os.path.realpath(os.path.join(build, d)) for d in deps[obj]})
+        for d in project:
+            if d.startswith(ROOT + os.sep) and d != source and os.path.exists(d):
+                h.update(os.path.relpath(d, ROOT).encode())
+                h.update(read(d))
+        result[rel] = h.hexdigest()
+    return result
+
+
+def load_cache():
+    if not os.path.exists(CACHE):
+        return {}
+    entries = {}
+    with open(CACHE) as f:
+        for line in f:
+            if line.startswith("#") or not line.strip():
+                continue
+            key, path = line.split(maxsplit=1)
+            entries[path.strip()] = key
+    return entries
+
+
+def main():
+    build, mode, files = sys.argv[1], sys.argv[2], sys.argv[3:]
+    current = keys(build, files)
+    cache = load_cache()
+    if mode == "--stale":
+        for f in files:
+            if f not in current or cache.get(f) != current[f]:
+                print(f)
+    elif mode == "--record":
+        cache.update(current)
+        with open(CACHE, "w") as out:
+            out.write("# clang-tidy passed clean on these contents (tools/tidy_cache.py); "
+                      "`make lint` rewrites it\n")
+            for path in sorted(p for p in cache if os.path.exists(os.path.join(ROOT, p))):
+                out.write(f"{cache[path]} {path}\n")
+    else:
+        sys.exit(f"unknown mode {mode}")
+
+
+if __name__ == "__main__":
+    main()
