@@ -35,11 +35,11 @@ test: build
 unit: build
 	ctest --test-dir $(BUILD) --output-on-failure -j $(JOBS)
 
-# The full lint: clang-tidy on every product source; records the clean verdicts in
-# tools/clang-tidy.cache, which lets `make test` (tools/lint.sh without --record) look again only at
-# what changed since. Run it before submitting.
+# The full lint: clang-tidy on every product source. `make test` (tools/lint.sh without --all)
+# looks again only at the sources changed since their clean verdict in tools/clang-tidy.cache;
+# both keep the new clean verdicts there (commit it with the change).
 lint: build
-	@tools/lint.sh --record $(BUILD)
+	@tools/lint.sh --all $(BUILD)
 
 format:
 	@tools/lint.sh --fix $(BUILD)

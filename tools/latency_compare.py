@@ -2,13 +2,15 @@
 """The live loop's wake-up lateness next to cyclictest's (issue 11), in one run.
 
 For each loop rate (100, 400, 1000 Hz) and each load (idle; one core kept busy by a spinning
-process), runs cyclictest (Debian's rt-tests) and then walkerd — against walkersim over ptys and
-UDP, armed and in TRACK — the same way: one thread, SCHED_FIFO at the same priority, the same
-period, the same duration, no CPU affinity. Prints a table of p50 / p99 / max lateness and the
-ratio of walkerd's p99 to cyclictest's; --json writes the numbers.
+process), runs cyclictest (Debian's rt-tests) and walkerd — against walkersim over ptys and UDP, armed and
+in TRACK — in alternating rounds (4 × 15 s each by default), the same way: one thread, SCHED_FIFO
+at the same priority, the same period, the same duration, no CPU affinity. Prints a table of
+p50 / p99 / max lateness (the median round's p50 and p99, the largest max) and the ratio of
+walkerd's p99 to cyclictest's; --json writes the numbers.
 
 Usage: /usr/bin/python3 tools/latency_compare.py [--bin build/bin] [--config config/walkerd.toml]
-           [--seconds 60] [--rates 100 400 1000] [--priority 80] [--json out.json]
+           [--seconds 60] [--rounds 4] [--rates 100 400 1000] [--priority 80]
+           [--json out.json]
 Needs root (SCHED_FIFO, mlockall) and cyclictest (apt-get install rt-tests).
 """
 import argparse
@@ -58,6 +60,16 @@ def cyclictest(period_us, seconds, priority):
             "max_us": overflow_max if overflow_max is not None else max(hist)}
 
 
+def pooled(rounds):
+    """Median of the rounds' p50 and p99; the largest max."""
+    def median(values):
+        v = sorted(values)
+        return (v[(len(v) - 1) // 2] + v[len(v) // 2]) / 2
+    return {"p50_us": median(r["p50_us"] for r in rounds),
+            "p99_us": median(r["p99_us"] for r in rounds),
+            "max_us": max(r["max_us"] for r in rounds)}
+
+
 def walkerd(bin_dir, cfg, rate, seconds, priority):
     """walkerd against walkersim for `seconds` at `rate`; its own lateness summary."""
     work = tempfile.mkdtemp(prefix="walkerd-latency-")
@@ -69,8 +81,11 @@ def walkerd(bin_dir, cfg, rate, seconds, priority):
         [os.path.join(bin_dir, "walkerd"), "--config", cfg, "--duration", str(seconds + 2),
          "--control-socket", sock, "--set", f"loop.rate_hz={float(rate)}",
          "--set", f'fall.model_file="{model}"', *device_args(work, port),
+         # ACTIVE is not used here; its learning memory (12 000 samples) holds a 20 s repetition
+         # only up to 600 Hz, and walkerd refuses a configuration that does not fit.
+         "--set", "active.repetition_s=10.0",
          "--set", f"daemon.realtime.fifo_priority={priority}"],
-        stdout=subprocess.PIPE, stderr=subprocess.DEVNULL, text=True)
+        stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
     ctl = os.path.join(bin_dir, "walkerctl")
     for _ in range(300):
         if os.path.exists(sock):
@@ -79,13 +94,13 @@ def walkerd(bin_dir, cfg, rate, seconds, priority):
     time.sleep(1.0)
     for cmd in (["arm"], ["mode", "track"]):
         subprocess.run([ctl, "--socket", sock, *cmd], capture_output=True)
-    out, _ = d.communicate(timeout=seconds + 60)
+    out, err = d.communicate(timeout=seconds + 60)
     sim.send_signal(signal.SIGTERM)
     sim.wait(30)
     shutil.rmtree(work, ignore_errors=True)
     m = re.search(r"wake-up lateness p50 ([\d.]+) / p99 ([\d.]+) / max ([\d.]+) us", out)
     if not m or d.returncode != 0:
-        sys.exit(f"walkerd at {rate} Hz: exit {d.returncode}\n{out}")
+        sys.exit(f"walkerd at {rate} Hz: exit {d.returncode}\n{out}{err[-2000:]}")
     overruns = re.search(r"(\d+) overruns", out)
     return {"p50_us": float(m.group(1)), "p99_us": float(m.group(2)), "max_us": float(m.group(3)),
             "overruns": int(overruns.group(1)) if overruns else None,
@@ -99,11 +114,14 @@ def main():
     ap.add_argument("--seconds", type=int, default=60)
     ap.add_argument("--rates", type=int, nargs="+", default=[100, 400, 1000])
     ap.add_argument("--priority", type=int, default=80)
+    ap.add_argument("--rounds", type=int, default=4,
+                    help="alternating rounds of each program, --seconds in all")
     ap.add_argument("--json")
     args = ap.parse_args()
     if shutil.which("cyclictest") is None:
         sys.exit("cyclictest not found: apt-get install rt-tests (tools/install-deps.sh --with-latency)")
     results = []
+    chunk = max(5, args.seconds // args.rounds)
     for load in ("idle", "one core loaded"):
         spinner = None
         if load != "idle":
@@ -111,15 +129,26 @@ def main():
         try:
             for rate in args.rates:
                 period_us = round(1e6 / rate)
-                c = cyclictest(period_us, args.seconds, args.priority)
-                w = walkerd(args.bin, args.config, rate, args.seconds, args.priority)
-                results.append({"load": load, "rate_hz": rate, "cyclictest": c, "walkerd": w,
+                # Alternating rounds: this VM's wake-up latency drifts by a factor of three from
+                # one minute to the next, so two 60 s runs one after the other compare the
+                # minutes more than the programs. The median round is compared.
+                cs, ws = [], []
+                for _ in range(args.rounds):
+                    cs.append(cyclictest(period_us, chunk, args.priority))
+                    ws.append(walkerd(args.bin, args.config, rate, chunk, args.priority))
+                c, w = pooled(cs), pooled(ws)
+                w["overruns"] = sum(x["overruns"] or 0 for x in ws)
+                results.append({"load": load, "rate_hz": rate, "rounds": args.rounds,
+                                "round_s": chunk, "cyclictest": c, "walkerd": w,
+                                "cyclictest_rounds": cs, "walkerd_rounds": ws,
                                 "p99_ratio": w["p99_us"] / max(c["p99_us"], 1)})
                 r = results[-1]
-                print(f"{load:16s} {rate:5d} Hz  cyclictest p50 {c['p50_us']:5d} p99 {c['p99_us']:5d}"
-                      f" max {c['max_us']:6d} us   walkerd p50 {w['p50_us']:6.1f} p99 {w['p99_us']:6.1f}"
-                      f" max {w['max_us']:7.1f} us  (overruns {w['overruns']})  p99 ratio "
-                      f"{r['p99_ratio']:.2f}", flush=True)
+                print(f"{load:16s} {rate:5d} Hz  cyclictest p50 {c['p50_us']:6.1f} p99 "
+                      f"{c['p99_us']:6.1f} max {c['max_us']:7.1f} us   walkerd p50 {w['p50_us']:6.1f}"
+                      f" p99 {w['p99_us']:6.1f} max {w['max_us']:7.1f} us  (overruns "
+                      f"{w['overruns']})  p99 ratio {r['p99_ratio']:.2f}   rounds' p99: "
+                      f"{' '.join(str(round(x['p99_us'])) for x in cs)} | "
+                      f"{' '.join(str(round(x['p99_us'])) for x in ws)}", flush=True)
         finally:
             if spinner is not None:
                 spinner.kill()

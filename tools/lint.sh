@@ -4,12 +4,12 @@
 set -euo pipefail
 cd "$(dirname "$0")/.."
 fix=0
-record=0
+all=0
 if [[ "${1:-}" == "--fix" ]]; then fix=1; shift; fi
-# --record: clang-tidy on every product source, and the clean verdicts kept in
-# tools/clang-tidy.cache (tools/tidy_cache.py); without it only the sources whose content, headers,
-# flags or checks changed since a clean verdict are looked at again.
-if [[ "${1:-}" == "--record" ]]; then record=1; shift; fi
+# --all: clang-tidy on every product source; without it only on the sources whose content,
+# headers, flags or checks changed since a clean verdict in tools/clang-tidy.cache
+# (tools/tidy_cache.py). Either way the new clean verdicts are kept there.
+if [[ "${1:-}" == "--all" ]]; then all=1; shift; fi
 build=${1:-build}
 jobs=$(nproc)
 
@@ -45,7 +45,7 @@ cppcheck --quiet --std=c++20 --language=c++ --enable=warning,performance,portabi
   "${product[@]}" || status=1
 
 mapfile -t tidy < <(printf '%s\n' "${product[@]}" | grep -E '^(src|hal)/')
-if [[ $record -eq 1 ]]; then
+if [[ $all -eq 1 ]]; then
   todo=("${tidy[@]}")
 else
   mapfile -t todo < <(/usr/bin/python3 tools/tidy_cache.py "$build" --stale "${tidy[@]}")
@@ -61,9 +61,10 @@ if [[ ${#todo[@]} -gt 0 ]]; then
     status=1
   fi
 fi
-if [[ $status -eq 0 && $record -eq 1 ]]; then
-  /usr/bin/python3 tools/tidy_cache.py "$build" --record "${tidy[@]}"
-  echo "lint: tools/clang-tidy.cache updated"
+# Clean verdicts are kept (only when everything passed: a finding anywhere records nothing).
+if [[ $status -eq 0 && ${#todo[@]} -gt 0 ]]; then
+  /usr/bin/python3 tools/tidy_cache.py "$build" --record "${todo[@]}"
+  echo "lint: tools/clang-tidy.cache updated (${#todo[@]} sources)"
 fi
 
 if [[ $status -eq 0 ]]; then echo "lint: clean"; else echo "lint: FAILED" >&2; fi

@@ -119,6 +119,12 @@ struct Run {
 
 void startControlServer(Run& run, const DaemonSettings& s, const DaemonInfo& info) {
   if (s.control_socket.empty()) return;
+  // Under systemd the unit's RuntimeDirectory makes the default folder (/run/walkerd); started by
+  // hand, walkerd makes it itself, as it does daemon.lock_dir.
+  const std::filesystem::path folder = std::filesystem::path(s.control_socket).parent_path();
+  std::error_code ec;
+  if (!folder.empty()) std::filesystem::create_directories(folder, ec);
+  if (ec) throw StartError("daemon.control_socket: " + folder.string() + ": " + ec.message());
   run.handler = std::make_unique<CommandHandler>(run.ch, info);
   app::ControlServerOptions so;
   so.path = s.control_socket;

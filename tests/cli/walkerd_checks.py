@@ -153,7 +153,8 @@ def check_notify(bin_dir, cfg, work):
 
 
 def check_control(bin_dir, cfg, work):
-    sock = os.path.join(work, "control.sock")
+    # In a folder that does not exist yet: walkerd makes it (as /run/walkerd outside systemd).
+    sock = os.path.join(work, "run", "walkerd", "control.sock")
     tl = os.path.join(work, "control.wtl")
     d = Daemon(bin_dir, ["--config", cfg, "--sim", "--duration", "600", "--control-socket", sock,
                          "--telemetry", tl], work)
