@@ -1,4 +1,5 @@
-// The control cycle (SPEC §2): allocation-free over 100 000 cycles of the real loop, the
+// The control cycle (SPEC §2): allocation-free over 100 000 cycles of the real loop, no system
+// call and no lock in 20 000 of them, the
 // supervisor's faults as the cycle detects them, controlled stops within the stop limits, a
 // non-finite input never reaching the wheels, the IMU's samples spaced back to its own rhythm.
 #include "walker/cycle/control_cycle.hpp"
@@ -8,8 +9,13 @@
 #include <cmath>
 #include <limits>
 #include <memory>
+#include <mutex>
+#include <thread>
+
+#include <unistd.h>
 
 #include "alloc_counter.hpp"
+#include "rt_probe.hpp"
 #include "walker/app/control_loop.hpp"
 #include "walker/app/cycle_setup.hpp"
 #include "walker/app/scenario.hpp"
@@ -227,6 +233,60 @@ TEST(ControlCycle, OneHundredThousandCyclesOfTheRealLoopAllocateNothing) {
     ++cycles_in[static_cast<std::size_t>(out.decision.mode)];
   }
   EXPECT_EQ(allocations, 0u);
+  for (std::size_t m = 0; m < control::kModeCount; ++m)
+    EXPECT_GT(cycles_in[m], 0u) << control::toString(static_cast<Mode>(m));
+}
+
+TEST(ControlCycle, TheRealLoopMakesNoSystemCallAndTakesNoLock) {
+  // The same loop under a seccomp trap: a cycle that made any system call — a sleep, a futex
+  // wait on a contended lock, a log line written, a file or socket touched — or took a pthread
+  // lock would be counted. (On the simulated HAL: the devices' own non-blocking reads and writes
+  // are the hal/ tests' subject; here the cycle and the loop around it.)
+  app::WalkerConfig c =
+      config({"sim.incoordination.enabled=true", "sim.incoordination.earliest_s=30.0",
+              "sim.incoordination.latest_s=31.0"});
+  c.sim.seed = 2;
+  app::SimSession s(c, kConfig, app::sessionOptionsFor("mpc"));
+  s.run(1.0);
+  hal::SimHal& hal = s.hal();
+  app::ControlLoop& loop = s.loop();
+  std::string trap_error;
+  test::RtProbeCounts probe_check, cycles;
+  std::array<std::uint64_t, control::kModeCount> cycles_in{};
+  std::thread measured([&] {
+    trap_error = test::trapSystemCalls();
+    if (!trap_error.empty()) return;
+    // The probe itself can fail a test: one write and one lock are seen.
+    std::mutex m;
+    test::beginRtProbe();
+    const ssize_t written = write(STDERR_FILENO, "", 0);
+    m.lock();
+    m.unlock();
+    probe_check = test::endRtProbe();
+    EXPECT_EQ(written, -1);  // ENOSYS: the trapped call did not run
+    test::beginRtProbe();
+    for (int k = 0; k < 20000; ++k) {
+      const int phase = k % 6000;
+      const OperatorCommand next = phase == 100    ? OperatorCommand::kResetFault
+                                   : phase == 110  ? OperatorCommand::kArm
+                                   : phase == 120  ? ((k / 6000) % 2 == 0 ? OperatorCommand::kTrack
+                                                                          : OperatorCommand::kActive)
+                                   : phase == 5000 ? OperatorCommand::kStop
+                                                   : OperatorCommand::kNone;
+      if (k == 16000) hal.clock().sleepUntil(hal.clock().nowNs() + 300'000'000);  // → SAFE_STOP
+      ++cycles_in[static_cast<std::size_t>(loop.runCycle(next).decision.mode)];
+    }
+    cycles = test::endRtProbe();
+  });
+  measured.join();
+  if (!trap_error.empty()) GTEST_SKIP() << trap_error;
+  EXPECT_EQ(probe_check.syscalls, 1u);
+  if (test::locksCounted()) {
+    EXPECT_EQ(probe_check.locks, 1u);
+  }
+  EXPECT_EQ(cycles.syscalls, 0u) << "first system call numbers: " << cycles.first[0] << " "
+                                 << cycles.first[1] << " " << cycles.first[2];
+  EXPECT_EQ(cycles.locks, 0u);
   for (std::size_t m = 0; m < control::kModeCount; ++m)
     EXPECT_GT(cycles_in[m], 0u) << control::toString(static_cast<Mode>(m));
 }

@@ -6,8 +6,10 @@
 #include <gtest/gtest.h>
 
 #include <memory>
+#include <thread>
 
 #include "alloc_counter.hpp"
+#include "rt_probe.hpp"
 #include "walker/app/scenario.hpp"
 #include "walker/app/sim_session.hpp"
 
@@ -120,6 +122,45 @@ TEST(LoopRunner, TheDaemonsRealTimeSideAllocatesNothing) {
   StatusSnapshot s;
   ASSERT_TRUE(r->ch.status.tryLoad(s));
   EXPECT_EQ(s.cycles, 20100u);
+  EXPECT_GT(s.transitions[static_cast<std::size_t>(control::Cause::kOperatorTrack)], 0u);
+}
+
+TEST(LoopRunner, TheDaemonsLoopThreadMakesNoSystemCallAndTakesNoLock) {
+  // What walkerd's loop thread runs — before(), the loop's cycle, after() — under a seccomp trap
+  // (tests/support/rt_probe.hpp). The queues are drained on the same thread (lock-free pops).
+  auto r = std::make_unique<Rig>();
+  for (int i = 0; i < 100; ++i)
+    r->cycle();
+  std::string trap_error;
+  test::RtProbeCounts counts;
+  std::thread loop_thread([&] {
+    trap_error = test::trapSystemCalls();
+    if (!trap_error.empty()) return;
+    telemetry::TelemetryRecord record;
+    app::SessionEvent event;
+    const control::OperatorCommand script[] = {control::OperatorCommand::kArm,
+                                               control::OperatorCommand::kTrack,
+                                               control::OperatorCommand::kStop};
+    test::beginRtProbe();
+    for (int k = 0; k < 10000; ++k) {
+      if (k % 2000 < 3) r->ch.commands.tryPush({static_cast<std::uint64_t>(k), script[k % 2000]});
+      const control::OperatorCommand c = r->runner.before();
+      const cycle::CycleOutput& out = r->session.loop().runCycle(c, r->runner.psrUpdate());
+      r->runner.after(out, r->session.loop(), true);
+      while (r->ch.records.tryPop(record)) {
+      }
+      while (r->ch.events.tryPop(event)) {
+      }
+    }
+    counts = test::endRtProbe();
+  });
+  loop_thread.join();
+  if (!trap_error.empty()) GTEST_SKIP() << trap_error;
+  EXPECT_EQ(counts.syscalls, 0u) << "first system call numbers: " << counts.first[0] << " "
+                                 << counts.first[1];
+  EXPECT_EQ(counts.locks, 0u);
+  StatusSnapshot s;
+  ASSERT_TRUE(r->ch.status.tryLoad(s));
   EXPECT_GT(s.transitions[static_cast<std::size_t>(control::Cause::kOperatorTrack)], 0u);
 }
 
