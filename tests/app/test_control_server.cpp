@@ -16,6 +16,7 @@
 #include <atomic>
 #include <chrono>
 #include <cstdio>
+#include <cstring>
 #include <fstream>
 #include <functional>
 #include <mutex>
@@ -406,8 +407,50 @@ TEST_F(ControlServerTest, TheClientSaysWhenNobodyListens) {
 
 // --- Peer credentials: forked children connect with other uids and groups --------------------
 
+/// Writes `request`'s reply line (with its newline) to `out`, or "ERROR <what>\n": system calls
+/// and stack buffers only. The child of a multi-threaded process (the server's thread runs in
+/// this one) may not allocate: a lock another thread held at fork() stays held in the child for
+/// ever — with AddressSanitizer's allocator that hung this test.
+void askRaw(const char* path, const std::string& request, int out) {
+  auto fail = [out](const char* what) {
+    const char prefix[] = "ERROR ";
+    [[maybe_unused]] ssize_t n = ::write(out, prefix, sizeof prefix - 1);
+    n = ::write(out, what, std::strlen(what));
+    n = ::write(out, "\n", 1);
+  };
+  const int fd = ::socket(AF_UNIX, SOCK_STREAM, 0);
+  if (fd < 0) return fail("socket");
+  sockaddr_un addr{};
+  addr.sun_family = AF_UNIX;
+  std::strncpy(addr.sun_path, path, sizeof addr.sun_path - 1);
+  if (::connect(fd, reinterpret_cast<const sockaddr*>(&addr), sizeof addr) != 0) {
+    ::close(fd);
+    return fail("connect");
+  }
+  if (::write(fd, request.data(), request.size()) != static_cast<ssize_t>(request.size()) ||
+      ::write(fd, "\n", 1) != 1) {
+    ::close(fd);
+    return fail("write");
+  }
+  char line[8192];
+  std::size_t have = 0;
+  while (have < sizeof line) {
+    pollfd p{fd, POLLIN, 0};
+    if (::poll(&p, 1, 10000) <= 0) break;
+    const ssize_t n = ::read(fd, line + have, sizeof line - have);
+    if (n <= 0) break;
+    have += static_cast<std::size_t>(n);
+    if (std::memchr(line, '\n', have) != nullptr) break;
+  }
+  ::close(fd);
+  const void* end = std::memchr(line, '\n', have);
+  if (end == nullptr) return fail("no reply line");
+  [[maybe_unused]] const ssize_t n =
+      ::write(out, line, static_cast<std::size_t>(static_cast<const char*>(end) - line) + 1);
+}
+
 /// In a forked child with the given credentials, asks each of `requests` and returns the
-/// replies (or "ERROR <message>" for a request that got none), one per request.
+/// replies (or "ERROR <what>" for a request that got none), one per request.
 std::vector<std::string> askAs(uid_t uid, gid_t gid, const std::vector<gid_t>& groups,
                                const std::string& path, const std::vector<std::string>& requests,
                                pid_t* child_pid = nullptr) {
@@ -416,19 +459,15 @@ std::vector<std::string> askAs(uid_t uid, gid_t gid, const std::vector<gid_t>& g
   const pid_t child = ::fork();
   if (child == 0) {
     ::close(out[0]);
-    std::string text;
     // Groups and gid first: once the uid is not 0, they cannot be changed any more.
     if (::setgroups(groups.size(), groups.data()) != 0 || ::setegid(gid) != 0 ||
         ::seteuid(uid) != 0) {
-      text = "SETUP failed\n";
+      const char failed[] = "SETUP failed\n";
+      [[maybe_unused]] const ssize_t n = ::write(out[1], failed, sizeof failed - 1);
     } else {
-      for (const auto& r : requests) {
-        std::string error;
-        const auto reply = requestDaemon(path, r, error, 10000);
-        text += (reply ? *reply : "ERROR " + error) + "\n";
-      }
+      for (const auto& r : requests)
+        askRaw(path.c_str(), r, out[1]);
     }
-    [[maybe_unused]] const ssize_t n = ::write(out[1], text.data(), text.size());
     ::_exit(0);
   }
   ::close(out[1]);
@@ -446,6 +485,40 @@ std::vector<std::string> askAs(uid_t uid, gid_t gid, const std::vector<gid_t>& g
        start = end + 1)
     lines.push_back(text.substr(start, end - start));
   return lines;
+}
+
+/// walkerctl's own client (requestDaemon) as `uid`: a forked child sets its credentials and
+/// execs `walkerctl --socket PATH REQUEST` — exec, not the client in the child itself, for the
+/// reason askRaw() gives. Returns walkerctl's first line of output (stdout and stderr; in a
+/// sanitizer build LeakSanitizer adds lines of its own: it cannot run with the effective uid
+/// changed).
+std::string walkerctlAs(uid_t uid, gid_t gid, const std::string& path, const std::string& request) {
+  const std::string exe = std::string(WALKER_BINARY_DIR) + "/bin/walkerctl";
+  std::vector<std::string> args = {exe, "--socket", path, request};
+  std::vector<char*> argv;
+  for (auto& a : args)
+    argv.push_back(a.data());
+  argv.push_back(nullptr);
+  int out[2];
+  if (::pipe(out) != 0) return "pipe failed";
+  const pid_t child = ::fork();
+  if (child == 0) {
+    ::close(out[0]);
+    ::dup2(out[1], STDOUT_FILENO);
+    ::dup2(out[1], STDERR_FILENO);
+    if (::setgroups(0, nullptr) == 0 && ::setegid(gid) == 0 && ::seteuid(uid) == 0)
+      ::execv(exe.c_str(), argv.data());
+    ::_exit(127);
+  }
+  ::close(out[1]);
+  std::string text;
+  char buf[4096];
+  ssize_t n = 0;
+  while ((n = ::read(out[0], buf, sizeof buf)) > 0)
+    text.append(buf, static_cast<std::size_t>(n));
+  ::close(out[0]);
+  ::waitpid(child, nullptr, 0);
+  return text.substr(0, text.find('\n') + 1);
 }
 
 constexpr uid_t kNobody = 65534;
@@ -577,17 +650,14 @@ TEST_F(PeerCredentialTest, TheClientExplainsAPermissionDeniedConnect) {
   options.group.clear();
   options.mode = 0660;  // root:root 0660: uid 65534 may not even connect
   start();
-  auto replies = askAs(kNobody, kNogroup, {}, options.path, {"status"});
-  ASSERT_EQ(replies.size(), 1u);
-  EXPECT_EQ(replies[0], "ERROR permission denied on the control socket " + options.path +
-                            " (owner root, group root, mode 0660): run as root or as a member "
-                            "of group root");
+  EXPECT_EQ(walkerctlAs(kNobody, kNogroup, options.path, "status"),
+            "walkerctl: permission denied on the control socket " + options.path +
+                " (owner root, group root, mode 0660): run as root or as a member of group "
+                "root\n");
   ASSERT_EQ(::chmod(dir.c_str(), 0700), 0);
-  replies = askAs(kNobody, kNogroup, {}, options.path, {"status"});
-  ASSERT_EQ(replies.size(), 1u);
-  EXPECT_EQ(replies[0], "ERROR permission denied on the control socket " + options.path +
-                            " (its directory is closed to this user: run as root or as "
-                            "walkerd's group)");
+  EXPECT_EQ(walkerctlAs(kNobody, kNogroup, options.path, "status"),
+            "walkerctl: permission denied on the control socket " + options.path +
+                " (its directory is closed to this user: run as root or as walkerd's group)\n");
   EXPECT_EQ(server->stats().accepted, 0u);
 }
 
