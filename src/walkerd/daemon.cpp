@@ -117,14 +117,19 @@ struct Run {
   std::unique_ptr<CommandHandler> handler;
 };
 
+/// Creates `folder` (and its parents) when missing; an error names the key it comes from.
+void makeFolder(const std::filesystem::path& folder, const char* key) {
+  if (folder.empty()) return;
+  std::error_code ec;
+  std::filesystem::create_directories(folder, ec);
+  if (ec) throw StartError(std::string(key) + ": " + folder.string() + ": " + ec.message());
+}
+
 void startControlServer(Run& run, const DaemonSettings& s, const DaemonInfo& info) {
   if (s.control_socket.empty()) return;
   // Under systemd the unit's RuntimeDirectory makes the default folder (/run/walkerd); started by
   // hand, walkerd makes it itself, as it does daemon.lock_dir.
-  const std::filesystem::path folder = std::filesystem::path(s.control_socket).parent_path();
-  std::error_code ec;
-  if (!folder.empty()) std::filesystem::create_directories(folder, ec);
-  if (ec) throw StartError("daemon.control_socket: " + folder.string() + ": " + ec.message());
+  makeFolder(std::filesystem::path(s.control_socket).parent_path(), "daemon.control_socket");
   run.handler = std::make_unique<CommandHandler>(run.ch, info);
   app::ControlServerOptions so;
   so.path = s.control_socket;
@@ -211,9 +216,7 @@ int runSimulated(const app::WalkerConfig& cfg, const DaemonOptions& o, const Dae
 
 int runOnDevices(const app::WalkerConfig& cfg, const DaemonOptions& o, const DaemonSettings& s) {
   // A second walkerd must not touch these devices at all: lock before opening.
-  std::error_code ec;
-  std::filesystem::create_directories(s.lock_dir, ec);
-  if (ec) throw StartError("daemon.lock_dir: " + s.lock_dir + ": " + ec.message());
+  makeFolder(s.lock_dir, "daemon.lock_dir");
   std::vector<hal::InstanceLock> locks;
   for (const auto& r : app::deviceResources(cfg)) {
     auto got = hal::InstanceLock::acquire(s.lock_dir, r);

@@ -407,6 +407,20 @@ TEST_F(ControlServerTest, TheClientSaysWhenNobodyListens) {
 
 // --- Peer credentials: forked children connect with other uids and groups --------------------
 
+/// The parent's side of a forked child that writes to the pipe `out`: everything it wrote, once
+/// it has ended (and been reaped).
+std::string outputOf(pid_t child, int out[2]) {
+  ::close(out[1]);
+  std::string text;
+  char buf[4096];
+  ssize_t n = 0;
+  while ((n = ::read(out[0], buf, sizeof buf)) > 0)
+    text.append(buf, static_cast<std::size_t>(n));
+  ::close(out[0]);
+  ::waitpid(child, nullptr, 0);
+  return text;
+}
+
 /// Writes `request`'s reply line (with its newline) to `out`, or "ERROR <what>\n": system calls
 /// and stack buffers only. The child of a multi-threaded process (the server's thread runs in
 /// this one) may not allocate: a lock another thread held at fork() stays held in the child for
@@ -470,16 +484,8 @@ std::vector<std::string> askAs(uid_t uid, gid_t gid, const std::vector<gid_t>& g
     }
     ::_exit(0);
   }
-  ::close(out[1]);
   if (child_pid != nullptr) *child_pid = child;
-  std::string text;
-  char buf[4096];
-  ssize_t n = 0;
-  while ((n = ::read(out[0], buf, sizeof buf)) > 0)
-    text.append(buf, static_cast<std::size_t>(n));
-  ::close(out[0]);
-  int status = 0;
-  ::waitpid(child, &status, 0);
+  const std::string text = outputOf(child, out);
   std::vector<std::string> lines;
   for (std::size_t start = 0, end; (end = text.find('\n', start)) != std::string::npos;
        start = end + 1)
@@ -510,14 +516,7 @@ std::string walkerctlAs(uid_t uid, gid_t gid, const std::string& path, const std
       ::execv(exe.c_str(), argv.data());
     ::_exit(127);
   }
-  ::close(out[1]);
-  std::string text;
-  char buf[4096];
-  ssize_t n = 0;
-  while ((n = ::read(out[0], buf, sizeof buf)) > 0)
-    text.append(buf, static_cast<std::size_t>(n));
-  ::close(out[0]);
-  ::waitpid(child, nullptr, 0);
+  const std::string text = outputOf(child, out);
   return text.substr(0, text.find('\n') + 1);
 }
 
@@ -626,14 +625,7 @@ TEST_F(PeerCredentialTest, TheDaemonsOwnUserMayMoveAnotherUserMayNot) {
     [[maybe_unused]] const ssize_t n = ::write(out[1], text.data(), text.size());
     ::_exit(0);
   }
-  ::close(out[1]);
-  std::string text;
-  char buf[4096];
-  ssize_t n = 0;
-  while ((n = ::read(out[0], buf, sizeof buf)) > 0)
-    text.append(buf, static_cast<std::size_t>(n));
-  ::close(out[0]);
-  ::waitpid(child, nullptr, 0);
+  const std::string text = outputOf(child, out);
   const auto bar = text.find('|');
   const auto newline = text.find('\n');
   ASSERT_NE(bar, std::string::npos) << text;

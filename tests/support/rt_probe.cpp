@@ -107,43 +107,38 @@ inline void noteLock() noexcept {
   if (t_counting) ++t_counts.locks;
 }
 
-// glibc's own implementations, found once (the next definition after this one).
-template <typename Fn>
-Fn next(Fn& cache, const char* name) noexcept {
-  if (cache == nullptr) cache = reinterpret_cast<Fn>(dlsym(RTLD_NEXT, name));
-  return cache;
+// Counts, then calls glibc's own implementation (the next definition after this one, looked up on
+// first use).
+template <typename Lock>
+int countedLock(int (*&real)(Lock*), const char* name, Lock* lock) noexcept {
+  noteLock();
+  if (real == nullptr) real = reinterpret_cast<int (*)(Lock*)>(dlsym(RTLD_NEXT, name));
+  return real(lock);
 }
 
-using MutexFn = int (*)(pthread_mutex_t*);
-using RwlockFn = int (*)(pthread_rwlock_t*);
-MutexFn g_mutex_lock, g_mutex_trylock;
-RwlockFn g_rdlock, g_wrlock, g_tryrdlock, g_trywrlock;
+int (*g_mutex_lock)(pthread_mutex_t*), (*g_mutex_trylock)(pthread_mutex_t*);
+int (*g_rdlock)(pthread_rwlock_t*), (*g_wrlock)(pthread_rwlock_t*);
+int (*g_tryrdlock)(pthread_rwlock_t*), (*g_trywrlock)(pthread_rwlock_t*);
 }  // namespace
 
 extern "C" {
 int pthread_mutex_lock(pthread_mutex_t* m) {
-  noteLock();
-  return next(g_mutex_lock, "pthread_mutex_lock")(m);
+  return countedLock(g_mutex_lock, "pthread_mutex_lock", m);
 }
 int pthread_mutex_trylock(pthread_mutex_t* m) {
-  noteLock();
-  return next(g_mutex_trylock, "pthread_mutex_trylock")(m);
+  return countedLock(g_mutex_trylock, "pthread_mutex_trylock", m);
 }
 int pthread_rwlock_rdlock(pthread_rwlock_t* l) {
-  noteLock();
-  return next(g_rdlock, "pthread_rwlock_rdlock")(l);
+  return countedLock(g_rdlock, "pthread_rwlock_rdlock", l);
 }
 int pthread_rwlock_wrlock(pthread_rwlock_t* l) {
-  noteLock();
-  return next(g_wrlock, "pthread_rwlock_wrlock")(l);
+  return countedLock(g_wrlock, "pthread_rwlock_wrlock", l);
 }
 int pthread_rwlock_tryrdlock(pthread_rwlock_t* l) {
-  noteLock();
-  return next(g_tryrdlock, "pthread_rwlock_tryrdlock")(l);
+  return countedLock(g_tryrdlock, "pthread_rwlock_tryrdlock", l);
 }
 int pthread_rwlock_trywrlock(pthread_rwlock_t* l) {
-  noteLock();
-  return next(g_trywrlock, "pthread_rwlock_trywrlock")(l);
+  return countedLock(g_trywrlock, "pthread_rwlock_trywrlock", l);
 }
 }
 #endif
