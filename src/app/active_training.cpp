@@ -1,15 +1,10 @@
 #include "walker/app/active_training.hpp"
 
-#include <spawn.h>
-#include <sys/wait.h>
-
 #include <algorithm>
 #include <array>
-#include <cerrno>
 #include <charconv>
 #include <cmath>
 #include <cstdio>
-#include <cstdlib>
 #include <memory>
 #include <stdexcept>
 
@@ -18,9 +13,8 @@
 #include "walker/app/ilc_store.hpp"
 #include "walker/app/scenario.hpp"
 #include "walker/app/sim_session.hpp"
+#include "walker/app/tool_runner.hpp"
 #include "walker/control/ilc_controller.hpp"
-
-extern char** environ;  // NOLINT(readability-redundant-declaration): POSIX, for posix_spawn
 
 namespace walker::app {
 
@@ -294,22 +288,7 @@ ActiveSession runActiveTraining(const WalkerConfig& config, const ActiveOptions&
 }
 
 int plotActiveTraining(const std::string& dir) {
-  const char* env = std::getenv("WALKER_TOOLS_DIR");
-  const std::string script =
-      std::string(env != nullptr ? env : WALKER_TOOLS_DIR) + "/plot_active.py";
-  const std::string python = "/usr/bin/python3";
-  std::string script_arg = script;
-  std::string dir_arg = dir;
-  std::string python_arg = python;
-  char* argv[] = {python_arg.data(), script_arg.data(), dir_arg.data(), nullptr};
-  pid_t pid = 0;
-  if (posix_spawn(&pid, python.c_str(), nullptr, nullptr, argv, environ) != 0)
-    throw std::runtime_error("cannot start " + python + " " + script);
-  int status = 0;
-  while (waitpid(pid, &status, 0) < 0) {
-    if (errno != EINTR) throw std::runtime_error("lost the plotting process");
-  }
-  return WIFEXITED(status) ? WEXITSTATUS(status) : 1;
+  return runTool("plot_active.py", {dir});
 }
 
 }  // namespace walker::app

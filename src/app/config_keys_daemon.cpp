@@ -57,6 +57,60 @@ void supervisorKeys(Builder& b) {
       .leftOpen(0.0, 60.0)
       .unit("s")
       .doc("FALL_GUARD ends (gentle stop, IDLE) once walker and patient stood this long");
+  s.key("fall_guard_reference", &S::fall_guard_reference)
+      .oneOf({"psr", "persistence", "blend", "decel"})
+      .doc("what FALL_GUARD follows: PSR's prediction, the measured velocity held, their mean, "
+           "or the measured velocity decelerating at fall_guard_decel_mps2");
+  s.key("fall_guard_decel_mps2", &S::fall_guard_decel_mps2)
+      .leftOpen(0.0, 10.0)
+      .unit("m/s^2")
+      .doc("the gentle stop: FALL_GUARD never goes faster than the speed at entry falling at "
+           "this rate (and decel's deceleration)");
+}
+
+void fallPreventionKeys(Builder& b) {
+  using T = TriggerConfig;
+  b.section("trigger",
+            "What enters FALL_GUARD (docs/fall_prevention.md): the fall predictor's alarm and "
+            "what else the walker sees of a coming fall. Any enabled source triggers; a "
+            "threshold of 0 disables its source.");
+  auto t = b.keysOf([](auto& c) -> auto& { return c.trigger; });
+  t.key("lstm", &T::lstm).doc("the fall predictor's FALL_PREDICTED");
+  t.key("displacement_m", &T::displacement_m)
+      .closed(0.0, 2.0)
+      .unit("m")
+      .doc("the patient's estimated distance from the support point (IR speed - walker speed, "
+           "integrated)");
+  t.key("speed_gap_mps", &T::speed_gap_mps)
+      .closed(0.0, 5.0)
+      .unit("m/s")
+      .doc("patient and support point moving apart, low-passed over speed_gap_filter_s");
+  t.key("lean_rad", &T::lean_rad)
+      .closed(0.0, 1.6)
+      .unit("rad")
+      .doc("the chest IMU's tilt from vertical, low-passed over lean_filter_s");
+  t.key("displacement_leak_s", &T::displacement_leak_s)
+      .closed(0.0, 100000.0)
+      .unit("s")
+      .doc("the displacement estimate forgets a sensor bias over this time (0: never)");
+  t.key("speed_gap_filter_s", &T::speed_gap_filter_s).leftOpen(0.0, 10.0).unit("s");
+  t.key("lean_filter_s", &T::lean_filter_s).leftOpen(0.0, 10.0).unit("s");
+  t.key("support_point_m", &T::support_point_body)
+      .unit("m")
+      .doc("where the patient stands, walker frame");
+
+  using P = PacingConfig;
+  b.section("pacing",
+            "TRACK and ACTIVE never drive away from a patient who lags: the prescription's clock "
+            "slows from wait_start_m of lag and stands still at wait_full_m.");
+  auto p = b.keysOf([](auto& c) -> auto& { return c.pacing; });
+  p.key("enabled", &P::enabled).doc("false: the prescription's own timing, whatever the patient");
+  p.key("wait_start_m", &P::wait_start_m).closed(0.0, 2.0).unit("m");
+  p.key("wait_full_m", &P::wait_full_m).leftOpen(0.0, 2.0).unit("m");
+  p.key("max_rate_change_per_s", &P::max_rate_change_per_s)
+      .leftOpen(0.0, 100.0)
+      .unit("1/s")
+      .doc("how fast the prescription's pace may change");
 }
 
 void motionKeys(Builder& b) {
@@ -119,6 +173,7 @@ void processKeys(Builder& b) {
 
 void addDaemonKeys(Builder& b) {
   supervisorKeys(b);
+  fallPreventionKeys(b);
   motionKeys(b);
   processKeys(b);
 }

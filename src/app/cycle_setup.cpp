@@ -51,6 +51,12 @@ cycle::CycleSetup makeCycleSetup(const WalkerConfig& c, const std::string& confi
   s.supervisor = supervisorParams(c, o.hold_idle);
   const SupervisorConfig& sc = c.supervisor;
   s.join = c.join;
+  s.pacing = c.pacing;
+  s.trigger = c.trigger;
+  if (!cycle::parseGuardReference(sc.fall_guard_reference, s.guard))
+    throw ConfigError("supervisor.fall_guard_reference: unknown \"" + sc.fall_guard_reference +
+                      "\"");
+  s.guard_decel_mps2 = sc.fall_guard_decel_mps2;
   s.stop.decel_mps2 = c.stop.decel_mps2;
   s.stop.angular_decel_rps2 = c.stop.angular_decel_rps2;
   s.stop.at_rest_speed_mps = sc.at_rest_speed_mps;

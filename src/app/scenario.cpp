@@ -35,6 +35,16 @@ const std::vector<ScenarioDefinition>& scenarios() {
        "elliptic path with a speed-incoordination event (paper 000 §3.3): fatigue or stumble "
        "at a random instant",
        {"sim.incoordination.enabled=true"}},
+      {"incoordination",
+       "Monte-Carlo fall prevention: the elliptic path with a fatigue or stumble event at a "
+       "random instant and severity, a random patient (mass, COG, cadence), sensor noise and "
+       "plant mismatch per run",
+       {"sim.incoordination.enabled=true", "sim.randomize_cog=true",
+        "sim.randomize_patient=true"}},
+      {"normal",
+       "Monte-Carlo false alarms: the incoordination scenario's random patients, no event",
+       {"sim.incoordination.enabled=false", "sim.randomize_cog=true",
+        "sim.randomize_patient=true"}},
       {"paper",
        "the paper's own pace (s = 1, up to 2 m/s) and its step start X(0) = [20, 0, 0], "
        "dX(0) = [0, 1, 0] (no join); a patient who can walk that fast",

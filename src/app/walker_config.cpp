@@ -61,6 +61,8 @@ WalkerConfig readConfig(const toml::table& root, const std::string& source) {
   checkActive(r, c.active, c.loop.rate_hz);
   checkPsrConfig(r, c.psr);
   checkFallConfig(r, c.fall);
+  r.crossCheck("trigger.", c.trigger.validate());
+  r.crossCheck("pacing.", c.pacing.validate());
   checkHalConfig(r, c.hal);
   checkWalkersimConfig(r, c.walkersim);
   r.finish();

@@ -11,6 +11,7 @@
 #include <nlohmann/json.hpp>
 
 #include "commands.hpp"
+#include "fall_scenarios.hpp"
 #include "walker/app/active_training.hpp"
 #include "walker/app/fall_model_file.hpp"
 #include "walker/app/qp_dump.hpp"
@@ -39,6 +40,10 @@ struct Options {
   std::string compare;
   std::string learning;
   bool controller_given = false;
+  // Monte-Carlo fall scenarios (incoordination, normal, recorded)
+  int runs = 1;
+  std::string baseline;
+  int jobs = 0;
 };
 
 nlohmann::json toJson(const app::ScenarioRun& r) {
@@ -213,8 +218,25 @@ int runActive(const Options& o, app::WalkerConfig config) {
   return completed ? kExitOk : kExitFailure;
 }
 
+int runFallCommand(const Options& o) {
+  FallScenarioOptions f;
+  f.name = o.name;
+  f.config = o.config;
+  f.seconds = o.seconds;
+  f.seed = o.seed;
+  f.runs = o.runs;
+  if (o.controller_given) f.controller = o.controller;
+  f.baseline = o.baseline;
+  f.overrides = o.overrides;
+  f.json = o.json;
+  f.plot = o.plot;
+  f.jobs = o.jobs;
+  return runFallScenarios(f);
+}
+
 int runCommand(const Options& o) {
   const app::ScenarioDefinition& def = app::findScenario(o.name);
+  if (isFallScenario(o.name)) return runFallCommand(o);
   std::vector<std::string> overrides = def.overrides;
   overrides.insert(overrides.end(), o.overrides.begin(), o.overrides.end());
   app::WalkerConfig config = app::loadConfig(o.config, overrides);
@@ -288,7 +310,18 @@ void addScenarioCommand(CLI::App& app, Action& run) {
       ->check(CLI::Range(1, 100000))
       ->capture_default_str();
   cmd->add_option("--plot", o->plot,
-                  "active: write per-repetition CSV and paper 001 Fig. 1-5 plots into DIR");
+                  "active: write per-repetition CSV and paper 001 Fig. 1-5 plots into DIR; "
+                  "incoordination/normal/recorded: the first run's telemetry and paper 000 "
+                  "Fig. 11-12 and the relative displacement (PNG)");
+  cmd->add_option("--runs", o->runs,
+                  "incoordination/normal/recorded: Monte-Carlo runs (run i is seed S + i; "
+                  "controller psr-mpc, mpc or tracking, default psr-mpc)")
+      ->check(CLI::Range(1, 100000));
+  cmd->add_option("--baseline", o->baseline,
+                  "incoordination/normal/recorded: run this controller on the same runs too "
+                  "and compare run by run (falls prevented, lead before its loss of balance)");
+  cmd->add_option("--jobs", o->jobs, "Monte-Carlo runs in parallel (default: one per CPU)")
+      ->check(CLI::Range(1, 256));
   cmd->add_option("--compare", o->compare,
                   "active: run this controller on the same repetitions too, side by side");
   cmd->add_option(

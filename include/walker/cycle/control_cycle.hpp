@@ -20,7 +20,11 @@
 //   TRACK       the TRACK controller (MPC or tracking-only) on the joined prescription
 //   ACTIVE      the iterative learning controller (paper 001) on the joined prescription
 //   FALL_GUARD  the TRACK controller on a velocity horizon: the patient's measured velocity
-//               now, PSR's prediction after
+//               now, then what `guard` says (PSR's prediction by default)
+//
+// TRACK and ACTIVE follow the prescription on a paced clock (control/paced_reference.hpp) that
+// waits for a patient who lags; FALL_GUARD is entered on any source of the fall trigger
+// (control/fall_trigger.hpp), the fall predictor's alarm among them.
 //   braking     the TRACK controller on a velocity horizon that ramps the walker's velocity
 //               down to zero at the stop deceleration, planned afresh every cycle; without a
 //               fresh velocity measurement the forces are released instead
@@ -31,10 +35,13 @@
 #include <memory>
 #include <optional>
 #include <span>
+#include <string>
 
+#include "walker/control/fall_trigger.hpp"
 #include "walker/control/force_limits.hpp"
 #include "walker/control/ilc_controller.hpp"
 #include "walker/control/mpc_controller.hpp"
+#include "walker/control/paced_reference.hpp"
 #include "walker/control/reference_join.hpp"
 #include "walker/control/supervisor.hpp"
 #include "walker/control/tracking_controller.hpp"
@@ -94,6 +101,16 @@ struct CycleOutput {
 
 enum class TrackControllerKind : std::uint8_t { kMpc, kTracking };
 
+/// What FALL_GUARD follows after the patient's measured velocity of now, over the horizon.
+enum class GuardReference : std::uint8_t {
+  kPsr,          // PSR's prediction (paper 000 §2.2)
+  kPersistence,  // the measured velocity, held
+  kBlend,        // the mean of the two
+  kDecel,        // the measured velocity, decelerating to a stop at guard_decel_mps2
+};
+/// "psr", "persistence", "blend", "decel"; false for another name.
+bool parseGuardReference(const std::string& name, GuardReference& out) noexcept;
+
 struct StopLimits {
   double decel_mps2 = 0.5;
   double angular_decel_rps2 = 0.5;
@@ -117,6 +134,10 @@ struct CycleSetup {
   control::ActiveTrainingParams active;
   control::SupervisorParams supervisor;
   control::JoinLimits join;
+  control::PacingParams pacing;
+  control::FallTriggerParams trigger;
+  GuardReference guard = GuardReference::kPsr;
+  double guard_decel_mps2 = 0.1;  // FALL_GUARD: the envelope falls at this rate
   StopLimits stop;
   predict::PsrOptions psr;
   predict::PsrParameters psr_initial;
@@ -143,6 +164,8 @@ class ControlCycle {
   const control::MpcController& mpc() const noexcept { return mpc_; }
   control::MpcController& mpc() noexcept { return mpc_; }
   const control::ReferenceJoin& join() const noexcept { return join_; }
+  const control::PacedReference& pacing() const noexcept { return paced_; }
+  const control::FallTrigger& trigger() const noexcept { return trigger_; }
   const path::Path& prescription() const noexcept { return *prescription_; }
   const CycleOutput& output() const noexcept { return out_; }
   double periodS() const noexcept { return dt_; }
@@ -166,6 +189,7 @@ class ControlCycle {
   ImuStage takeImu(const CycleInput& in) noexcept;
   Ages agesOf(const CycleInput& in) const noexcept;
   void predictPatient(const CycleInput& in) noexcept;
+  void watchPatient(const CycleInput& in, const Ages& ages, const Motion& motion) noexcept;
   Motion motionOf(const CycleInput& in, const Ages& ages) const noexcept;
   control::SupervisorInput health(const CycleInput& in, const ImuStage& imu, const Ages& ages,
                                   const Motion& motion) noexcept;
@@ -176,6 +200,7 @@ class ControlCycle {
   control::WheelController& controllerFor(control::Mode m) noexcept;
   control::ControllerOutput run(control::WheelController& c,
                                 const control::ControllerInput& in) noexcept;
+  void guardHorizon(double since_entry_s) noexcept;
   void brakingHorizon(const Vec3& from) noexcept;
   void record(const CycleInput& in, const ImuStage& imu, const Ages& ages, const Motion& motion,
               const control::ControllerOutput& u) noexcept;
@@ -187,6 +212,10 @@ class ControlCycle {
   control::ForceLimits limits_;
   StopLimits stop_;
   control::ReferenceJoin join_;
+  control::PacedReference paced_;  // the join on the patient's pace: what TRACK/ACTIVE follow
+  control::FallTrigger trigger_;
+  GuardReference guard_;
+  double guard_decel_mps2_;
   std::unique_ptr<control::MpcController> mpc_owner_;  // ~1.6 MB of QP storage: on the heap
   control::MpcController& mpc_;
   control::TrackingController tracking_;
@@ -216,7 +245,10 @@ class ControlCycle {
   bool repetition_done_ = false;
   control::Cause last_cause_ = control::Cause::kNone;
   std::array<Vec3, control::kMpcMaxPredictionHorizon + 1> horizon_{};  // patient: ξ(k..k+N_p)
+  std::array<Vec3, control::kMpcMaxPredictionHorizon + 1> guard_ref_{};  // FALL_GUARD's reference
   std::array<Vec3, control::kMpcMaxPredictionHorizon + 1> brake_{};    // braking ramp
+  double guard_speed0_ = 0.0;  // FALL_GUARD's envelope at entry
+  double guard_rate0_ = 0.0;
   std::array<Vec3, control::kMpcMaxPredictionHorizon> psr_out_{};
   control::ControllerInput ci_;  // what the controller got this cycle
   CycleOutput out_;

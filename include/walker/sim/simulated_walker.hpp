@@ -30,6 +30,10 @@ struct SimParams {
   PatientParams patient;
   /// Draw the patient's cadence uniformly in [1.8, 2.0] Hz instead of the configured one.
   bool randomize_cadence = true;
+  /// Monte-Carlo runs (walkerctl scenario --runs): draw the true patient mass uniformly in
+  /// [45, 90] kg, every sensor noise scaled by a factor in [0.5, 2] and the wheel friction in
+  /// [1, 4] N·s/m — a patient and a plant the controller's model does not know.
+  bool randomize_patient = false;
   IncoordinationParams incoordination;
   SensorParams sensors;
   /// Empty when valid, else the first problem, naming the field.

@@ -4,6 +4,7 @@
 #include <cmath>
 #include <stdexcept>
 #include <string>
+#include <utility>
 
 namespace walker::cycle {
 
@@ -45,12 +46,28 @@ CycleSetup checked(CycleSetup s) {
     throw std::invalid_argument("psr.history_s: " + std::to_string(s.psr.history_samples) +
                                 " samples at the loop rate exceed the history capacity of " +
                                 std::to_string(kPsrCapacity));
+  if (!(std::isfinite(s.guard_decel_mps2) && s.guard_decel_mps2 > 0.0))
+    throw std::invalid_argument("supervisor.fall_guard_decel_mps2 must be > 0");
   if (std::abs(s.active.period_s * s.rate_hz - 1.0) > 1e-9)
     throw std::invalid_argument("active: the learning memory's period must be the loop period");
   return s;
 }
 
 }  // namespace
+
+bool parseGuardReference(const std::string& name, GuardReference& out) noexcept {
+  static constexpr std::pair<const char*, GuardReference> kNames[] = {
+      {"psr", GuardReference::kPsr},
+      {"persistence", GuardReference::kPersistence},
+      {"blend", GuardReference::kBlend},
+      {"decel", GuardReference::kDecel}};
+  for (const auto& [n, g] : kNames)
+    if (name == n) {
+      out = g;
+      return true;
+    }
+  return false;
+}
 
 ControlCycle::ControlCycle(CycleSetup setup) : ControlCycle(checked(std::move(setup)), 0) {}
 
@@ -62,6 +79,10 @@ ControlCycle::ControlCycle(CycleSetup s, int)
       limits_(s.limits),
       stop_(s.stop),
       join_(s.join),
+      paced_(s.pacing),
+      trigger_(s.trigger),
+      guard_(s.guard),
+      guard_decel_mps2_(s.guard_decel_mps2),
       mpc_owner_(std::make_unique<control::MpcController>(model_, s.mpc, s.limits)),
       mpc_(*mpc_owner_),
       tracking_(model_, s.tracking, s.limits),
@@ -72,7 +93,8 @@ ControlCycle::ControlCycle(CycleSetup s, int)
       psr_(s.psr, s.psr_initial),
       np_(s.mpc.prediction_horizon) {
   if (s.fall_model) fall_.emplace(*s.fall_model, s.fall);
-  mpc_.setPath(&join_);  // the MPC looks ahead along the joined reference
+  paced_.start(join_);
+  mpc_.setPath(&paced_);  // the MPC looks ahead along the joined, paced reference
 }
 
 const CycleOutput& ControlCycle::step(const CycleInput& in) noexcept {
@@ -83,6 +105,7 @@ const CycleOutput& ControlCycle::step(const CycleInput& in) noexcept {
   if (in.pose.t_ns != kNeverNs && in.pose.pose.allFinite()) last_pose_ = in.pose.pose;
   predictPatient(in);  // 4. PSR
   const Motion motion = motionOf(in, ages);
+  watchPatient(in, ages, motion);  // the fall trigger; how far the patient lags
   const control::SupervisorDecision& d =
       supervisor_.step(health(in, imu, ages, motion), in.command);  // 5. supervisor
   if (d.entered) begin(in, d, motion);
@@ -142,8 +165,45 @@ void ControlCycle::predictPatient(const CycleInput& in) noexcept {
   if (in.speed.t_ns != kNeverNs) psr_.push(imu_gyro_world_, in.speed.velocity);
   const auto n = static_cast<std::size_t>(np_);
   psr_.predict(std::span<Vec3>(psr_out_.data(), n));
-  horizon_[0] = in.speed.velocity;  // ξ_r(k): the patient now; then PSR's k+1 … k+N_p
-  std::copy_n(psr_out_.begin(), n, horizon_.begin() + 1);
+  // ξ_r(k): the patient now; then k+1 … k+N_p as the guard's reference says.
+  const Vec3 now = in.speed.velocity;
+  horizon_[0] = now;
+  const double speed0 = now.head<2>().norm();
+  for (std::size_t i = 1; i <= n; ++i) {
+    Vec3& v = horizon_[i];
+    switch (guard_) {
+      case GuardReference::kPsr:
+        v = psr_out_[i - 1];
+        break;
+      case GuardReference::kPersistence:
+        v = now;
+        break;
+      case GuardReference::kBlend:
+        v = 0.5 * (now + psr_out_[i - 1]);
+        break;
+      case GuardReference::kDecel: {
+        const double speed = std::max(0.0, speed0 - guard_decel_mps2_ * static_cast<double>(i) * dt_);
+        v = speed0 > 0.0 ? Vec3(now * (speed / speed0)) : Vec3(Vec3::Zero());
+        break;
+      }
+    }
+  }
+}
+
+void ControlCycle::watchPatient(const CycleInput& in, const Ages& ages,
+                                const Motion& motion) noexcept {
+  const control::SupervisorParams& p = supervisor_.params();
+  control::FallTriggerInput t;
+  t.dt_s = dt_;
+  t.lstm_alarm = fall_ && fall_->alarmActive();
+  t.patient_fresh = ages.speed_s <= p.speed_timeout_s && in.speed.velocity.allFinite();
+  t.patient_velocity = in.speed.velocity;
+  t.walker_fresh = motion.fresh;
+  t.walker_pose = motion.pose;
+  t.walker_velocity = motion.velocity;
+  t.imu_fresh = ages.imu_s <= p.imu_timeout_s;
+  t.imu_angle = imu_angle_;
+  trigger_.update(t);
 }
 
 ControlCycle::Motion ControlCycle::motionOf(const CycleInput& in, const Ages& ages) const noexcept {
@@ -189,7 +249,7 @@ control::SupervisorInput ControlCycle::health(const CycleInput& in, const ImuSta
                                   since(e.can_error_frames, last_errors_.can_error_frames),
                               0xFFFFFFFFU));
   last_errors_ = e;
-  h.fall_alarm = fall_ && fall_->alarmActive();
+  h.fall_alarm = trigger_.active();
   h.fall_model_loaded = fall_.has_value();
   const double a = std::min(1.0, dt_ / stop_.at_rest_filter_s);
   if (motion.fresh) walker_lp_ += a * (motion.velocity - walker_lp_);
@@ -221,16 +281,43 @@ void ControlCycle::begin(const CycleInput& in, const control::SupervisorDecision
     case Mode::kTrack:
     case Mode::kActive: {
       join_.start(*prescription_, motion.pose, motion.velocity);
+      paced_.start(join_);
+      trigger_.reset();  // the session starts with the patient at the support point
       repetition_done_ = false;
       control::WheelController& c = controllerFor(d.mode);
       c.reset(force_);
       last_controller_ = &c;
       break;
     }
-    default:
-      // FALL_GUARD: the TRACK controller goes on, on the patient's velocity; a stop: braking
-      // plans from the walker's velocity every cycle.
+    case Mode::kFallGuard:
+      // The TRACK controller goes on, on the patient's velocity, under an envelope that falls
+      // from the patient's speed at entry (the walker, faster, comes down to him first).
+      guard_speed0_ = in.speed.velocity.head<2>().norm();
+      guard_rate0_ = std::max(std::abs(motion.velocity.z()), std::abs(in.speed.velocity.z()));
+      if (!std::isfinite(guard_speed0_) || !std::isfinite(guard_rate0_))
+        guard_speed0_ = guard_rate0_ = 0.0;
       break;
+    default:
+      // A stop: braking plans from the walker's velocity every cycle.
+      break;
+  }
+}
+
+void ControlCycle::guardHorizon(double since_entry_s) noexcept {
+  // The gentle stop together with the patient (SPEC §8): the patient's velocity, never faster
+  // than an envelope that falls at the guard's deceleration — a patient who slows is followed
+  // down, one who keeps walking (a stumble he recovered from, following the frame) is brought
+  // to a stop with it.
+  for (int i = 0; i <= np_; ++i) {
+    const auto k = static_cast<std::size_t>(i);
+    const double t = since_entry_s + i * dt_;
+    const double speed_cap = std::max(0.0, guard_speed0_ - guard_decel_mps2_ * t);
+    const double rate_cap = std::max(0.0, guard_rate0_ - stop_.angular_decel_rps2 * t);
+    Vec3 v = horizon_[k];
+    const double speed = v.head<2>().norm();
+    if (speed > speed_cap) v.head<2>() *= speed_cap / speed;
+    v.z() = std::clamp(v.z(), -rate_cap, rate_cap);
+    guard_ref_[k] = v;
   }
 }
 
@@ -276,25 +363,28 @@ control::ControllerOutput ControlCycle::drive(const CycleInput& in,
   ci.pose = motion.pose;
   ci.velocity = motion.velocity;
   ci.patient_velocity = in.speed.velocity;
-  const std::span<const Vec3> patient(horizon_.data(), static_cast<std::size_t>(np_) + 1);
+  const std::span<const Vec3> guarded(guard_ref_.data(), static_cast<std::size_t>(np_) + 1);
   const std::span<const Vec3> braking(brake_.data(), static_cast<std::size_t>(np_) + 1);
   control::ControllerOutput u{force_, control::ControlStatus::kOk};
   switch (d.mode) {
     case Mode::kTrack:
-      ci.desired = join_.at(ci.t_s);
+      paced_.advance(ci.t_s, dt_, trigger_.lag());
+      ci.desired = paced_.at(ci.t_s);
       u = run(*track_, ci);
       break;
     case Mode::kActive: {
-      ci.desired = join_.at(ci.t_s);
+      paced_.advance(ci.t_s, dt_, trigger_.lag());
+      ci.desired = paced_.at(ci.t_s);
       u = run(ilc_, ci);
       const auto samples = static_cast<double>(ilc_.params().samples);
       repetition_done_ = ci.t_s >= (samples - 1.5) * dt_;  // this was the memory's last sample
       break;
     }
     case Mode::kFallGuard:
+      guardHorizon(ci.t_s);
       ci.desired.pose = motion.pose;
-      ci.desired.velocity = horizon_[0];
-      ci.velocity_horizon = patient;
+      ci.desired.velocity = guard_ref_[0];
+      ci.velocity_horizon = guarded;
       u = run(*track_, ci);
       break;
     default:
@@ -344,7 +434,7 @@ void ControlCycle::record(const CycleInput& in, const ImuStage& imu, const Ages&
   r.imu_gyro_world = imu_gyro_world_;
   r.imu_samples = static_cast<std::uint8_t>(std::min(imu.count, 255));
   r.fall_probability = fall_ ? static_cast<double>(fall_->probability()) : 0.0;
-  r.fall_alarm = fall_ && fall_->alarmActive() ? 1 : 0;
+  r.fall_alarm = trigger_.sources();  // control::FallSource bits
   r.psr_velocity = psr_out_[static_cast<std::size_t>(np_ - 1)];
   r.imu_age_s = ages.imu_s;
   r.speed_age_s = ages.speed_s;

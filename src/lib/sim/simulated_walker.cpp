@@ -64,6 +64,21 @@ SimParams SimulatedWalker::resolve(const SimParams& in, util::Rng& rng) {
   const double cadence = draws.uniform(1.8, 2.0);
   if (in.randomize_cog) p.plant.body.cog_offset_m = cog;
   if (in.randomize_cadence) p.patient.gait.step_frequency_hz = cadence;
+  // Drawn after the others, so that the draws above stay what they were for every seed.
+  const double patient_mass = draws.uniform(45.0, 90.0);
+  const double noise = std::exp(draws.uniform(std::log(0.5), std::log(2.0)));
+  const double friction = draws.uniform(1.0, 4.0);
+  if (in.randomize_patient) {
+    p.plant.body.patient_mass_kg = patient_mass;
+    p.plant.friction_ns_per_m = friction;
+    SensorParams& n = p.sensors;
+    for (double* v : {&n.imu.accel_density_mps2, &n.imu.gyro_density_rps,
+                      &n.imu.accel_bias_sigma_mps2, &n.imu.gyro_bias_sigma_rps,
+                      &n.imu.angle_noise_rad, &n.camera_position_noise_m,
+                      &n.camera_heading_noise_rad, &n.camera_velocity_noise_mps,
+                      &n.camera_rate_noise_rps, &n.ir_speed_noise_mps, &n.ir_rate_noise_rps})
+      *v *= noise;
+  }
   return p;
 }
 

@@ -7,6 +7,8 @@
 #include <string>
 #include <vector>
 
+#include "walker/control/fall_trigger.hpp"
+#include "walker/control/paced_reference.hpp"
 #include "walker/control/reference_join.hpp"
 
 namespace walker::app {
@@ -30,7 +32,16 @@ struct SupervisorConfig {
   double at_rest_speed_mps = 0.02;  // standing still below this
   double at_rest_rate_rps = 0.02;
   double fall_guard_stop_hold_s = 1.0;  // FALL_GUARD ends after both stood still this long
+  // What FALL_GUARD follows over the horizon: psr | persistence | blend | decel
+  // (docs/fall_prevention.md measures each).
+  std::string fall_guard_reference = "psr";
+  double fall_guard_decel_mps2 = 0.1;  // the gentle stop's envelope (and decel's deceleration)
 };
+
+/// [trigger]: what enters FALL_GUARD besides the fall predictor (control/fall_trigger.hpp).
+using TriggerConfig = control::FallTriggerParams;
+/// [pacing]: the prescription waits for a patient who lags (control/paced_reference.hpp).
+using PacingConfig = control::PacingParams;
 
 /// Entering TRACK/ACTIVE: the reference joins the path from the walker's own state within these
 /// limits instead of stepping onto it (the paper's step start): the pure library's own parameters

@@ -78,6 +78,8 @@ struct WalkerConfig {
   ControlConfig control;
   SupervisorConfig supervisor;
   JoinConfig join;
+  TriggerConfig trigger;
+  PacingConfig pacing;
   StopConfig stop;
   DaemonConfig daemon;
 };

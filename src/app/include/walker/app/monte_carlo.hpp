@@ -1,0 +1,97 @@
+#pragma once
+// Monte-Carlo fall-prevention runs on the in-process simulated walker (issue 12):
+// `walkerctl scenario incoordination|normal|recorded --controller psr-mpc|mpc|tracking --runs N`.
+//
+// Run i of seed S simulates seed S + i: the same patient, the same event, the same noise
+// whatever the controller (every random draw comes from the simulator's seed, none from the
+// controller), so controllers compare run by run. A run's figures come from the daemon's own
+// output (its mode, its alarm, its forces) and the simulator's truth (the patient's balance and
+// distance from the support point), never from the daemon's own estimates.
+#include <cstdint>
+#include <limits>
+#include <string>
+#include <vector>
+
+#include "walker/app/scenario.hpp"
+
+namespace walker::app {
+
+inline constexpr double kNoTime = std::numeric_limits<double>::quiet_NaN();
+
+struct FallRun {
+  std::uint64_t seed = 0;
+  std::string event = "none";  // the incoordination's kind (none, fatigue, stumble, recorded)
+  double event_s = kNoTime;    // its onset
+  double alarm_s = kNoTime;    // the first cycle the fall trigger was active (any mode)
+  std::uint8_t alarm_sources = 0;  // control::FallSource bits at that cycle
+  double guard_s = kNoTime;        // FALL_GUARD entered
+  bool fell = false;               // the simulator's ground truth: balance lost
+  double onset_s = kNoTime;        // balance lost
+  double impact_s = kNoTime;       // chest on the ground
+  double max_relative_displacement_m = 0.0;  // |patient − support point|, the whole run
+  double displacement_at_impact_m = kNoTime;  // recorded: at the recording's impact
+  double max_force_n = 0.0;
+  double max_force_rate_nps = 0.0;
+  long force_violations = 0;  // cycles with a command beyond the force or force-rate limit
+  // FALL_GUARD: the walker's true velocity against the patient's measured (IR) velocity.
+  long guard_cycles = 0;
+  double guard_sq_error = 0.0;  // Σ |v_walker − v_patient|² over guard_cycles (m²/s², planar)
+  double guard_sq_error_walking = 0.0;  // the same against his walking velocity (sway removed)
+  // Following: the FALL_GUARD cycles after the walker first reached its reference (within
+  // 0.05 m/s) in which the gentle stop's envelope did not hold the reference below the patient.
+  long follow_cycles = 0;
+  double follow_sq_error = 0.0;
+  bool guard_converged = false;
+  bool completed = true;
+  std::string error;   // a simulation that stopped, a start that failed
+  std::string source;  // recorded: the trials played
+};
+
+struct FallRunOptions {
+  std::string scenario;    // for the record
+  std::string controller;  // psr-mpc | mpc | tracking
+  double seconds = 60.0;
+  double impact_s = kNoTime;  // recorded: where to read the displacement at impact
+  std::string telemetry_file;  // "": none (else the daemon's telemetry and the truth beside it)
+};
+
+/// The configuration overrides a controller name stands for: psr-mpc is the product (MPC,
+/// FALL_GUARD on the trigger, pacing); mpc and tracking follow the prescription whatever the
+/// patient does (the paper's baselines): alarms are counted, FALL_GUARD and pacing are off.
+/// Throws ConfigError for another name.
+std::vector<std::string> fallControllerOverrides(const std::string& controller);
+std::vector<std::string> fallControllerNames();
+
+/// One run of `config` (scenario and controller overrides applied, sim.seed set).
+FallRun runFallScenario(const WalkerConfig& config, const std::string& config_path,
+                        const FallRunOptions& options);
+
+struct FallSummary {
+  int runs = 0;
+  int skipped = 0;  // runs that could not be run (a recording that could not be read)
+  int falls = 0;
+  int prevented = 0;     // runs with an incoordination event and no fall
+  int alarms = 0;        // runs with an alarm
+  int false_alarms = 0;  // runs with an alarm and no event
+  double mean_lead_s = kNoTime;  // alarm before the loss of balance (the baseline's, if given)
+  double velocity_rmse_after_alarm = kNoTime;  // pooled over every FALL_GUARD cycle
+  double walking_velocity_rmse_after_alarm = kNoTime;  // against the walking velocity (truth)
+  double following_velocity_rmse = kNoTime;  // against the IR measurement, following cycles
+  double max_relative_displacement_m = 0.0;
+  double max_force_n = 0.0;
+  long force_violations = 0;
+  // Against a baseline controller on the same runs (empty when none was run):
+  std::string baseline;
+  int baseline_falls = 0;
+  int prevented_of_baseline_falls = 0;
+  int caused_falls = 0;  // falls where the baseline had none
+  double lead_median_s = kNoTime;
+  double lead_p5_s = kNoTime;
+  int leads = 0;  // runs with both a baseline fall and an alarm
+};
+
+/// `baseline` may be empty, else one run per entry of `runs`, in the same order.
+FallSummary summarize(const std::vector<FallRun>& runs, const std::vector<FallRun>& baseline,
+                      const std::string& baseline_name, int skipped);
+
+}  // namespace walker::app

@@ -1,0 +1,64 @@
+#include "walker/control/paced_reference.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <sstream>
+#include <stdexcept>
+
+namespace walker::control {
+
+std::string PacingParams::validate() const {
+  std::ostringstream s;
+  if (!(std::isfinite(wait_start_m) && wait_start_m >= 0.0))
+    s << "wait_start_m must be >= 0, got " << wait_start_m;
+  else if (!(std::isfinite(wait_full_m) && wait_full_m > wait_start_m))
+    s << "wait_full_m must be > wait_start_m (" << wait_start_m << "), got " << wait_full_m;
+  else if (!(std::isfinite(max_rate_change_per_s) && max_rate_change_per_s > 0.0))
+    s << "max_rate_change_per_s must be > 0, got " << max_rate_change_per_s;
+  return s.str();
+}
+
+PacedReference::PacedReference(const PacingParams& params) : p_(params) {
+  if (auto e = p_.validate(); !e.empty()) throw std::invalid_argument("pacing." + e);
+}
+
+void PacedReference::start(const path::Path& base) noexcept {
+  base_ = &base;
+  tau_ = 0.0;
+  rho_ = 1.0;
+  now_s_ = 0.0;
+}
+
+void PacedReference::advance(double now_s, double dt_s, double lag_m) noexcept {
+  const double dt = std::isfinite(dt_s) && dt_s > 0.0 ? dt_s : 0.0;
+  double target = 1.0;
+  if (p_.enabled) {
+    // A lag that is not a number pauses the prescription: waiting is the safe side.
+    target = std::isnan(lag_m) ? 0.0
+                               : std::clamp((p_.wait_full_m - lag_m) /
+                                                (p_.wait_full_m - p_.wait_start_m),
+                                            0.0, 1.0);
+  }
+  const double step = p_.max_rate_change_per_s * dt;
+  rho_ = std::clamp(target, rho_ - step, rho_ + step);
+  tau_ += rho_ * dt;
+  now_s_ = now_s;
+}
+
+path::PathSample PacedReference::at(double t_s) const noexcept {
+  if (base_ == nullptr) return {};
+  path::PathSample s = base_->at(tau_ + rho_ * (t_s - now_s_));
+  s.velocity *= rho_;
+  s.acceleration *= rho_ * rho_;
+  return s;
+}
+
+double PacedReference::duration() const noexcept {
+  if (base_ == nullptr) return 0.0;
+  const double rest = base_->duration() - tau_;
+  if (!std::isfinite(rest)) return rest;
+  return rho_ > 0.0 ? now_s_ + rest / rho_ : std::numeric_limits<double>::infinity();
+}
+
+}  // namespace walker::control

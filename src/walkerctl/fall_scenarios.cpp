@@ -1,0 +1,202 @@
+#include "fall_scenarios.hpp"
+
+#include <atomic>
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <iostream>
+#include <thread>
+
+#include <nlohmann/json.hpp>
+
+#include "commands.hpp"
+#include "walker/app/monte_carlo.hpp"
+#include "walker/app/tool_runner.hpp"
+#include "walker/control/fall_trigger.hpp"
+
+namespace walker::ctl {
+
+namespace {
+
+nlohmann::ordered_json num(double v) {
+  return std::isfinite(v) ? nlohmann::ordered_json(v) : nlohmann::ordered_json();
+}
+
+std::string sourcesOf(std::uint8_t bits) {
+  std::string s;
+  const std::pair<std::uint8_t, const char*> names[] = {
+      {control::kSourceLstm, "lstm"},
+      {control::kSourceDisplacement, "displacement"},
+      {control::kSourceSpeedGap, "speed_gap"},
+      {control::kSourceLean, "lean"}};
+  for (const auto& [bit, name] : names)
+    if ((bits & bit) != 0) s += (s.empty() ? "" : "+") + std::string(name);
+  return s;
+}
+
+nlohmann::ordered_json runJson(const app::FallRun& r, const app::FallRun* b) {
+  nlohmann::ordered_json j;
+  j["seed"] = r.seed;
+  j["event"] = r.event;
+  j["event_s"] = num(r.event_s);
+  j["alarm_s"] = num(r.alarm_s);
+  j["fell"] = r.fell;
+  j["onset_s"] = num(r.onset_s);
+  j["impact_s"] = num(r.impact_s);
+  j["max_relative_displacement_m"] = r.max_relative_displacement_m;
+  j["max_force_n"] = r.max_force_n;
+  j["alarm_sources"] = sourcesOf(r.alarm_sources);
+  j["guard_s"] = num(r.guard_s);
+  j["max_force_rate_nps"] = r.max_force_rate_nps;
+  j["force_violations"] = r.force_violations;
+  if (!std::isnan(r.displacement_at_impact_m))
+    j["displacement_at_impact_m"] = r.displacement_at_impact_m;
+  if (!r.source.empty()) j["source"] = r.source;
+  if (!r.completed) j["error"] = r.error;
+  if (b != nullptr) {
+    j["baseline_fell"] = b->fell;
+    j["baseline_onset_s"] = num(b->onset_s);
+    j["baseline_max_relative_displacement_m"] = b->max_relative_displacement_m;
+    if (b->fell && !std::isnan(r.alarm_s)) j["lead_s"] = b->onset_s - r.alarm_s;
+  }
+  return j;
+}
+
+nlohmann::ordered_json summaryJson(const app::FallSummary& s) {
+  nlohmann::ordered_json j;
+  j["runs"] = s.runs;
+  j["falls"] = s.falls;
+  j["prevented"] = s.prevented;
+  j["alarms"] = s.alarms;
+  j["false_alarms"] = s.false_alarms;
+  j["mean_lead_s"] = num(s.mean_lead_s);
+  j["velocity_rmse_after_alarm"] = num(s.velocity_rmse_after_alarm);
+  j["walking_velocity_rmse_after_alarm"] = num(s.walking_velocity_rmse_after_alarm);
+  j["following_velocity_rmse"] = num(s.following_velocity_rmse);
+  j["max_relative_displacement_m"] = s.max_relative_displacement_m;
+  j["skipped"] = s.skipped;
+  j["max_force_n"] = s.max_force_n;
+  j["force_violations"] = s.force_violations;
+  if (!s.baseline.empty()) {
+    j["baseline"] = {{"controller", s.baseline},
+                     {"falls", s.baseline_falls},
+                     {"prevented_of_its_falls", s.prevented_of_baseline_falls},
+                     {"caused_falls", s.caused_falls},
+                     {"leads", s.leads},
+                     {"lead_median_s", num(s.lead_median_s)},
+                     {"lead_p5_s", num(s.lead_p5_s)}};
+  }
+  return j;
+}
+
+void printSummary(const FallScenarioOptions& o, const app::FallSummary& s) {
+  std::printf("scenario %s, controller %s: %d runs (%d skipped)\n", o.name.c_str(),
+              o.controller.c_str(), s.runs, s.skipped);
+  std::printf("  falls %d, prevented %d (runs with an event and no fall)\n", s.falls,
+              s.prevented);
+  std::printf("  alarms %d, false alarms %d (alarm, no event); mean lead %.3f s\n", s.alarms,
+              s.false_alarms, s.mean_lead_s);
+  std::printf(
+      "  in FALL_GUARD: |v_walker - v_patient| RMS %.4f m/s against the IR measurement, %.4f "
+      "m/s against his walking velocity (the gait's sway removed); %.4f m/s against the IR "
+      "once the walker has reached its reference, while the gentle stop does not hold it back\n",
+      s.velocity_rmse_after_alarm, s.walking_velocity_rmse_after_alarm,
+      s.following_velocity_rmse);
+  std::printf("  max relative displacement %.3f m; max |f| %.1f N; cycles beyond a force limit %ld\n",
+              s.max_relative_displacement_m, s.max_force_n, s.force_violations);
+  if (!s.baseline.empty()) {
+    std::printf(
+        "  against %s on the same runs: it let %d fall, %d of them prevented here, %d falls "
+        "caused here; lead before its loss of balance median %.3f s, 5th percentile %.3f s "
+        "(%d runs)\n",
+        s.baseline.c_str(), s.baseline_falls, s.prevented_of_baseline_falls, s.caused_falls,
+        s.lead_median_s, s.lead_p5_s, s.leads);
+  }
+}
+
+/// Runs `count` runs from `first` with `controller` on `jobs` threads; run i is seed first + i.
+std::vector<app::FallRun> runAll(const FallScenarioOptions& o, const std::string& controller,
+                                 std::uint64_t first, int jobs, const std::string& plot_file) {
+  const app::ScenarioDefinition& def = app::findScenario(o.name);
+  std::vector<std::string> overrides = def.overrides;
+  const std::vector<std::string> c = app::fallControllerOverrides(controller);
+  overrides.insert(overrides.end(), c.begin(), c.end());
+  overrides.insert(overrides.end(), o.overrides.begin(), o.overrides.end());
+  const app::WalkerConfig config = app::loadConfig(o.config, overrides);
+  std::vector<app::FallRun> runs(static_cast<std::size_t>(o.runs));
+  std::atomic<int> next{0};
+  auto worker = [&] {
+    for (int i = next++; i < o.runs; i = next++) {
+      app::WalkerConfig cfg = config;
+      cfg.sim.seed = first + static_cast<std::uint64_t>(i);
+      app::FallRunOptions ro;
+      ro.scenario = o.name;
+      ro.controller = controller;
+      ro.seconds = o.seconds;
+      if (i == 0) ro.telemetry_file = plot_file;
+      runs[static_cast<std::size_t>(i)] = app::runFallScenario(cfg, o.config, ro);
+    }
+  };
+  std::vector<std::thread> pool;
+  for (int k = 1; k < jobs; ++k)
+    pool.emplace_back(worker);
+  worker();
+  for (auto& t : pool)
+    t.join();
+  return runs;
+}
+
+}  // namespace
+
+bool isFallScenario(const std::string& name) {
+  return name == "incoordination" || name == "normal";
+}
+
+int runFallScenarios(const FallScenarioOptions& o) {
+  app::fallControllerOverrides(o.controller);  // refused before anything runs
+  if (!o.baseline.empty()) app::fallControllerOverrides(o.baseline);
+  const int cpus = static_cast<int>(std::max(1U, std::thread::hardware_concurrency()));
+  const int jobs = std::max(1, std::min(o.jobs > 0 ? o.jobs : cpus, o.runs));
+  const app::WalkerConfig base = app::loadConfig(o.config, o.overrides);
+  const std::uint64_t first = o.seed.value_or(base.sim.seed);
+  std::string plot_main, plot_base;
+  if (!o.plot.empty()) {
+    std::filesystem::create_directories(o.plot);
+    plot_main = o.plot + "/" + o.controller + ".csv";
+    if (!o.baseline.empty()) plot_base = o.plot + "/" + o.baseline + ".csv";
+  }
+  const std::vector<app::FallRun> runs = runAll(o, o.controller, first, jobs, plot_main);
+  std::vector<app::FallRun> baseline;
+  if (!o.baseline.empty()) baseline = runAll(o, o.baseline, first, jobs, plot_base);
+  const app::FallSummary s = app::summarize(runs, baseline, o.baseline, 0);
+  if (o.json) {
+    nlohmann::ordered_json j = summaryJson(s);
+    j["scenario"] = o.name;
+    j["controller"] = o.controller;
+    j["first_seed"] = first;
+    nlohmann::ordered_json per = nlohmann::ordered_json::array();
+    for (std::size_t i = 0; i < runs.size(); ++i)
+      per.push_back(runJson(runs[i], baseline.empty() ? nullptr : &baseline[i]));
+    j["per_run"] = per;
+    std::cout << j.dump(2) << "\n";
+  } else {
+    printSummary(o, s);
+  }
+  bool completed = true;
+  for (const auto& r : runs)
+    completed = completed && r.completed;
+  for (const auto& r : baseline)
+    completed = completed && r.completed;
+  if (!completed) std::cerr << "walkerctl scenario: a run did not complete (see \"error\")\n";
+  if (!o.plot.empty()) {
+    std::vector<std::string> args{o.plot, "--main", plot_main};
+    if (!plot_base.empty()) args.insert(args.end(), {"--baseline", plot_base});
+    if (app::runTool("plot_fall.py", args) != 0) {
+      std::cerr << "walkerctl scenario: plotting into " << o.plot << " failed\n";
+      return kExitFailure;
+    }
+  }
+  return completed ? kExitOk : kExitFailure;
+}
+
+}  // namespace walker::ctl
