@@ -226,5 +226,31 @@ TEST(Incoordination, DisabledDrawsNoEventButConsumesTheSameRandomNumbers) {
   EXPECT_EQ(a.next(), b.next());
 }
 
+TEST(Incoordination, ARecordedFallRampsTheSpeedToZeroAtTheImpact) {
+  const IncoordinationEvent e = IncoordinationEvent::recorded(20.0, 20.8);
+  EXPECT_STREQ(toString(e.kind), "recorded");
+  EXPECT_TRUE(e.validate().empty()) << e.validate();
+  EXPECT_DOUBLE_EQ(e.impactS(), 20.8);
+  EXPECT_EQ(e.speedLimit(0.0, 0.5, 1.0), 1.0);  // before the onset: the legs' own limit
+  EXPECT_EQ(e.speedLimit(19.999, 0.5, 1.0), 1.0);
+  EXPECT_DOUBLE_EQ(e.speedLimit(20.0, 0.5, 1.0), 0.5);     // from the onset speed …
+  EXPECT_NEAR(e.speedLimit(20.4, 0.5, 1.0), 0.25, 1e-12);  // … linearly …
+  EXPECT_NEAR(e.speedLimit(20.6, 0.5, 1.0), 0.125, 1e-12);
+  EXPECT_EQ(e.speedLimit(20.8, 0.5, 1.0), 0.0);  // … to 0 at the impact, and after
+  EXPECT_EQ(e.speedLimit(100.0, 0.5, 1.0), 0.0);
+  EXPECT_EQ(e.stumblePitch(20.4), 0.0);
+  EXPECT_FALSE(IncoordinationEvent::recorded(20.0, 20.0).validate().empty());
+}
+
+TEST(Incoordination, ARecordedFallStopsThePatientByTheImpact) {
+  Rig rig({}, IncoordinationEvent::recorded(5.0, 5.8), 0.4);
+  rig.run(4.9);
+  EXPECT_GT(rig.patient.state().speed_limit_mps, 0.5);
+  rig.run(0.5);
+  EXPECT_LT(rig.patient.state().speed_limit_mps, 0.3);
+  rig.run(0.5);
+  EXPECT_EQ(rig.patient.state().speed_limit_mps, 0.0);
+}
+
 }  // namespace
 }  // namespace walker::sim

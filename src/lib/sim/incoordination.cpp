@@ -15,6 +15,8 @@ const char* toString(IncoordinationKind k) noexcept {
       return "fatigue";
     case IncoordinationKind::kStumble:
       return "stumble";
+    case IncoordinationKind::kRecorded:
+      return "recorded";
   }
   return "unknown";
 }
@@ -66,6 +68,30 @@ IncoordinationEvent IncoordinationEvent::draw(const IncoordinationParams& p, uti
   return e;
 }
 
+IncoordinationEvent IncoordinationEvent::recorded(double onset_s, double impact_s) noexcept {
+  IncoordinationEvent e;
+  e.kind = IncoordinationKind::kRecorded;
+  e.onset_s = onset_s;
+  e.fraction = 0.0;
+  e.ramp_s = impact_s - onset_s;
+  return e;
+}
+
+std::string IncoordinationEvent::validate() const {
+  std::ostringstream s;
+  if (kind == IncoordinationKind::kNone) return {};
+  if (!(std::isfinite(onset_s) && onset_s >= 0.0))
+    s << "onset_s must be a finite number >= 0, got " << onset_s;
+  else if (!(std::isfinite(ramp_s) && ramp_s > 0.0))
+    s << "ramp_s (onset to " << (kind == IncoordinationKind::kRecorded ? "impact" : "bottom")
+      << ") must be a finite number > 0, got " << ramp_s;
+  else if (!(std::isfinite(fraction) && fraction >= 0.0 && fraction <= 1.0))
+    s << "fraction must be in [0, 1], got " << fraction;
+  else if (kind == IncoordinationKind::kStumble && !(std::isfinite(recovery_s) && recovery_s > 0.0))
+    s << "recovery_s must be a finite number > 0, got " << recovery_s;
+  return s.str();
+}
+
 namespace {
 /// Smooth 0 → 1 over [0, 1] (cosine ease), clamped outside.
 double ease(double x) noexcept {
@@ -80,6 +106,9 @@ double IncoordinationEvent::speedLimit(double t, double onset_speed,
   if (kind == IncoordinationKind::kNone || t < onset_s) return max_speed;
   const double dt = t - onset_s;
   const double bottom = fraction * onset_speed;
+  // Recorded fall: the legs give way steadily from the loss of balance to the impact.
+  if (kind == IncoordinationKind::kRecorded)
+    return dt >= ramp_s ? 0.0 : onset_speed * (1.0 - dt / ramp_s);
   if (kind == IncoordinationKind::kFatigue)
     return onset_speed - (onset_speed - bottom) * ease(dt / ramp_s);
   // Stumble: fast drop, a plateau at the bottom, then recovery of the full capacity.
