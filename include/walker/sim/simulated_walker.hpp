@@ -6,12 +6,15 @@
 // seed through util::Rng — bit-for-bit reproducible. Sensors fire on their own tick multiples
 // (IMU 400 Hz, camera and IR 100 Hz by default) into fixed-capacity queues.
 #include <cstdint>
+#include <memory>
+#include <optional>
 #include <string>
 
 #include "walker/msg/messages.hpp"
 #include "walker/sim/incoordination.hpp"
 #include "walker/sim/patient.hpp"
 #include "walker/sim/plant.hpp"
+#include "walker/sim/recorded_imu.hpp"
 #include "walker/sim/sensors.hpp"
 #include "walker/util/ring_buffer.hpp"
 #include "walker/util/rng.hpp"
@@ -31,7 +34,14 @@ struct SimParams {
   /// Draw the patient's cadence uniformly in [1.8, 2.0] Hz instead of the configured one.
   bool randomize_cadence = true;
   IncoordinationParams incoordination;
+  /// Set: the patient's event instead of the drawn one (the draw still happens, so the other
+  /// streams are unchanged). A recorded patient's fall (kRecorded) or kNone for an activity.
+  std::optional<IncoordinationEvent> event_override;
   SensorParams sensors;
+  /// Set: the chest IMU plays this recording from sim time 0 (sample k at the k-th IMU tick,
+  /// holding its last sample after the end) instead of ImuModel's synthetic samples; its rate
+  /// must be sensors.imu.rate_hz. Runtime data (app::loadRecordedCases), not a TOML key.
+  std::shared_ptr<const RecordedImuTrack> recorded_imu;
   /// Empty when valid, else the first problem, naming the field.
   std::string validate() const;
 };

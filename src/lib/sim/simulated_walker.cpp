@@ -53,6 +53,11 @@ std::string SimParams::validate() const {
     s << "incoordination." << i;
   else if (auto n = sensors.validate(); !n.empty())
     s << "sensors." << n;
+  else if (auto v = event_override ? event_override->validate() : std::string(); !v.empty())
+    s << "event_override." << v;
+  else if (recorded_imu && recorded_imu->rateHz() != sensors.imu.rate_hz)
+    s << "recorded_imu: the track is read at " << recorded_imu->rateHz()
+      << " Hz, sensors.imu.rate_hz is " << sensors.imu.rate_hz;
   return s.str();
 }
 
@@ -75,7 +80,8 @@ SimulatedWalker::SimulatedWalker(const SimParams& params, const path::Path* pati
           params_.patient,
           [&] {
             util::Rng r = rng_.fork(kEvent);
-            return IncoordinationEvent::draw(params_.incoordination, r);
+            const IncoordinationEvent drawn = IncoordinationEvent::draw(params_.incoordination, r);
+            return params_.event_override ? *params_.event_override : drawn;
           }(),
           params_.initial.pose, params_.initial.velocity, patient_path),
       imu_(params_.sensors.imu, rng_.fork(kImu)),
@@ -117,7 +123,16 @@ bool SimulatedWalker::advanceTo(std::int64_t t_ns) noexcept {
 
 void SimulatedWalker::sampleSensors() noexcept {
   const SensorParams& sp = params_.sensors;
-  if (tick_ % imu_every_ == 0) imu_queue_.push(imu_.sample(nowNs(), patient_.state()));
+  if (tick_ % imu_every_ == 0) {
+    if (const RecordedImuTrack* track = params_.recorded_imu.get()) {
+      // The k-th IMU tick plays the track's k-th sample: exact, whatever the clock's rounding.
+      msg::ImuSample m = track->sample(tick_ / imu_every_);
+      m.t_ns = nowNs();
+      imu_queue_.push(m);
+    } else {
+      imu_queue_.push(imu_.sample(nowNs(), patient_.state()));
+    }
+  }
   if (tick_ % camera_every_ == 0) {
     const PlantState& x = plant_.state();
     pose_.t_ns = nowNs();
