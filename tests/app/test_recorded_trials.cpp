@@ -11,11 +11,15 @@
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
+#include <map>
 #include <numbers>
+#include <optional>
 #include <sstream>
 #include <stdexcept>
 
 #include "walker/app/fall_config.hpp"
+#include "walker/app/fall_evaluation.hpp"
+#include "walker/app/fall_model_file.hpp"
 #include "walker/predict/imu_mounting.hpp"
 
 namespace walker::app {
@@ -279,6 +283,68 @@ TEST(RecordedTrials, LoadsTheValidationAndTestSubjectsOfTheRealDataset) {
       cases.size(), falls, cases.size() - static_cast<std::size_t>(falls), skipped, notes, load_s,
       static_cast<double>(samples) * 36e-6, at_early, at_late);
   EXPECT_GT(falls, 0);
+}
+
+// The real dataset to the shipped model, when WALKER_SISFALL_DIR is set: each case's event part,
+// played at 400 Hz through a rotated walker IMU and the daemon's mounting, gets eval-fall's
+// per-trial outcome on the 200 Hz file; the walking prefix before it is counted apart.
+TEST(RecordedTrials, PlayedThroughTheMountingTheModelScoresTheTrialsAsEvalFallDoes) {
+  const char* dir = std::getenv("WALKER_SISFALL_DIR");
+  if (!dir) GTEST_SKIP() << "WALKER_SISFALL_DIR not set";
+  const predict::FallModel model =
+      loadFallModel(std::string(WALKER_SOURCE_DIR) + "/config/fall_model.bin");
+  const FallEvaluation eval = evaluateFallDirectory(model, dir, recordedSubjects());
+  std::map<std::string, const FallTrialResult*> by_file;
+  for (const auto& r : eval.trials)
+    by_file[r.subject + "/" + r.file] = &r;
+
+  FallConfig fc;
+  ASSERT_TRUE(fc.axes.parse({"y", "-x", "z"}).empty());
+  fc.mount_rpy_rad = Vec3(0.05, -0.1, 0.2);
+  predict::FallPredictor predictor(model, fc.predictorConfig());
+  int skipped = 0;
+  const auto cases = loadRecordedCases(dir, {}, {}, kRecordedWalkS, {}, skipped,
+                                       {fc.predictorConfig().body_from_sensor});
+  int same = 0, walking_alarms = 0;
+  double lead_diff = 0.0;
+  int leads = 0;
+  for (const auto& c : cases) {
+    const FallTrialResult* want =
+        by_file.at(c.subject + "/" + c.event_source.substr(c.event_source.rfind('/') + 1));
+    // The event alone, from its first sample, as eval-fall runs a file; then the whole track.
+    const auto first = static_cast<std::int64_t>(std::llround(c.event_start_s * 400.0));
+    auto run = [&](std::int64_t from, std::optional<std::int64_t>& onset_ns) {
+      predictor.reset();
+      for (std::int64_t k = from; k < c.track->size(); ++k) {
+        msg::ImuSample smp = c.track->sample(k);
+        smp.t_ns -= from * 2'500'000;
+        const predict::FallUpdate u = predictor.push(smp);
+        if (u.onset && !onset_ns) onset_ns = u.t_ns;
+      }
+    };
+    std::optional<std::int64_t> onset, onset_whole;
+    run(first, onset);
+    std::optional<std::int64_t> impact;
+    if (c.fall) impact = std::llround((c.impact_s - c.event_start_s) * 1e9);
+    const predict::TrialScore got = predict::scoreTrial(c.fall, onset, impact);
+    if (got.outcome == want->score.outcome)
+      ++same;
+    else
+      std::printf("%s: %s played, %s by eval-fall\n", c.event_source.c_str(),
+                  predict::toString(got.outcome), predict::toString(want->score.outcome));
+    if (got.outcome == predict::TrialOutcome::kTruePositive &&
+        want->score.outcome == predict::TrialOutcome::kTruePositive) {
+      lead_diff += std::abs(got.lead_s - want->score.lead_s);
+      ++leads;
+    }
+    run(0, onset_whole);
+    walking_alarms += onset_whole && *onset_whole < first * 2'500'000 ? 1 : 0;
+  }
+  std::printf(
+      "%zu cases: %d with eval-fall's outcome; mean |lead difference| %.1f ms over %d "
+      "true positives; %d alarms during the 20 s walking prefix\n",
+      cases.size(), same, leads ? 1e3 * lead_diff / leads : 0.0, leads, walking_alarms);
+  EXPECT_GE(same, static_cast<int>(0.97 * static_cast<double>(cases.size())));
 }
 
 }  // namespace

@@ -16,6 +16,9 @@
 
 namespace walker::app {
 
+/// Seconds of the subject's walking played before the event trial, unless told otherwise.
+inline constexpr double kRecordedWalkS = 20.0;
+
 struct RecordedCase {
   std::string subject;
   std::string activity;  // "F01" … "D19"
@@ -60,9 +63,10 @@ std::int64_t recordedOnsetIndex(const SisFallTrial& fall);
 
 /// Every trial of `subjects` (empty: all of recordedSubjects()) under `dir` whose activity is in
 /// `trials` (codes such as "F01", "D07"; empty: all), as a case: the subject's own walking (D01
-/// R01, else its first usable D01 trial, else D02) for walk_s seconds (looped if shorter), then
-/// the event trial from its first sample. event_start_s = walk_s, impact_s = walk_s +
-/// impactIndex() / 200, onset_s from recordedOnsetIndex(). A trial that cannot be used (empty,
+/// R01, else its first usable D01 trial, else D02) for walk_s seconds (kRecordedWalkS is the
+/// usual choice; looped if shorter, rounded to the 5 ms sample), then the event trial from its
+/// first sample. event_start_s = walk_s, impact_s = walk_s + impactIndex() / 200, onset_s from
+/// recordedOnsetIndex(). A trial that cannot be used (empty,
 /// unreadable, more than 1 % of its lines malformed) is skipped with a note naming it, and
 /// counted in `skipped`; so is every trial of a subject without a walking trial. Throws
 /// std::invalid_argument for a subject that may not be played (naming it and why), or bad
