@@ -165,8 +165,16 @@ std::vector<RecordedCase> loadRecordedCases(const std::string& dir,
   const auto walk_n = static_cast<std::size_t>(std::llround(walk_s * kSisFallRateHz));
   const double event_start_s = static_cast<double>(walk_n) / kSisFallRateHz;
 
+  const std::vector<std::string> sources = listSisFallSources(dir, subs);
+  for (const auto& s : subs) {
+    const bool found = std::any_of(sources.begin(), sources.end(), [&](const std::string& src) {
+      const std::string name = src.substr(src.find_last_of('/') + 1);
+      return name == s || name == s + ".tar.xz";
+    });
+    if (!found) tell(s + ": no recordings under " + dir);
+  }
   std::vector<RecordedCase> out;
-  for (const auto& source : listSisFallSources(dir, subs)) {
+  for (const auto& source : sources) {
     std::vector<SisFallTrial> usable;
     std::map<std::string, int> first_bad_line;  // trial source → first malformed line
     auto on_note = [&](const std::string& n) {

@@ -247,6 +247,13 @@ TEST(RecordedTrials, RefusesSubjectsTheModelWasTrainedOnOrThatAreOutsideItsSplit
   }
   EXPECT_THROW(loadRecordedCases(d.path.string(), {"SA04"}, {"X1"}, 20.0, {}, skipped),
                std::invalid_argument);
+  std::vector<std::string> notes;
+  EXPECT_TRUE(loadRecordedCases(
+                  d.path.string(), {"SA08"}, {}, 20.0,
+                  [&](const std::string& n) { notes.push_back(n); }, skipped)
+                  .empty());
+  ASSERT_EQ(notes.size(), 1u);
+  EXPECT_NE(notes[0].find("SA08: no recordings under"), std::string::npos) << notes[0];
   const std::vector<std::string> subjects = recordedSubjects();
   EXPECT_EQ(subjects, (std::vector<std::string>{"SA04", "SA08", "SA13", "SE02", "SE08", "SA03",
                                                 "SA09", "SA16", "SE07"}));
