@@ -171,7 +171,7 @@ std::vector<RecordedCase> loadRecordedCases(const std::string& dir,
       const std::string name = src.substr(src.find_last_of('/') + 1);
       return name == s || name == s + ".tar.xz";
     });
-    if (!found) tell(s + ": no recordings under " + dir);
+    if (!found) tell(std::string(s).append(": no recordings under ").append(dir));
   }
   std::vector<RecordedCase> out;
   for (const auto& source : sources) {
