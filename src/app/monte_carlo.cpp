@@ -105,7 +105,7 @@ FallRun runFallScenario(const WalkerConfig& config, const std::string& config_pa
 }
 
 FallSummary summarize(const std::vector<FallRun>& runs, const std::vector<FallRun>& baseline,
-                      const std::string& baseline_name, int skipped) {
+                      const std::string& baseline_name, int skipped, double support_radius_m) {
   FallSummary s;
   s.runs = static_cast<int>(runs.size());
   s.skipped = skipped;
@@ -113,9 +113,19 @@ FallSummary summarize(const std::vector<FallRun>& runs, const std::vector<FallRu
   double sq = 0.0, sq_walking = 0.0, sq_follow = 0.0;
   long follow = 0;
   long cycles = 0;
-  std::vector<double> leads;
+  std::vector<double> leads, at_impact, baseline_at_impact;
   for (std::size_t i = 0; i < runs.size(); ++i) {
     const FallRun& r = runs[i];
+    if (!std::isnan(r.displacement_at_impact_m)) {
+      ++s.impact_runs;
+      s.within_radius += r.displacement_at_impact_m <= support_radius_m ? 1 : 0;
+      at_impact.push_back(r.displacement_at_impact_m);
+      if (!baseline.empty() && !std::isnan(baseline[i].displacement_at_impact_m))
+        baseline_at_impact.push_back(baseline[i].displacement_at_impact_m);
+    } else if (!r.source.empty() && r.event == "none") {
+      ++s.activity_runs;
+      s.activity_guard += std::isnan(r.guard_s) ? 0 : 1;
+    }
     const bool event = r.event != "none";
     const bool alarm = !std::isnan(r.alarm_s);
     s.falls += r.fell ? 1 : 0;
@@ -146,6 +156,8 @@ FallSummary summarize(const std::vector<FallRun>& runs, const std::vector<FallRu
     s.walking_velocity_rmse_after_alarm = std::sqrt(sq_walking / static_cast<double>(cycles));
   }
   if (follow > 0) s.following_velocity_rmse = std::sqrt(sq_follow / static_cast<double>(follow));
+  s.median_displacement_at_impact_m = percentile(at_impact, 0.5);
+  s.baseline_median_displacement_at_impact_m = percentile(baseline_at_impact, 0.5);
   s.leads = static_cast<int>(leads.size());
   if (!leads.empty()) {
     double sum = 0.0;

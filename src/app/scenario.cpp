@@ -13,7 +13,11 @@ std::vector<std::string> activeOverrides() {
           "sim.randomize_cog=true",
           "sim.patient.leading=true",
           "sim.patient.max_speed_mps=2.0",
-          "sim.incoordination.enabled=false"};
+          "sim.incoordination.enabled=false",
+          // The patient starts on the path 2.2 m from the walker, not in its frame: the walker
+          // cannot estimate his lag from a known start (control/fall_trigger.hpp), so neither
+          // the lag trigger nor the pacing can run here (docs/fall_prevention.md).
+          "trigger.displacement_m=0.0", "pacing.enabled=false"};
 }
 
 /// The same case with Table 1's gains and σ = eᵗ (no cap within a repetition).
@@ -43,6 +47,12 @@ const std::vector<ScenarioDefinition>& scenarios() {
         "sim.randomize_patient=true"}},
       {"normal",
        "Monte-Carlo false alarms: the incoordination scenario's random patients, no event",
+       {"sim.incoordination.enabled=false", "sim.randomize_cog=true",
+        "sim.randomize_patient=true"}},
+      {"recorded",
+       "real SisFall trials of the fall model's validation and test subjects as the patient's "
+       "chest IMU (--data, --subjects, --trials): the subject's walking, then a fall (the "
+       "patient slows to a stop at the recorded impact) or a daily activity",
        {"sim.incoordination.enabled=false", "sim.randomize_cog=true",
         "sim.randomize_patient=true"}},
       {"paper",

@@ -11,6 +11,7 @@
 
 #include "commands.hpp"
 #include "walker/app/monte_carlo.hpp"
+#include "walker/app/recorded_trials.hpp"
 #include "walker/app/tool_runner.hpp"
 #include "walker/control/fall_trigger.hpp"
 
@@ -77,6 +78,15 @@ nlohmann::ordered_json summaryJson(const app::FallSummary& s) {
   j["skipped"] = s.skipped;
   j["max_force_n"] = s.max_force_n;
   j["force_violations"] = s.force_violations;
+  if (s.impact_runs + s.activity_runs > 0) {
+    j["recorded"] = {{"fall_trials", s.impact_runs},
+                     {"within_support_radius_at_impact", s.within_radius},
+                     {"median_displacement_at_impact_m", num(s.median_displacement_at_impact_m)},
+                     {"baseline_median_displacement_at_impact_m",
+                      num(s.baseline_median_displacement_at_impact_m)},
+                     {"activity_trials", s.activity_runs},
+                     {"activity_trials_fall_guard", s.activity_guard}};
+  }
   if (!s.baseline.empty()) {
     j["baseline"] = {{"controller", s.baseline},
                      {"falls", s.baseline_falls},
@@ -104,6 +114,13 @@ void printSummary(const FallScenarioOptions& o, const app::FallSummary& s) {
       s.following_velocity_rmse);
   std::printf("  max relative displacement %.3f m; max |f| %.1f N; cycles beyond a force limit %ld\n",
               s.max_relative_displacement_m, s.max_force_n, s.force_violations);
+  if (s.impact_runs + s.activity_runs > 0) {
+    std::printf(
+        "  recorded falls: displacement at the recorded impact within the support radius in %d "
+        "of %d, median %.3f m (baseline %.3f m); activities: FALL_GUARD in %d of %d\n",
+        s.within_radius, s.impact_runs, s.median_displacement_at_impact_m,
+        s.baseline_median_displacement_at_impact_m, s.activity_guard, s.activity_runs);
+  }
   if (!s.baseline.empty()) {
     std::printf(
         "  against %s on the same runs: it let %d fall, %d of them prevented here, %d falls "
@@ -114,19 +131,29 @@ void printSummary(const FallScenarioOptions& o, const app::FallSummary& s) {
   }
 }
 
-/// Runs `count` runs from `first` with `controller` on `jobs` threads; run i is seed first + i.
-std::vector<app::FallRun> runAll(const FallScenarioOptions& o, const std::string& controller,
-                                 std::uint64_t first, int jobs, const std::string& plot_file) {
+app::WalkerConfig configFor(const FallScenarioOptions& o, const std::string& controller) {
   const app::ScenarioDefinition& def = app::findScenario(o.name);
   std::vector<std::string> overrides = def.overrides;
   const std::vector<std::string> c = app::fallControllerOverrides(controller);
   overrides.insert(overrides.end(), c.begin(), c.end());
   overrides.insert(overrides.end(), o.overrides.begin(), o.overrides.end());
-  const app::WalkerConfig config = app::loadConfig(o.config, overrides);
-  std::vector<app::FallRun> runs(static_cast<std::size_t>(o.runs));
+  return app::loadConfig(o.config, overrides);
+}
+
+/// Seconds a recorded case runs: to 3 s after the impact, or to the end of its recording.
+constexpr double kAfterImpactS = 3.0;
+
+/// Runs o.runs runs (or one per recorded case) from `first` with `controller` on `jobs`
+/// threads; run i is seed first + i.
+std::vector<app::FallRun> runAll(const FallScenarioOptions& o, const std::string& controller,
+                                 std::uint64_t first, int jobs, const std::string& plot_file,
+                                 const std::vector<app::RecordedCase>& cases) {
+  const app::WalkerConfig config = configFor(o, controller);
+  const int count = cases.empty() ? o.runs : static_cast<int>(cases.size());
+  std::vector<app::FallRun> runs(static_cast<std::size_t>(count));
   std::atomic<int> next{0};
   auto worker = [&] {
-    for (int i = next++; i < o.runs; i = next++) {
+    for (int i = next++; i < count; i = next++) {
       app::WalkerConfig cfg = config;
       cfg.sim.seed = first + static_cast<std::uint64_t>(i);
       app::FallRunOptions ro;
@@ -134,7 +161,17 @@ std::vector<app::FallRun> runAll(const FallScenarioOptions& o, const std::string
       ro.controller = controller;
       ro.seconds = o.seconds;
       if (i == 0) ro.telemetry_file = plot_file;
-      runs[static_cast<std::size_t>(i)] = app::runFallScenario(cfg, o.config, ro);
+      std::string source;
+      if (!cases.empty()) {
+        const app::RecordedCase& c = cases[static_cast<std::size_t>(i)];
+        app::applyRecorded(c, cfg.sim);
+        ro.seconds = c.fall ? c.impact_s + kAfterImpactS : c.track->durationS();
+        ro.impact_s = c.fall ? c.impact_s : app::kNoTime;
+        source = c.walking_source + " + " + c.event_source;
+      }
+      app::FallRun r = app::runFallScenario(cfg, o.config, ro);
+      r.source = source;
+      runs[static_cast<std::size_t>(i)] = std::move(r);
     }
   };
   std::vector<std::thread> pool;
@@ -146,10 +183,27 @@ std::vector<app::FallRun> runAll(const FallScenarioOptions& o, const std::string
   return runs;
 }
 
+std::vector<app::RecordedCase> loadCases(const FallScenarioOptions& o,
+                                         const app::WalkerConfig& config, int& skipped) {
+  for (const auto& subject : o.subjects)
+    if (auto why = app::recordedSubjectProblem(subject); !why.empty())
+      throw app::ConfigError("--subjects: " + why);
+  app::RecordedPlayback playback;
+  playback.body_from_sensor = config.fall.predictorConfig().body_from_sensor;
+  playback.imu_rate_hz = config.sim.sensors.imu.rate_hz;
+  std::vector<app::RecordedCase> cases = app::loadRecordedCases(
+      o.data, o.subjects, o.trials, app::kRecordedWalkS,
+      [](const std::string& m) { std::fprintf(stderr, "walkerctl scenario: %s\n", m.c_str()); },
+      skipped, playback);
+  if (cases.empty())
+    throw app::ConfigError("recorded: no trial of the chosen subjects under " + o.data);
+  return cases;
+}
+
 }  // namespace
 
 bool isFallScenario(const std::string& name) {
-  return name == "incoordination" || name == "normal";
+  return name == "incoordination" || name == "normal" || name == "recorded";
 }
 
 int runFallScenarios(const FallScenarioOptions& o) {
@@ -165,10 +219,14 @@ int runFallScenarios(const FallScenarioOptions& o) {
     plot_main = o.plot + "/" + o.controller + ".csv";
     if (!o.baseline.empty()) plot_base = o.plot + "/" + o.baseline + ".csv";
   }
-  const std::vector<app::FallRun> runs = runAll(o, o.controller, first, jobs, plot_main);
+  std::vector<app::RecordedCase> cases;
+  int skipped = 0;
+  if (o.name == "recorded") cases = loadCases(o, configFor(o, o.controller), skipped);
+  const std::vector<app::FallRun> runs = runAll(o, o.controller, first, jobs, plot_main, cases);
   std::vector<app::FallRun> baseline;
-  if (!o.baseline.empty()) baseline = runAll(o, o.baseline, first, jobs, plot_base);
-  const app::FallSummary s = app::summarize(runs, baseline, o.baseline, 0);
+  if (!o.baseline.empty()) baseline = runAll(o, o.baseline, first, jobs, plot_base, cases);
+  const app::FallSummary s = app::summarize(runs, baseline, o.baseline, skipped,
+                                            base.sim.patient.support_radius_m);
   if (o.json) {
     nlohmann::ordered_json j = summaryJson(s);
     j["scenario"] = o.name;

@@ -20,6 +20,10 @@ struct FallScenarioOptions {
   bool json = false;
   std::string plot;  // the figures of the first run (with the baseline beside it)
   int jobs = 0;      // 0: one per CPU
+  // recorded: SisFall trials of the fall model's validation and test subjects
+  std::string data = "../shared/data/sisfall";
+  std::vector<std::string> subjects;  // empty: all of them
+  std::vector<std::string> trials;    // activity codes (F01, D07); empty: all
 };
 
 /// True for the scenarios this command runs.

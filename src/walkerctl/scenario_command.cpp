@@ -44,6 +44,9 @@ struct Options {
   int runs = 1;
   std::string baseline;
   int jobs = 0;
+  std::string data = "../shared/data/sisfall";
+  std::vector<std::string> subjects;
+  std::vector<std::string> trials;
 };
 
 nlohmann::json toJson(const app::ScenarioRun& r) {
@@ -231,6 +234,9 @@ int runFallCommand(const Options& o) {
   f.json = o.json;
   f.plot = o.plot;
   f.jobs = o.jobs;
+  f.data = o.data;
+  f.subjects = o.subjects;
+  f.trials = o.trials;
   return runFallScenarios(f);
 }
 
@@ -320,6 +326,16 @@ void addScenarioCommand(CLI::App& app, Action& run) {
   cmd->add_option("--baseline", o->baseline,
                   "incoordination/normal/recorded: run this controller on the same runs too "
                   "and compare run by run (falls prevented, lead before its loss of balance)");
+  cmd->add_option("--data", o->data, "recorded: the SisFall folder (archives or subject folders)")
+      ->capture_default_str();
+  cmd->add_option("--subjects", o->subjects,
+                  "recorded: these of the fall model's validation and test subjects (default: "
+                  "all of them)")
+      ->delimiter(',');
+  cmd->add_option("--trials", o->trials,
+                  "recorded: these activities (F01,D07; default all): each is played after the "
+                  "subject's own walking")
+      ->delimiter(',');
   cmd->add_option("--jobs", o->jobs, "Monte-Carlo runs in parallel (default: one per CPU)")
       ->check(CLI::Range(1, 256));
   cmd->add_option("--compare", o->compare,

@@ -45,9 +45,11 @@ TEST(FallTrigger, ALaggingPatientTriggersWhenTheIntegratedGapPassesTheThreshold)
   while (t.update(walking(Vec3(0.3, 0.0, 0.0), Vec3(0.2, 0.0, 0.0))) == 0 && k < 1000)
     ++k;
   EXPECT_EQ(t.sources(), kSourceDisplacement);
-  EXPECT_EQ(k + 1, 121);  // 0.12 m is passed on the 121st cycle of 1 mm
-  EXPECT_NEAR(t.lag(), 0.121, 1e-12);
-  EXPECT_NEAR(t.displacement().x(), -0.121, 1e-12);
+  // 0.12 m is passed on the 120th or 121st cycle of 1 mm (rounding of the sum decides).
+  EXPECT_GE(k + 1, 120);
+  EXPECT_LE(k + 1, 121);
+  EXPECT_NEAR(t.lag(), 0.12, 0.0011);
+  EXPECT_NEAR(t.displacement().x(), -t.lag(), 1e-12);
 }
 
 TEST(FallTrigger, WithoutALeakALastingLagIsNeverForgotten) {
@@ -190,8 +192,8 @@ TEST(FallTrigger, BadParametersAreNamed) {
   p.lean_rad = nan;
   EXPECT_NE(message(p).find("lean_rad"), std::string::npos);
   p = {};
-  p.displacement_leak_s = 0.0;
-  EXPECT_NE(message(p).find("displacement_leak_s must be > 0"), std::string::npos);
+  p.displacement_leak_s = -1.0;
+  EXPECT_NE(message(p).find("displacement_leak_s must be >= 0 (0: no leak)"), std::string::npos);
   p = {};
   p.support_point_body = Vec2(nan, 0.0);
   EXPECT_NE(message(p).find("support_point"), std::string::npos);

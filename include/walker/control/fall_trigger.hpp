@@ -10,12 +10,15 @@
 //
 //   ḋ = v_patient − (v_walker + θ̇ × R(θ) s),   d(0) = 0 when a session starts
 //
-// (s: the support point in the walker frame). A leak (displacement_leak_s) would bound what a
+// (s: the support point in the walker frame). What triggers is the lag: d against the walker's
+// direction of motion (all of |d| while it stands) — a patient ahead of the frame, as a leading
+// patient in active training is, is no sign of a fall. A leak (displacement_leak_s) would bound what a
 // velocity bias of either sensor accumulates, but it also forgets a lag that lasts — a fatigued
 // patient held behind by the paced reference for tens of seconds — and the walker would then
 // drive away from him: it is off by default (the IR and camera velocities are unbiased; a
-// sensor with a known bias needs a leak of some minutes, docs/fall_prevention.md). A chest IMU's lean and the
-// speed gap itself (|ḋ| low-passed) are further signs, each with its own threshold. Each source
+// sensor with a known bias needs a leak of some minutes, docs/fall_prevention.md).
+// A chest IMU's lean and the speed gap itself (ḋ against the walker's motion, low-passed: the
+// gait's sideways sway is no sign) are further signs, each with its own threshold. Each source
 // is enabled on its own (a threshold of 0 disables it); the trigger is active while any enabled
 // source is. docs/fall_prevention.md measures each alone and combined.
 //
@@ -30,14 +33,14 @@ namespace walker::control {
 /// Bits of FallTrigger::sources() (and of the telemetry's fall_alarm).
 enum FallSource : std::uint8_t {
   kSourceLstm = 1,          // the fall predictor's FALL_PREDICTED
-  kSourceDisplacement = 2,  // the relative displacement's estimate beyond its threshold
-  kSourceSpeedGap = 4,      // patient and support point moving apart faster than the threshold
+  kSourceDisplacement = 2,  // the patient's estimated lag behind the support point beyond it
+  kSourceSpeedGap = 4,      // the patient falling behind the support point faster than that
   kSourceLean = 8,          // the chest's tilt from vertical beyond its threshold
 };
 
 struct FallTriggerParams {
   bool lstm = true;
-  double displacement_m = 0.12;  // 0: off
+  double displacement_m = 0.10;  // lag() beyond this (0: off)
   double speed_gap_mps = 0.0;    // 0: off
   double lean_rad = 0.0;         // 0: off
   double displacement_leak_s = 0.0;  // 0: none (see the header's note)
@@ -78,6 +81,7 @@ class FallTrigger {
   /// How far the patient is behind the support point along the walker's motion (m, ≥ 0); the
   /// whole distance when the walker stands.
   double lag() const noexcept { return lag_; }
+  /// How fast the patient falls behind along the walker's motion, low-passed (m/s, ≥ 0).
   double speedGap() const noexcept { return gap_; }
   double lean() const noexcept { return lean_; }
   const FallTriggerParams& params() const noexcept { return p_; }

@@ -56,11 +56,12 @@ std::uint8_t FallTrigger::update(const FallTriggerInput& in) noexcept {
     const Vec2 gap = in.patient_velocity.head<2>() - v_support;
     const Vec2 leak = p_.displacement_leak_s > 0.0 ? Vec2(d_ / p_.displacement_leak_s) : Vec2::Zero();
     d_ += dt * (gap - leak);
-    gap_ += std::min(1.0, dt / p_.speed_gap_filter_s) * (gap.norm() - gap_);
+    // Behind, along the walker's motion: the gait's sideways sway (±0.1 m/s) is no sign.
     const double speed = in.walker_velocity.head<2>().norm();
-    lag_ = speed > kMovingMps
-               ? std::max(0.0, -d_.dot(in.walker_velocity.head<2>()) / speed)
-               : d_.norm();
+    const Vec2 along = speed > kMovingMps ? Vec2(in.walker_velocity.head<2>() / speed) : Vec2::Zero();
+    const double falling_behind = speed > kMovingMps ? std::max(0.0, -gap.dot(along)) : gap.norm();
+    gap_ += std::min(1.0, dt / p_.speed_gap_filter_s) * (falling_behind - gap_);
+    lag_ = speed > kMovingMps ? std::max(0.0, -d_.dot(along)) : d_.norm();
   }
   if (in.imu_fresh && in.imu_angle.allFinite()) {
     // Tilt from vertical of a roll-pitch attitude: cos(tilt) = cos(roll) cos(pitch).
@@ -71,7 +72,7 @@ std::uint8_t FallTrigger::update(const FallTriggerInput& in) noexcept {
   }
   std::uint8_t src = 0;
   if (p_.lstm && in.lstm_alarm) src |= kSourceLstm;
-  if (p_.displacement_m > 0.0 && d_.norm() > p_.displacement_m) src |= kSourceDisplacement;
+  if (p_.displacement_m > 0.0 && lag_ > p_.displacement_m) src |= kSourceDisplacement;
   if (p_.speed_gap_mps > 0.0 && gap_ > p_.speed_gap_mps) src |= kSourceSpeedGap;
   if (p_.lean_rad > 0.0 && lean_valid_ && lean_ > p_.lean_rad) src |= kSourceLean;
   sources_ = src;

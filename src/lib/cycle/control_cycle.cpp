@@ -249,7 +249,11 @@ control::SupervisorInput ControlCycle::health(const CycleInput& in, const ImuSta
                                   since(e.can_error_frames, last_errors_.can_error_frames),
                               0xFFFFFFFFU));
   last_errors_ = e;
-  h.fall_alarm = trigger_.active();
+  // In ACTIVE the patient leads (paper 001): his distance from the frame is the training's own
+  // variable, paced but no sign of a fall; the predictor and the lean still are.
+  constexpr std::uint8_t kLagSources = control::kSourceDisplacement | control::kSourceSpeedGap;
+  const bool leading = supervisor_.decision().mode == Mode::kActive;
+  h.fall_alarm = (trigger_.sources() & (leading ? ~kLagSources : 0xFF)) != 0;
   h.fall_model_loaded = fall_.has_value();
   const double a = std::min(1.0, dt_ / stop_.at_rest_filter_s);
   if (motion.fresh) walker_lp_ += a * (motion.velocity - walker_lp_);

@@ -80,6 +80,14 @@ struct FallSummary {
   double max_relative_displacement_m = 0.0;
   double max_force_n = 0.0;
   long force_violations = 0;
+  // recorded: the relative displacement at the recording's impact (fall trials), FALL_GUARD
+  // in the activity trials.
+  int impact_runs = 0;
+  int within_radius = 0;  // displacement at impact within the support radius
+  double median_displacement_at_impact_m = kNoTime;
+  double baseline_median_displacement_at_impact_m = kNoTime;
+  int activity_runs = 0;   // recorded runs without a fall in the recording
+  int activity_guard = 0;  // of which entered FALL_GUARD
   // Against a baseline controller on the same runs (empty when none was run):
   std::string baseline;
   int baseline_falls = 0;
@@ -91,7 +99,9 @@ struct FallSummary {
 };
 
 /// `baseline` may be empty, else one run per entry of `runs`, in the same order.
+/// `support_radius_m` judges the displacement at a recorded impact.
 FallSummary summarize(const std::vector<FallRun>& runs, const std::vector<FallRun>& baseline,
-                      const std::string& baseline_name, int skipped);
+                      const std::string& baseline_name, int skipped,
+                      double support_radius_m = 0.25);
 
 }  // namespace walker::app

@@ -1,0 +1,176 @@
+#!/usr/bin/env python3
+"""Issue 12's measurements: every figure of docs/fall_prevention.md's results, from
+`walkerctl scenario ... --json` runs, into one Markdown file (make fall-eval).
+
+  triggers   each fall-trigger source alone and combined (pacing off: the trigger alone),
+             incoordination and normal runs on the TUNING seeds (the choice is made here)
+  guard      what FALL_GUARD follows (psr, persistence, blend, decel), tuning seeds
+  accept     the shipped configuration on FRESH seeds: incoordination 200 runs against the
+             tracking-only and the plain MPC baselines, normal 200 runs, and the recorded
+             SisFall trials of the validation and the test subjects, each split on its own
+
+Usage: /usr/bin/python3 tools/fall_prevention.py [--walkerctl build/bin/walkerctl]
+       [--runs 200] [--out docs/fall_prevention_results.md] [--data ../shared/data/sisfall]
+       [--parts triggers,guard,accept]
+"""
+import argparse
+import json
+import subprocess
+import sys
+import time
+
+TUNING_SEED = 1000
+FRESH_INCOORDINATION_SEED = 5000
+FRESH_NORMAL_SEED = 7000
+VALIDATION = "SA04,SA08,SA13,SE02,SE08"
+TEST = "SA03,SA09,SA16,SE07"
+
+TRIGGERS = [
+    ("lstm alone", ["trigger.lstm=true", "trigger.displacement_m=0.0"]),
+    ("lag (displacement) alone", ["trigger.lstm=false", "trigger.displacement_m=0.10"]),
+    ("speed gap alone (0.10 m/s)", ["trigger.lstm=false", "trigger.displacement_m=0.0",
+                                    "trigger.speed_gap_mps=0.10"]),
+    ("lean alone (0.30 rad)", ["trigger.lstm=false", "trigger.displacement_m=0.0",
+                               "trigger.lean_rad=0.30"]),
+    ("lstm + lag (shipped)", []),
+    ("lstm + lag + speed gap", ["trigger.speed_gap_mps=0.10"]),
+]
+GUARDS = ["psr", "persistence", "blend", "decel"]
+
+
+def run(ctl, args):
+    cmd = [ctl, "scenario"] + args + ["--json"]
+    t0 = time.time()
+    p = subprocess.run(cmd, capture_output=True, text=True)
+    if p.returncode not in (0, 1) or not p.stdout.strip():
+        sys.exit(f"fall_prevention: {' '.join(cmd)} failed ({p.returncode}):\n{p.stderr}")
+    j = json.loads(p.stdout)
+    j["_wall_s"] = time.time() - t0
+    j["_cmd"] = "build/bin/walkerctl scenario " + " ".join(args)
+    print(f"  {j['_cmd']}  ({j['_wall_s']:.0f} s)", file=sys.stderr)
+    return j
+
+
+def sets(overrides):
+    out = []
+    for o in overrides:
+        out += ["--set", o]
+    return out
+
+
+def fmt(v, spec=".3f"):
+    return "–" if v is None else format(v, spec)
+
+
+def base(j, key):
+    return j.get("baseline", {}).get(key)
+
+
+def triggers(ctl, runs):
+    rows = ["| trigger (pacing off) | incoordination: prevented of tracking-only's falls | "
+            "falls caused | lead before its loss of balance, median / 5th pct (s) | "
+            "normal: false alarms |", "|---|---|---|---|---|"]
+    for name, o in TRIGGERS:
+        s = sets(o + ["pacing.enabled=false"])
+        inc = run(ctl, ["incoordination", "--runs", str(runs), "--seed", str(TUNING_SEED),
+                        "--baseline", "tracking"] + s)
+        nor = run(ctl, ["normal", "--runs", str(runs), "--seed", str(TUNING_SEED)] + s)
+        rows.append(f"| {name} | {base(inc, 'prevented_of_its_falls')} of {base(inc, 'falls')} | "
+                    f"{base(inc, 'caused_falls')} | {fmt(base(inc, 'lead_median_s'))} / "
+                    f"{fmt(base(inc, 'lead_p5_s'))} | {nor['false_alarms']} of {nor['runs']} |")
+    return rows
+
+
+def guard(ctl, runs):
+    rows = ["| FALL_GUARD follows | prevented of tracking-only's falls | max displacement (m) | "
+            "velocity RMSE in FALL_GUARD: IR / walking / following (m/s) |", "|---|---|---|---|"]
+    for g in GUARDS:
+        j = run(ctl, ["incoordination", "--runs", str(runs), "--seed", str(TUNING_SEED),
+                      "--baseline", "tracking", "--set", f'supervisor.fall_guard_reference="{g}"',
+                      "--set", "pacing.enabled=false"])
+        rows.append(f"| {g} | {base(j, 'prevented_of_its_falls')} of {base(j, 'falls')} | "
+                    f"{j['max_relative_displacement_m']:.3f} | "
+                    f"{fmt(j['velocity_rmse_after_alarm'], '.4f')} / "
+                    f"{fmt(j['walking_velocity_rmse_after_alarm'], '.4f')} / "
+                    f"{fmt(j['following_velocity_rmse'], '.4f')} |")
+    return rows
+
+
+def accept(ctl, runs, data):
+    rows = ["| run (fresh seeds / held-out subjects) | figures | command |", "|---|---|---|"]
+    for b in ("tracking", "mpc"):
+        j = run(ctl, ["incoordination", "--runs", str(runs), "--seed",
+                      str(FRESH_INCOORDINATION_SEED), "--baseline", b])
+        rows.append(
+            f"| incoordination, psr-mpc against {b} | {b} let {base(j, 'falls')} of {j['runs']} "
+            f"fall; psr-mpc prevented {base(j, 'prevented_of_its_falls')} of them and caused "
+            f"{base(j, 'caused_falls')}; falls {j['falls']}; alarms {j['alarms']} "
+            f"({base(j, 'leads')} before a {b} fall: lead median {fmt(base(j, 'lead_median_s'))} s,"
+            f" 5th pct {fmt(base(j, 'lead_p5_s'))} s); max displacement "
+            f"{j['max_relative_displacement_m']:.3f} m; velocity RMSE in FALL_GUARD "
+            f"{fmt(j['velocity_rmse_after_alarm'], '.4f')} (IR) / "
+            f"{fmt(j['walking_velocity_rmse_after_alarm'], '.4f')} (walking) / "
+            f"{fmt(j['following_velocity_rmse'], '.4f')} (following) m/s; max |f| "
+            f"{j['max_force_n']:.1f} N, cycles beyond a force limit {j['force_violations']} | "
+            f"`{j['_cmd']}` |")
+    j = run(ctl, ["incoordination", "--runs", str(runs), "--seed",
+                  str(FRESH_INCOORDINATION_SEED), "--baseline", "tracking", "--set",
+                  "pacing.enabled=false"])
+    rows.append(
+        f"| incoordination, the trigger alone (pacing off) | tracking let {base(j, 'falls')} fall, "
+        f"prevented {base(j, 'prevented_of_its_falls')}, caused {base(j, 'caused_falls')}; lead "
+        f"median {fmt(base(j, 'lead_median_s'))} s, 5th pct {fmt(base(j, 'lead_p5_s'))} s "
+        f"({base(j, 'leads')} runs) | `{j['_cmd']}` |")
+    for c in ("psr-mpc", "mpc", "tracking"):
+        j = run(ctl, ["normal", "--runs", str(runs), "--seed", str(FRESH_NORMAL_SEED),
+                      "--controller", c])
+        rows.append(f"| normal, {c} | alarms {j['alarms']} of {j['runs']} (false "
+                    f"{j['false_alarms']}); falls {j['falls']}; max displacement "
+                    f"{j['max_relative_displacement_m']:.3f} m; max |f| {j['max_force_n']:.1f} N; "
+                    f"cycles beyond a force limit {j['force_violations']} | `{j['_cmd']}` |")
+    for split, subjects in (("validation", VALIDATION), ("test", TEST)):
+        j = run(ctl, ["recorded", "--data", data, "--subjects", subjects, "--baseline",
+                      "tracking"])
+        r = j["recorded"]
+        rows.append(
+            f"| recorded, {split} subjects ({subjects}) | falls: within the support radius at "
+            f"the recorded impact {r['within_support_radius_at_impact']} of {r['fall_trials']}, "
+            f"median {fmt(r['median_displacement_at_impact_m'])} m (tracking-only "
+            f"{fmt(r['baseline_median_displacement_at_impact_m'])} m); activities: FALL_GUARD "
+            f"in {r['activity_trials_fall_guard']} of {r['activity_trials']}; skipped "
+            f"{j['skipped']}; velocity RMSE in FALL_GUARD "
+            f"{fmt(j['velocity_rmse_after_alarm'], '.4f')} (IR) / "
+            f"{fmt(j['following_velocity_rmse'], '.4f')} (following) m/s; cycles beyond a force "
+            f"limit {j['force_violations']} | `{j['_cmd']}` |")
+    return rows
+
+
+def main():
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--walkerctl", default="build/bin/walkerctl")
+    ap.add_argument("--runs", type=int, default=200)
+    ap.add_argument("--out", default="docs/fall_prevention_results.md")
+    ap.add_argument("--data", default="../shared/data/sisfall")
+    ap.add_argument("--parts", default="triggers,guard,accept")
+    a = ap.parse_args()
+    parts = a.parts.split(",")
+    out = ["# Fall prevention: measured (generated by tools/fall_prevention.py; `make fall-eval`)",
+           "", "Machine: the project's 2-core Debian 12 KVM guest. Everything is simulated "
+           "(the in-process simulated walker); `recorded` plays real SisFall IMU recordings as "
+           "the patient's chest IMU.", ""]
+    if "triggers" in parts:
+        out += ["## Triggers, alone and combined (tuning seeds "
+                f"{TUNING_SEED}-{TUNING_SEED + a.runs - 1})", ""] + triggers(a.walkerctl, a.runs) + [""]
+    if "guard" in parts:
+        out += ["## What FALL_GUARD follows (tuning seeds, pacing off)", ""] + \
+            guard(a.walkerctl, a.runs) + [""]
+    if "accept" in parts:
+        out += ["## Acceptance: the shipped configuration, fresh seeds and held-out subjects", ""] \
+            + accept(a.walkerctl, a.runs, a.data) + [""]
+    with open(a.out, "w") as f:
+        f.write("\n".join(out))
+    print(f"fall_prevention: wrote {a.out}", file=sys.stderr)
+
+
+if __name__ == "__main__":
+    main()
