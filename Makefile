@@ -11,7 +11,7 @@ DEMO_DIR  ?= $(BUILD)/demo
 # Seed 2 draws a fatigue event (legs give out for good); seed 1 a stumble the patient recovers.
 SEED      ?= 2
 
-.PHONY: all deps configure build test unit lint format demo asan clean train bench soak-hal
+.PHONY: all deps configure build test unit lint format demo fall-eval asan clean train bench soak-hal
 
 all: build
 
@@ -45,19 +45,32 @@ format:
 	@tools/lint.sh --fix $(BUILD)
 
 # The daemon itself on the simulated walker (walkerd --sim): 60 simulated seconds on the elliptic
-# path with a speed-incoordination event (the `fall` scenario), armed and in TRACK by itself, as
-# fast as the CPU allows (DEMO_FLAGS= --fast; empty it to run in real time and watch it with
-# `walkerctl --socket $(DEMO_DIR)/walkerd.sock monitor`). It prints the session: mode changes and
-# their causes, the alarm, the patient's outcome, tracking, forces, the loop's timing.
+# path, a patient whose legs give out (seed 2: fatigue at 38.7 s), armed and in TRACK by itself,
+# as fast as the CPU allows (DEMO_FLAGS= --fast; empty it to run in real time and watch it with
+# `walkerctl --socket $(DEMO_DIR)/walkerd.sock monitor`). It prints the session: the
+# prescription followed, the predicted fall, the switch to FALL_GUARD, the patient kept inside
+# the support region, the gentle stop together — with times — and the loop's timing. Then the
+# same run (same seed, same patient) under the paper's tracking-only baseline, beside it, as
+# paper 000 Fig. 11-12 and the relative displacement (tools/plot_fall.py).
 DEMO_FLAGS ?= --fast
+DEMO_SIM   = --set sim.incoordination.enabled=true --set sim.randomize_cog=true \
+             --set sim.randomize_patient=true --set sim.seed=$(SEED)
 demo: build
 	@mkdir -p $(DEMO_DIR)
 	$(BUILD)/bin/walkerd --config $(CONFIG) --sim $(DEMO_FLAGS) --duration 60 \
-	  --control-socket $(DEMO_DIR)/walkerd.sock --telemetry $(DEMO_DIR)/run.csv \
-	  --set sim.incoordination.enabled=true --set sim.seed=$(SEED) \
+	  --control-socket $(DEMO_DIR)/walkerd.sock --telemetry $(DEMO_DIR)/run.csv $(DEMO_SIM) \
 	  --set supervisor.auto_arm=true --set 'supervisor.start_mode="track"'
 	$(PYTHON) tools/plot_run.py $(DEMO_DIR)/run.csv -o $(DEMO_DIR)/run.png
-	@echo "demo: telemetry $(DEMO_DIR)/run.csv (+ run.truth.csv, the simulator's truth), plot $(DEMO_DIR)/run.png"
+	$(BUILD)/bin/walkerctl scenario incoordination --config $(CONFIG) --runs 1 --seed $(SEED) \
+	  --baseline tracking --plot $(DEMO_DIR)/fall
+	@echo "demo: telemetry $(DEMO_DIR)/run.csv (+ run.truth.csv, the simulator's truth), plot $(DEMO_DIR)/run.png;"
+	@echo "      paper 000 Fig. 11-12 and the displacement against tracking-only: $(DEMO_DIR)/fall/*.png"
+
+# Issue 12's figures (docs/fall_prevention_results.md): the triggers alone and combined, what
+# FALL_GUARD follows, and the acceptance runs (200 incoordination and 200 normal runs on fresh
+# seeds, every recorded SisFall trial of the validation and test subjects). ~40 min here.
+fall-eval: build
+	$(PYTHON) tools/fall_prevention.py --walkerctl $(BUILD)/bin/walkerctl --data $(SISFALL)
 
 # Address + undefined-behaviour sanitizers over the whole suite.
 asan: deps

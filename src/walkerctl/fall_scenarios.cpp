@@ -5,6 +5,7 @@
 #include <cstdio>
 #include <filesystem>
 #include <iostream>
+#include <stdexcept>
 #include <thread>
 
 #include <nlohmann/json.hpp>
@@ -191,10 +192,15 @@ std::vector<app::RecordedCase> loadCases(const FallScenarioOptions& o,
   app::RecordedPlayback playback;
   playback.body_from_sensor = config.fall.predictorConfig().body_from_sensor;
   playback.imu_rate_hz = config.sim.sensors.imu.rate_hz;
-  std::vector<app::RecordedCase> cases = app::loadRecordedCases(
-      o.data, o.subjects, o.trials, app::kRecordedWalkS,
-      [](const std::string& m) { std::fprintf(stderr, "walkerctl scenario: %s\n", m.c_str()); },
-      skipped, playback);
+  std::vector<app::RecordedCase> cases;
+  try {
+    cases = app::loadRecordedCases(
+        o.data, o.subjects, o.trials, app::kRecordedWalkS,
+        [](const std::string& m) { std::fprintf(stderr, "walkerctl scenario: %s\n", m.c_str()); },
+        skipped, playback);
+  } catch (const std::runtime_error& e) {
+    throw app::ConfigError(std::string("recorded: --data: ") + e.what());
+  }
   if (cases.empty())
     throw app::ConfigError("recorded: no trial of the chosen subjects under " + o.data);
   return cases;

@@ -80,6 +80,19 @@ void printSummary(const std::vector<app::SessionEvent>& events, const LoopRunner
     std::printf("  %s\n", app::describe(e).c_str());
   if (truth != nullptr) {
     const sim::RunSummary& s = *truth;
+    if (s.event.kind != sim::IncoordinationKind::kNone) {
+      std::printf("  incoordination: %s at %.2f s (the simulator's truth)\n",
+                  sim::toString(s.event.kind), s.event.onset_s);
+      for (const auto& e : events)
+        if (e.kind == app::SessionEvent::Kind::kTransition &&
+            e.transition.to == control::Mode::kFallGuard) {
+          std::printf(
+              "  fall predicted %.2f s after it: the walker followed the patient, then stopped "
+              "with him\n",
+              e.t_s - s.event.onset_s);
+          break;
+        }
+    }
     if (s.fall.fell)
       std::printf("  patient: FELL - balance lost at %.2f s, impact at %.2f s\n", s.fall.onset_s,
                   s.fall.impact_s);

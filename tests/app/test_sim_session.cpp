@@ -65,11 +65,13 @@ TEST(SimSession, TheMpcFollowsTheEllipseDespitePlantMismatch) {
 }
 
 TEST(SimSession, ThePatientWhoseLegsGiveOutFallsUnderTheTrackingController) {
-  // The tracking-only controller ignores the patient (paper 000 §3.3): whenever the legs give
-  // out for good (fatigue) the patient falls; a stumble may be recovered.
+  // The tracking-only controller ignores the patient (paper 000 §3.3: the baseline, without
+  // the pacing and FALL_GUARD of issue 12): whenever the legs give out for good (fatigue) the
+  // patient falls; a stumble may be recovered.
   int fell = 0, fatigue = 0;
   for (std::uint64_t seed = 1; seed <= 10; ++seed) {
-    WalkerConfig c = config({"sim.incoordination.enabled=true"});
+    WalkerConfig c = config({"sim.incoordination.enabled=true", "pacing.enabled=false",
+                             "supervisor.fall_guard=false"});
     c.sim.seed = seed;
     const sim::RunSummary s = run(c, "tracking", 60.0);
     ASSERT_TRUE(s.completed) << s.error;

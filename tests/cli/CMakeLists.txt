@@ -8,7 +8,8 @@ add_test(NAME cli.scenario_ellipse_json
                  --seconds 10 --json)
 add_test(NAME cli.scenario_fall_reports_the_fall
          COMMAND ${EXPECT} 0 "patient: FELL - balance lost at" -- ${CTL} scenario fall
-                 --config ${CFG} --seconds 60 --seed 3)
+                 --config ${CFG} --seconds 60 --seed 3 --set pacing.enabled=false
+                 --set supervisor.fall_guard=false)
 add_test(NAME cli.scenario_missing_config_exits_2
          COMMAND ${EXPECT} 2 "/nonexistent.toml: cannot open" -- ${CTL} scenario ellipse
                  --config /nonexistent.toml)
@@ -468,3 +469,30 @@ add_test(NAME cli.walkerd_against_walkersim_over_ptys_and_udp
          COMMAND /usr/bin/python3 ${WALKERD_CHECKS} walkersim ${BIN} ${CFG}
                  ${CMAKE_CURRENT_BINARY_DIR}/walkerd_walkersim 20)
 set_tests_properties(cli.walkerd_against_walkersim_over_ptys_and_udp PROPERTIES TIMEOUT 240)
+
+# Monte-Carlo fall scenarios (issue 12): the documented JSON, run by run; refusals.
+add_test(NAME cli.scenario_incoordination_json_has_the_documented_fields
+         COMMAND sh -c "${CTL} scenario incoordination --config ${CFG} --runs 2 --seed 100 \
+           --baseline tracking --json > mc.json && /usr/bin/python3 -c \"import json; \
+j = json.load(open('mc.json')); \
+missing = [k for k in ('runs','falls','prevented','alarms','false_alarms','mean_lead_s', \
+'velocity_rmse_after_alarm','max_relative_displacement_m','per_run') if k not in j]; \
+per = [k for k in ('seed','event','event_s','alarm_s','fell','onset_s','impact_s', \
+'max_relative_displacement_m','max_force_n') if k not in j['per_run'][0]]; \
+assert not missing and not per, (missing, per); \
+assert j['runs'] == 2 and [r['seed'] for r in j['per_run']] == [100, 101]; \
+assert j['baseline']['falls'] >= 1 and j['falls'] == 0, j\"")
+add_test(NAME cli.scenario_fall_controller_unknown_exits_2
+         COMMAND ${EXPECT} 2 "unknown controller \"psr\" .known: psr-mpc, mpc, tracking." --
+                 ${CTL} scenario normal --config ${CFG} --controller psr)
+add_test(NAME cli.scenario_recorded_refuses_a_training_subject
+         COMMAND ${EXPECT} 2 "SA01: the fall model was trained" -- ${CTL} scenario recorded
+                 --config ${CFG} --subjects SA01 --data ${PROJECT_SOURCE_DIR}/tests/data)
+add_test(NAME cli.scenario_recorded_names_a_missing_folder
+         COMMAND ${EXPECT} 2 "/nonexistent" -- ${CTL} scenario recorded --config ${CFG}
+                 --data /nonexistent)
+add_test(NAME cli.plot_fall_writes_the_figures
+         COMMAND sh -c "rm -rf plot_fall && ${CTL} scenario incoordination --config ${CFG} \
+           --runs 1 --seed 6 --baseline tracking --seconds 30 --plot plot_fall >/dev/null && \
+           test -s plot_fall/fig11_paths.png && test -s plot_fall/fig12_velocity.png && \
+           test -s plot_fall/displacement.png")

@@ -20,7 +20,7 @@ struct Clock {
   explicit Clock(const PacingParams& p) : ref(p) { ref.start(kLine); }
   path::PathSample step(double lag) {
     t += 0.01;
-    ref.advance(t, 0.01, lag);
+    ref.advance(t, lag);
     return ref.at(t);
   }
 };

@@ -40,7 +40,8 @@ app::WalkerConfig config(const std::vector<std::string>& overrides = {}) {
 /// cycle's reactions, cycle by cycle.
 class Bench {
  public:
-  Bench() : cycle_(std::make_unique<ControlCycle>(app::makeCycleSetup(config(), kConfig))) {}
+  explicit Bench(const std::vector<std::string>& overrides = {})
+      : cycle_(std::make_unique<ControlCycle>(app::makeCycleSetup(config(overrides), kConfig))) {}
 
   /// One cycle 10 ms after the last, with `spoil` applied to the fresh inputs.
   const CycleOutput& step(OperatorCommand c = OperatorCommand::kNone,
@@ -122,6 +123,150 @@ TEST(ControlCycle, AnInputThatStopsArrivingIsATimeoutWithinACycleOfItsLimit) {
   EXPECT_EQ(b.cycle().output().decision.latched, Cause::kPoseTimeout);
   // Ages 0.00 … 0.10 s are within the timeout; the 12th cycle (0.11 s) is not.
   EXPECT_EQ(cycles, 12);
+}
+
+/// The walker moving at 0.3 m/s along x (as the camera says), the patient at `patient_vx`.
+std::function<void(CycleInput&)> moving(double patient_vx) {
+  return [patient_vx](CycleInput& in) {
+    in.pose.velocity = Vec3(0.3, 0.0, 0.0);
+    in.speed.velocity = Vec3(patient_vx, 0.0, 0.0);
+  };
+}
+
+TEST(ControlCycle, APatientWhoStopsBehindAMovingWalkerEntersFallGuardOnHisLag) {
+  Bench b;
+  b.step(OperatorCommand::kArm);
+  b.step(OperatorCommand::kTrack);
+  // 3 mm more lag per cycle: trigger.displacement_m = 0.10 m is passed on the 34th cycle.
+  int cycles = 0;
+  while (b.cycle().output().decision.mode == Mode::kTrack && cycles < 100) {
+    b.step(OperatorCommand::kNone, moving(0.0));
+    ++cycles;
+  }
+  const CycleOutput& out = b.cycle().output();
+  EXPECT_EQ(out.decision.mode, Mode::kFallGuard);
+  EXPECT_EQ(out.decision.transition.cause, Cause::kFallAlarm);
+  EXPECT_EQ(cycles, 34);
+  EXPECT_EQ(out.record.fall_alarm, control::kSourceDisplacement);
+  EXPECT_NEAR(b.cycle().trigger().lag(), 0.102, 1e-9);
+}
+
+TEST(ControlCycle, APatientWhoKeepsPaceNeitherTriggersNorSlowsThePrescription) {
+  Bench b;
+  b.step(OperatorCommand::kArm);
+  b.step(OperatorCommand::kTrack);
+  for (int k = 0; k < 1000; ++k)
+    EXPECT_EQ(b.step(OperatorCommand::kNone, moving(0.3)).decision.mode, Mode::kTrack);
+  EXPECT_EQ(b.cycle().pacing().rate(), 1.0);
+  EXPECT_EQ(b.cycle().output().record.fall_alarm, 0);
+}
+
+TEST(ControlCycle, TheTrackReferenceWaitsForALaggingPatient) {
+  Bench b({"trigger.displacement_m=0.0"});  // the pacing alone
+  b.step(OperatorCommand::kArm);
+  b.step(OperatorCommand::kTrack);
+  for (int k = 0; k < 100; ++k)
+    b.step(OperatorCommand::kNone, moving(0.3));
+  const double tau = b.cycle().pacing().pathTime();
+  // 0.1 m/s slower: the lag passes wait_start (0.05 m) after 0.5 s and wait_full (0.15 m) after
+  // 1.5 s; from then on the prescription's clock stands still.
+  for (int k = 0; k < 200; ++k)
+    b.step(OperatorCommand::kNone, moving(0.2));
+  EXPECT_EQ(b.cycle().pacing().rate(), 0.0);
+  const double held = b.cycle().pacing().pathTime();
+  EXPECT_LT(held - tau, 1.5);  // it advanced less than the 2 s of wall clock
+  for (int k = 0; k < 100; ++k)
+    b.step(OperatorCommand::kNone, moving(0.2));
+  EXPECT_EQ(b.cycle().pacing().pathTime(), held);
+  EXPECT_EQ(b.cycle().output().record.ref_velocity.head<2>().norm(), 0.0);
+  EXPECT_EQ(b.cycle().output().decision.mode, Mode::kTrack);
+}
+
+TEST(ControlCycle, InActiveTheLagPacesButDoesNotEndTheSession) {
+  Bench b;
+  b.step(OperatorCommand::kArm);
+  b.step(OperatorCommand::kActive);
+  for (int k = 0; k < 200; ++k)
+    b.step(OperatorCommand::kNone, moving(0.0));
+  EXPECT_EQ(b.cycle().output().decision.mode, Mode::kActive);
+  EXPECT_NE(b.cycle().output().record.fall_alarm & control::kSourceDisplacement, 0);
+  EXPECT_EQ(b.cycle().pacing().rate(), 0.0);
+}
+
+/// A bench in FALL_GUARD: the patient stopped behind the moving walker.
+Bench inFallGuard() {
+  Bench b;
+  b.step(OperatorCommand::kArm);
+  b.step(OperatorCommand::kTrack);
+  for (int k = 0; k < 100 && b.cycle().output().decision.mode != Mode::kFallGuard; ++k)
+    b.step(OperatorCommand::kNone, moving(0.0));
+  EXPECT_EQ(b.cycle().output().decision.mode, Mode::kFallGuard);
+  return b;
+}
+
+TEST(ControlCycle, FallGuardNeverDrivesFasterThanThePatientWasAtEntry) {
+  Bench b = inFallGuard();
+  // He had stopped when the alarm came; if he (or a bad IR sensor) then says 0.3 m/s, the
+  // reference stays at his speed at entry, 0: the session ends standing, the forces change
+  // within the rate limit.
+  Vec4 last = b.cycle().output().force_n;
+  for (int k = 0; k < 300; ++k) {
+    const CycleOutput& out = b.step(OperatorCommand::kNone, moving(0.3));
+    EXPECT_LE(out.record.ref_velocity.head<2>().norm(), 1e-12);
+    EXPECT_LE((out.force_n - last).cwiseAbs().maxCoeff(), 6.0 + 1e-9);
+    last = out.force_n;
+  }
+}
+
+TEST(ControlCycle, FallGuardsEnvelopeFallsAtTheGuardDeceleration) {
+  Bench b;
+  b.step(OperatorCommand::kArm);
+  b.step(OperatorCommand::kTrack);
+  // The patient slows to 0.18 m/s: 1.2 mm of lag per cycle, FALL_GUARD after ~84 cycles.
+  for (int k = 0; k < 200 && b.cycle().output().decision.mode != Mode::kFallGuard; ++k)
+    b.step(OperatorCommand::kNone, moving(0.18));
+  ASSERT_EQ(b.cycle().output().decision.mode, Mode::kFallGuard);
+  // He walks on at 0.18 m/s: the reference follows him, then falls at 0.1 m/s² to zero.
+  for (int k = 1; k <= 250; ++k) {
+    const CycleOutput& out = b.step(OperatorCommand::kNone, moving(0.18));
+    const double cap = std::max(0.0, 0.18 - 0.1 * 0.01 * k);
+    EXPECT_NEAR(out.record.ref_velocity.x(), cap, 1e-9) << k;
+  }
+}
+
+TEST(ControlCycle, AStaleOrNonFiniteInputInFallGuardIsASafeStopWithoutAJump) {
+  const double nan = std::numeric_limits<double>::quiet_NaN();
+  {
+    Bench b = inFallGuard();
+    std::int64_t frozen = -1;
+    int cycles = 0;
+    Vec4 last = b.cycle().output().force_n;
+    while (b.cycle().output().decision.mode == Mode::kFallGuard && cycles < 100) {
+      const CycleOutput& out = b.step(OperatorCommand::kNone, [&](CycleInput& in) {
+        moving(0.0)(in);
+        if (frozen < 0) frozen = in.speed.t_ns;
+        in.speed.t_ns = frozen;  // the IR stops arriving
+      });
+      EXPECT_LE((out.force_n - last).cwiseAbs().maxCoeff(), 6.0 + 1e-9);
+      last = out.force_n;
+      ++cycles;
+    }
+    EXPECT_EQ(b.cycle().output().decision.latched, Cause::kSpeedTimeout);
+    EXPECT_EQ(b.cycle().output().decision.phase, StopPhase::kBraking);
+    EXPECT_EQ(cycles, 22);  // speed_timeout_s = 0.2 s: the 22nd cycle (0.21 s) is stale
+  }
+  {
+    Bench b = inFallGuard();
+    const Vec4 before = b.cycle().output().force_n;
+    const CycleOutput& out = b.step(OperatorCommand::kNone, [&](CycleInput& in) {
+      moving(0.0)(in);
+      in.speed.velocity.x() = nan;
+    });
+    EXPECT_EQ(out.decision.mode, Mode::kSafeStop);
+    EXPECT_EQ(out.decision.latched, Cause::kNonFinite);
+    EXPECT_TRUE(out.force_n.allFinite());
+    EXPECT_LE((out.force_n - before).cwiseAbs().maxCoeff(), 6.0 + 1e-9);
+  }
 }
 
 TEST(ControlCycle, SamplesReadTogetherAreSpacedBackToTheSensorsRate) {
@@ -225,7 +370,8 @@ TEST(ControlCycle, OneHundredThousandCyclesOfTheRealLoopAllocateNothing) {
                ? ((k / 6000) % 2 == 0 ? OperatorCommand::kTrack : OperatorCommand::kActive)
            : phase == 5000 ? OperatorCommand::kStop
                            : OperatorCommand::kNone;
-    if (phase == 4000 && (k / 6000) % 3 == 2)
+    // 1.8 s into a session (a fatigued patient's TRACK session may end in FALL_GUARD soon after).
+    if (phase == 300 && (k / 6000) % 3 == 2)
       hal.clock().sleepUntil(hal.clock().nowNs() + 300'000'000);
     test::AllocationCounter count;
     const CycleOutput& out = loop.runCycle(next);
@@ -273,7 +419,7 @@ TEST(ControlCycle, TheRealLoopMakesNoSystemCallAndTakesNoLock) {
                                                                           : OperatorCommand::kActive)
                                    : phase == 5000 ? OperatorCommand::kStop
                                                    : OperatorCommand::kNone;
-      if (k == 16000) hal.clock().sleepUntil(hal.clock().nowNs() + 300'000'000);  // → SAFE_STOP
+      if (k == 12300) hal.clock().sleepUntil(hal.clock().nowNs() + 300'000'000);  // → SAFE_STOP
       ++cycles_in[static_cast<std::size_t>(loop.runCycle(next).decision.mode)];
     }
     cycles = test::endRtProbe();

@@ -38,9 +38,10 @@ class PacedReference final : public path::Path {
 
   /// A new reference on `base` (not owned; it must outlive this): τ = 0, ρ = 1.
   void start(const path::Path& base) noexcept;
-  /// One cycle of dt_s with the patient `lag_m` behind the support point; afterwards at(now_s)
-  /// is the base path at the new τ. `now_s` is the caller's time of this cycle.
-  void advance(double now_s, double dt_s, double lag_m) noexcept;
+  /// A cycle at the caller's time `now_s` (0 at the mode's first cycle) with the patient `lag_m`
+  /// behind the support point: τ advances by the last pace over the time since the last cycle,
+  /// then the pace for the next follows the lag. at(now_s) is the base path at that τ.
+  void advance(double now_s, double lag_m) noexcept;
 
   path::PathSample at(double t_s) const noexcept override;
   double duration() const noexcept override;

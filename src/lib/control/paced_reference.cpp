@@ -30,8 +30,13 @@ void PacedReference::start(const path::Path& base) noexcept {
   now_s_ = 0.0;
 }
 
-void PacedReference::advance(double now_s, double dt_s, double lag_m) noexcept {
-  const double dt = std::isfinite(dt_s) && dt_s > 0.0 ? dt_s : 0.0;
+void PacedReference::advance(double now_s, double lag_m) noexcept {
+  const double elapsed = now_s - now_s_;
+  const double dt = std::isfinite(elapsed) && elapsed > 0.0 ? elapsed : 0.0;
+  // The clock ran at the last cycle's pace since the last cycle: at(now) is where that pace
+  // has brought the reference (a mode's first cycle is τ = 0, the prescription's start).
+  tau_ += rho_ * dt;
+  now_s_ = now_s;
   double target = 1.0;
   if (p_.enabled) {
     // A lag that is not a number pauses the prescription: waiting is the safe side.
@@ -42,8 +47,6 @@ void PacedReference::advance(double now_s, double dt_s, double lag_m) noexcept {
   }
   const double step = p_.max_rate_change_per_s * dt;
   rho_ = std::clamp(target, rho_ - step, rho_ + step);
-  tau_ += rho_ * dt;
-  now_s_ = now_s;
 }
 
 path::PathSample PacedReference::at(double t_s) const noexcept {

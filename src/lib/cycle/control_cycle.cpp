@@ -372,12 +372,12 @@ control::ControllerOutput ControlCycle::drive(const CycleInput& in,
   control::ControllerOutput u{force_, control::ControlStatus::kOk};
   switch (d.mode) {
     case Mode::kTrack:
-      paced_.advance(ci.t_s, dt_, trigger_.lag());
+      paced_.advance(ci.t_s, trigger_.lag());
       ci.desired = paced_.at(ci.t_s);
       u = run(*track_, ci);
       break;
     case Mode::kActive: {
-      paced_.advance(ci.t_s, dt_, trigger_.lag());
+      paced_.advance(ci.t_s, trigger_.lag());
       ci.desired = paced_.at(ci.t_s);
       u = run(ilc_, ci);
       const auto samples = static_cast<double>(ilc_.params().samples);
