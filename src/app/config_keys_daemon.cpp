@@ -59,13 +59,15 @@ void supervisorKeys(Builder& b) {
       .doc("FALL_GUARD ends (gentle stop, IDLE) once walker and patient stood this long");
   s.key("fall_guard_reference", &S::fall_guard_reference)
       .oneOf({"psr", "persistence", "blend", "decel"})
-      .doc("what FALL_GUARD follows: PSR's prediction, the measured velocity held, their mean, "
-           "or the measured velocity decelerating at fall_guard_decel_mps2");
+      .doc(
+          "what FALL_GUARD follows: PSR's prediction, the measured velocity held, their mean, "
+          "or the measured velocity decelerating at fall_guard_decel_mps2");
   s.key("fall_guard_decel_mps2", &S::fall_guard_decel_mps2)
       .leftOpen(0.0, 10.0)
       .unit("m/s^2")
-      .doc("the gentle stop: FALL_GUARD never goes faster than the speed at entry falling at "
-           "this rate (and decel's deceleration)");
+      .doc(
+          "the gentle stop: FALL_GUARD never goes faster than the speed at entry falling at "
+          "this rate (and decel's deceleration)");
 }
 
 void fallPreventionKeys(Builder& b) {
@@ -79,8 +81,9 @@ void fallPreventionKeys(Builder& b) {
   t.key("displacement_m", &T::displacement_m)
       .closed(0.0, 2.0)
       .unit("m")
-      .doc("the patient's estimated distance from the support point (IR speed - walker speed, "
-           "integrated)");
+      .doc(
+          "the patient's estimated distance from the support point (IR speed - walker speed, "
+          "integrated)");
   t.key("speed_gap_mps", &T::speed_gap_mps)
       .closed(0.0, 5.0)
       .unit("m/s")

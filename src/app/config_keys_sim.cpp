@@ -34,8 +34,9 @@ void simKeys(Builder& b) {
   s.key("randomize_cadence", &S::randomize_cadence)
       .doc("draw the patient's step frequency in [1.8, 2.0] Hz");
   s.key("randomize_patient", &S::randomize_patient)
-      .doc("draw the patient's mass in [45, 90] kg, the sensor noise x [0.5, 2] and the wheel "
-           "friction in [1, 4] N s/m");
+      .doc(
+          "draw the patient's mass in [45, 90] kg, the sensor noise x [0.5, 2] and the wheel "
+          "friction in [1, 4] N s/m");
 }
 
 void plantKeys(Builder& b) {

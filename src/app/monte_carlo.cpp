@@ -60,9 +60,9 @@ struct RunWatcher {
     }
     const Vec4& f = out.force_n;
     constexpr double kSlack = 1e-9;
-    const bool beyond = f.cwiseAbs().maxCoeff() > limits.max_force_n + kSlack ||
-                        ((f - last).cwiseAbs() / dt_s).maxCoeff() >
-                            limits.max_rate_nps * (1.0 + 1e-9) + kSlack;
+    const bool beyond =
+        f.cwiseAbs().maxCoeff() > limits.max_force_n + kSlack ||
+        ((f - last).cwiseAbs() / dt_s).maxCoeff() > limits.max_rate_nps * (1.0 + 1e-9) + kSlack;
     run.force_violations += beyond ? 1 : 0;
     last = f;
     if (!std::isnan(impact_s) && std::isnan(run.displacement_at_impact_m) && r.t_s >= impact_s)
@@ -87,9 +87,8 @@ FallRun runFallScenario(const WalkerConfig& config, const std::string& config_pa
   run.seed = config.sim.seed;
   RunWatcher watch{run, config.limits, 1.0 / config.loop.rate_hz, options.impact_s};
   const std::string track = options.controller == "tracking" ? "tracking" : "mpc";
-  const ScenarioRun s = runScenario(config, config_path, options.scenario, track,
-                                    options.seconds, options.telemetry_file, nullptr,
-                                    std::ref(watch));
+  const ScenarioRun s = runScenario(config, config_path, options.scenario, track, options.seconds,
+                                    options.telemetry_file, nullptr, std::ref(watch));
   const sim::RunSummary& m = s.summary;
   run.event = sim::toString(m.event.kind);
   run.event_s = m.event.kind == sim::IncoordinationKind::kNone ? kNoTime : m.event.onset_s;
@@ -99,6 +98,7 @@ FallRun runFallScenario(const WalkerConfig& config, const std::string& config_pa
   run.max_relative_displacement_m = m.max_displacement_m;
   run.max_force_n = m.max_force_n;
   run.max_force_rate_nps = m.max_force_rate_nps;
+  run.rms_position_error_m = m.rms_position_error_m;
   run.completed = m.completed && s.start_error.empty();
   run.error = !m.completed ? m.error : s.start_error;
   return run;
@@ -132,10 +132,11 @@ FallSummary summarize(const std::vector<FallRun>& runs, const std::vector<FallRu
     s.prevented += event && !r.fell ? 1 : 0;
     s.alarms += alarm ? 1 : 0;
     s.false_alarms += alarm && !event ? 1 : 0;
-    s.max_relative_displacement_m = std::max(s.max_relative_displacement_m,
-                                             r.max_relative_displacement_m);
+    s.max_relative_displacement_m =
+        std::max(s.max_relative_displacement_m, r.max_relative_displacement_m);
     s.max_force_n = std::max(s.max_force_n, r.max_force_n);
     s.force_violations += r.force_violations;
+    s.max_rms_position_error_m = std::max(s.max_rms_position_error_m, r.rms_position_error_m);
     sq += r.guard_sq_error;
     sq_walking += r.guard_sq_error_walking;
     sq_follow += r.follow_sq_error;

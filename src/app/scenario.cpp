@@ -8,11 +8,8 @@ namespace {
 std::vector<std::string> activeOverrides() {
   return {"path.kind=\"training\"",
           "join.enabled=false",  // the paper's step start: the walker at X(0), the path at x_d(0)
-          "sim.initial_pose=[3.0, 4.0, 0.9]",
-          "sim.initial_velocity=[0.0, 0.0, 0.0]",
-          "sim.randomize_cog=true",
-          "sim.patient.leading=true",
-          "sim.patient.max_speed_mps=2.0",
+          "sim.initial_pose=[3.0, 4.0, 0.9]", "sim.initial_velocity=[0.0, 0.0, 0.0]",
+          "sim.randomize_cog=true", "sim.patient.leading=true", "sim.patient.max_speed_mps=2.0",
           "sim.incoordination.enabled=false",
           // The patient starts on the path 2.2 m from the walker, not in its frame: the walker
           // cannot estimate his lag from a known start (control/fall_trigger.hpp), so neither
@@ -43,8 +40,7 @@ const std::vector<ScenarioDefinition>& scenarios() {
        "Monte-Carlo fall prevention: the elliptic path with a fatigue or stumble event at a "
        "random instant and severity, a random patient (mass, COG, cadence), sensor noise and "
        "plant mismatch per run",
-       {"sim.incoordination.enabled=true", "sim.randomize_cog=true",
-        "sim.randomize_patient=true"}},
+       {"sim.incoordination.enabled=true", "sim.randomize_cog=true", "sim.randomize_patient=true"}},
       {"normal",
        "Monte-Carlo false alarms: the incoordination scenario's random patients, no event",
        {"sim.incoordination.enabled=false", "sim.randomize_cog=true",

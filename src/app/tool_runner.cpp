@@ -18,6 +18,7 @@ int runTool(const std::string& script, const std::vector<std::string>& args) {
   std::vector<std::string> words{python, path};
   words.insert(words.end(), args.begin(), args.end());
   std::vector<char*> argv;
+  argv.reserve(words.size() + 1);
   for (auto& w : words)
     argv.push_back(w.data());
   argv.push_back(nullptr);

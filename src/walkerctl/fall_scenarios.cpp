@@ -51,6 +51,7 @@ nlohmann::ordered_json runJson(const app::FallRun& r, const app::FallRun* b) {
   j["guard_s"] = num(r.guard_s);
   j["max_force_rate_nps"] = r.max_force_rate_nps;
   j["force_violations"] = r.force_violations;
+  j["rms_position_error_m"] = r.rms_position_error_m;
   if (!std::isnan(r.displacement_at_impact_m))
     j["displacement_at_impact_m"] = r.displacement_at_impact_m;
   if (!r.source.empty()) j["source"] = r.source;
@@ -79,6 +80,7 @@ nlohmann::ordered_json summaryJson(const app::FallSummary& s) {
   j["skipped"] = s.skipped;
   j["max_force_n"] = s.max_force_n;
   j["force_violations"] = s.force_violations;
+  j["max_rms_position_error_m"] = s.max_rms_position_error_m;
   if (s.impact_runs + s.activity_runs > 0) {
     j["recorded"] = {{"fall_trials", s.impact_runs},
                      {"within_support_radius_at_impact", s.within_radius},
@@ -103,18 +105,18 @@ nlohmann::ordered_json summaryJson(const app::FallSummary& s) {
 void printSummary(const FallScenarioOptions& o, const app::FallSummary& s) {
   std::printf("scenario %s, controller %s: %d runs (%d skipped)\n", o.name.c_str(),
               o.controller.c_str(), s.runs, s.skipped);
-  std::printf("  falls %d, prevented %d (runs with an event and no fall)\n", s.falls,
-              s.prevented);
+  std::printf("  falls %d, prevented %d (runs with an event and no fall)\n", s.falls, s.prevented);
   std::printf("  alarms %d, false alarms %d (alarm, no event); mean lead %.3f s\n", s.alarms,
               s.false_alarms, s.mean_lead_s);
   std::printf(
       "  in FALL_GUARD: |v_walker - v_patient| RMS %.4f m/s against the IR measurement, %.4f "
       "m/s against his walking velocity (the gait's sway removed); %.4f m/s against the IR "
       "once the walker has reached its reference, while the gentle stop does not hold it back\n",
-      s.velocity_rmse_after_alarm, s.walking_velocity_rmse_after_alarm,
-      s.following_velocity_rmse);
-  std::printf("  max relative displacement %.3f m; max |f| %.1f N; cycles beyond a force limit %ld\n",
-              s.max_relative_displacement_m, s.max_force_n, s.force_violations);
+      s.velocity_rmse_after_alarm, s.walking_velocity_rmse_after_alarm, s.following_velocity_rmse);
+  std::printf(
+      "  max relative displacement %.3f m; max |f| %.1f N; cycles beyond a force limit %ld; "
+      "worst run's RMS position error in TRACK %.4f m\n",
+      s.max_relative_displacement_m, s.max_force_n, s.force_violations, s.max_rms_position_error_m);
   if (s.impact_runs + s.activity_runs > 0) {
     std::printf(
         "  recorded falls: displacement at the recorded impact within the support radius in %d "
@@ -231,8 +233,8 @@ int runFallScenarios(const FallScenarioOptions& o) {
   const std::vector<app::FallRun> runs = runAll(o, o.controller, first, jobs, plot_main, cases);
   std::vector<app::FallRun> baseline;
   if (!o.baseline.empty()) baseline = runAll(o, o.baseline, first, jobs, plot_base, cases);
-  const app::FallSummary s = app::summarize(runs, baseline, o.baseline, skipped,
-                                            base.sim.patient.support_radius_m);
+  const app::FallSummary s =
+      app::summarize(runs, baseline, o.baseline, skipped, base.sim.patient.support_radius_m);
   if (o.json) {
     nlohmann::ordered_json j = summaryJson(s);
     j["scenario"] = o.name;

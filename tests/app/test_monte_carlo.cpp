@@ -24,12 +24,11 @@ FallRun made(const std::string& event, double alarm_s, bool fell, double onset_s
 }
 
 TEST(MonteCarlo, TheSummaryCountsFallsPreventionsAndAlarms) {
-  const std::vector<FallRun> runs = {
-      made("fatigue", 11.0, false),       // prevented, alarm
-      made("stumble", kNoTime, false),    // prevented without an alarm
-      made("fatigue", 12.0, true, 13.0),  // alarm, fell anyway
-      made("none", 5.0, false),           // a false alarm
-      made("none", kNoTime, false)};
+  const std::vector<FallRun> runs = {made("fatigue", 11.0, false),     // prevented, alarm
+                                     made("stumble", kNoTime, false),  // prevented without an alarm
+                                     made("fatigue", 12.0, true, 13.0),  // alarm, fell anyway
+                                     made("none", 5.0, false),           // a false alarm
+                                     made("none", kNoTime, false)};
   const FallSummary s = summarize(runs, {}, "", 1);
   EXPECT_EQ(s.runs, 5);
   EXPECT_EQ(s.skipped, 1);
@@ -47,8 +46,7 @@ TEST(MonteCarlo, AgainstABaselineLeadsAreTakenBeforeItsLossOfBalance) {
                                      made("none", kNoTime, false)};
   const std::vector<FallRun> base = {made("fatigue", kNoTime, true, 12.0),
                                      made("fatigue", kNoTime, true, 12.5),
-                                     made("stumble", kNoTime, false),
-                                     made("none", kNoTime, false)};
+                                     made("stumble", kNoTime, false), made("none", kNoTime, false)};
   const FallSummary s = summarize(runs, base, "tracking", 0);
   EXPECT_EQ(s.baseline_falls, 2);
   EXPECT_EQ(s.prevented_of_baseline_falls, 2);

@@ -5,6 +5,8 @@
 
 #include <gtest/gtest.h>
 
+#include "temp_folder.hpp"
+
 #include <chrono>
 #include <cmath>
 #include <cstdio>
@@ -27,20 +29,8 @@ namespace {
 
 namespace fs = std::filesystem;
 
-struct TempDir {
-  fs::path path;
-  TempDir() {
-    path = fs::temp_directory_path() /
-           ("walker-recorded-" + std::to_string(::testing::UnitTest::GetInstance()->random_seed()) +
-            "-" + ::testing::UnitTest::GetInstance()->current_test_info()->name());
-    fs::remove_all(path);
-    fs::create_directories(path);
-  }
-  ~TempDir() { fs::remove_all(path); }
-  void write(const std::string& rel, const std::string& text) const {
-    fs::create_directories((path / rel).parent_path());
-    std::ofstream(path / rel, std::ios::binary) << text;
-  }
+struct TempDir : test::TempFolder {
+  TempDir() : TempFolder("walker-recorded") {}
 };
 
 std::string row(int ax, int ay, int az, int gx = 0, int gy = 0, int gz = 0) {
@@ -100,7 +90,7 @@ Loaded load(const TempDir& d, double walk_s, const RecordedPlayback& playback = 
             const std::vector<std::string>& trials = {}) {
   Loaded l;
   l.cases = loadRecordedCases(
-      d.path.string(), {"SA04"}, trials, walk_s,
+      d.path().string(), {"SA04"}, trials, walk_s,
       [&](const std::string& n) { l.notes.push_back(n); }, l.skipped, playback);
   return l;
 }
@@ -231,7 +221,7 @@ TEST(RecordedTrials, RefusesSubjectsTheModelWasTrainedOnOrThatAreOutsideItsSplit
   TempDir d;
   int skipped = 0;
   try {
-    loadRecordedCases(d.path.string(), {"SA04", "SA01"}, {}, 20.0, {}, skipped);
+    loadRecordedCases(d.path().string(), {"SA04", "SA01"}, {}, 20.0, {}, skipped);
     FAIL() << "accepted a training subject";
   } catch (const std::invalid_argument& e) {
     EXPECT_NE(std::string(e.what()).find("SA01: the fall model was trained on this subject"),
@@ -239,17 +229,17 @@ TEST(RecordedTrials, RefusesSubjectsTheModelWasTrainedOnOrThatAreOutsideItsSplit
         << e.what();
   }
   try {
-    loadRecordedCases(d.path.string(), {"SA20"}, {}, 20.0, {}, skipped);
+    loadRecordedCases(d.path().string(), {"SA20"}, {}, 20.0, {}, skipped);
     FAIL() << "accepted a subject outside the split";
   } catch (const std::invalid_argument& e) {
     EXPECT_NE(std::string(e.what()).find("SA20: not in the fall model's split"), std::string::npos)
         << e.what();
   }
-  EXPECT_THROW(loadRecordedCases(d.path.string(), {"SA04"}, {"X1"}, 20.0, {}, skipped),
+  EXPECT_THROW(loadRecordedCases(d.path().string(), {"SA04"}, {"X1"}, 20.0, {}, skipped),
                std::invalid_argument);
   std::vector<std::string> notes;
   EXPECT_TRUE(loadRecordedCases(
-                  d.path.string(), {"SA08"}, {}, 20.0,
+                  d.path().string(), {"SA08"}, {}, 20.0,
                   [&](const std::string& n) { notes.push_back(n); }, skipped)
                   .empty());
   ASSERT_EQ(notes.size(), 1u);

@@ -70,8 +70,8 @@ TEST(SimSession, ThePatientWhoseLegsGiveOutFallsUnderTheTrackingController) {
   // patient falls; a stumble may be recovered.
   int fell = 0, fatigue = 0;
   for (std::uint64_t seed = 1; seed <= 10; ++seed) {
-    WalkerConfig c = config({"sim.incoordination.enabled=true", "pacing.enabled=false",
-                             "supervisor.fall_guard=false"});
+    WalkerConfig c = config(
+        {"sim.incoordination.enabled=true", "pacing.enabled=false", "supervisor.fall_guard=false"});
     c.sim.seed = seed;
     const sim::RunSummary s = run(c, "tracking", 60.0);
     ASSERT_TRUE(s.completed) << s.error;

@@ -5,6 +5,8 @@
 #include <archive_entry.h>
 #include <gtest/gtest.h>
 
+#include "temp_folder.hpp"
+
 #include <cmath>
 #include <filesystem>
 #include <fstream>
@@ -19,20 +21,8 @@ const std::string kTwoRows =
     "  -9,-257, -25,  84, 247,  27,-120,-987,  63;\r\n"
     "   1,-277, -24, 127, 286,  57, -81,-1062,  69;\r\n";
 
-struct TempDir {
-  fs::path path;
-  TempDir() {
-    path = fs::temp_directory_path() /
-           ("walker-sisfall-" + std::to_string(::testing::UnitTest::GetInstance()->random_seed()) +
-            "-" + ::testing::UnitTest::GetInstance()->current_test_info()->name());
-    fs::remove_all(path);
-    fs::create_directories(path);
-  }
-  ~TempDir() { fs::remove_all(path); }
-  void write(const std::string& rel, const std::string& text) const {
-    fs::create_directories((path / rel).parent_path());
-    std::ofstream(path / rel, std::ios::binary) << text;
-  }
+struct TempDir : test::TempFolder {
+  TempDir() : TempFolder("walker-sisfall") {}
 };
 
 struct ReadResult {
@@ -83,7 +73,7 @@ TEST(SisFallReader, FoldersSkipStrayFilesAndTakeTheSubjectFromTheFolder) {
   d.write("SA15/F01_SA15_R02.txt", kTwoRows + kTwoRows);
   d.write("SA15/desktop.ini", "[.ShellClassInfo]\n");
   d.write("README.txt", "not a subject");
-  const auto sources = listSisFallSources(d.path.string());
+  const auto sources = listSisFallSources(d.path().string());
   ASSERT_EQ(sources.size(), 1u);
   const auto [trials, notes] = readAll(sources[0]);
   ASSERT_EQ(trials.size(), 2u);
@@ -118,10 +108,10 @@ void writeTarXz(const fs::path& path,
 
 TEST(SisFallReader, ReadsTarXzArchivesDirectlyInNameOrder) {
   TempDir d;
-  writeTarXz(d.path / "SE02.tar.xz", {{"SE02/D05_SE02_R02.txt", kTwoRows + kTwoRows},
-                                      {"SE02/D01_SE02_R01.txt", kTwoRows},
-                                      {"SE02/desktop.ini", "x"}});
-  const auto sources = listSisFallSources(d.path.string(), {"SE02"});
+  writeTarXz(d.path() / "SE02.tar.xz", {{"SE02/D05_SE02_R02.txt", kTwoRows + kTwoRows},
+                                        {"SE02/D01_SE02_R01.txt", kTwoRows},
+                                        {"SE02/desktop.ini", "x"}});
+  const auto sources = listSisFallSources(d.path().string(), {"SE02"});
   ASSERT_EQ(sources.size(), 1u);
   const auto [trials, notes] = readAll(sources[0]);
   ASSERT_EQ(trials.size(), 2u);
@@ -129,14 +119,14 @@ TEST(SisFallReader, ReadsTarXzArchivesDirectlyInNameOrder) {
   EXPECT_EQ(trials[1].counts.size(), 4u);
   EXPECT_EQ(trials[0].source, "SE02.tar.xz:SE02/D01_SE02_R01.txt");
   ASSERT_EQ(notes.size(), 1u);
-  EXPECT_TRUE(listSisFallSources(d.path.string(), {"SA01"}).empty());
+  EXPECT_TRUE(listSisFallSources(d.path().string(), {"SA01"}).empty());
 }
 
 TEST(SisFallReader, ACorruptArchiveIsANoteNotAFailure) {
   TempDir d;
   d.write("SA01.tar.xz", "this is not xz data");
   std::vector<std::string> notes;
-  readSisFallSource((d.path / "SA01.tar.xz").string(), [](SisFallTrial&&) { FAIL(); },
+  readSisFallSource((d.path() / "SA01.tar.xz").string(), [](SisFallTrial&&) { FAIL(); },
                     [&](const std::string& n) { notes.push_back(n); });
   ASSERT_EQ(notes.size(), 1u);
   EXPECT_NE(notes[0].find("SA01.tar.xz"), std::string::npos) << notes[0];

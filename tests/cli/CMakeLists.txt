@@ -496,3 +496,19 @@ add_test(NAME cli.plot_fall_writes_the_figures
            --runs 1 --seed 6 --baseline tracking --seconds 30 --plot plot_fall >/dev/null && \
            test -s plot_fall/fig11_paths.png && test -s plot_fall/fig12_velocity.png && \
            test -s plot_fall/displacement.png")
+# A recording that cannot be read is named, skipped and counted; the other runs go on.
+add_test(NAME cli.scenario_recorded_skips_and_counts_an_unreadable_trial
+         COMMAND sh -c "rm -rf rec_data && mkdir -p rec_data/SA03 && /usr/bin/python3 -c \"
+import math
+row = lambda a: '%d,%d,%d,%d,%d,%d,0,0,0;' % a
+walk = [row((0, -256 + int(20 * math.sin(i / 10)), 0, 0, 0, 0)) for i in range(800)]
+fall = [row((0, -256, 0, 0, 0, 0)) for i in range(300)] + [row((900, 900, 900, 0, 0, 0))] + \
+       [row((0, 0, -256, 0, 0, 0)) for i in range(300)]
+open('rec_data/SA03/D01_SA03_R01.txt', 'w').write(chr(10).join(walk))
+open('rec_data/SA03/F01_SA03_R01.txt', 'w').write(chr(10).join(fall))
+open('rec_data/SA03/F02_SA03_R01.txt', 'w').write('not,a,trial' + chr(10) + 'x;')\" && \
+           ${CTL} scenario recorded --config ${CFG} --data rec_data --subjects SA03 --json \
+             > rec.json 2> rec.err; grep -q 'F02_SA03_R01.txt' rec.err && /usr/bin/python3 -c \"
+import json; j = json.load(open('rec.json'))
+assert j['skipped'] == 1 and j['runs'] == 2, (j['skipped'], j['runs'])
+assert j['recorded']['fall_trials'] == 1, j['recorded']\"")

@@ -12,10 +12,10 @@
 //
 // (s: the support point in the walker frame). What triggers is the lag: d against the walker's
 // direction of motion (all of |d| while it stands) — a patient ahead of the frame, as a leading
-// patient in active training is, is no sign of a fall. A leak (displacement_leak_s) would bound what a
-// velocity bias of either sensor accumulates, but it also forgets a lag that lasts — a fatigued
-// patient held behind by the paced reference for tens of seconds — and the walker would then
-// drive away from him: it is off by default (the IR and camera velocities are unbiased; a
+// patient in active training is, is no sign of a fall. A leak (displacement_leak_s) would bound
+// what a velocity bias of either sensor accumulates, but it also forgets a lag that lasts — a
+// fatigued patient held behind by the paced reference for tens of seconds — and the walker would
+// then drive away from him: it is off by default (the IR and camera velocities are unbiased; a
 // sensor with a known bias needs a leak of some minutes, docs/fall_prevention.md).
 // A chest IMU's lean and the speed gap itself (ḋ against the walker's motion, low-passed: the
 // gait's sideways sway is no sign) are further signs, each with its own threshold. Each source
@@ -40,9 +40,9 @@ enum FallSource : std::uint8_t {
 
 struct FallTriggerParams {
   bool lstm = true;
-  double displacement_m = 0.10;  // lag() beyond this (0: off)
-  double speed_gap_mps = 0.0;    // 0: off
-  double lean_rad = 0.0;         // 0: off
+  double displacement_m = 0.10;      // lag() beyond this (0: off)
+  double speed_gap_mps = 0.0;        // 0: off
+  double lean_rad = 0.0;             // 0: off
   double displacement_leak_s = 0.0;  // 0: none (see the header's note)
   double speed_gap_filter_s = 0.3;
   double lean_filter_s = 0.1;
@@ -59,7 +59,7 @@ struct FallTriggerInput {
   bool walker_fresh = false;  // a fresh, finite walker pose and velocity
   Vec3 walker_pose = Vec3::Zero();
   Vec3 walker_velocity = Vec3::Zero();
-  bool imu_fresh = false;  // a fresh, finite chest attitude
+  bool imu_fresh = false;         // a fresh, finite chest attitude
   Vec3 imu_angle = Vec3::Zero();  // roll, pitch, yaw
 };
 

@@ -244,9 +244,9 @@ class ControlCycle {
   Vec3 patient_lp_ = Vec3::Zero();
   bool repetition_done_ = false;
   control::Cause last_cause_ = control::Cause::kNone;
-  std::array<Vec3, control::kMpcMaxPredictionHorizon + 1> horizon_{};  // patient: ξ(k..k+N_p)
+  std::array<Vec3, control::kMpcMaxPredictionHorizon + 1> horizon_{};    // patient: ξ(k..k+N_p)
   std::array<Vec3, control::kMpcMaxPredictionHorizon + 1> guard_ref_{};  // FALL_GUARD's reference
-  std::array<Vec3, control::kMpcMaxPredictionHorizon + 1> brake_{};    // braking ramp
+  std::array<Vec3, control::kMpcMaxPredictionHorizon + 1> brake_{};      // braking ramp
   double guard_speed0_ = 0.0;  // FALL_GUARD's envelope at entry
   double guard_rate0_ = 0.0;
   std::array<Vec3, control::kMpcMaxPredictionHorizon> psr_out_{};

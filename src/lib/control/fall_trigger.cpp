@@ -10,8 +10,12 @@ namespace walker::control {
 namespace {
 constexpr double kMovingMps = 0.05;  // below it the walker "stands": the lag is |d|
 
-bool nonNegative(double v) { return std::isfinite(v) && v >= 0.0; }
-bool positive(double v) { return std::isfinite(v) && v > 0.0; }
+bool nonNegative(double v) {
+  return std::isfinite(v) && v >= 0.0;
+}
+bool positive(double v) {
+  return std::isfinite(v) && v > 0.0;
+}
 }  // namespace
 
 std::string FallTriggerParams::validate() const {
@@ -54,11 +58,13 @@ std::uint8_t FallTrigger::update(const FallTriggerInput& in) noexcept {
     const Vec2 v_support =
         in.walker_velocity.head<2>() + in.walker_velocity.z() * Vec2(-r.y(), r.x());
     const Vec2 gap = in.patient_velocity.head<2>() - v_support;
-    const Vec2 leak = p_.displacement_leak_s > 0.0 ? Vec2(d_ / p_.displacement_leak_s) : Vec2::Zero();
+    const Vec2 leak =
+        p_.displacement_leak_s > 0.0 ? Vec2(d_ / p_.displacement_leak_s) : Vec2::Zero();
     d_ += dt * (gap - leak);
     // Behind, along the walker's motion: the gait's sideways sway (±0.1 m/s) is no sign.
     const double speed = in.walker_velocity.head<2>().norm();
-    const Vec2 along = speed > kMovingMps ? Vec2(in.walker_velocity.head<2>() / speed) : Vec2::Zero();
+    const Vec2 along =
+        speed > kMovingMps ? Vec2(in.walker_velocity.head<2>() / speed) : Vec2::Zero();
     const double falling_behind = speed > kMovingMps ? std::max(0.0, -gap.dot(along)) : gap.norm();
     gap_ += std::min(1.0, dt / p_.speed_gap_filter_s) * (falling_behind - gap_);
     lag_ = speed > kMovingMps ? std::max(0.0, -d_.dot(along)) : d_.norm();

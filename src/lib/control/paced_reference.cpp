@@ -40,10 +40,10 @@ void PacedReference::advance(double now_s, double lag_m) noexcept {
   double target = 1.0;
   if (p_.enabled) {
     // A lag that is not a number pauses the prescription: waiting is the safe side.
-    target = std::isnan(lag_m) ? 0.0
-                               : std::clamp((p_.wait_full_m - lag_m) /
-                                                (p_.wait_full_m - p_.wait_start_m),
-                                            0.0, 1.0);
+    target =
+        std::isnan(lag_m)
+            ? 0.0
+            : std::clamp((p_.wait_full_m - lag_m) / (p_.wait_full_m - p_.wait_start_m), 0.0, 1.0);
   }
   const double step = p_.max_rate_change_per_s * dt;
   rho_ = std::clamp(target, rho_ - step, rho_ + step);

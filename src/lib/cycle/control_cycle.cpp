@@ -182,7 +182,8 @@ void ControlCycle::predictPatient(const CycleInput& in) noexcept {
         v = 0.5 * (now + psr_out_[i - 1]);
         break;
       case GuardReference::kDecel: {
-        const double speed = std::max(0.0, speed0 - guard_decel_mps2_ * static_cast<double>(i) * dt_);
+        const double speed =
+            std::max(0.0, speed0 - guard_decel_mps2_ * static_cast<double>(i) * dt_);
         v = speed0 > 0.0 ? Vec3(now * (speed / speed0)) : Vec3(Vec3::Zero());
         break;
       }

@@ -77,11 +77,11 @@ SimParams SimulatedWalker::resolve(const SimParams& in, util::Rng& rng) {
     p.plant.body.patient_mass_kg = patient_mass;
     p.plant.friction_ns_per_m = friction;
     SensorParams& n = p.sensors;
-    for (double* v : {&n.imu.accel_density_mps2, &n.imu.gyro_density_rps,
-                      &n.imu.accel_bias_sigma_mps2, &n.imu.gyro_bias_sigma_rps,
-                      &n.imu.angle_noise_rad, &n.camera_position_noise_m,
-                      &n.camera_heading_noise_rad, &n.camera_velocity_noise_mps,
-                      &n.camera_rate_noise_rps, &n.ir_speed_noise_mps, &n.ir_rate_noise_rps})
+    for (double* v :
+         {&n.imu.accel_density_mps2, &n.imu.gyro_density_rps, &n.imu.accel_bias_sigma_mps2,
+          &n.imu.gyro_bias_sigma_rps, &n.imu.angle_noise_rad, &n.camera_position_noise_m,
+          &n.camera_heading_noise_rad, &n.camera_velocity_noise_mps, &n.camera_rate_noise_rps,
+          &n.ir_speed_noise_mps, &n.ir_rate_noise_rps})
       *v *= noise;
   }
   return p;

@@ -20,19 +20,20 @@ inline constexpr double kNoTime = std::numeric_limits<double>::quiet_NaN();
 
 struct FallRun {
   std::uint64_t seed = 0;
-  std::string event = "none";  // the incoordination's kind (none, fatigue, stumble, recorded)
-  double event_s = kNoTime;    // its onset
-  double alarm_s = kNoTime;    // the first cycle the fall trigger was active (any mode)
+  std::string event = "none";      // the incoordination's kind (none, fatigue, stumble, recorded)
+  double event_s = kNoTime;        // its onset
+  double alarm_s = kNoTime;        // the first cycle the fall trigger was active (any mode)
   std::uint8_t alarm_sources = 0;  // control::FallSource bits at that cycle
   double guard_s = kNoTime;        // FALL_GUARD entered
   bool fell = false;               // the simulator's ground truth: balance lost
   double onset_s = kNoTime;        // balance lost
   double impact_s = kNoTime;       // chest on the ground
-  double max_relative_displacement_m = 0.0;  // |patient − support point|, the whole run
+  double max_relative_displacement_m = 0.0;   // |patient − support point|, the whole run
   double displacement_at_impact_m = kNoTime;  // recorded: at the recording's impact
   double max_force_n = 0.0;
   double max_force_rate_nps = 0.0;
-  long force_violations = 0;  // cycles with a command beyond the force or force-rate limit
+  double rms_position_error_m = 0.0;  // TRACK against the prescription, after the settle time
+  long force_violations = 0;          // cycles with a command beyond the force or force-rate limit
   // FALL_GUARD: the walker's true velocity against the patient's measured (IR) velocity.
   long guard_cycles = 0;
   double guard_sq_error = 0.0;  // Σ |v_walker − v_patient|² over guard_cycles (m²/s², planar)
@@ -51,7 +52,7 @@ struct FallRunOptions {
   std::string scenario;    // for the record
   std::string controller;  // psr-mpc | mpc | tracking
   double seconds = 60.0;
-  double impact_s = kNoTime;  // recorded: where to read the displacement at impact
+  double impact_s = kNoTime;   // recorded: where to read the displacement at impact
   std::string telemetry_file;  // "": none (else the daemon's telemetry and the truth beside it)
 };
 
@@ -70,16 +71,17 @@ struct FallSummary {
   int runs = 0;
   int skipped = 0;  // runs that could not be run (a recording that could not be read)
   int falls = 0;
-  int prevented = 0;     // runs with an incoordination event and no fall
-  int alarms = 0;        // runs with an alarm
-  int false_alarms = 0;  // runs with an alarm and no event
+  int prevented = 0;             // runs with an incoordination event and no fall
+  int alarms = 0;                // runs with an alarm
+  int false_alarms = 0;          // runs with an alarm and no event
   double mean_lead_s = kNoTime;  // alarm before the loss of balance (the baseline's, if given)
-  double velocity_rmse_after_alarm = kNoTime;  // pooled over every FALL_GUARD cycle
+  double velocity_rmse_after_alarm = kNoTime;          // pooled over every FALL_GUARD cycle
   double walking_velocity_rmse_after_alarm = kNoTime;  // against the walking velocity (truth)
   double following_velocity_rmse = kNoTime;  // against the IR measurement, following cycles
   double max_relative_displacement_m = 0.0;
   double max_force_n = 0.0;
   long force_violations = 0;
+  double max_rms_position_error_m = 0.0;  // the worst run's TRACK error against the prescription
   // recorded: the relative displacement at the recording's impact (fall trials), FALL_GUARD
   // in the activity trials.
   int impact_runs = 0;
