@@ -26,14 +26,15 @@ FRESH_NORMAL_SEED = 7000
 VALIDATION = "SA04,SA08,SA13,SE02,SE08"
 TEST = "SA03,SA09,SA16,SE07"
 
+NO_GAP = "trigger.speed_gap_mps=0.0"
 TRIGGERS = [
-    ("lstm alone", ["trigger.lstm=true", "trigger.displacement_m=0.0"]),
-    ("lag (displacement) alone", ["trigger.lstm=false", "trigger.displacement_m=0.10"]),
+    ("lstm alone", ["trigger.lstm=true", "trigger.displacement_m=0.0", NO_GAP]),
+    ("lag (displacement) alone", ["trigger.lstm=false", "trigger.displacement_m=0.10", NO_GAP]),
     ("speed gap alone (0.10 m/s)", ["trigger.lstm=false", "trigger.displacement_m=0.0",
                                     "trigger.speed_gap_mps=0.10"]),
-    ("lean alone (0.30 rad)", ["trigger.lstm=false", "trigger.displacement_m=0.0",
+    ("lean alone (0.30 rad)", ["trigger.lstm=false", "trigger.displacement_m=0.0", NO_GAP,
                                "trigger.lean_rad=0.30"]),
-    ("lstm + lag (shipped)", []),
+    ("lstm + lag (shipped)", [NO_GAP]),
     ("lstm + lag + speed gap", ["trigger.speed_gap_mps=0.10"]),
 ]
 GUARDS = ["psr", "persistence", "blend", "decel"]
@@ -82,13 +83,13 @@ def triggers(ctl, runs):
     return rows
 
 
-def guard(ctl, runs, seed=TUNING_SEED):
+def guard(ctl, runs, seed=TUNING_SEED, trigger=()):
     rows = ["| FALL_GUARD follows | prevented of tracking-only's falls | max displacement (m) | "
             "velocity RMSE in FALL_GUARD: IR / walking / following (m/s) |", "|---|---|---|---|"]
     for g in GUARDS:
         j = run(ctl, ["incoordination", "--runs", str(runs), "--seed", str(seed),
                       "--baseline", "tracking", "--set", f'supervisor.fall_guard_reference="{g}"',
-                      "--set", "pacing.enabled=false"])
+                      "--set", "pacing.enabled=false"] + sets(trigger))
         rows.append(f"| {g} | {base(j, 'prevented_of_its_falls')} of {base(j, 'falls')} | "
                     f"{j['max_relative_displacement_m']:.3f} | "
                     f"{fmt(j['velocity_rmse_after_alarm'], '.4f')} / "
@@ -165,12 +166,13 @@ def main():
                 f"{TUNING_SEED}-{TUNING_SEED + a.tuning_runs - 1})", ""] + \
             triggers(a.walkerctl, a.tuning_runs) + [""]
     if "guard" in parts:
-        out += ["## What FALL_GUARD follows (tuning seeds, pacing off)", ""] + \
-            guard(a.walkerctl, a.tuning_runs) + [""]
+        # The choice was made with the trigger of the time, the LSTM and the lag.
+        out += ["## What FALL_GUARD follows (tuning seeds, pacing off, trigger lstm + lag)", ""] + \
+            guard(a.walkerctl, a.tuning_runs, TUNING_SEED, [NO_GAP]) + [""]
     if "guard-fresh" in parts:
         out += ["## What FALL_GUARD follows, reported on fresh seeds "
                 f"({FRESH_INCOORDINATION_SEED}-{FRESH_INCOORDINATION_SEED + a.tuning_runs - 1}, "
-                "pacing off)", ""] + \
+                "pacing off, the shipped trigger)", ""] + \
             guard(a.walkerctl, a.tuning_runs, FRESH_INCOORDINATION_SEED) + [""]
     if "accept" in parts:
         out += ["## Acceptance: the shipped configuration, fresh seeds and held-out subjects", ""] \

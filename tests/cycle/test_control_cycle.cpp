@@ -134,7 +134,7 @@ std::function<void(CycleInput&)> moving(double patient_vx) {
 }
 
 TEST(ControlCycle, APatientWhoStopsBehindAMovingWalkerEntersFallGuardOnHisLag) {
-  Bench b;
+  Bench b({"trigger.speed_gap_mps=0.0"});  // the lag alone
   b.step(OperatorCommand::kArm);
   b.step(OperatorCommand::kTrack);
   // 3 mm more lag per cycle: trigger.displacement_m = 0.10 m is passed on the 34th cycle.
@@ -151,6 +151,24 @@ TEST(ControlCycle, APatientWhoStopsBehindAMovingWalkerEntersFallGuardOnHisLag) {
   EXPECT_NEAR(b.cycle().trigger().lag(), 0.102, 1e-9);
 }
 
+TEST(ControlCycle, APatientWhoStopsBehindAMovingWalkerEntersFallGuardOnTheSpeedGapFirst) {
+  Bench b({"trigger.speed_gap_mps=0.10"});  // off in the shipped configuration
+  b.step(OperatorCommand::kArm);
+  b.step(OperatorCommand::kTrack);
+  // 0.3 m/s behind, low-passed over 0.3 s: beyond trigger.speed_gap_mps = 0.1 m/s after
+  // 0.3 s · ln(3/2) ≈ 0.12 s, long before the lag's 0.10 m.
+  int cycles = 0;
+  while (b.cycle().output().decision.mode == Mode::kTrack && cycles < 100) {
+    b.step(OperatorCommand::kNone, moving(0.0));
+    ++cycles;
+  }
+  const CycleOutput& out = b.cycle().output();
+  EXPECT_EQ(out.decision.mode, Mode::kFallGuard);
+  EXPECT_EQ(out.record.fall_alarm, control::kSourceSpeedGap);
+  EXPECT_GE(cycles, 12);
+  EXPECT_LE(cycles, 14);
+}
+
 TEST(ControlCycle, APatientWhoKeepsPaceNeitherTriggersNorSlowsThePrescription) {
   Bench b;
   b.step(OperatorCommand::kArm);
@@ -162,7 +180,7 @@ TEST(ControlCycle, APatientWhoKeepsPaceNeitherTriggersNorSlowsThePrescription) {
 }
 
 TEST(ControlCycle, TheTrackReferenceWaitsForALaggingPatient) {
-  Bench b({"trigger.displacement_m=0.0"});  // the pacing alone
+  Bench b({"trigger.displacement_m=0.0", "trigger.speed_gap_mps=0.0"});  // the pacing alone
   b.step(OperatorCommand::kArm);
   b.step(OperatorCommand::kTrack);
   for (int k = 0; k < 100; ++k)
