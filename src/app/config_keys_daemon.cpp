@@ -87,8 +87,9 @@ void fallPreventionKeys(Builder& b) {
   t.key("speed_gap_mps", &T::speed_gap_mps)
       .closed(0.0, 5.0)
       .unit("m/s")
-      .doc("the patient falling behind the support point along the walker's motion, "
-           "low-passed over speed_gap_filter_s");
+      .doc(
+          "the patient falling behind the support point along the walker's motion, "
+          "low-passed over speed_gap_filter_s");
   t.key("lean_rad", &T::lean_rad)
       .closed(0.0, 1.6)
       .unit("rad")
