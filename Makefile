@@ -45,7 +45,7 @@ format:
 	@tools/lint.sh --fix $(BUILD)
 
 # The daemon itself on the simulated walker (walkerd --sim): 60 simulated seconds on the elliptic
-# path, a patient whose legs give out (seed 2: fatigue at 38.7 s), armed and in TRACK by itself,
+# path, a patient whose legs give out (seed 2: fatigue at 38.74 s), armed and in TRACK by itself,
 # as fast as the CPU allows (DEMO_FLAGS= --fast; empty it to run in real time and watch it with
 # `walkerctl --socket $(DEMO_DIR)/walkerd.sock monitor`). It prints the session: the
 # prescription followed, the predicted fall, the switch to FALL_GUARD, the patient kept inside
