@@ -3,8 +3,10 @@
 #include <atomic>
 #include <cmath>
 #include <cstdio>
+#include <exception>
 #include <filesystem>
 #include <iostream>
+#include <mutex>
 #include <stdexcept>
 #include <thread>
 
@@ -155,27 +157,36 @@ std::vector<app::FallRun> runAll(const FallScenarioOptions& o, const std::string
   const int count = cases.empty() ? o.runs : static_cast<int>(cases.size());
   std::vector<app::FallRun> runs(static_cast<std::size_t>(count));
   std::atomic<int> next{0};
+  // A run that cannot start (a model that does not load, say) stops them all; the first such
+  // error is thrown here, on the caller's thread, after every worker has ended.
+  std::mutex failure_lock;
+  std::exception_ptr failure;
   auto worker = [&] {
-    for (int i = next++; i < count; i = next++) {
-      app::WalkerConfig cfg = config;
-      cfg.sim.seed = first + static_cast<std::uint64_t>(i);
-      app::FallRunOptions ro;
-      ro.scenario = o.name;
-      ro.controller = controller;
-      ro.seconds = o.seconds;
-      if (i == 0) ro.telemetry_file = plot_file;
-      std::string source;
-      if (!cases.empty()) {
-        const app::RecordedCase& c = cases[static_cast<std::size_t>(i)];
-        app::applyRecorded(c, cfg.sim);
-        ro.seconds = c.fall ? c.impact_s + kAfterImpactS : c.track->durationS();
-        ro.impact_s = c.fall ? c.impact_s : app::kNoTime;
-        source = c.walking_source + " + " + c.event_source;
+    for (int i = next++; i < count; i = next++)
+      try {
+        app::WalkerConfig cfg = config;
+        cfg.sim.seed = first + static_cast<std::uint64_t>(i);
+        app::FallRunOptions ro;
+        ro.scenario = o.name;
+        ro.controller = controller;
+        ro.seconds = o.seconds;
+        if (i == 0) ro.telemetry_file = plot_file;
+        std::string source;
+        if (!cases.empty()) {
+          const app::RecordedCase& c = cases[static_cast<std::size_t>(i)];
+          app::applyRecorded(c, cfg.sim);
+          ro.seconds = c.fall ? c.impact_s + kAfterImpactS : c.track->durationS();
+          ro.impact_s = c.fall ? c.impact_s : app::kNoTime;
+          source = c.walking_source + " + " + c.event_source;
+        }
+        app::FallRun r = app::runFallScenario(cfg, o.config, ro);
+        r.source = source;
+        runs[static_cast<std::size_t>(i)] = std::move(r);
+      } catch (...) {
+        const std::lock_guard<std::mutex> hold(failure_lock);
+        if (!failure) failure = std::current_exception();
+        next = count;
       }
-      app::FallRun r = app::runFallScenario(cfg, o.config, ro);
-      r.source = source;
-      runs[static_cast<std::size_t>(i)] = std::move(r);
-    }
   };
   std::vector<std::thread> pool;
   for (int k = 1; k < jobs; ++k)
@@ -183,6 +194,7 @@ std::vector<app::FallRun> runAll(const FallScenarioOptions& o, const std::string
   worker();
   for (auto& t : pool)
     t.join();
+  if (failure) std::rethrow_exception(failure);
   return runs;
 }
 

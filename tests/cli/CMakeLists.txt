@@ -512,3 +512,7 @@ open('rec_data/SA03/F02_SA03_R01.txt', 'w').write('not,a,trial' + chr(10) + 'x;'
 import json; j = json.load(open('rec.json'))
 assert j['skipped'] == 1 and j['runs'] == 2, (j['skipped'], j['runs'])
 assert j['recorded']['fall_trials'] == 1, j['recorded']\"")
+# A run that cannot start (here: no fall model) stops the Monte-Carlo runs with the reason.
+add_test(NAME cli.scenario_monte_carlo_without_a_fall_model_exits_2
+         COMMAND ${EXPECT} 2 "/nonexistent.bin: cannot open fall-model file" -- ${CTL} scenario
+                 normal --config ${CFG} --runs 4 --jobs 2 --set fall.model_file=\"/nonexistent.bin\")
