@@ -6,6 +6,7 @@
 
 #include "walker/control/fall_trigger.hpp"
 #include "walker/control/mode.hpp"
+#include "walker/util/quantile.hpp"
 
 namespace walker::app {
 
@@ -35,6 +36,7 @@ struct RunWatcher {
   double dt_s;
   double impact_s;
   Vec4 last = Vec4::Zero();
+  bool converged = false;  // FALL_GUARD: the walker has reached its reference once
 
   void operator()(const cycle::CycleOutput& out, const sim::TruthRecord& truth) {
     const telemetry::TelemetryRecord& r = out.record;
@@ -50,9 +52,9 @@ struct RunWatcher {
       run.guard_sq_error_walking +=
           (truth.velocity.head<2>() - truth.walking_velocity.head<2>()).squaredNorm();
       const Vec2 ref = r.ref_velocity.head<2>();
-      if ((truth.velocity.head<2>() - ref).norm() < 0.05) run.guard_converged = true;
+      if ((truth.velocity.head<2>() - ref).norm() < 0.05) converged = true;
       const bool held = ref.norm() < r.patient_velocity_measured.head<2>().norm() - 1e-9;
-      if (run.guard_converged && !held) {
+      if (converged && !held) {
         run.follow_sq_error += e.squaredNorm();
         ++run.follow_cycles;
       }
@@ -69,15 +71,6 @@ struct RunWatcher {
       run.displacement_at_impact_m = truth.displacement_m;
   }
 };
-
-double percentile(std::vector<double> v, double q) {
-  if (v.empty()) return kNoTime;
-  std::sort(v.begin(), v.end());
-  const double pos = q * static_cast<double>(v.size() - 1);
-  const auto lo = static_cast<std::size_t>(std::floor(pos));
-  const std::size_t hi = std::min(lo + 1, v.size() - 1);
-  return v[lo] + (pos - static_cast<double>(lo)) * (v[hi] - v[lo]);
-}
 
 }  // namespace
 
@@ -157,16 +150,16 @@ FallSummary summarize(const std::vector<FallRun>& runs, const std::vector<FallRu
     s.walking_velocity_rmse_after_alarm = std::sqrt(sq_walking / static_cast<double>(cycles));
   }
   if (follow > 0) s.following_velocity_rmse = std::sqrt(sq_follow / static_cast<double>(follow));
-  s.median_displacement_at_impact_m = percentile(at_impact, 0.5);
-  s.baseline_median_displacement_at_impact_m = percentile(baseline_at_impact, 0.5);
+  s.median_displacement_at_impact_m = util::quantile(at_impact, 0.5);
+  s.baseline_median_displacement_at_impact_m = util::quantile(baseline_at_impact, 0.5);
   s.leads = static_cast<int>(leads.size());
   if (!leads.empty()) {
     double sum = 0.0;
     for (const double l : leads)
       sum += l;
     s.mean_lead_s = sum / static_cast<double>(leads.size());
-    s.lead_median_s = percentile(leads, 0.5);
-    s.lead_p5_s = percentile(leads, 0.05);
+    s.lead_median_s = util::quantile(leads, 0.5);
+    s.lead_p5_s = util::quantile(leads, 0.05);
   }
   return s;
 }

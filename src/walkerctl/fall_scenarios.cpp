@@ -151,9 +151,9 @@ constexpr double kAfterImpactS = 3.0;
 /// Runs o.runs runs (or one per recorded case) from `first` with `controller` on `jobs`
 /// threads; run i is seed first + i.
 std::vector<app::FallRun> runAll(const FallScenarioOptions& o, const std::string& controller,
-                                 std::uint64_t first, int jobs, const std::string& plot_file,
+                                 const app::WalkerConfig& config, std::uint64_t first, int jobs,
+                                 const std::string& plot_file,
                                  const std::vector<app::RecordedCase>& cases) {
-  const app::WalkerConfig config = configFor(o, controller);
   const int count = cases.empty() ? o.runs : static_cast<int>(cases.size());
   std::vector<app::FallRun> runs(static_cast<std::size_t>(count));
   std::atomic<int> next{0};
@@ -231,8 +231,8 @@ int runFallScenarios(const FallScenarioOptions& o) {
   if (!o.baseline.empty()) app::fallControllerOverrides(o.baseline);
   const int cpus = static_cast<int>(std::max(1U, std::thread::hardware_concurrency()));
   const int jobs = std::max(1, std::min(o.jobs > 0 ? o.jobs : cpus, o.runs));
-  const app::WalkerConfig base = app::loadConfig(o.config, o.overrides);
-  const std::uint64_t first = o.seed.value_or(base.sim.seed);
+  const app::WalkerConfig config = configFor(o, o.controller);
+  const std::uint64_t first = o.seed.value_or(config.sim.seed);
   std::string plot_main, plot_base;
   if (!o.plot.empty()) {
     std::filesystem::create_directories(o.plot);
@@ -241,12 +241,14 @@ int runFallScenarios(const FallScenarioOptions& o) {
   }
   std::vector<app::RecordedCase> cases;
   int skipped = 0;
-  if (o.name == "recorded") cases = loadCases(o, configFor(o, o.controller), skipped);
-  const std::vector<app::FallRun> runs = runAll(o, o.controller, first, jobs, plot_main, cases);
+  if (o.name == "recorded") cases = loadCases(o, config, skipped);
+  const std::vector<app::FallRun> runs =
+      runAll(o, o.controller, config, first, jobs, plot_main, cases);
   std::vector<app::FallRun> baseline;
-  if (!o.baseline.empty()) baseline = runAll(o, o.baseline, first, jobs, plot_base, cases);
+  if (!o.baseline.empty())
+    baseline = runAll(o, o.baseline, configFor(o, o.baseline), first, jobs, plot_base, cases);
   const app::FallSummary s =
-      app::summarize(runs, baseline, o.baseline, skipped, base.sim.patient.support_radius_m);
+      app::summarize(runs, baseline, o.baseline, skipped, config.sim.patient.support_radius_m);
   if (o.json) {
     nlohmann::ordered_json j = summaryJson(s);
     j["scenario"] = o.name;

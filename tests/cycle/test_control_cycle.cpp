@@ -133,16 +133,23 @@ std::function<void(CycleInput&)> moving(double patient_vx) {
   };
 }
 
-TEST(ControlCycle, APatientWhoStopsBehindAMovingWalkerEntersFallGuardOnHisLag) {
-  Bench b({"trigger.speed_gap_mps=0.0"});  // the lag alone
+/// Arms, enters TRACK, then steps with the patient at `patient_vx` behind the moving walker
+/// until TRACK ends or `limit` cycles have passed; returns the cycles stepped.
+int trackUntilItEnds(Bench& b, double patient_vx, int limit) {
   b.step(OperatorCommand::kArm);
   b.step(OperatorCommand::kTrack);
-  // 3 mm more lag per cycle: trigger.displacement_m = 0.10 m is passed on the 34th cycle.
   int cycles = 0;
-  while (b.cycle().output().decision.mode == Mode::kTrack && cycles < 100) {
-    b.step(OperatorCommand::kNone, moving(0.0));
+  while (b.cycle().output().decision.mode == Mode::kTrack && cycles < limit) {
+    b.step(OperatorCommand::kNone, moving(patient_vx));
     ++cycles;
   }
+  return cycles;
+}
+
+TEST(ControlCycle, APatientWhoStopsBehindAMovingWalkerEntersFallGuardOnHisLag) {
+  Bench b({"trigger.speed_gap_mps=0.0"});  // the lag alone
+  // 3 mm more lag per cycle: trigger.displacement_m = 0.10 m is passed on the 34th cycle.
+  const int cycles = trackUntilItEnds(b, 0.0, 100);
   const CycleOutput& out = b.cycle().output();
   EXPECT_EQ(out.decision.mode, Mode::kFallGuard);
   EXPECT_EQ(out.decision.transition.cause, Cause::kFallAlarm);
@@ -153,15 +160,9 @@ TEST(ControlCycle, APatientWhoStopsBehindAMovingWalkerEntersFallGuardOnHisLag) {
 
 TEST(ControlCycle, APatientWhoStopsBehindAMovingWalkerEntersFallGuardOnTheSpeedGapFirst) {
   Bench b({"trigger.speed_gap_mps=0.10"});  // off in the shipped configuration
-  b.step(OperatorCommand::kArm);
-  b.step(OperatorCommand::kTrack);
   // 0.3 m/s behind, low-passed over 0.3 s: beyond trigger.speed_gap_mps = 0.1 m/s after
   // 0.3 s · ln(3/2) ≈ 0.12 s, long before the lag's 0.10 m.
-  int cycles = 0;
-  while (b.cycle().output().decision.mode == Mode::kTrack && cycles < 100) {
-    b.step(OperatorCommand::kNone, moving(0.0));
-    ++cycles;
-  }
+  const int cycles = trackUntilItEnds(b, 0.0, 100);
   const CycleOutput& out = b.cycle().output();
   EXPECT_EQ(out.decision.mode, Mode::kFallGuard);
   EXPECT_EQ(out.record.fall_alarm, control::kSourceSpeedGap);
@@ -214,10 +215,7 @@ TEST(ControlCycle, InActiveTheLagPacesButDoesNotEndTheSession) {
 /// A bench in FALL_GUARD: the patient stopped behind the moving walker.
 Bench inFallGuard() {
   Bench b;
-  b.step(OperatorCommand::kArm);
-  b.step(OperatorCommand::kTrack);
-  for (int k = 0; k < 100 && b.cycle().output().decision.mode != Mode::kFallGuard; ++k)
-    b.step(OperatorCommand::kNone, moving(0.0));
+  trackUntilItEnds(b, 0.0, 100);
   EXPECT_EQ(b.cycle().output().decision.mode, Mode::kFallGuard);
   return b;
 }
@@ -238,11 +236,8 @@ TEST(ControlCycle, FallGuardNeverDrivesFasterThanThePatientWasAtEntry) {
 
 TEST(ControlCycle, FallGuardsEnvelopeFallsAtTheGuardDeceleration) {
   Bench b;
-  b.step(OperatorCommand::kArm);
-  b.step(OperatorCommand::kTrack);
   // The patient slows to 0.18 m/s: 1.2 mm of lag per cycle, FALL_GUARD after ~84 cycles.
-  for (int k = 0; k < 200 && b.cycle().output().decision.mode != Mode::kFallGuard; ++k)
-    b.step(OperatorCommand::kNone, moving(0.18));
+  trackUntilItEnds(b, 0.18, 200);
   ASSERT_EQ(b.cycle().output().decision.mode, Mode::kFallGuard);
   // He walks on at 0.18 m/s: the reference follows him, then falls at 0.1 m/s² to zero.
   for (int k = 1; k <= 250; ++k) {

@@ -3,6 +3,8 @@
 #include <algorithm>
 #include <numeric>
 
+#include "walker/util/quantile.hpp"
+
 namespace walker::predict {
 
 const char* toString(TrialOutcome o) noexcept {
@@ -73,12 +75,10 @@ FallMetrics FallMetricsAccumulator::summary() const {
              ? 2.0 * m.precision * m.sensitivity / (m.precision + m.sensitivity)
              : 0.0;
   if (!leads_.empty()) {
-    std::vector<double> l = leads_;
-    std::sort(l.begin(), l.end());
-    const std::size_t n = l.size();
-    m.lead_time_s.mean = std::accumulate(l.begin(), l.end(), 0.0) / static_cast<double>(n);
-    m.lead_time_s.median = n % 2 == 1 ? l[n / 2] : 0.5 * (l[n / 2 - 1] + l[n / 2]);
-    m.lead_time_s.min = l.front();
+    const auto n = static_cast<double>(leads_.size());
+    m.lead_time_s.mean = std::accumulate(leads_.begin(), leads_.end(), 0.0) / n;
+    m.lead_time_s.median = util::quantile(leads_, 0.5);
+    m.lead_time_s.min = *std::min_element(leads_.begin(), leads_.end());
   }
   return m;
 }

@@ -42,7 +42,6 @@ struct FallRun {
   // 0.05 m/s) in which the gentle stop's envelope did not hold the reference below the patient.
   long follow_cycles = 0;
   double follow_sq_error = 0.0;
-  bool guard_converged = false;
   bool completed = true;
   std::string error;   // a simulation that stopped, a start that failed
   std::string source;  // recorded: the trials played
