@@ -16,15 +16,27 @@ def free_udp_port():
     return port
 
 
-def start_walkersim(bin_dir, cfg, work, port, seconds, timeout=30.0):
+def key_file(bin_dir, work):
+    """WORK/udp.key, the datagrams' HMAC key of this rig (made by `walkerctl udp-key` once)."""
+    path = os.path.join(work, "udp.key")
+    if not os.path.exists(path):
+        subprocess.run([os.path.join(bin_dir, "walkerctl"), "udp-key", path], check=True,
+                       stdout=subprocess.DEVNULL)
+    return path
+
+
+def start_walkersim(bin_dir, cfg, work, port, seconds, timeout=30.0, extra=()):
     """walkersim for `seconds`, its IMU and CAN ptys linked as WORK/imu and WORK/can, datagrams to
-    127.0.0.1:PORT. Returns (process, stdout file) once it says it is running."""
+    127.0.0.1:PORT signed with WORK/udp.key. Returns (process, stdout file) once it says it is
+    running."""
     out = open(os.path.join(work, "sim.out"), "w+")
     err = open(os.path.join(work, "sim.err"), "w+")
     proc = subprocess.Popen(
         [os.path.join(bin_dir, "walkersim"), "--config", cfg, "--seconds", str(seconds), "--json",
          "--set", f'hal.udp.bind="127.0.0.1:{port}"', "--set", f'walkersim.imu_link="{work}/imu"',
-         "--set", f'walkersim.can_link="{work}/can"'], stdout=out, stderr=err)
+         "--set", f'walkersim.can_link="{work}/can"',
+         "--set", f'hal.udp.hmac_key_file="{key_file(bin_dir, work)}"', *extra],
+        stdout=out, stderr=err)
     deadline = time.monotonic() + timeout
     while time.monotonic() < deadline:
         out.seek(0)
@@ -38,7 +50,8 @@ def start_walkersim(bin_dir, cfg, work, port, seconds, timeout=30.0):
 
 
 def device_args(work, port):
-    """walkerd's --set options for the devices start_walkersim made."""
+    """walkerd's --set options for the devices start_walkersim made (and its key)."""
     return ["--set", f'hal.udp.bind="127.0.0.1:{port}"', "--set", f'hal.imu.device="{work}/imu"',
+            "--set", f'hal.udp.hmac_key_file="{os.path.join(work, "udp.key")}"',
             "--set", 'hal.can.transport="slcan"', "--set", f'hal.can.device="{work}/can"',
             "--set", f'daemon.lock_dir="{work}"']

@@ -27,6 +27,7 @@ void activeKeys(Builder& b) {
       .unit("s")
       .doc("the decision's in-step figure starts here");
   a.key("learning_file", &ActiveConfig::learning_file)
+      .path()
       .doc("eta and Q saved here after every repetition (\"\" = not saved)");
 
   using D = control::VelocityDecisionParams;
@@ -159,7 +160,7 @@ void fallKeys(Builder& b) {
             "stops the start.");
   auto f = b.keysOf([](auto& c) -> auto& { return c.fall; });
   f.key("enabled", &F::enabled);
-  f.key("model_file", &F::model_file).nonEmpty().doc("relative paths are from this file's folder");
+  f.key("model_file", &F::model_file).path().nonEmpty();
   f.key("axis_map", &F::axis_map)
       .note(
           "The model consumes body-frame signals: x forward, y left, z up (acc in m/s^2, rate in "

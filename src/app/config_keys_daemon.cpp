@@ -147,13 +147,13 @@ void processKeys(Builder& b) {
   using D = DaemonConfig;
   b.section("daemon");
   auto d = b.keysOf([](auto& c) -> auto& { return c.daemon; });
-  d.key("telemetry_file", &D::telemetry_file)
-      .doc("per-cycle telemetry (\"\" = none); relative paths from this file's folder");
-  d.key("control_socket", &D::control_socket).nonEmpty().doc("Unix socket for walkerctl (0660)");
+  d.key("telemetry_file", &D::telemetry_file).path().doc("per-cycle telemetry (\"\" = none)");
+  d.key("control_socket", &D::control_socket).path().nonEmpty().doc("Unix socket for walkerctl (0660)");
   d.key("control_group", &D::control_group)
       .nonEmpty()
       .doc("this group (and root) may send moving commands");
   d.key("lock_dir", &D::lock_dir)
+      .path()
       .nonEmpty()
       .doc(
           "instance locks of the devices; created if missing (walkerd's own: "

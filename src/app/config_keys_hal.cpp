@@ -11,7 +11,7 @@ void halKeys(Builder& b) {
   b.section("hal.imu", "Devices (SPEC §9; wire formats in docs/protocols.md).",
             "chest IMU, WitMotion standard protocol over a serial port");
   auto i = b.keysOf([](auto& c) -> auto& { return c.hal.imu; });
-  i.key("device", &I::device).nonEmpty();
+  i.key("device", &I::device).path().nonEmpty();
   i.key("baud", &I::baud).closed(1200, 4000000).doc("a rate termios supports");
   i.key("rate_hz", &I::rate_hz)
       .closed(1.0, 1000.0)
@@ -30,8 +30,16 @@ void halKeys(Builder& b) {
   auto u = b.keysOf([](auto& c) -> auto& { return c.hal.udp; });
   u.key("bind", &U::bind).nonEmpty().doc("IPv4 address:port");
   u.key("allow", &U::allow).doc("sender IPv4 addresses, e.g. [\"192.168.1.20\"]; empty = any");
+  u.key("authentication", &U::authentication)
+      .oneOf({"hmac", "none"})
+      .doc(
+          "hmac: each datagram must carry a valid HMAC-SHA256 tag; none: anyone on the network "
+          "can move the walker (logged at start and in walkerctl status as UNAUTHENTICATED)");
   u.key("hmac_key_file", &U::hmac_key_file)
-      .doc("HMAC-SHA256 key as hex text (chmod 600); empty = no HMAC required");
+      .path()
+      .doc(
+          "the key as hex text, >= 32 digits; a regular file owned by walkerd's user (or root) "
+          "with no permission for group or others (chmod 600)");
   u.key("restart_after_s", &U::restart_after_s)
       .closed(0.01, 3600.0)
       .unit("s")
@@ -42,7 +50,7 @@ void halKeys(Builder& b) {
   auto c = b.keysOf([](auto& w) -> auto& { return w.hal.can; });
   c.key("transport", &C::transport).oneOf({"socketcan", "slcan"});
   c.key("interface", &C::interface).nonEmpty().doc("socketcan interface");
-  c.key("device", &C::device).nonEmpty().doc("slcan: the USB-CAN adapter's serial port");
+  c.key("device", &C::device).path().nonEmpty().doc("slcan: the USB-CAN adapter's serial port");
   c.key("baud", &C::baud)
       .closed(1200, 4000000)
       .doc("slcan: serial baud (USB CDC adapters and ptys ignore it)");
@@ -63,13 +71,19 @@ void walkersimKeys(Builder& b) {
             "(docs/walkersim.md).");
   auto w = b.keysOf([](auto& c) -> auto& { return c.walkersim; });
   w.key("imu_link", &W::imu_link)
+      .path()
       .doc("also make this symbolic link to the IMU pty, e.g. \"/tmp/walker-imu\"");
-  w.key("can_link", &W::can_link).doc("... and this one to the SLCAN pty");
+  w.key("can_link", &W::can_link).path().doc("... and this one to the SLCAN pty");
   w.key("udp_target", &W::udp_target).doc("where to send the datagrams; empty = hal.udp.bind");
   w.key("hmac_key_file", &W::hmac_key_file)
-      .doc("sign the datagrams; empty = hal.udp.hmac_key_file");
+      .path()
+      .doc("sign the datagrams with this key; empty = hal.udp's (unsigned with \"none\")");
   using D = sim::DeviceSimParams;
   auto d = b.keysOf([](auto& c) -> auto& { return c.walkersim.devices; });
+  d.key("imu_clock_start_s", &D::imu_clock_start_s)
+      .closed(0.0, 86399.999)
+      .unit("s")
+      .doc("the IMU's clock at the start, since its midnight (86395: it crosses midnight)");
   d.key("imu_time_packets", &D::imu_time_packets)
       .doc("lead each IMU cycle with a 0x50 time packet (gap detection)");
   d.key("drive_feedback_rate_hz", &D::drive_feedback_rate_hz).positive().unit("Hz");

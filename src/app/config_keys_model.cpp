@@ -81,6 +81,7 @@ void pathKeys(Builder& b) {
   b.section("path.csv");
   b.keysOf([](auto& c) -> auto& { return c.path; })
       .key("file", &P::file)
+      .path()
       .doc("columns t_s, x_m, y_m, theta_rad; required for kind \"csv\"");
 
   b.section("path.training", {}, "paper 001 §4: x_d = start + v (t + (exp(-rate t) - 1)/rate)");

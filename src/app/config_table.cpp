@@ -5,6 +5,7 @@
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
+#include <filesystem>
 #include <limits>
 #include <sstream>
 #include <stdexcept>
@@ -28,6 +29,13 @@ KeyRef& KeyRef::oneOf(std::vector<std::string> values) {
 
 KeyRef& KeyRef::nonEmpty() {
   key().non_empty = true;
+  return *this;
+}
+
+KeyRef& KeyRef::path() {
+  if (!std::holds_alternative<ConfigField<std::string>>(key().field))
+    throw std::logic_error("config key " + key().name + ": only a string can be a path");
+  key().path = true;
   return *this;
 }
 
@@ -270,7 +278,9 @@ const char* const kPreamble =
     "# out-of-range values are refused at start, with a message naming the key; `walkerctl config\n"
     "# check FILE` says the same without starting anything. Units are in the key names; each\n"
     "# comment ends with [unit; range; allowed values; reloadable] where the table has them\n"
-    "# (reloadable: the daemon applies a change on SIGHUP; any other change needs a restart).\n";
+    "# (reloadable: the daemon applies a change on SIGHUP; any other change needs a restart).\n"
+    "# Paths ([path]): a relative one, in this file or given with --set, is taken from this\n"
+    "# file's folder (/etc/walkerd for the installed service), never from the working directory.\n";
 
 std::string rangeNote(const ConfigKey& k) {
   if (!k.range.bounded()) return {};
@@ -292,6 +302,7 @@ std::string annotation(const ConfigKey& k, const ConfigTable& t) {
       a += (a.empty() ? "" : " | ") + v;
     parts.push_back(a);
   }
+  if (k.path) parts.emplace_back("path");
   if (k.non_empty) parts.emplace_back("not empty");
   for (const auto& other : t.keys)
     if (other.alias_of == k.name) parts.push_back("also read as " + other.name);
@@ -374,6 +385,16 @@ void readConfigKeys(ConfigReader& r, WalkerConfig& c, std::string_view prefix) {
     if (!k.alias_of.empty() && r.has(k.name) && r.has(k.alias_of))
       r.fail(k.name + ": the same setting as " + k.alias_of + "; give only one of them");
     readKey(r, k, c);
+  }
+}
+
+void resolveConfigPaths(WalkerConfig& c, const std::string& config_path) {
+  const std::filesystem::path folder = std::filesystem::path(config_path).parent_path();
+  if (folder.empty()) return;  // a file in the working directory, or no file at all
+  for (const auto& k : configTable().keys) {
+    if (!k.path || !k.alias_of.empty()) continue;
+    std::string& v = std::get<ConfigField<std::string>>(k.field).get(c);
+    if (!v.empty() && std::filesystem::path(v).is_relative()) v = (folder / v).string();
   }
 }
 

@@ -31,6 +31,8 @@ class KeyRef {
   KeyRef& leftOpen(double lo, double hi) { return range(Range::leftOpen(lo, hi)); }
   KeyRef& oneOf(std::vector<std::string> values);
   KeyRef& nonEmpty();
+  /// A file or folder: a relative one is taken from the configuration file's folder.
+  KeyRef& path();
   KeyRef& unit(std::string u);
   KeyRef& doc(std::string d);
   KeyRef& note(std::string n);

@@ -67,8 +67,13 @@ cycle::CycleSetup makeCycleSetup(const WalkerConfig& c, const std::string& confi
     s.psr_initial.axes[a] = initial;
     s.psr_initial.valid[a] = true;
   }
-  if (c.fall.enabled && o.load_fall_model)
-    s.fall_model = loadFallModel(fallModelPath(c.fall, config_path));
+  if (c.fall.enabled && o.load_fall_model) {
+    try {
+      s.fall_model = loadFallModel(c.fall.model_file);
+    } catch (const FallModelError& e) {
+      throw FallModelError(config_path + ": fall.model_file: " + e.what());
+    }
+  }
   s.fall = c.fall.predictorConfig();
   s.path = makePath(c.path);
   return s;

@@ -46,7 +46,7 @@ std::unique_ptr<hal::WheelBus> openBus(const CanConfig& can, hal::SerialPort* po
 }  // namespace
 
 Devices::Devices(const WalkerConfig& cfg)
-    : auth_(loadAuthenticator(cfg.hal.udp.hmac_key_file)),
+    : auth_(udpAuthenticator(cfg.hal.udp)),
       imu_port_(openSerial(imuSerialSettings(cfg.hal.imu), clock_, "hal.imu.device")),
       can_port_(cfg.hal.can.transport == "slcan"
                     ? openSerial(canSerialSettings(cfg.hal.can), clock_, "hal.can.device")

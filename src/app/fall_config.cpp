@@ -34,10 +34,5 @@ void checkFallConfig(ConfigReader& r, FallConfig& c) {
   if (auto e = c.axes.parse(entries); !e.empty()) r.fail("fall.axis_map: " + e);
 }
 
-std::string fallModelPath(const FallConfig& c, const std::string& config_path) {
-  const std::filesystem::path p(c.model_file);
-  if (p.is_absolute()) return p.string();
-  return (std::filesystem::path(config_path).parent_path() / p).string();
-}
 
 }  // namespace walker::app

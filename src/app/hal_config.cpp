@@ -41,6 +41,10 @@ void checkHalConfig(ConfigReader& r, const HalConfig& h) {
            "\"");
   for (const auto& a : u.allow)
     if (!hal::parseIpv4(a)) r.fail("hal.udp.allow: \"" + a + "\" is not an IPv4 address");
+  if (u.authentication == "hmac" && u.hmac_key_file.empty())
+    r.fail(
+        "hal.udp.hmac_key_file: required when hal.udp.authentication = \"hmac\" (to accept "
+        "unauthenticated datagrams, say so: hal.udp.authentication = \"none\")");
 
   const CanConfig& c = h.can;
   checkBaud(r, "hal.can.baud", c.baud);
@@ -85,6 +89,33 @@ std::unique_ptr<hal::HmacSha256> loadAuthenticator(const std::string& key_file) 
   } catch (const std::exception& e) {
     throw ConfigError(e.what());
   }
+}
+
+std::unique_ptr<hal::HmacSha256> udpAuthenticator(const UdpConfig& c) {
+  if (c.authentication == "none") return nullptr;
+  try {
+    return std::make_unique<hal::HmacSha256>(hal::loadHmacKeyFile(c.hmac_key_file));
+  } catch (const std::exception& e) {
+    throw ConfigError("hal.udp.hmac_key_file: " + std::string(e.what()) +
+                      " (hal.udp.authentication = \"hmac\" needs the key the senders sign with)");
+  }
+}
+
+std::unique_ptr<hal::HmacSha256> walkersimSigner(const UdpConfig& udp, const WalkersimConfig& w) {
+  if (!w.hmac_key_file.empty()) {
+    try {
+      return std::make_unique<hal::HmacSha256>(hal::loadHmacKeyFile(w.hmac_key_file));
+    } catch (const std::exception& e) {
+      throw ConfigError("walkersim.hmac_key_file: " + std::string(e.what()));
+    }
+  }
+  return udpAuthenticator(udp);
+}
+
+const hal::HmacSha256* simulatedUdpAuthenticator(const UdpConfig& c) {
+  if (c.authentication == "none") return nullptr;
+  static const hal::HmacSha256 key(hal::randomHmacKey());
+  return &key;
 }
 
 hal::Endpoint udpEndpoint(const std::string& text, const std::string& key) {

@@ -58,18 +58,14 @@ SimSession::SimSession(const WalkerConfig& config, const std::string& config_pat
                        const SimSessionOptions& options)
     : options_(options), pipeline_(std::make_unique<Pipeline>()) {
   if (config.sim.patient.leading) patient_path_ = makePath(config.path);
-  auth_ = loadAuthenticator(config.hal.udp.hmac_key_file);
-  // The simulated sensors sign as walkersim would: with walkersim.hmac_key_file, else with the
-  // receiver's key.
-  if (!config.walkersim.hmac_key_file.empty()) {
-    sign_ = loadAuthenticator(config.walkersim.hmac_key_file);
-  }
-  hal_ = std::make_unique<hal::SimHal>(config.sim, config.walkersim.devices,
-                                       sign_ ? sign_.get() : auth_.get(), patient_path_.get());
+  // No key file in simulation: the simulated sensors sign with the receiver's per-process key.
+  const hal::HmacSha256* auth = simulatedUdpAuthenticator(config.hal.udp);
+  hal_ = std::make_unique<hal::SimHal>(config.sim, config.walkersim.devices, auth,
+                                       patient_path_.get());
   imu_ = std::make_unique<hal::WitMotionImu>(hal_->imu(), hal_->clock(),
                                              witMotionConfig(config.hal.imu));
   speed_ = std::make_unique<hal::UdpSpeedSource>(hal_->udp(), hal_->clock(),
-                                                 udpOptions(config.hal.udp, auth_.get()));
+                                                 udpOptions(config.hal.udp, auth));
   bus_ = std::make_unique<hal::SlcanBus>(hal_->can(), hal::SlcanSettings{});
   if (auto e = bus_->open(hal_->clock()); !e.empty())
     throw std::runtime_error("simulated SLCAN adapter: " + e);

@@ -53,6 +53,7 @@ WalkerConfig readConfig(const toml::table& root, const std::string& source) {
   ConfigReader r(root, source);
   WalkerConfig c;
   readConfigKeys(r, c);
+  resolveConfigPaths(c, source);
   // What spans keys, once every key is read.
   r.crossCheck("robot.", c.robot.validate());
   checkPath(r, c.path);

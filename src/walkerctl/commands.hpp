@@ -24,5 +24,6 @@ void addCanFrameCommand(CLI::App& app, Action& run);
 void addDaemonCommands(CLI::App& app, Action& run);
 void addTelemetryCommand(CLI::App& app, Action& run);
 void addConfigCommand(CLI::App& app, Action& run);
+void addUdpKeyCommand(CLI::App& app, Action& run);
 
 }  // namespace walker::ctl

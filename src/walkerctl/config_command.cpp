@@ -35,7 +35,7 @@ struct DiffOptions {
 };
 
 /// The files a valid configuration names: each must be usable, as walkerd would find at start.
-std::vector<std::string> fileProblems(const app::WalkerConfig& cfg, const std::string& file) {
+std::vector<std::string> fileProblems(const app::WalkerConfig& cfg) {
   std::vector<std::string> problems;
   try {
     app::makePath(cfg.path);
@@ -45,21 +45,18 @@ std::vector<std::string> fileProblems(const app::WalkerConfig& cfg, const std::s
   }
   if (cfg.fall.enabled) {
     try {
-      const predict::FallModel model = app::loadFallModel(app::fallModelPath(cfg.fall, file));
+      const predict::FallModel model = app::loadFallModel(cfg.fall.model_file);
       const auto predictor =
           std::make_unique<predict::FallPredictor>(model, cfg.fall.predictorConfig());
     } catch (const std::exception& e) {  // FallModelError, or a model this mounting cannot use
       problems.push_back("fall.model_file: " + std::string(e.what()));
     }
   }
-  for (const auto& [key, key_file] :
-       {std::pair{"hal.udp.hmac_key_file", cfg.hal.udp.hmac_key_file},
-        std::pair{"walkersim.hmac_key_file", cfg.walkersim.hmac_key_file}}) {
-    try {
-      const auto authenticator = app::loadAuthenticator(key_file);
-    } catch (const app::ConfigError& e) {
-      problems.push_back(std::string(key) + ": " + e.what());
-    }
+  try {  // both name their key in the message
+    const auto receiver = app::udpAuthenticator(cfg.hal.udp);
+    const auto signer = app::walkersimSigner(cfg.hal.udp, cfg.walkersim);
+  } catch (const app::ConfigError& e) {
+    problems.emplace_back(e.what());
   }
   return problems;
 }
@@ -82,7 +79,7 @@ int runCheck(const CheckOptions& o) {
   } catch (const app::ConfigError& e) {
     return refuse(o.file, e);
   }
-  const std::vector<std::string> problems = fileProblems(cfg, o.file);
+  const std::vector<std::string> problems = fileProblems(cfg);
   if (!problems.empty()) return refuse(o.file, app::ConfigError(o.file, problems));
   std::cout << o.file << ": valid\n";
   return kExitOk;

@@ -39,24 +39,31 @@ struct Options {
   bool json = false;
 };
 
-/// Tracks the IMU's device time packets to count samples that never arrived.
+/// Tracks the IMU's device time packets to count samples that never arrived. The device's clock
+/// counts milliseconds since its midnight: each step is taken modulo a day, so a run across
+/// midnight is measured as any other (it once read as "no time packets").
 struct ImuLossMeter {
+  static constexpr std::int64_t kMsPerDay = 86'400'000;
   const hal::WitMotionImu& imu;
   double rate_hz;
-  std::int64_t first_ms = -1;
+  std::int64_t last_ms = -1;   // the device time last observed; −1 before the first
+  std::int64_t elapsed_ms = 0;  // device time since the first time-stamped sample
   std::uint64_t base = 0;
   void observe() {
-    if (first_ms < 0 && imu.decoder().samples > 0 && imu.deviceTimeMs() >= 0) {
-      first_ms = imu.deviceTimeMs();
+    const std::int64_t now = imu.deviceTimeMs();
+    if (now < 0 || imu.decoder().samples == 0) return;
+    if (last_ms < 0) {
       base = imu.decoder().samples;
+    } else {
+      elapsed_ms += ((now - last_ms) % kMsPerDay + kMsPerDay) % kMsPerDay;
     }
+    last_ms = now;
   }
+  bool timed() const { return last_ms >= 0; }
   /// Samples the device sent between the first and the last time-stamped one that did not
-  /// arrive; −1 without time packets.
+  /// arrive (only when timed()).
   long lost() const {
-    const std::int64_t last = imu.deviceTimeMs();
-    if (first_ms < 0 || last < 0) return -1;
-    const auto expected = std::lround(static_cast<double>(last - first_ms) * rate_hz / 1000.0);
+    const auto expected = std::lround(static_cast<double>(elapsed_ms) * rate_hz / 1000.0);
     return expected - static_cast<long>(imu.decoder().samples - base);
   }
 };
@@ -74,7 +81,6 @@ nlohmann::json report(const app::LoopCounters& s, const hal::WitMotionImu& imu,
   rejected["out_of_order"] = udp.stats().out_of_order;
   const auto& bus = drives.bus().stats();
   const auto& ds = drives.stats();
-  const long lost = meter.lost();
   return {{"seconds", seconds},
           {"loop",
            {{"cycles", s.cycles},
@@ -86,7 +92,9 @@ nlohmann::json report(const app::LoopCounters& s, const hal::WitMotionImu& imu,
            {{"state", hal::toString(imu.state())},
             {"samples", d.samples},
             {"rate_hz", static_cast<double>(d.samples) / seconds},
-            {"lost", lost < 0 ? nlohmann::json() : nlohmann::json(lost)},
+            // null only when the IMU sends no 0x50 time packets: then nothing can be counted.
+            {"time_packets", meter.timed()},
+            {"lost", meter.timed() ? nlohmann::json(meter.lost()) : nlohmann::json()},
             {"gaps", d.gaps},
             {"frames", d.frames},
             {"checksum_errors", d.checksum_errors},
@@ -137,10 +145,12 @@ int check(const Options& o, app::ControlLoop& loop, double rate_hz, double imu_r
   if (o.json) {
     std::cout << j.dump(2) << "\n";
   } else {
+    const std::string lost = meter.timed() ? std::to_string(meter.lost())
+                                           : "unknown (the IMU sends no 0x50 time packets)";
     std::printf("imu:  %s, %llu samples (%.1f Hz), lost %s, checksum errors %llu, resyncs %llu\n",
                 j["imu"]["state"].get<std::string>().c_str(),
                 static_cast<unsigned long long>(imu.decoder().samples),
-                j["imu"]["rate_hz"].get<double>(), j["imu"]["lost"].dump().c_str(),
+                j["imu"]["rate_hz"].get<double>(), lost.c_str(),
                 static_cast<unsigned long long>(imu.decoder().checksum_errors),
                 static_cast<unsigned long long>(imu.decoder().resyncs));
     std::printf("udp:  %llu received, %llu accepted, %llu rejected\n",

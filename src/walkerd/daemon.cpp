@@ -238,6 +238,11 @@ int runOnDevices(const app::WalkerConfig& cfg, const DaemonOptions& o, const Dae
   }
   Run run;
   app::Devices devices(cfg);
+  if (cfg.hal.udp.authentication == "none")
+    spdlog::warn(
+        "hal.udp.authentication = \"none\": the speed and pose datagrams are NOT authenticated; "
+        "anyone who can send to {} can move the walker (walkerctl status says so too)",
+        cfg.hal.udp.bind);
   auto cycle = std::make_unique<cycle::ControlCycle>(app::makeCycleSetup(cfg, o.config, s.cycle));
   hal::MonotonicClock timer;
   app::ControlLoop loop(devices.loopDevices(), *cycle, timer, app::LoopOptions{cfg.loop.rate_hz});

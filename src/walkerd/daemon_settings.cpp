@@ -9,14 +9,6 @@
 
 namespace walker::daemon {
 
-namespace {
-/// A relative path is taken from the configuration file's folder (as fall.model_file is).
-std::string besideConfig(const std::string& path, const std::string& config) {
-  if (path.empty() || std::filesystem::path(path).is_absolute()) return path;
-  return (std::filesystem::path(config).parent_path() / path).string();
-}
-}  // namespace
-
 DaemonSettings daemonSettings(const app::WalkerConfig& c, const DaemonOptions& o) {
   if (o.fast && !o.sim)
     throw app::ConfigError("--fast: only a simulated walker (--sim) runs faster than real time");
@@ -26,10 +18,9 @@ DaemonSettings daemonSettings(const app::WalkerConfig& c, const DaemonOptions& o
         "armed by its operator (walkerctl arm)");
   DaemonSettings s;
   const app::DaemonConfig& d = c.daemon;
-  // A path on the command line is the shell's (the working directory); one in the file is
-  // taken from the file's folder, as fall.model_file is.
-  s.telemetry_file =
-      o.telemetry_file ? *o.telemetry_file : besideConfig(d.telemetry_file, o.config);
+  // An option of its own (--telemetry, --control-socket) is the shell's, from the working
+  // directory; a path key of the configuration was taken from the file's folder when read.
+  s.telemetry_file = o.telemetry_file ? *o.telemetry_file : d.telemetry_file;
   s.control_socket = o.control_socket ? *o.control_socket : d.control_socket;
   s.control_group = d.control_group;
   s.lock_dir = d.lock_dir;

@@ -82,7 +82,8 @@ void Housekeeping::notify(bool force_status) {
   }
   if (have && (force_status || now >= next_status_ns_)) {
     char text[160];
-    std::snprintf(text, sizeof text, "%s%s, lateness p99 %.0f us, compute p99 %.0f us",
+    std::snprintf(text, sizeof text, "%s%s%s, lateness p99 %.0f us, compute p99 %.0f us",
+                  s.udp_authenticated == 0 ? "UDP UNAUTHENTICATED, " : "",
                   control::toString(static_cast<control::Mode>(s.mode)),
                   s.latched != 0 ? " (fault latched)" : "",
                   static_cast<double>(s.lateness.p99_ns) * 1e-3,

@@ -56,6 +56,7 @@ void snapshot(StatusSnapshot& s, const cycle::CycleOutput& out, const app::Contr
   s.udp_received = d.speed.stats().received;
   s.udp_accepted = d.speed.stats().accepted;
   s.udp_rejected = d.speed.stats().rejectedTotal();
+  s.udp_authenticated = d.speed.authenticated() ? 1 : 0;
   const hal::WheelBusStats& bus = d.drives.bus().stats();
   s.can_rx = bus.rx_frames;
   s.can_tx = bus.tx_frames;
@@ -116,7 +117,8 @@ nlohmann::ordered_json statusJson(const StatusSnapshot& s) {
             {"patient_speed", {{"age_s", age(s.speed_age_s)}}},
             {"robot_pose", {{"age_s", age(s.pose_age_s)}}},
             {"udp",
-             {{"received", s.udp_received},
+             {{"authentication", s.udp_authenticated != 0 ? kUdpAuthenticated : kUdpUnauthenticated},
+              {"received", s.udp_received},
               {"accepted", s.udp_accepted},
               {"rejected", s.udp_rejected}}},
             {"drives",

@@ -20,6 +20,11 @@ struct TimingSummary {
 };
 TimingSummary summarize(const util::LatencyHistogram& h) noexcept;
 
+/// The status' word for the datagrams' authentication: loud when there is none.
+inline constexpr char kUdpAuthenticated[] = "hmac-sha256";
+inline constexpr char kUdpUnauthenticated[] =
+    "NONE - UNAUTHENTICATED: anyone who reaches hal.udp.bind can move the walker";
+
 struct StatusSnapshot {
   double t_s = 0.0;
   std::uint64_t cycles = 0;
@@ -31,6 +36,7 @@ struct StatusSnapshot {
   std::uint64_t overruns = 0, skipped_deadlines = 0;
   std::uint64_t imu_samples = 0, imu_checksum_errors = 0, imu_lost = 0, imu_disconnects = 0;
   std::uint64_t udp_received = 0, udp_accepted = 0, udp_rejected = 0;
+  std::uint8_t udp_authenticated = 1;  // 0: hal.udp.authentication = "none"
   std::uint64_t can_rx = 0, can_tx = 0, can_error_frames = 0, drive_fault_frames = 0;
   std::uint8_t bus_state = 0;
   std::uint64_t records_dropped = 0, events_dropped = 0;

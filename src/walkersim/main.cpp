@@ -74,9 +74,7 @@ nlohmann::json statsJson(const walker::sim::DeviceSimulator& d, double elapsed_s
 int run(const Options& o) {
   using namespace walker;
   const app::WalkerConfig cfg = app::loadConfig(o.config, o.overrides);
-  const std::string key_file =
-      cfg.walkersim.hmac_key_file.empty() ? cfg.hal.udp.hmac_key_file : cfg.walkersim.hmac_key_file;
-  const auto auth = app::loadAuthenticator(key_file);
+  const auto auth = app::walkersimSigner(cfg.hal.udp, cfg.walkersim);
   const hal::Endpoint target =
       cfg.walkersim.udp_target.empty()
           ? app::udpEndpoint(cfg.hal.udp.bind, "hal.udp.bind")

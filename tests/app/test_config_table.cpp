@@ -84,11 +84,12 @@ TEST(ConfigTable, TheShippedFileIsExactlyWhatTheTableGenerates) {
 
 TEST(ConfigTable, LoadingTheShippedFileGivesEveryBuiltInDefault) {
   const WalkerConfig shipped = loadConfig(kShipped);
-  const WalkerConfig defaults;
+  WalkerConfig defaults;
+  resolveConfigPaths(defaults, kShipped);  // relative paths: from config/, as the file's are
   for (const auto& c : diffConfig(shipped, defaults))
     ADD_FAILURE() << c.key << ": the file gives " << c.from << ", the default is " << c.to;
   // and what readConfig derives (the plant's body) is derived the same way from both
-  const WalkerConfig read_defaults = readConfig(toml::table{}, "<defaults>");
+  const WalkerConfig read_defaults = readConfig(toml::table{}, kShipped);
   EXPECT_TRUE(diffConfig(read_defaults, defaults).empty());
   EXPECT_EQ(shipped.sim.plant.body.cog_offset_m, read_defaults.sim.plant.body.cog_offset_m);
   EXPECT_EQ(shipped.sim.plant.body.robot_mass_kg, read_defaults.sim.plant.body.robot_mass_kg);

@@ -27,13 +27,12 @@ TEST(FallConfig, TheShippedMountingIsTheIdentity) {
   EXPECT_TRUE(shipped.fall.predictorConfig().body_from_sensor.isIdentity());
 }
 
-TEST(FallConfig, TheShippedModelPathResolvesBesideTheConfiguration) {
+TEST(FallConfig, TheShippedModelIsBesideTheConfiguration) {
   const std::string cfg = std::string(WALKER_SOURCE_DIR) + "/config/walkerd.toml";
-  EXPECT_EQ(fallModelPath(loadConfig(cfg).fall, cfg),
+  EXPECT_EQ(loadConfig(cfg).fall.model_file,
             std::string(WALKER_SOURCE_DIR) + "/config/fall_model.bin");
-  FallConfig abs;
-  abs.model_file = "/etc/walkerd/m.bin";
-  EXPECT_EQ(fallModelPath(abs, cfg), "/etc/walkerd/m.bin");
+  EXPECT_EQ(loadConfig(cfg, {"fall.model_file=\"/etc/walkerd/m.bin\""}).fall.model_file,
+            "/etc/walkerd/m.bin");
 }
 
 TEST(FallConfig, ASisFallStyleMountingGivesItsRotation) {

@@ -3,9 +3,12 @@
 
 #include <gtest/gtest.h>
 
+#include <map>
 #include <string>
+#include <vector>
 
 #include "config_error.hpp"
+#include "walker/app/config_table.hpp"
 #include "walker/app/csv_telemetry.hpp"
 #include "walker/app/scenario.hpp"
 
@@ -32,7 +35,8 @@ std::string telemetryOf(const WalkerConfig& c) {
 // closed loop under both gives the same bytes of telemetry.
 TEST(WalkerConfig, ShippedFileAndBuiltInDefaultsRunTheSameClosedLoop) {
   const WalkerConfig shipped = loadConfig(kShipped);
-  const WalkerConfig defaults = readConfig(toml::table{}, "<defaults>");
+  // The built-in defaults as if read from a file in config/: its paths are taken from there.
+  const WalkerConfig defaults = readConfig(toml::table{}, kShipped);
   WalkerConfig sa = shipped, sb = defaults;
   sa.sim.incoordination.enabled = sb.sim.incoordination.enabled = true;
   sa.sim.incoordination.earliest_s = sb.sim.incoordination.earliest_s = 1.0;
@@ -101,6 +105,67 @@ TEST(WalkerConfig, OverridesApplyDottedKeys) {
   EXPECT_EQ(c.robot.patient_mass_kg, 70.5);
   EXPECT_DOUBLE_EQ(c.sim.plant.body.robot_mass_kg, 60.0);  // mismatch applied to the plant
   EXPECT_THROW(applyOverride(t, "no_equals_sign"), ConfigError);
+}
+
+// One rule for every path key (found by another maker's integration: hal.udp.hmac_key_file was
+// taken from the working directory, fall.model_file from the file's folder): a relative path, in
+// the file or given with --set, is from the configuration file's folder; absolute and empty ones
+// are kept.
+TEST(WalkerConfig, EveryRelativePathKeyIsTakenFromTheConfigurationsFolder) {
+  const ConfigTable& t = configTable();
+  std::map<std::string, std::string> sections;  // section → its lines
+  std::vector<std::string> overrides;
+  std::size_t paths = 0;
+  for (const ConfigKey& k : t.keys) {
+    if (!k.path || !k.alias_of.empty()) continue;
+    ++paths;
+    // Half from the file, half from --set.
+    const std::string line = k.leaf() + " = \"rel/" + k.leaf() + "\"";
+    if (paths % 2 == 0) {
+      sections[k.section()] += line + "\n";
+    } else {
+      overrides.push_back(k.name + "=\"rel/" + k.leaf() + "\"");
+    }
+  }
+  std::string text;
+  for (const auto& [section, lines] : sections)
+    text += "[" + section + "]\n" + lines;
+  toml::table root = parseToml(text, "/srv/walker/etc/walkerd.toml");
+  for (const auto& o : overrides)
+    applyOverride(root, o);
+  const WalkerConfig c = readConfig(root, "/srv/walker/etc/walkerd.toml");
+  for (const ConfigKey& k : t.keys) {
+    if (!k.path || !k.alias_of.empty()) continue;
+    EXPECT_EQ(formatConfigValue(k, c), "\"/srv/walker/etc/rel/" + k.leaf() + "\"") << k.name;
+  }
+  // Every file, folder, device and socket of the table is a path key.
+  for (const char* name :
+       {"fall.model_file", "hal.udp.hmac_key_file", "walkersim.hmac_key_file", "daemon.telemetry_file",
+        "active.learning_file", "path.csv.file", "daemon.control_socket", "daemon.lock_dir",
+        "hal.imu.device", "hal.can.device", "walkersim.imu_link", "walkersim.can_link"}) {
+    ASSERT_NE(t.find(name), nullptr) << name;
+    EXPECT_TRUE(t.find(name)->path) << name;
+  }
+  EXPECT_EQ(paths, 12u);
+  // Absolute paths are kept; so is "" (none).
+  const WalkerConfig a = loadConfig(kShipped, {"hal.udp.hmac_key_file=\"/etc/k\"",
+                                               "daemon.telemetry_file=\"\""});
+  EXPECT_EQ(a.hal.udp.hmac_key_file, "/etc/k");
+  EXPECT_EQ(a.daemon.telemetry_file, "");
+  // A file in the working directory: its paths stay relative (to that same folder).
+  EXPECT_EQ(readConfig(toml::table{}, "walkerd.toml").hal.udp.hmac_key_file, "udp.key");
+}
+
+TEST(WalkerConfig, UdpAuthenticationIsRequiredUnlessExplicitlyOff) {
+  const WalkerConfig shipped = loadConfig(kShipped);
+  EXPECT_EQ(shipped.hal.udp.authentication, "hmac");
+  EXPECT_EQ(shipped.hal.udp.hmac_key_file, std::string(WALKER_SOURCE_DIR) + "/config/udp.key");
+  EXPECT_NE(errorOf("[hal.udp]\nhmac_key_file = \"\"\n")
+                .find("hal.udp.hmac_key_file: required when hal.udp.authentication = \"hmac\""),
+            std::string::npos);
+  EXPECT_NE(errorOf("[hal.udp]\nauthentication = \"maybe\"\n").find("hal.udp.authentication"),
+            std::string::npos);
+  EXPECT_EQ(errorOf("[hal.udp]\nauthentication = \"none\"\nhmac_key_file = \"\"\n"), "accepted");
 }
 
 TEST(WalkerConfig, RulesThatSpanKeysAreCheckedAfterTheTable) {

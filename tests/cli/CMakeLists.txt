@@ -232,10 +232,20 @@ add_test(NAME cli.walkersim_bad_fault_value_names_the_key
 add_test(NAME cli.hal_check_missing_imu_device_names_it
          COMMAND ${EXPECT} 1 "hal.imu.device: /dev/ttyWALKER_MISSING: No such file or directory" --
                  ${CTL} hal-check --config ${CFG} --seconds 1
-                 --set "hal.imu.device=\"/dev/ttyWALKER_MISSING\"")
+                 --set "hal.imu.device=\"/dev/ttyWALKER_MISSING\""
+                 --set "hal.udp.authentication=\"none\"")
 add_test(NAME cli.hal_check_sim_runs_the_loop_through_the_protocols
          COMMAND ${EXPECT} 0 "\"lost\": 0" -- ${CTL} hal-check --config ${CFG} --sim --seconds 5
                  --json)
+# `lost` is a count across the IMU clock's midnight, and null only without time packets (the two
+# read the same once: found by another maker's IMU, whose clock is the time of day).
+add_test(NAME cli.hal_check_counts_lost_samples_across_the_imus_midnight
+         COMMAND ${EXPECT} 0 "samples \\([0-9.]+ Hz\\), lost 0, checksum" -- ${CTL} hal-check
+                 --config ${CFG} --sim --seconds 6 --set walkersim.imu_clock_start_s=86397.0)
+add_test(NAME cli.hal_check_without_imu_time_packets_says_so
+         COMMAND ${EXPECT} 0 "lost unknown \\(the IMU sends no 0x50 time packets\\)" --
+                 ${CTL} hal-check --config ${CFG} --sim --seconds 2
+                 --set walkersim.imu_time_packets=false)
 # Peers nobody here wrote: canmatrix reads config/walker.dbc and must agree with our codec bit
 # for bit; python-can + canmatrix drive walkersim's simulated drives over its SLCAN pty.
 add_test(NAME cli.canmatrix_agrees_with_the_codec_on_walker_dbc
@@ -409,8 +419,17 @@ add_test(NAME cli.telemetry_missing_file_exits_2
          COMMAND ${EXPECT} 2 "/nonexistent.wtl: cannot open: No such file or directory" -- ${CTL}
                  telemetry /nonexistent.wtl)
 # walkerctl config (issue 11): check as walkerd does at start, the generated default file, diff.
+# The shipped file requires authenticated datagrams: valid with a key beside it (here: one made
+# for the test), refused without, naming the key and the file it looked for (config/udp.key:
+# a relative path is from the file's folder).
 add_test(NAME cli.config_check_shipped_file_is_valid
-         COMMAND ${EXPECT} 0 "walkerd.toml: valid$" -- ${CTL} config check ${CFG})
+         COMMAND sh -c "rm -f shipped_check.key && ${CTL} udp-key shipped_check.key >/dev/null && \
+           ${EXPECT} 0 'walkerd.toml: valid$' -- ${CTL} config check ${CFG} \
+           --set 'hal.udp.hmac_key_file=\"${CMAKE_CURRENT_BINARY_DIR}/shipped_check.key\"'"
+         WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR})
+add_test(NAME cli.config_check_shipped_file_without_its_udp_key_names_it
+         COMMAND ${EXPECT} 2 "hal.udp.hmac_key_file: ${PROJECT_SOURCE_DIR}/config/udp.key: cannot read HMAC key file" --
+                 ${CTL} config check ${CFG})
 add_test(NAME cli.config_check_names_the_key_exit_2
          COMMAND ${EXPECT} 2 "walkerd.toml: walkersim.faults.udp_loss_probability: must be >= 0 and <= 1, got 1.5" --
                  ${CTL} config check ${CFG} --set walkersim.faults.udp_loss_probability=1.5)
@@ -449,6 +468,7 @@ foreach(scenario ellipse fall paper active active-paper)
            COMMAND sh -c "mkdir -p generated_${scenario} && cd generated_${scenario} && \
              ${CTL} config defaults > walkerd.toml && \
              cp ${PROJECT_SOURCE_DIR}/config/fall_model.bin . && \
+             rm -f udp.key && ${CTL} udp-key udp.key >/dev/null && \
              ${CTL} config check walkerd.toml && \
              ${CTL} scenario ${scenario} --config walkerd.toml --seconds 5 --iterations 1 >/dev/null"
            WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR})
@@ -456,7 +476,7 @@ endforeach()
 
 # --- Issue 11: walkerd from the outside (tests/cli/walkerd_checks.py) ---------------------------
 set(WALKERD_CHECKS ${CMAKE_CURRENT_SOURCE_DIR}/walkerd_checks.py)
-foreach(check identical notify control second badinput)
+foreach(check identical notify control second badinput keyfile unauthenticated)
   add_test(NAME cli.walkerd_${check}
            COMMAND /usr/bin/python3 ${WALKERD_CHECKS} ${check} ${BIN} ${CFG}
                    ${CMAKE_CURRENT_BINARY_DIR}/walkerd_${check})

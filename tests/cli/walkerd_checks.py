@@ -8,7 +8,12 @@ files — no mocks. One check per invocation, each registered as a ctest test:
                               SIGTERM: forces released, telemetry written, exit 0
   second BIN CFG DIR          a second walkerd on the same socket refuses and names the holder
   badinput BIN CFG DIR        every bad start exits 2 with one line naming the key or file
-  walkersim BIN CFG DIR S     walkerd + walkersim over ptys and UDP for S seconds; SIGHUP reloads
+  walkersim BIN CFG DIR S     walkerd + walkersim over ptys and UDP for S seconds; SIGHUP reloads;
+                              the datagrams authenticated, the key in no log, status or telemetry
+  keyfile BIN CFG DIR         a real-device start refuses a missing, shared or foreign key file
+                              (exit 2 naming the key and the problem)
+  unauthenticated BIN CFG DIR hal.udp.authentication = "none" works and says so loudly: the
+                              log, walkerctl status and sd_notify's STATUS=
   hil BIN CFG DIR S           the same, strict: 0 lost IMU samples and 0 overruns (make hil)
 
 BIN is the folder of walkerd, walkerctl and walkersim. Waits are bounded and wait for what they
@@ -342,6 +347,110 @@ def check_walkersim(bin_dir, cfg, work, seconds, strict):
         fail(f"tracking {rms} m")
     if strict and loop["overruns"] != 0:
         fail(f"{loop['overruns']} overruns")
+    udp = s["inputs"]["udp"]
+    if udp["authentication"] != "hmac-sha256" or udp["accepted"] == 0:
+        fail(f"datagrams not authenticated and accepted: {udp}")
+    no_secret_anywhere(work, {"walkerd log": log, "walkerd stdout": d.stdout(),
+                              "status": json.dumps(s), "telemetry": open(tl).read()})
+
+
+def no_secret_anywhere(work, texts):
+    """The key's text (and its upper-case form) appears in none of `texts`."""
+    key = "".join(open(os.path.join(work, "udp.key")).read().split())
+    for name, text in texts.items():
+        for form in (key, key.upper(), key[:16]):
+            if form in text:
+                fail(f"the HMAC key is in the {name}")
+    print(f"the key ({len(key) * 4} bits) is in none of: {', '.join(texts)}")
+
+
+def real_start(bin_dir, cfg, work, *extra):
+    """walkerd on (missing) real devices, 1 s: what a start on the walker would say first."""
+    return subprocess.run([os.path.join(bin_dir, "walkerd"), "--config", cfg, "--control-socket",
+                           "", "--duration", "1", "--set", f'daemon.lock_dir="{work}"', *extra],
+                          capture_output=True, text=True, timeout=60)
+
+
+def check_keyfile(bin_dir, cfg, work):
+    key = os.path.join(work, "udp.key")
+    if os.path.exists(key):
+        os.unlink(key)
+    subprocess.run([os.path.join(bin_dir, "walkerctl"), "udp-key", key], check=True)
+    r = subprocess.run([os.path.join(bin_dir, "walkerctl"), "udp-key", key], capture_output=True,
+                       text=True)
+    if r.returncode != 2 or "never overwritten" not in r.stderr:
+        fail(f"udp-key over an existing key: exit {r.returncode} {r.stderr}")
+    cases = [
+        (os.path.join(work, "missing.key"), None, "No such file"),
+        (key, 0o640, "mode 0640"),
+        (key, 0o620, "mode 0620"),
+        (key, 0o601, "mode 0601"),
+    ]
+    for path, mode, expect in cases:
+        if mode is not None:
+            os.chmod(path, mode)
+        r = real_start(bin_dir, cfg, work, "--set", f'hal.udp.hmac_key_file="{path}"')
+        if r.returncode != 2 or "hal.udp.hmac_key_file" not in r.stderr or expect not in r.stderr:
+            fail(f"key {path} mode {mode}: exit {r.returncode}, stderr {r.stderr!r}")
+        print(f"key file {os.path.basename(path)} {oct(mode) if mode else ''} -> exit 2: "
+              f"{r.stderr.strip().splitlines()[-1]}")
+    os.chmod(key, 0o600)
+    # No key file named at all: refused unless unauthenticated is said explicitly.
+    r = real_start(bin_dir, cfg, work, "--set", 'hal.udp.hmac_key_file=""')
+    if r.returncode != 2 or 'hal.udp.authentication = \"none\"' not in r.stderr:
+        fail(f"empty key file: exit {r.returncode}, stderr {r.stderr!r}")
+    # The key is accepted (0600): the start goes on to the devices, which are not here.
+    r = real_start(bin_dir, cfg, work, "--set", f'hal.udp.hmac_key_file="{key}"',
+                   "--set", f'hal.imu.device="{work}/no-imu"')
+    if r.returncode != 1 or "hal.imu.device" not in r.stderr:
+        fail(f"a good key did not get past the key: exit {r.returncode}, stderr {r.stderr!r}")
+    no_secret_anywhere(work, {"refusals": r.stderr})
+
+
+def check_unauthenticated(bin_dir, cfg, work):
+    port = free_udp_port()
+    sim, _ = start_walkersim(bin_dir, cfg, work, port, 90,
+                             extra=["--set", 'hal.udp.authentication="none"'])
+    sock = os.path.join(work, "unauth.sock")
+    notify = socket.socket(socket.AF_UNIX, socket.SOCK_DGRAM)
+    notify_path = os.path.join(work, "notify.sock")
+    if os.path.exists(notify_path):
+        os.unlink(notify_path)
+    notify.bind(notify_path)
+    notify.settimeout(0.2)
+    model = os.path.join(os.path.dirname(os.path.abspath(cfg)), "fall_model.bin")
+    d = Daemon(bin_dir, ["--config", cfg, "--control-socket", sock, "--set",
+                         f'fall.model_file="{model}"', *device_args(work, port),
+                         "--set", 'hal.udp.authentication="none"'], work,
+               env={**os.environ, "NOTIFY_SOCKET": notify_path})
+    messages = []
+    try:
+        wait_for(lambda: os.path.exists(sock), "the control socket")
+        wait_for(lambda: status(bin_dir, sock).get("inputs", {}).get("udp", {}).get("accepted", 0)
+                 > 10, "unauthenticated datagrams accepted")
+        s = status(bin_dir, sock)
+
+        def status_line():
+            try:
+                messages.append(notify.recv(4096).decode())
+            except socket.timeout:
+                pass
+            return any("UDP UNAUTHENTICATED" in m for m in messages)
+        wait_for(status_line, "STATUS= saying UDP UNAUTHENTICATED")
+    finally:
+        rc = d.stop()
+        sim.send_signal(signal.SIGTERM)
+        sim.wait(30)
+        notify.close()
+    udp = s["inputs"]["udp"]
+    if not udp["authentication"].startswith("NONE - UNAUTHENTICATED"):
+        fail(f"status does not say the datagrams are unauthenticated: {udp}")
+    if 'hal.udp.authentication = "none"' not in d.log() or "NOT authenticated" not in d.log():
+        fail(f"the log does not warn: {d.log()}")
+    if rc != 0:
+        fail(f"walkerd exit {rc}")
+    print(f"status: {udp['authentication']}; STATUS=: "
+          f"{next(m for m in messages if 'UNAUTHENTICATED' in m)}")
 
 
 def main():
@@ -357,6 +466,10 @@ def main():
         check_second(bin_dir, cfg, work)
     elif check == "badinput":
         check_badinput(bin_dir, cfg, work)
+    elif check == "keyfile":
+        check_keyfile(bin_dir, cfg, work)
+    elif check == "unauthenticated":
+        check_unauthenticated(bin_dir, cfg, work)
     elif check in ("walkersim", "hil"):
         check_walkersim(bin_dir, cfg, work, float(sys.argv[5]), check == "hil")
     else:

@@ -18,7 +18,9 @@ cleanup() {
 trap cleanup EXIT
 
 port=$(/usr/bin/python3 -c 'import socket; s = socket.socket(socket.AF_INET, socket.SOCK_DGRAM); s.bind(("127.0.0.1", 0)); print(s.getsockname()[1])')
-udp=(--set "hal.udp.bind=\"127.0.0.1:$port\"")
+# Authenticated as on the walker: a key of this run's own, shared by the sender and the receiver.
+"$bin/walkerctl" udp-key "$dir/udp.key" >/dev/null
+udp=(--set "hal.udp.bind=\"127.0.0.1:$port\"" --set "hal.udp.hmac_key_file=\"$dir/udp.key\"")
 
 "$bin/walkersim" --config "$cfg" --seconds $((seconds + 30)) --json "${udp[@]}" \
   --set "walkersim.imu_link=\"$dir/imu\"" --set "walkersim.can_link=\"$dir/can\"" "$@" \

@@ -5,6 +5,7 @@
 #include <sys/stat.h>
 #include <unistd.h>
 
+#include <cerrno>
 #include <fstream>
 #include <string>
 #include <vector>
@@ -83,7 +84,8 @@ TEST_F(KeyFile, ReadsHexTextIgnoringWhitespace) {
 
 TEST_F(KeyFile, ProblemsAreRefusedNamingTheFile) {
   write("00112233445566778899aabbccddeeff", 0644);
-  EXPECT_NE(errorOf().find(path + ": HMAC key file is accessible by group or others"),
+  EXPECT_NE(errorOf().find(path + ": HMAC key file has mode 0644: group or others have a "
+                                  "permission on it"),
             std::string::npos);
   write("not hex at all, not hex at all!!", 0600);
   EXPECT_NE(errorOf().find(path + ": HMAC key file must hold the key as hexadecimal"),
@@ -92,6 +94,70 @@ TEST_F(KeyFile, ProblemsAreRefusedNamingTheFile) {
   EXPECT_NE(errorOf().find("at least 32"), std::string::npos);
   ::unlink(path.c_str());
   EXPECT_NE(errorOf().find(path + ": cannot read HMAC key file: No such file"), std::string::npos);
+}
+
+// The one rule (docs/protocols.md), mode by mode: every one of the 512 permission sets is
+// accepted exactly when neither group nor others have any bit (0620 and 0601 included: found by
+// another maker's integration, refused then while the document said "readable").
+TEST(KeyFileRule, NoBitForGroupOrOthersAndOwnedByTheUserOrRoot) {
+  for (unsigned mode = 0; mode < 01000U; ++mode) {
+    const bool accepted = (mode & 077U) == 0;
+    EXPECT_EQ(keyFileModeProblem(S_IFREG | mode, 1000, 1000).empty(), accepted)
+        << std::oct << mode;
+  }
+  EXPECT_EQ(keyFileModeProblem(S_IFREG | 0600, 0, 1000), "");  // root's file, readable by root
+  EXPECT_NE(keyFileModeProblem(S_IFREG | 0600, 1001, 1000).find("owned by uid 1001, walkerd runs "
+                                                                 "as uid 1000"),
+            std::string::npos);
+}
+
+TEST_F(KeyFile, TheRuleIsCheckedOnTheFileItselfAndSymlinksToAGoodFileAreFollowed) {
+  write("00112233445566778899aabbccddeeff", 0620);
+  EXPECT_NE(errorOf().find("mode 0620"), std::string::npos);
+  write("00112233445566778899aabbccddeeff", 0400);
+  EXPECT_EQ(errorOf(), "accepted");
+  const std::string link = path + ".link";
+  ASSERT_EQ(::symlink(path.c_str(), link.c_str()), 0);
+  EXPECT_EQ(loadHmacKeyFile(link).size(), 16u);
+  ::unlink(link.c_str());
+  // A folder or a FIFO is not a key file, whatever its mode.
+  const std::string dir = path + ".d";
+  ASSERT_EQ(::mkdir(dir.c_str(), 0700), 0);
+  try {
+    loadHmacKeyFile(dir);
+    ADD_FAILURE() << "a folder was read as a key file";
+  } catch (const std::runtime_error& e) {
+    EXPECT_NE(std::string(e.what()).find("not a regular file"), std::string::npos) << e.what();
+  }
+  ::rmdir(dir.c_str());
+}
+
+TEST_F(KeyFile, AKeyTheErrorsNeverShow) {
+  // A key with one bad character: the message names the file, never the key's text.
+  write("00112233445566778899aabbccddeefZ", 0600);
+  EXPECT_EQ(errorOf().find("00112233"), std::string::npos);
+  write("00112233445566778899aabbccddeeff", 0644);
+  EXPECT_EQ(errorOf().find("00112233"), std::string::npos);
+}
+
+TEST(CreateKeyFile, WritesANewRandomKeyOfMode0600AndNeverOverwrites) {
+  const std::string path = ::testing::TempDir() + "walker_new_key_" + std::to_string(::getpid());
+  ::unlink(path.c_str());
+  const mode_t old_umask = ::umask(0);  // a permissive umask must not widen the file
+  ASSERT_EQ(createHmacKeyFile(path), 0);
+  ::umask(old_umask);
+  struct stat st {};
+  ASSERT_EQ(::stat(path.c_str(), &st), 0);
+  EXPECT_EQ(st.st_mode & 07777U, 0600U);
+  const std::vector<std::uint8_t> key = loadHmacKeyFile(path);
+  EXPECT_EQ(key.size(), kRandomKeySize);
+  EXPECT_EQ(createHmacKeyFile(path), EEXIST);
+  EXPECT_EQ(loadHmacKeyFile(path), key);  // untouched
+  const std::string other = path + ".2";
+  ASSERT_EQ(createHmacKeyFile(other), 0);
+  EXPECT_NE(loadHmacKeyFile(other), key);  // random, not a constant
+  ::unlink(other.c_str());
+  ::unlink(path.c_str());
 }
 
 }  // namespace

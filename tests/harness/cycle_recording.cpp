@@ -185,9 +185,8 @@ Recording recordSequence(const std::string& config_path, const SequenceSpec& spe
   // The simulated walker as app::SimSession builds it.
   std::unique_ptr<path::Path> patient_path;
   if (c.sim.patient.leading) patient_path = app::makePath(c.path);
-  const auto sign = app::loadAuthenticator(
-      c.walkersim.hmac_key_file.empty() ? c.hal.udp.hmac_key_file : c.walkersim.hmac_key_file);
-  hal::SimHal sim(c.sim, c.walkersim.devices, sign.get(), patient_path.get());
+  hal::SimHal sim(c.sim, c.walkersim.devices, app::simulatedUdpAuthenticator(c.hal.udp),
+                  patient_path.get());
 
   Tape tape(r, sim.clock().nowNs());
   TeeClock clock(sim.clock(), tape);

@@ -20,9 +20,9 @@ app::LoopOptions loopOptions(const app::WalkerConfig& config) {
 
 LoopRig::LoopRig(const app::WalkerConfig& config, const std::string& config_path,
                  const RigWires& wires)
-    : auth_(app::loadAuthenticator(config.hal.udp.hmac_key_file)),
-      imu_(wires.imu, wires.clock, app::witMotionConfig(config.hal.imu)),
-      speed_(wires.udp, wires.clock, app::udpOptions(config.hal.udp, auth_.get())),
+    : imu_(wires.imu, wires.clock, app::witMotionConfig(config.hal.imu)),
+      speed_(wires.udp, wires.clock,
+             app::udpOptions(config.hal.udp, app::simulatedUdpAuthenticator(config.hal.udp))),
       bus_(wires.can, hal::SlcanSettings{}),
       drives_(bus_, wires.clock),
       cycle_(app::makeCycleSetup(config, config_path)),

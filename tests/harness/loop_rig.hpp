@@ -16,7 +16,6 @@
 #include "walker/hal/clock.hpp"
 #include "walker/hal/datagram_channel.hpp"
 #include "walker/hal/drive_link.hpp"
-#include "walker/hal/hmac_sha256.hpp"
 #include "walker/hal/slcan_bus.hpp"
 #include "walker/hal/udp_speed_source.hpp"
 #include "walker/hal/witmotion_imu.hpp"
@@ -48,7 +47,6 @@ class LoopRig {
   const hal::SlcanBus& bus() const noexcept { return bus_; }
 
  private:
-  std::unique_ptr<hal::HmacSha256> auth_;  // what the receiver requires (before speed_)
   hal::WitMotionImu imu_;
   hal::UdpSpeedSource speed_;
   hal::SlcanBus bus_;

@@ -23,6 +23,8 @@ struct DbcSignal {
   bool is_signed = false;
   double factor = 1.0;
   double offset = 0.0;
+  double min = 0.0;  // the DBC's [min|max]
+  double max = 0.0;
 };
 struct DbcMessage {
   std::uint32_t id = 0;
@@ -48,12 +50,15 @@ std::map<std::string, DbcMessage> readDbc() {
     char sign = 0;
     double factor = 0;
     double offset = 0;
+    double min = 0;
+    double max = 0;
     if (std::sscanf(line.c_str(), "BO_ %u %63[^:]: %d", &id, name, &dlc) == 3) {
       current = name;
       out[current] = {id, dlc, {}};
-    } else if (std::sscanf(line.c_str(), " SG_ %63s : %d|%d@%c%c (%lf,%lf)", name, &start, &length,
-                           &order, &sign, &factor, &offset) == 7) {
-      out[current].signals[name] = {start, length, order == '1', sign == '-', factor, offset};
+    } else if (std::sscanf(line.c_str(), " SG_ %63s : %d|%d@%c%c (%lf,%lf) [%lf|%lf]", name, &start,
+                           &length, &order, &sign, &factor, &offset, &min, &max) == 9) {
+      out[current].signals[name] = {start,  length, order == '1', sign == '-', factor,
+                                    offset, min,    max};
     }
   }
   return out;
@@ -158,15 +163,27 @@ TEST(WheelFrames, HandComputedCommandBytes) {
   EXPECT_EQ(f.data, expected);
 }
 
-TEST(WheelFrames, ForcesSaturateAtTheInt16RangeAndNonFiniteIsRefused) {
+TEST(WheelFrames, ForcesSaturateSymmetricallyAtPlusMinus32767AndNonFiniteIsRefused) {
+  // docs/protocols.md: ±327.67 N. −32768 counts would make the negative limit the larger one.
   CanFrame f;
   bool saturated = false;
-  ASSERT_EQ(encode(WheelCommandFrame{Vec4(1000, -1000, 1, 0)}, f, &saturated), FrameError::kOk);
+  ASSERT_EQ(encode(WheelCommandFrame{Vec4(1000, -1000, 1, -327.68)}, f, &saturated),
+            FrameError::kOk);
   EXPECT_TRUE(saturated);
   WheelCommandFrame back;
   decode(f, back);
   EXPECT_NEAR(back.force_n[0], 327.67, 1e-9);
-  EXPECT_NEAR(back.force_n[1], -327.68, 1e-9);
+  EXPECT_NEAR(back.force_n[1], -327.67, 1e-9);
+  EXPECT_NEAR(back.force_n[3], -327.67, 1e-9);
+  encode(WheelCommandFrame{Vec4(0, 0, 0, -327.67)}, f, &saturated);
+  EXPECT_TRUE(saturated);  // at the limit is saturated: the drive cannot be asked for more
+  encode(WheelCommandFrame{Vec4(0, 0, 0, -327.66)}, f, &saturated);
+  EXPECT_FALSE(saturated);
+  // Another maker's encoder may send −32768 (the DBC's −327.68): decoded, not refused.
+  f.data[0] = 0x00;
+  f.data[1] = 0x80;
+  ASSERT_EQ(decode(f, back), FrameError::kOk);
+  EXPECT_NEAR(back.force_n[0], -327.68, 1e-9);
   encode(WheelCommandFrame{Vec4(1, 2, 3, 4)}, f, &saturated);
   EXPECT_FALSE(saturated);
   EXPECT_EQ(encode(WheelCommandFrame{Vec4(0, NAN, 0, 0)}, f), FrameError::kNonFinite);
@@ -201,6 +218,64 @@ TEST(WheelFrames, DecodingRefusesWrongIdsLengthsAndValues) {
   f.data[2] = 0x03;  // a reserved bit
   HeartbeatFrame hb;
   EXPECT_EQ(decode(f, hb), FrameError::kBadValue);
+}
+
+/// Decodes a frame whose one 8-bit field at `byte` is `value`, the others valid.
+template <typename Message>
+FrameError decodeWithByte(const CanFrame& valid, std::size_t byte, int value) {
+  CanFrame f = valid;
+  f.data[byte] = static_cast<std::uint8_t>(value);
+  Message m;
+  return decode(f, m);
+}
+
+// protocols.md: a value outside the DBC's range is refused. Every value of each enumerated
+// field, against the range config/walker.dbc gives it (found by a drive written from the DBC:
+// Heartbeat Mode 9 was accepted).
+TEST_F(WheelFramesVsDbc, EveryEnumeratedFieldOutsideItsDbcRangeIsRefused) {
+  struct Field {
+    const char* message;
+    const char* signal;
+    std::size_t byte;
+    FrameError (*decode)(const CanFrame&, std::size_t, int);
+    CanFrame valid;
+  };
+  CanFrame heartbeat;
+  CanFrame status;
+  CanFrame fault;
+  encode(HeartbeatFrame{7, 1, true}, heartbeat);
+  encode(DriveStatusFrame{1, DriveState::kEnabled, 0, 0}, status);
+  encode(DriveFaultFrame{2, kFaultEncoder}, fault);
+  const Field fields[] = {
+      {"Heartbeat", "Mode", 1, decodeWithByte<HeartbeatFrame>, heartbeat},
+      {"DriveStatus", "State", 1, decodeWithByte<DriveStatusFrame>, status},
+      {"DriveStatus", "FaultWheels", 3, decodeWithByte<DriveStatusFrame>, status},
+      {"DriveFault", "FaultWheel", 0, decodeWithByte<DriveFaultFrame>, fault},
+  };
+  for (const Field& field : fields) {
+    const DbcSignal& s = msg(field.message).signals.at(field.signal);
+    for (int v = 0; v <= 255; ++v) {
+      const bool in_range = v >= s.min && v <= s.max;
+      EXPECT_EQ(field.decode(field.valid, field.byte, v) == FrameError::kOk, in_range)
+          << field.message << "." << field.signal << " = " << v << ", DBC [" << s.min << "|"
+          << s.max << "]";
+    }
+  }
+  CanFrame f;
+  EXPECT_EQ(encode(HeartbeatFrame{0, 9, true}, f), FrameError::kBadValue);
+}
+
+// The forces walkerd sends stay inside the DBC's range, whatever it is asked for.
+TEST_F(WheelFramesVsDbc, EncodedForcesStayInsideTheDbcRange) {
+  const DbcSignal& s = msg("WheelCommand").signals.at("Force1");
+  for (const double force : {-1e9, -327.68, -327.675, -0.004, 0.0, 327.67, 327.675, 1e9}) {
+    CanFrame f;
+    ASSERT_EQ(encode(WheelCommandFrame{Vec4::Constant(force)}, f), FrameError::kOk);
+    const double sent = physical(f, s);
+    EXPECT_GE(sent, s.min) << force;
+    EXPECT_LE(sent, s.max) << force;
+    EXPECT_LE(std::abs(sent), 327.67 + 1e-9) << force;
+  }
 }
 
 }  // namespace

@@ -1,5 +1,6 @@
 #include "walker/protocol/wheel_frames.hpp"
 
+#include <algorithm>
 #include <span>
 
 #include "walker/protocol/bytes.hpp"
@@ -9,6 +10,11 @@ namespace walker::protocol {
 namespace {
 
 constexpr std::uint8_t kEnableBit = 0x01;
+constexpr std::uint8_t kHeartbeatModeMax = 4;  // walker.dbc Heartbeat.Mode [0|4] (control::Mode)
+// The encoders saturate symmetrically at ±32767 counts (±327.67 N): −32768, the one count the
+// int16 has beyond, would make the negative limit larger than the positive one. The decoders take
+// the DBC's whole range [−327.68|327.67], as another maker's encoder may send −32768.
+constexpr std::int16_t kEncodeLimit = 32767;
 
 CanFrame frame(std::uint32_t id, std::uint8_t dlc) noexcept {
   CanFrame f;
@@ -29,8 +35,8 @@ FrameError encodeVec4(const Vec4& v, double scale, std::uint32_t id, CanFrame& o
   CanFrame f = frame(id, 8);
   bool sat = false;
   for (int i = 0; i < 4; ++i) {
-    const std::int16_t raw = quantizeI16(v[i], scale);
-    sat = sat || raw == 32767 || raw == -32768;
+    const std::int16_t raw = std::max<std::int16_t>(quantizeI16(v[i], scale), -kEncodeLimit);
+    sat = sat || raw == kEncodeLimit || raw == -kEncodeLimit;
     putI16(f.data, 2 * static_cast<std::size_t>(i), raw);
   }
   if (saturated != nullptr) *saturated = sat;
@@ -80,6 +86,7 @@ FrameError decode(const CanFrame& f, DriveFeedbackFrame& out) noexcept {
 }
 
 FrameError encode(const HeartbeatFrame& m, CanFrame& out) noexcept {
+  if (m.mode > kHeartbeatModeMax) return FrameError::kBadValue;
   CanFrame f = frame(kHeartbeatId, 3);
   f.data[0] = m.counter;
   f.data[1] = m.mode;
@@ -90,7 +97,7 @@ FrameError encode(const HeartbeatFrame& m, CanFrame& out) noexcept {
 
 FrameError decode(const CanFrame& f, HeartbeatFrame& out) noexcept {
   if (auto e = expect(f, kHeartbeatId, 3); e != FrameError::kOk) return e;
-  if ((f.data[2] & ~kEnableBit) != 0) return FrameError::kBadValue;
+  if (f.data[1] > kHeartbeatModeMax || (f.data[2] & ~kEnableBit) != 0) return FrameError::kBadValue;
   out = {f.data[0], f.data[1], (f.data[2] & kEnableBit) != 0};
   return FrameError::kOk;
 }

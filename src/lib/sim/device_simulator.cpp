@@ -146,7 +146,11 @@ void DeviceSimulator::emitImu(const msg::ImuSample& s) noexcept {
     return;
   }
   std::array<std::uint8_t, protocol::kWitCycleMaxSize> bytes{};
-  const std::int64_t device_ms = params_.imu_time_packets ? s.t_ns / 1'000'000 : -1;
+  // The encoder wraps the clock at midnight, as the device's does.
+  const std::int64_t device_ms =
+      params_.imu_time_packets
+          ? std::llround(params_.imu_clock_start_s * 1000.0) + s.t_ns / 1'000'000
+          : -1;
   const std::size_t n = protocol::encodeWitMotionCycle(s, device_ms, bytes);
   const std::uint64_t lost_before = imu_out_.overwritten();
   for (std::size_t i = 0; i < n; ++i)

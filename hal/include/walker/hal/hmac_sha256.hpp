@@ -3,6 +3,7 @@
 // authentication. libsodium rather than OpenSSL 3: OpenSSL's EVP_MAC re-initialisation
 // allocates twice per message (measured), and the datagrams are verified on the real-time
 // path; crypto_auth_hmacsha256_* keep their state on the stack and allocate nothing.
+#include <cstddef>
 #include <cstdint>
 #include <span>
 #include <string>
@@ -30,9 +31,26 @@ class HmacSha256 final : public protocol::MessageAuthenticator {
   std::vector<std::uint8_t> key_;
 };
 
+inline constexpr std::size_t kRandomKeySize = 32;
+inline constexpr std::size_t kMaxKeyFileBytes = 4096;
+
 /// Reads a key file: the key as hexadecimal text (whitespace ignored, at least 32 hex digits =
-/// 16 bytes). Throws std::runtime_error naming the path when it is missing, unreadable, not
-/// hex, too short, or readable by group or others (a shared secret must not be).
+/// 16 bytes). The one rule for the file (docs/protocols.md): a regular file, owned by the user
+/// walkerd runs as or by root, with no permission bit for group or others (0600, 0400). Throws
+/// std::runtime_error naming the path and the problem otherwise, or when it is missing,
+/// unreadable, not hex or too short. The key's text never appears in a message.
 std::vector<std::uint8_t> loadHmacKeyFile(const std::string& path);
+
+/// Why a key file of `mode` owned by `owner` is refused to a process running as `user`; empty
+/// when it is accepted (the rule above; exposed so that every mode can be tested).
+std::string keyFileModeProblem(unsigned mode, unsigned owner, unsigned user);
+
+/// kRandomKeySize bytes from libsodium's CSPRNG (the in-process simulated walker's key).
+std::vector<std::uint8_t> randomHmacKey();
+
+/// Creates `path` (never over an existing file or through a symbolic link) holding a new random
+/// key as loadHmacKeyFile reads it, mode exactly 0600. Returns 0, or the errno that stopped it
+/// (nothing is left behind then).
+int createHmacKeyFile(const std::string& path);
 
 }  // namespace walker::hal

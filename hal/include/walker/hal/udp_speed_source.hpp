@@ -42,6 +42,8 @@ class UdpSpeedSource final : public SpeedSource {
 
   SpeedUpdate read(msg::PatientSpeedSample& speed, msg::RobotPoseSample& pose) noexcept override;
   const UdpSpeedStats& stats() const noexcept { return stats_; }
+  /// False only when built without an authenticator (hal.udp.authentication = "none").
+  bool authenticated() const noexcept { return options_.auth != nullptr; }
 
  private:
   bool allowed(std::uint32_t address) const noexcept;

@@ -42,6 +42,7 @@ struct ConfigKey {
   Range range;                       // numbers, integers, and every element of vectors and lists
   std::vector<std::string> allowed;  // strings: the accepted values (empty: any)
   bool non_empty = false;            // strings: "" is refused
+  bool path = false;  // strings: a file or folder; relative = from the configuration file's folder
   std::string unit;
   std::string doc;          // the comment beside the key; further lines continue it
   std::string note;         // a comment block written above the key
@@ -73,6 +74,9 @@ const ConfigTable& configTable();
 /// into `c`, through `r` (type, finiteness and range errors named by key). Aliases: a key and
 /// its alias may not both be given.
 void readConfigKeys(ConfigReader& r, WalkerConfig& c, std::string_view prefix = "");
+/// Every path key's relative value taken from the folder of `config_path` (one rule for all of
+/// them: the file's folder, never the working directory of whoever started the program).
+void resolveConfigPaths(WalkerConfig& c, const std::string& config_path);
 
 /// The value of `key` in `c` as TOML text ("58.0", "[0.0, 0.25, 0.0]", "\"ellipse\"").
 std::string formatConfigValue(const ConfigKey& key, const WalkerConfig& c);

@@ -17,9 +17,10 @@ struct CycleOptions {
 /// The supervisor's parameters of a configuration (also what a reload hands the loop).
 control::SupervisorParams supervisorParams(const WalkerConfig& config, bool hold_idle = false);
 
-/// Builds the setup; loads the fall model named by fall.model_file (relative to the folder of
-/// `config_path`) unless fall.enabled is false. Throws ConfigError for an unknown controller and
-/// FallModelError (naming the file) for a model that cannot be used.
+/// Builds the setup; loads the fall model named by fall.model_file (a relative one was taken from
+/// the configuration's folder when `config` was read) unless fall.enabled is false. Throws
+/// ConfigError for an unknown controller and FallModelError (naming `config_path`, the key and the
+/// model file) for a model that cannot be used.
 cycle::CycleSetup makeCycleSetup(const WalkerConfig& config, const std::string& config_path,
                                  const CycleOptions& options = {});
 

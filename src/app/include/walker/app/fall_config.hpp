@@ -26,7 +26,4 @@ void readFallConfig(ConfigReader& r, FallConfig& c);
 /// problem of fall.axis_map.
 void checkFallConfig(ConfigReader& r, FallConfig& c);
 
-/// The model file's path: `model_file` as is when absolute, else beside `config_path`.
-std::string fallModelPath(const FallConfig& c, const std::string& config_path);
-
 }  // namespace walker::app

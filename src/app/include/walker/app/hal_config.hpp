@@ -30,7 +30,10 @@ struct ImuConfig {
 struct UdpConfig {
   std::string bind = "127.0.0.1:47800";
   std::vector<std::string> allow;  // sender IPv4 addresses; empty = any
-  std::string hmac_key_file;       // empty = datagrams are not authenticated
+  // "hmac": every datagram must carry a valid HMAC-SHA256 under hmac_key_file's key; "none": no
+  // authentication at all, only by this explicit setting (logged and shown loudly).
+  std::string authentication = "hmac";
+  std::string hmac_key_file = "udp.key";
   double restart_after_s = 2.0;    // a sender silent this long may restart its sequence
 };
 
@@ -55,7 +58,7 @@ struct WalkersimConfig {
   std::string imu_link;       // symbolic link to the IMU pty; empty = none
   std::string can_link;       // symbolic link to the SLCAN pty; empty = none
   std::string udp_target;     // where datagrams go; empty = hal.udp.bind
-  std::string hmac_key_file;  // sign datagrams; empty = hal.udp.hmac_key_file
+  std::string hmac_key_file;  // sign datagrams; empty = hal.udp's key (unsigned with "none")
   sim::DeviceSimParams devices;
 };
 
@@ -72,9 +75,20 @@ protocol::WitMotionConfig witMotionConfig(const ImuConfig& c);
 hal::SerialSettings imuSerialSettings(const ImuConfig& c);
 hal::SerialSettings canSerialSettings(const CanConfig& c);
 
-/// The configured authenticator (nullptr when no key file is set). Throws ConfigError naming
+/// The authenticator of a key file (nullptr when `key_file` is empty). Throws ConfigError naming
 /// the key file when it cannot be used.
 std::unique_ptr<hal::HmacSha256> loadAuthenticator(const std::string& key_file);
+
+/// The receiver's authenticator on real devices: hal.udp.hmac_key_file's key, nullptr when
+/// hal.udp.authentication = "none".
+std::unique_ptr<hal::HmacSha256> udpAuthenticator(const UdpConfig& c);
+/// What walkersim signs with: walkersim.hmac_key_file, else hal.udp's key; nullptr (unsigned)
+/// when neither applies.
+std::unique_ptr<hal::HmacSha256> walkersimSigner(const UdpConfig& udp, const WalkersimConfig& w);
+/// The in-process simulated walker's datagram key when hal.udp.authentication = "hmac" (nullptr
+/// for "none"): one random key per process, shared by the simulated sensors and the receiver, so
+/// that the authenticated path runs as on the walker without a key file to provide.
+const hal::HmacSha256* simulatedUdpAuthenticator(const UdpConfig& c);
 
 /// hal.udp as receiver options (addresses parsed); throws ConfigError for a bad address.
 hal::UdpSpeedOptions udpOptions(const UdpConfig& c, const protocol::MessageAuthenticator* auth);

@@ -24,7 +24,6 @@
 namespace walker::hal {
 class SimHal;
 class SlcanBus;
-class HmacSha256;
 }  // namespace walker::hal
 
 namespace walker::app {
@@ -101,8 +100,6 @@ class SimSession {
 
   SimSessionOptions options_;
   std::unique_ptr<path::Path> patient_path_;  // what a leading patient walks
-  std::unique_ptr<hal::HmacSha256> auth_;     // what the receiver requires
-  std::unique_ptr<hal::HmacSha256> sign_;     // what the simulated sensors sign with, if other
   std::unique_ptr<hal::SimHal> hal_;
   std::unique_ptr<hal::WitMotionImu> imu_;
   std::unique_ptr<hal::UdpSpeedSource> speed_;
