@@ -70,17 +70,13 @@ int createHmacKeyFile(const std::string& path) {
   return e;
 }
 
-std::string keyFileModeProblem(unsigned mode, unsigned owner, unsigned user) {
+std::string keyFileModeProblem(unsigned mode) {
+  if ((mode & 077U) == 0) return {};
   char octal[8];
   std::snprintf(octal, sizeof octal, "%04o", mode & 07777U);
-  if ((mode & 077U) != 0)
-    return std::string("HMAC key file has mode ") + octal +
-           ": group or others have a permission on it; a shared secret must be its owner's "
-           "alone (chmod 600)";
-  if (owner != user && owner != 0)
-    return "HMAC key file is owned by uid " + std::to_string(owner) + ", walkerd runs as uid " +
-           std::to_string(user) + ": it must be owned by walkerd's user or root (chown)";
-  return {};
+  return std::string("HMAC key file has mode ") + octal +
+         ": group or others have a permission on it; a shared secret must be its owner's alone "
+         "(chmod 600)";
 }
 
 std::vector<std::uint8_t> loadHmacKeyFile(const std::string& path) {
@@ -97,7 +93,7 @@ std::vector<std::uint8_t> loadHmacKeyFile(const std::string& path) {
   } else if (!S_ISREG(st.st_mode)) {
     problem = "HMAC key file is not a regular file";
   } else {
-    problem = keyFileModeProblem(st.st_mode, st.st_uid, ::geteuid());
+    problem = keyFileModeProblem(st.st_mode);
   }
   if (problem.empty()) {
     char buffer[4096];

@@ -38,8 +38,8 @@ void halKeys(Builder& b) {
   u.key("hmac_key_file", &U::hmac_key_file)
       .path()
       .doc(
-          "the key as hex text, >= 32 digits; a regular file owned by walkerd's user (or root) "
-          "with no permission for group or others (chmod 600)");
+          "the key as hex text, >= 32 digits (walkerctl udp-key FILE makes one); a regular file "
+          "without any permission for group or others (chmod 600)");
   u.key("restart_after_s", &U::restart_after_s)
       .closed(0.01, 3600.0)
       .unit("s")

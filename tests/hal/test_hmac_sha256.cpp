@@ -99,16 +99,12 @@ TEST_F(KeyFile, ProblemsAreRefusedNamingTheFile) {
 // The one rule (docs/protocols.md), mode by mode: every one of the 512 permission sets is
 // accepted exactly when neither group nor others have any bit (0620 and 0601 included: found by
 // another maker's integration, refused then while the document said "readable").
-TEST(KeyFileRule, NoBitForGroupOrOthersAndOwnedByTheUserOrRoot) {
-  for (unsigned mode = 0; mode < 01000U; ++mode) {
+TEST(KeyFileRule, NoPermissionBitForGroupOrOthers) {
+  for (unsigned mode = 0; mode < 010000U; ++mode) {  // setuid, setgid and sticky bits too
     const bool accepted = (mode & 077U) == 0;
-    EXPECT_EQ(keyFileModeProblem(S_IFREG | mode, 1000, 1000).empty(), accepted)
-        << std::oct << mode;
+    EXPECT_EQ(keyFileModeProblem(S_IFREG | mode).empty(), accepted) << std::oct << mode;
   }
-  EXPECT_EQ(keyFileModeProblem(S_IFREG | 0600, 0, 1000), "");  // root's file, readable by root
-  EXPECT_NE(keyFileModeProblem(S_IFREG | 0600, 1001, 1000).find("owned by uid 1001, walkerd runs "
-                                                                 "as uid 1000"),
-            std::string::npos);
+  EXPECT_NE(keyFileModeProblem(S_IFREG | 0601).find("mode 0601"), std::string::npos);
 }
 
 TEST_F(KeyFile, TheRuleIsCheckedOnTheFileItselfAndSymlinksToAGoodFileAreFollowed) {

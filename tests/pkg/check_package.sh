@@ -112,6 +112,13 @@ print(os.path.join("/etc/walkerd", c["fall"]["model_file"]))' "$root/etc/walkerd
       fail "walkerctl eval-fall could not read $model: $got"
     in_root walkerctl scenario ellipse --config /etc/walkerd/walkerd.toml --seconds 0.2 \
       >/dev/null || fail "the installed /etc/walkerd/walkerd.toml is refused"
+    # The datagrams are authenticated out of the box: postinst made the key the configuration
+    # names, walkerd's alone, and the installed configuration checks clean with it.
+    got=$(in_root stat -c '%a %U:%G' /etc/walkerd/udp.key) || fail "postinst made no udp.key"
+    [[ $got == "600 walkerd:walkerd" ]] || fail "/etc/walkerd/udp.key is $got, not 600 walkerd:walkerd"
+    in_root walkerctl config check /etc/walkerd/walkerd.toml >/dev/null ||
+      fail "walkerctl config check /etc/walkerd/walkerd.toml refuses the installed files"
+    step "/etc/walkerd/udp.key: $got; the installed configuration checks valid"
     for f in lib/systemd/system/walkerd.service etc/walkerd/walkerd.toml \
       usr/share/walkerd/walker.dbc; do
       [[ -f $root/$f ]] || fail "/$f: not installed"
@@ -127,7 +134,7 @@ print(os.path.join("/etc/walkerd", c["fall"]["model_file"]))' "$root/etc/walkerd
     in_root apt-get purge -y -q walkerd >"$work/purge.log" 2>&1 ||
       { cat "$work/purge.log"; fail "apt-get purge walkerd failed"; }
     for f in usr/bin/walkerd lib/systemd/system/walkerd.service etc/walkerd/walkerd.toml \
-      etc/walkerd/fall_model.bin; do
+      etc/walkerd/fall_model.bin etc/walkerd/udp.key; do
       [[ ! -e $root/$f ]] || fail "/$f is still there after purge"
     done
     in_root getent passwd walkerd >/dev/null || fail "purge removed the user (it must stay)"

@@ -35,15 +35,16 @@ inline constexpr std::size_t kRandomKeySize = 32;
 inline constexpr std::size_t kMaxKeyFileBytes = 4096;
 
 /// Reads a key file: the key as hexadecimal text (whitespace ignored, at least 32 hex digits =
-/// 16 bytes). The one rule for the file (docs/protocols.md): a regular file, owned by the user
-/// walkerd runs as or by root, with no permission bit for group or others (0600, 0400). Throws
-/// std::runtime_error naming the path and the problem otherwise, or when it is missing,
-/// unreadable, not hex or too short. The key's text never appears in a message.
+/// 16 bytes). The one rule for the file (docs/protocols.md): a regular file with no permission
+/// bit for group or others (0600, 0400) — its owner (walkerd's user, made so by the package) is
+/// then the only one but root who can read it. Throws std::runtime_error naming the path and the
+/// problem otherwise, or when it is missing, unreadable, not hex or too short. The key's text
+/// never appears in a message.
 std::vector<std::uint8_t> loadHmacKeyFile(const std::string& path);
 
-/// Why a key file of `mode` owned by `owner` is refused to a process running as `user`; empty
-/// when it is accepted (the rule above; exposed so that every mode can be tested).
-std::string keyFileModeProblem(unsigned mode, unsigned owner, unsigned user);
+/// Why a key file of `mode` (st_mode) is refused; empty when it is accepted (the rule above,
+/// exposed so that every mode can be tested).
+std::string keyFileModeProblem(unsigned mode);
 
 /// kRandomKeySize bytes from libsodium's CSPRNG (the in-process simulated walker's key).
 std::vector<std::uint8_t> randomHmacKey();
