@@ -2,7 +2,9 @@
 // real producer and consumer thread handing over 2^20 items with nothing lost, duplicated or
 // reordered — while both threads demonstrably ran at the same time (the consumer found the
 // queue empty and then non-empty again, the producer found it full and then free again, many
-// times). Build it with ThreadSanitizer as docs/daemon.md shows; it must pass there too.
+// times) — and, with the overlap forced by pausing one side halfway, that a pop during a push
+// finds nothing and a push during a pop of a full queue is refused. `make tsan` runs it under
+// ThreadSanitizer (docs/daemon.md).
 #include "walker/util/spsc_queue.hpp"
 
 #include <gtest/gtest.h>
@@ -203,6 +205,85 @@ TEST(SpscQueue, TwoThreadsHandOverEveryItemOnceAndInOrderWhileRunningConcurrentl
   EXPECT_GE(empty_then_more, 10u);
   EXPECT_GE(full_then_accepted, 10u);
   EXPECT_NE(producer_sink + consumer_sink, 0u);
+}
+
+/// Spins (yielding, so that one core is enough) until `flag` holds `value`.
+void awaitStage(const std::atomic<int>& flag, int value) {
+  while (flag.load(std::memory_order_acquire) != value)
+    std::this_thread::yield();
+}
+
+/// Stops a push with its item in the slot but not yet handed over, or a pop with its item
+/// copied out but the slot not yet freed, until the other thread has tried the queue.
+struct PausingProbe {
+  enum Pause { kNone, kPushes, kPops };
+  enum Stage { kIdle, kOpen, kOtherTried };
+  static inline std::atomic<int> pause{kNone};
+  static inline std::atomic<int> stage{kIdle};
+  static void hold(Pause which) noexcept {
+    if (pause.load(std::memory_order_acquire) != which) return;
+    stage.store(kOpen, std::memory_order_release);
+    awaitStage(stage, kOtherTried);
+  }
+  static void pushSlotWritten() noexcept { hold(kPushes); }
+  static void popSlotRead() noexcept { hold(kPops); }
+};
+
+TEST(SpscQueue, APopDuringAPushFindsNothingAndAPushDuringAPopOfAFullQueueIsRefused) {
+  constexpr int kRounds = 200;
+  using Probe = PausingProbe;
+  SpscQueue<Item, 4, Probe> q;
+  int pops_during_a_push = 0, pushes_during_a_pop = 0, handed_over = 0;
+
+  // An empty queue, a push held between its slot and its index: the item is not the consumer's
+  // yet (the index hands the slot over), so the pop that runs then finds the queue empty.
+  Probe::pause = Probe::kPushes;
+  for (std::uint64_t i = 0; i < kRounds; ++i) {
+    Probe::stage = Probe::kIdle;
+    std::thread producer([&] { q.tryPush(itemOf(i)); });
+    awaitStage(Probe::stage, Probe::kOpen);
+    Item out{};
+    pops_during_a_push += q.tryPop(out) ? 0 : 1;
+    Probe::stage.store(Probe::kOtherTried, std::memory_order_release);
+    producer.join();
+    handed_over += q.tryPop(out) && out.sequence == i && out.check == checkOf(i) ? 1 : 0;
+  }
+
+  // A full queue, a pop held between copying its item and freeing the slot: the slot is still
+  // the consumer's, so the push that runs then is refused and overwrites nothing.
+  Probe::pause = Probe::kNone;
+  std::uint64_t next_push = 0, next_pop = 0, in_order = 0;
+  while (q.tryPush(itemOf(next_push)))
+    ++next_push;
+  Probe::pause = Probe::kPops;
+  for (int i = 0; i < kRounds; ++i) {
+    Probe::stage = Probe::kIdle;
+    Item out{};
+    std::thread consumer([&] { in_order += q.tryPop(out) && out.sequence == next_pop ? 1 : 0; });
+    awaitStage(Probe::stage, Probe::kOpen);
+    pushes_during_a_pop += q.tryPush(itemOf(next_push)) ? 0 : 1;
+    Probe::stage.store(Probe::kOtherTried, std::memory_order_release);
+    consumer.join();
+    ++next_pop;
+    if (q.tryPush(itemOf(next_push))) ++next_push;  // the freed slot takes the next item
+  }
+  Probe::pause = Probe::kNone;
+  std::printf(
+      "forced overlap: %d of %d pops during a push found the queue empty, %d of %d "
+      "pushes during a pop of a full queue refused\n",
+      pops_during_a_push, kRounds, pushes_during_a_pop, kRounds);
+  EXPECT_EQ(pops_during_a_push, kRounds);
+  EXPECT_EQ(handed_over, kRounds);
+  EXPECT_EQ(pushes_during_a_pop, kRounds);
+  EXPECT_EQ(in_order, static_cast<std::uint64_t>(kRounds));
+  EXPECT_EQ(q.refused(), static_cast<std::uint64_t>(kRounds + 1));  // + the fill's last try
+  EXPECT_EQ(q.sizeApprox(), q.capacity());
+  for (std::uint64_t k = next_pop; k < next_push; ++k) {  // nothing lost or overwritten
+    Item out{};
+    ASSERT_TRUE(q.tryPop(out));
+    EXPECT_EQ(out.sequence, k);
+    EXPECT_EQ(out.check, checkOf(k));
+  }
 }
 
 }  // namespace

@@ -13,7 +13,12 @@
 //
 // The real-time side calls tryLoad(): one attempt, wait-free, a false return (a store was in
 // progress, which with a writer every few seconds is rare) means "keep what you have and try
-// next cycle" — the loop never spins. One writer thread at a time.
+// next cycle" — the loop never spins. One writer thread at a time. read() is the same attempt
+// saying why it failed, for the tests that count contended reads.
+//
+// The Probe parameter lets a test stop a store or a load halfway (tests/util/test_seqlock.cpp
+// hands over between its threads there, so that a read provably overlaps a store); the default
+// one's empty inline functions compile to nothing.
 #include <array>
 #include <atomic>
 #include <cstddef>
@@ -23,7 +28,20 @@
 
 namespace walker::util {
 
-template <typename T>
+/// What one read attempt found.
+enum class SeqLockRead {
+  kComplete,         // a whole value, from one store
+  kStoreInProgress,  // the sequence was odd: a store had begun and not finished
+  kOverwritten,      // a store began during the copy: the copy may be torn and is dropped
+};
+
+/// The production probe: no hooks.
+struct SeqLockNoProbe {
+  static void storeOpen() noexcept {}    // writer: sequence odd, no word written yet
+  static void loadHalfway() noexcept {}  // reader: half the words copied
+};
+
+template <typename T, typename Probe = SeqLockNoProbe>
 class SeqLock {
   static_assert(std::is_trivially_copyable_v<T>, "SeqLock copies its value bytewise");
   static_assert(sizeof(T) <= 4096, "SeqLock is for small values (parameters, snapshots)");
@@ -42,6 +60,7 @@ class SeqLock {
     const std::uint64_t s = sequence_.load(std::memory_order_relaxed);
     sequence_.store(s + 1, std::memory_order_relaxed);    // odd: a store is in progress
     std::atomic_thread_fence(std::memory_order_release);  // … ordered before the data
+    Probe::storeOpen();
     for (std::size_t i = 0; i < kWords; ++i)
       data_[i].store(words[i], std::memory_order_relaxed);
     sequence_.store(s + 2, std::memory_order_release);  // even: the data is complete
@@ -50,16 +69,24 @@ class SeqLock {
   /// Reader: one attempt. True with `out` set to a complete value; false (out untouched) when a
   /// store overlapped. `version`, when given, receives the number of stores that value is from.
   bool tryLoad(T& out, std::uint64_t* version = nullptr) const noexcept {
+    return read(out, version) == SeqLockRead::kComplete;
+  }
+
+  /// tryLoad() that says why it failed (out untouched unless kComplete).
+  SeqLockRead read(T& out, std::uint64_t* version = nullptr) const noexcept {
     const std::uint64_t s0 = sequence_.load(std::memory_order_acquire);
-    if ((s0 & 1U) != 0) return false;
+    if ((s0 & 1U) != 0) return SeqLockRead::kStoreInProgress;
     std::array<std::uint64_t, kWords> words{};
-    for (std::size_t i = 0; i < kWords; ++i)
+    for (std::size_t i = 0; i < kWords / 2; ++i)
+      words[i] = data_[i].load(std::memory_order_relaxed);
+    Probe::loadHalfway();
+    for (std::size_t i = kWords / 2; i < kWords; ++i)
       words[i] = data_[i].load(std::memory_order_relaxed);
     std::atomic_thread_fence(std::memory_order_acquire);  // the data before the re-check
-    if (sequence_.load(std::memory_order_relaxed) != s0) return false;
+    if (sequence_.load(std::memory_order_relaxed) != s0) return SeqLockRead::kOverwritten;
     std::memcpy(static_cast<void*>(&out), words.data(), sizeof(T));  // trivially copyable
     if (version != nullptr) *version = s0 / 2;
-    return true;
+    return SeqLockRead::kComplete;
   }
 
   /// Stores completed so far (the constructor's counts as the first).

@@ -19,6 +19,10 @@
 //
 // Storage is inside the object (no allocation); the producer's and the consumer's fields are on
 // separate cache lines so the two threads do not false-share.
+//
+// The Probe parameter lets a test stop a push or a pop between its slot access and its index
+// store (tests/util/test_spsc_queue.cpp makes the other thread try the queue there, so that a pop
+// provably overlaps a push and a push a pop); the default one's empty functions compile to nothing.
 #include <array>
 #include <atomic>
 #include <cstddef>
@@ -27,7 +31,13 @@
 
 namespace walker::util {
 
-template <typename T, std::size_t N>
+/// The production probe: no hooks.
+struct SpscNoProbe {
+  static void pushSlotWritten() noexcept {}  // producer: item in its slot, not yet handed over
+  static void popSlotRead() noexcept {}      // consumer: item copied out, slot not yet freed
+};
+
+template <typename T, std::size_t N, typename Probe = SpscNoProbe>
 class SpscQueue {
   // Items are copied by assignment inside the slot array. A type that owns no resource (a
   // trivial destructor: no heap, no handle) cannot allocate or block when copied — plain
@@ -57,6 +67,7 @@ class SpscQueue {
       }
     }
     slots_[tail & kMask] = item;
+    Probe::pushSlotWritten();
     tail_.store(tail + 1, std::memory_order_release);  // the slot before the index
     return true;
   }
@@ -69,6 +80,7 @@ class SpscQueue {
       if (head == consumer_tail_) return false;
     }
     out = slots_[head & kMask];
+    Probe::popSlotRead();
     head_.store(head + 1, std::memory_order_release);  // the slot is read before it is freed
     return true;
   }
