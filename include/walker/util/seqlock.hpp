@@ -77,11 +77,10 @@ class SeqLock {
     const std::uint64_t s0 = sequence_.load(std::memory_order_acquire);
     if ((s0 & 1U) != 0) return SeqLockRead::kStoreInProgress;
     std::array<std::uint64_t, kWords> words{};
-    for (std::size_t i = 0; i < kWords / 2; ++i)
+    for (std::size_t i = 0; i < kWords; ++i) {
+      if (i == kWords / 2) Probe::loadHalfway();  // with the empty hook, no test at all
       words[i] = data_[i].load(std::memory_order_relaxed);
-    Probe::loadHalfway();
-    for (std::size_t i = kWords / 2; i < kWords; ++i)
-      words[i] = data_[i].load(std::memory_order_relaxed);
+    }
     std::atomic_thread_fence(std::memory_order_acquire);  // the data before the re-check
     if (sequence_.load(std::memory_order_relaxed) != s0) return SeqLockRead::kOverwritten;
     std::memcpy(static_cast<void*>(&out), words.data(), sizeof(T));  // trivially copyable
