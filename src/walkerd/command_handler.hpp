@@ -23,7 +23,8 @@ class CommandHandler final : public app::ControlHandler {
  public:
   CommandHandler(Channels& channels, DaemonInfo info, int reply_timeout_ms = 2000);
   std::string handle(const app::ControlRequest& request, const app::PeerCredentials& peer) override;
-  /// The server whose counters `status` reports (set once it runs).
+  /// The server whose counters `status` reports; set before the server starts (its thread reads
+  /// it, unsynchronised).
   void setServer(const app::ControlServer* server) noexcept { server_ = server; }
 
  private:

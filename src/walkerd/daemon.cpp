@@ -156,8 +156,11 @@ void startControlServer(Run& run, const DaemonSettings& s, const DaemonInfo& inf
   }
   run.server = std::make_unique<app::ControlServer>(
       so, *run.handler, [](const std::string& m) { spdlog::warn("control socket: {}", m); });
-  if (auto e = run.server->start(); !e.empty()) throw StartError("control socket: " + e);
+  // Before start(): the server's thread answers `status` with its counters from its first
+  // request on, and a pointer set after the thread began would be a data race (ThreadSanitizer
+  // caught it: `make tsan`, cli.walkerd_threads). Its counters are readable from construction.
   run.handler->setServer(run.server.get());
+  if (auto e = run.server->start(); !e.empty()) throw StartError("control socket: " + e);
   spdlog::info("control socket {}", s.control_socket);
 }
 
