@@ -60,6 +60,13 @@ class FlushCountingSink final : public spdlog::sinks::sink {
 };
 
 struct LoggingState {
+  // At exit in a program that never called shutdownLogging() (walkerd after a start error): the
+  // pool first — its destructor lets the worker write out what is queued, then joins it — and
+  // only then the logger and the sink it writes through. In declaration order the sink and the
+  // logger went first, with the worker still running and nothing ordering its last write before
+  // their destruction (ThreadSanitizer's report in cli.walkerd_second, `make tsan`).
+  ~LoggingState() { pool.reset(); }
+
   std::mutex mutex;  // guards the members while a set-up replaces them
   std::shared_ptr<spdlog::details::thread_pool> pool;
   std::shared_ptr<spdlog::async_logger> logger;
