@@ -11,7 +11,7 @@ DEMO_DIR  ?= $(BUILD)/demo
 # Seed 2 draws a fatigue event (legs give out for good); seed 1 a stumble the patient recovers.
 SEED      ?= 2
 
-.PHONY: all deps configure build test unit lint format demo fall-eval asan clean train bench soak-hal
+.PHONY: all deps configure build test unit lint format demo fall-eval asan tsan clean train bench soak-hal
 
 all: build
 
@@ -78,6 +78,17 @@ asan: deps
 	cmake --build build-asan -j $(JOBS)
 	ctest --test-dir build-asan --output-on-failure -j $(JOBS) --timeout 1200
 
+# ThreadSanitizer over every test that runs more than one thread (label `threaded`,
+# tests/CMakeLists.txt) and walkerd / walkerctl runs with their threads: only those targets are
+# built, at -O1 -g (docs/daemon.md, "ThreadSanitizer"). The first report ends the test.
+TSAN_OPTIONS ?= halt_on_error=1 second_deadlock_stack=1
+tsan: deps
+	cmake -S . -B build-tsan -G Ninja -DCMAKE_BUILD_TYPE=RelWithDebInfo -DWALKER_TSAN=ON \
+	  -DCMAKE_CXX_FLAGS_RELWITHDEBINFO="-O1 -g -DNDEBUG"
+	cmake --build build-tsan -j $(JOBS) --target threaded_tests
+	TSAN_OPTIONS="$(TSAN_OPTIONS)" ctest --test-dir build-tsan -L threaded --output-on-failure \
+	  -j $(JOBS) --timeout 1200
+
 bench: build
 	$(BUILD)/bin/walker-bench
 
@@ -90,7 +101,7 @@ train:
 	nice -n 10 $(PYTHON) tools/train_fall.py --data $(SISFALL)
 
 clean:
-	rm -rf $(BUILD) build-asan
+	rm -rf $(BUILD) build-asan build-tsan
 
 # walkerd + walkersim as two processes for 60 s on the elliptic path: tracked, 0 IMU samples lost,
 # 0 overruns (issue 11; run it on a quiet machine: it judges real-time behaviour).

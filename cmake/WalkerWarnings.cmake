@@ -2,6 +2,12 @@
 # (Eigen, gtest) is not compiled with our -Werror.
 option(WALKER_WERROR "Treat warnings as errors in walkerd's own targets" ON)
 option(WALKER_SANITIZE "Build with AddressSanitizer + UndefinedBehaviorSanitizer" OFF)
+# `make tsan` (build-tsan): the threaded tests and walkerd under ThreadSanitizer. It cannot share a
+# build with ASan (the two runtimes each own the address space's shadow).
+option(WALKER_TSAN "Build with ThreadSanitizer" OFF)
+if(WALKER_SANITIZE AND WALKER_TSAN)
+  message(FATAL_ERROR "WALKER_SANITIZE and WALKER_TSAN exclude each other: use two build folders")
+endif()
 
 function(walker_target_defaults target)
   target_compile_options(${target} PRIVATE -Wall -Wextra -Wpedantic -Wshadow -Wconversion
@@ -14,6 +20,14 @@ function(walker_target_defaults target)
     target_compile_options(${target} PRIVATE -fsanitize=address,undefined -fno-omit-frame-pointer
                                              -fno-sanitize-recover=undefined)
     target_link_options(${target} PRIVATE -fsanitize=address,undefined)
+  endif()
+  if(WALKER_TSAN)
+    # -Wno-tsan: gcc warns that ThreadSanitizer ignores std::atomic_thread_fence (util::SeqLock's
+    # two fences). Nothing is hidden by it: every word SeqLock shares is an atomic, which
+    # ThreadSanitizer never reports; what it cannot check is the fences' ordering, which the
+    # torn-value tests do (tests/util/test_seqlock.cpp).
+    target_compile_options(${target} PRIVATE -fsanitize=thread -fno-omit-frame-pointer -Wno-tsan)
+    target_link_options(${target} PRIVATE -fsanitize=thread)
   endif()
 endfunction()
 

@@ -10,6 +10,7 @@ set -euo pipefail
 # command the docs give. No OpenSSL: the datagram HMAC is libsodium's (hal/hmac_sha256.hpp).
 packages=(
   build-essential cmake ninja-build pkg-config  # pkg-config finds libsodium (hal/CMakeLists.txt)
+  libtsan2  # gcc's ThreadSanitizer runtime (`make tsan`)
   libeigen3-dev libspdlog-dev libcli11-dev libgtest-dev libgmock-dev libbenchmark-dev
   libtomlplusplus-dev nlohmann-json3-dev libarchive-dev
   clang-format clang-tidy cppcheck  # tools/lint.sh (clang-tidy also brings run-clang-tidy)

@@ -456,7 +456,7 @@ endforeach()
 
 # --- Issue 11: walkerd from the outside (tests/cli/walkerd_checks.py) ---------------------------
 set(WALKERD_CHECKS ${CMAKE_CURRENT_SOURCE_DIR}/walkerd_checks.py)
-foreach(check identical notify control second badinput)
+foreach(check identical notify control second badinput threads)
   add_test(NAME cli.walkerd_${check}
            COMMAND /usr/bin/python3 ${WALKERD_CHECKS} ${check} ${BIN} ${CFG}
                    ${CMAKE_CURRENT_BINARY_DIR}/walkerd_${check})
@@ -516,3 +516,22 @@ assert j['recorded']['fall_trials'] == 1, j['recorded']\"")
 add_test(NAME cli.scenario_monte_carlo_without_a_fall_model_exits_2
          COMMAND ${EXPECT} 2 "/nonexistent.bin: cannot open fall-model file" -- ${CTL} scenario
                  normal --config ${CFG} --runs 4 --jobs 2 --set fall.model_file=\"/nonexistent.bin\")
+# The Monte-Carlo workers change nothing but the time: three runs on two threads report, byte for
+# byte, what one thread reports running them one after the other.
+add_test(NAME cli.scenario_monte_carlo_on_two_threads_reports_what_one_thread_does
+         COMMAND sh -c "${CTL} scenario normal --config ${CFG} --runs 3 --seed 7 --seconds 10 \
+           --jobs 1 --json > mc_jobs1.json && ${CTL} scenario normal --config ${CFG} --runs 3 \
+           --seed 7 --seconds 10 --jobs 2 --json > mc_jobs2.json && cmp mc_jobs1.json mc_jobs2.json"
+         WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR})
+
+# The CLI tests whose programs run several threads, for `make tsan` (`ctest -L threaded`, with
+# the test executables labelled in tests/CMakeLists.txt): walkerd with all its threads busy, and
+# ending on a start error with its log's thread running (a second walkerd), the Monte-Carlo
+# workers (finishing, and stopping each other on an error), the control socket's thread serving
+# walkerctl.
+set_tests_properties(cli.walkerd_threads cli.walkerd_second
+                     cli.scenario_monte_carlo_on_two_threads_reports_what_one_thread_does
+                     cli.scenario_monte_carlo_without_a_fall_model_exits_2
+                     cli.daemon_monitor_prints_plain_reports_when_not_a_terminal
+                     cli.daemon_malformed_request_exits_2_and_is_counted_as_garbage
+                     PROPERTIES LABELS threaded)

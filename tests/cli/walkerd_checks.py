@@ -8,6 +8,8 @@ files — no mocks. One check per invocation, each registered as a ctest test:
                               SIGTERM: forces released, telemetry written, exit 0
   second BIN CFG DIR          a second walkerd on the same socket refuses and names the holder
   badinput BIN CFG DIR        every bad start exits 2 with one line naming the key or file
+  threads BIN CFG DIR         walkerd --sim --fast with every thread busy: the control socket
+                              answers a client all along, SIGTERM: exit 0, every cycle recorded
   walkersim BIN CFG DIR S     walkerd + walkersim over ptys and UDP for S seconds; SIGHUP reloads
   hil BIN CFG DIR S           the same, strict: 0 lost IMU samples and 0 overruns (make hil)
 
@@ -263,6 +265,68 @@ def check_badinput(bin_dir, cfg, work):
         fail(f"missing config: exit {r.returncode} {r.stderr}")
 
 
+def talk(sock, requests, cycles):
+    """One connection, `requests` back to back; the loop's cycle count of each status reply is
+    appended to `cycles`. Returns the number of replies."""
+    with socket.socket(socket.AF_UNIX, socket.SOCK_STREAM) as c:
+        c.settimeout(60)
+        c.connect(sock)
+        f = c.makefile("rwb")
+        for r in requests:
+            f.write(r.encode() + b"\n")
+            f.flush()
+            reply = json.loads(f.readline())
+            if r == "status" and reply["loop"] != "starting":  # before the first cycle
+                cycles.append(reply["loop"]["cycles"])
+    return len(requests)
+
+
+def check_threads(bin_dir, cfg, work):
+    """All of walkerd's threads at work at the same time, as fast as they go (`make tsan` runs it
+    with a ThreadSanitizer walkerd, which exits non-zero at its first report): the loop flat out
+    (--fast), the housekeeping draining records and events, the control socket's thread answering
+    a client that asks for the status and sends commands back to back, the log's thread, and
+    SIGTERM handled by the main thread. The run lasts until the client has seen the loop's cycle
+    count grow between its status replies `wanted` times, however slow the machine."""
+    sock = os.path.join(work, "threads.sock")
+    tl = os.path.join(work, "threads.wtl")
+    wanted = 100
+    for stale in (sock, tl):  # a previous run's
+        if os.path.exists(stale):
+            os.unlink(stale)
+    d = Daemon(bin_dir, ["--config", cfg, "--sim", "--fast", "--duration", "3600",
+                         "--control-socket", sock, "--telemetry", tl,
+                         "--set", "supervisor.auto_arm=true",
+                         "--set", 'supervisor.start_mode="track"'], work, "threads")
+    requests = ["status", "ping", "mode track", "status", "mode active", "status"]
+    replies = 0
+    cycles = []
+    try:
+        wait_for(lambda: os.path.exists(sock) or d.proc.poll() is not None, "the control socket")
+        while sum(1 for a, b in zip(cycles, cycles[1:]) if b > a) < wanted:
+            if d.proc.poll() is not None:
+                fail(f"walkerd exited early ({d.proc.returncode}): {d.log()[-6000:]}")
+            try:
+                replies += talk(sock, requests, cycles)
+            except ConnectionRefusedError:
+                if replies > 0:
+                    raise
+                time.sleep(0.02)  # the socket file is there, not yet listening
+    finally:
+        rc = d.stop()  # SIGTERM; a failed check leaves no daemon behind
+    if rc != 0:
+        fail(f"SIGTERM: exit {rc}: {d.log()[-6000:]}")
+    out = os.path.join(work, "threads.csv")
+    subprocess.run([os.path.join(bin_dir, "walkerctl"), "telemetry", tl, "-o", out], check=True,
+                   capture_output=True)
+    rows = read_csv(out)
+    print(f"threads: {replies} replies over the control socket while the loop ran, {wanted} "
+          f"status replies with more cycles than the one before (last {cycles[-1]}); "
+          f"{len(rows)} records in the telemetry")
+    if len(rows) < cycles[-1]:
+        fail(f"{len(rows)} records in the telemetry, the loop had made {cycles[-1]} cycles")
+
+
 def check_walkersim(bin_dir, cfg, work, seconds, strict):
     port = free_udp_port()
     sim, sim_out = start_walkersim(bin_dir, cfg, work, port, seconds + 60)
@@ -357,6 +421,8 @@ def main():
         check_second(bin_dir, cfg, work)
     elif check == "badinput":
         check_badinput(bin_dir, cfg, work)
+    elif check == "threads":
+        check_threads(bin_dir, cfg, work)
     elif check in ("walkersim", "hil"):
         check_walkersim(bin_dir, cfg, work, float(sys.argv[5]), check == "hil")
     else:
