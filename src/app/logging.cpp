@@ -182,9 +182,10 @@ LogDestination setUpLogging(const LogOptions& options) {
     spdlog::set_default_logger(logger);
     if (old_pool) s.dropped_by_earlier_pools += old_pool->overrun_counter();
   }
-  // The old pool's destructor writes out what it still holds, then joins its worker.
-  old_logger.reset();
+  // The old pool's destructor writes out what it still holds, then joins its worker; only then
+  // may the old logger (and its sink) go, as in shutdownLogging().
   old_pool.reset();
+  old_logger.reset();
   return destination;
 }
 
@@ -225,8 +226,11 @@ void shutdownLogging() {
     sync->set_level(logger->level());
     spdlog::set_default_logger(std::move(sync));
   }
+  // The pool first: it writes out what it holds and joins its thread, which used the logger and
+  // its sink until then. The other way round the logger was destroyed with the worker still
+  // running — ThreadSanitizer reported it in walkerd's normal exit (`make tsan`).
+  pool.reset();
   logger.reset();
-  pool.reset();  // writes out what it holds, joins its thread
 }
 
 }  // namespace walker::app
