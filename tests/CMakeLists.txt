@@ -69,7 +69,8 @@ if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/cli/CMakeLists.txt)
 endif()
 
 # Everything `ctest -L threaded` runs: the threaded test executables, and the programs that the
-# CLI tests labelled `threaded` start (walkerd with its threads, walkerctl's Monte-Carlo workers,
-# the control socket's test server).
+# CLI tests labelled `threaded` start (walkerd with its threads, walkersim as its devices,
+# walkerctl's Monte-Carlo workers, the control socket's test server).
 add_custom_target(threaded_tests)
-add_dependencies(threaded_tests ${WALKER_THREADED_TESTS} walkerd walkerctl control_test_server)
+add_dependencies(threaded_tests ${WALKER_THREADED_TESTS} walkerd walkerctl walkersim
+                 control_test_server)

@@ -12,6 +12,10 @@ files — no mocks. One check per invocation, each registered as a ctest test:
                               answers a client all along, SIGTERM: exit 0, every cycle recorded
   walkersim BIN CFG DIR S     walkerd + walkersim over ptys and UDP for S seconds; SIGHUP reloads
   hil BIN CFG DIR S           the same, strict: 0 lost IMU samples and 0 overruns (make hil)
+  walkersim-threads BIN CFG DIR S
+                              the same run for its threads (make tsan): exit 0 and the reloads,
+                              the tracking not judged (a sanitized walkerd on a loaded machine
+                              may lose its inputs' timing and stop safely, which is right)
 
 BIN is the folder of walkerd, walkerctl and walkersim. Waits are bounded and wait for what they
 need (a socket, a reply, a counter), never for a fixed time on a busy machine.
@@ -327,7 +331,7 @@ def check_threads(bin_dir, cfg, work):
         fail(f"{len(rows)} records in the telemetry, the loop had made {cycles[-1]} cycles")
 
 
-def check_walkersim(bin_dir, cfg, work, seconds, strict):
+def check_walkersim(bin_dir, cfg, work, seconds, strict, judged=True):
     port = free_udp_port()
     sim, sim_out = start_walkersim(bin_dir, cfg, work, port, seconds + 60)
     sock = os.path.join(work, "hil.sock")
@@ -384,6 +388,14 @@ def check_walkersim(bin_dir, cfg, work, seconds, strict):
     if "mpc.force_rate_weight" not in log:
         fail("the key that needs a restart was not named")
     rows = read_csv(tl)
+    if not judged:
+        loop = s["loop"]
+        print(f"walkersim (threads): {len(rows)} records written by the housekeeping thread, "
+              f"loop cycles {loop['cycles']}, records dropped {loop.get('records_dropped')}, "
+              f"modes {sorted({int(r['mode']) for r in rows})}")
+        if not rows:
+            fail("no telemetry written")
+        return
     track = [r for r in rows if r["mode"] == 1]
     entry = track[0]["t_s"] if track else 0.0
     settled = [r for r in track if r["t_s"] - entry >= 5.0]
@@ -425,6 +437,8 @@ def main():
         check_threads(bin_dir, cfg, work)
     elif check in ("walkersim", "hil"):
         check_walkersim(bin_dir, cfg, work, float(sys.argv[5]), check == "hil")
+    elif check == "walkersim-threads":
+        check_walkersim(bin_dir, cfg, work, float(sys.argv[5]), False, judged=False)
     else:
         fail(f"unknown check {check}")
     print("ok")
