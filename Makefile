@@ -88,6 +88,8 @@ tsan: deps
 	cmake --build build-tsan -j $(JOBS) --target threaded_tests
 	TSAN_OPTIONS="$(TSAN_OPTIONS)" ctest --test-dir build-tsan -L threaded --output-on-failure \
 	  -j $(JOBS) --timeout 1200
+	@grep -h -E '^(contention|forced overlap|threads|walkersim \(threads\)): ' \
+	  build-tsan/Testing/Temporary/LastTest.log | sort || true
 
 bench: build
 	$(BUILD)/bin/walker-bench
