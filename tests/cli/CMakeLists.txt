@@ -469,14 +469,19 @@ add_test(NAME cli.walkerd_against_walkersim_over_ptys_and_udp
          COMMAND /usr/bin/python3 ${WALKERD_CHECKS} walkersim ${BIN} ${CFG}
                  ${CMAKE_CURRENT_BINARY_DIR}/walkerd_walkersim 20)
 set_tests_properties(cli.walkerd_against_walkersim_over_ptys_and_udp PROPERTIES TIMEOUT 240)
-# The same two processes for walkerd's threads on devices (`make tsan`): the real-time thread,
-# the housekeeping thread writing the telemetry file, the PSR re-estimation's, SIGHUP reloads
-# from the main thread. Exit 0 and the reloads are judged, not the tracking: under a sanitizer
-# on a busy machine the inputs may come late and the supervisor then stops safely, as it should.
-add_test(NAME cli.walkerd_on_walkersim_devices_threads
-         COMMAND /usr/bin/python3 ${WALKERD_CHECKS} walkersim-threads ${BIN} ${CFG}
-                 ${CMAKE_CURRENT_BINARY_DIR}/walkerd_walkersim_threads 20)
-set_tests_properties(cli.walkerd_on_walkersim_devices_threads PROPERTIES TIMEOUT 240)
+# The same two processes for walkerd's threads on devices, in the ThreadSanitizer build only
+# (`make tsan`; elsewhere the test above runs them): the real-time thread, the housekeeping
+# thread writing the telemetry file, the PSR re-estimation's, SIGHUP reloads from the main
+# thread. Exit 0 and the reloads are judged, not the tracking: under a sanitizer on a busy
+# machine the inputs may come late and the supervisor then stops safely, as it should.
+set(WALKER_THREADED_DEVICE_TESTS "")
+if(WALKER_TSAN)
+  add_test(NAME cli.walkerd_on_walkersim_devices_threads
+           COMMAND /usr/bin/python3 ${WALKERD_CHECKS} walkersim-threads ${BIN} ${CFG}
+                   ${CMAKE_CURRENT_BINARY_DIR}/walkerd_walkersim_threads 20)
+  set_tests_properties(cli.walkerd_on_walkersim_devices_threads PROPERTIES TIMEOUT 240)
+  set(WALKER_THREADED_DEVICE_TESTS cli.walkerd_on_walkersim_devices_threads)
+endif()
 
 # Monte-Carlo fall scenarios (issue 12): the documented JSON, run by run; refusals.
 add_test(NAME cli.scenario_incoordination_json_has_the_documented_fields
@@ -538,7 +543,7 @@ add_test(NAME cli.scenario_monte_carlo_on_two_threads_reports_what_one_thread_do
 # (walkersim's): its real-time thread, the housekeeping thread writing the telemetry file, the
 # PSR re-estimation's thread, SIGHUP reloads; the Monte-Carlo workers (finishing, and stopping
 # each other on an error), the control socket's thread serving walkerctl.
-set_tests_properties(cli.walkerd_threads cli.walkerd_second cli.walkerd_on_walkersim_devices_threads
+set_tests_properties(cli.walkerd_threads cli.walkerd_second ${WALKER_THREADED_DEVICE_TESTS}
                      cli.scenario_monte_carlo_on_two_threads_reports_what_one_thread_does
                      cli.scenario_monte_carlo_without_a_fall_model_exits_2
                      cli.daemon_monitor_prints_plain_reports_when_not_a_terminal
