@@ -476,7 +476,7 @@ endforeach()
 
 # --- Issue 11: walkerd from the outside (tests/cli/walkerd_checks.py) ---------------------------
 set(WALKERD_CHECKS ${CMAKE_CURRENT_SOURCE_DIR}/walkerd_checks.py)
-foreach(check identical notify control second badinput keyfile unauthenticated)
+foreach(check identical notify control second badinput threads keyfile unauthenticated)
   add_test(NAME cli.walkerd_${check}
            COMMAND /usr/bin/python3 ${WALKERD_CHECKS} ${check} ${BIN} ${CFG}
                    ${CMAKE_CURRENT_BINARY_DIR}/walkerd_${check})
@@ -489,6 +489,19 @@ add_test(NAME cli.walkerd_against_walkersim_over_ptys_and_udp
          COMMAND /usr/bin/python3 ${WALKERD_CHECKS} walkersim ${BIN} ${CFG}
                  ${CMAKE_CURRENT_BINARY_DIR}/walkerd_walkersim 20)
 set_tests_properties(cli.walkerd_against_walkersim_over_ptys_and_udp PROPERTIES TIMEOUT 240)
+# The same two processes for walkerd's threads on devices, in the ThreadSanitizer build only
+# (`make tsan`; elsewhere the test above runs them): the real-time thread, the housekeeping
+# thread writing the telemetry file, the PSR re-estimation's, SIGHUP reloads from the main
+# thread. Exit 0 and the reloads are judged, not the tracking: under a sanitizer on a busy
+# machine the inputs may come late and the supervisor then stops safely, as it should.
+set(WALKER_THREADED_DEVICE_TESTS "")
+if(WALKER_TSAN)
+  add_test(NAME cli.walkerd_on_walkersim_devices_threads
+           COMMAND /usr/bin/python3 ${WALKERD_CHECKS} walkersim-threads ${BIN} ${CFG}
+                   ${CMAKE_CURRENT_BINARY_DIR}/walkerd_walkersim_threads 20)
+  set_tests_properties(cli.walkerd_on_walkersim_devices_threads PROPERTIES TIMEOUT 240)
+  set(WALKER_THREADED_DEVICE_TESTS cli.walkerd_on_walkersim_devices_threads)
+endif()
 
 # Monte-Carlo fall scenarios (issue 12): the documented JSON, run by run; refusals.
 add_test(NAME cli.scenario_incoordination_json_has_the_documented_fields
@@ -536,3 +549,23 @@ assert j['recorded']['fall_trials'] == 1, j['recorded']\"")
 add_test(NAME cli.scenario_monte_carlo_without_a_fall_model_exits_2
          COMMAND ${EXPECT} 2 "/nonexistent.bin: cannot open fall-model file" -- ${CTL} scenario
                  normal --config ${CFG} --runs 4 --jobs 2 --set fall.model_file=\"/nonexistent.bin\")
+# The Monte-Carlo workers change nothing but the time: three runs on two threads report, byte for
+# byte, what one thread reports running them one after the other.
+add_test(NAME cli.scenario_monte_carlo_on_two_threads_reports_what_one_thread_does
+         COMMAND sh -c "${CTL} scenario normal --config ${CFG} --runs 3 --seed 7 --seconds 10 \
+           --jobs 1 --json > mc_jobs1.json && ${CTL} scenario normal --config ${CFG} --runs 3 \
+           --seed 7 --seconds 10 --jobs 2 --json > mc_jobs2.json && cmp mc_jobs1.json mc_jobs2.json"
+         WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR})
+
+# The CLI tests whose programs run several threads, for `make tsan` (`ctest -L threaded`, with
+# the test executables labelled in tests/CMakeLists.txt): walkerd with all its threads busy, and
+# ending on a start error with its log's thread running (a second walkerd), walkerd on devices
+# (walkersim's): its real-time thread, the housekeeping thread writing the telemetry file, the
+# PSR re-estimation's thread, SIGHUP reloads; the Monte-Carlo workers (finishing, and stopping
+# each other on an error), the control socket's thread serving walkerctl.
+set_tests_properties(cli.walkerd_threads cli.walkerd_second ${WALKER_THREADED_DEVICE_TESTS}
+                     cli.scenario_monte_carlo_on_two_threads_reports_what_one_thread_does
+                     cli.scenario_monte_carlo_without_a_fall_model_exits_2
+                     cli.daemon_monitor_prints_plain_reports_when_not_a_terminal
+                     cli.daemon_malformed_request_exits_2_and_is_counted_as_garbage
+                     PROPERTIES LABELS threaded)

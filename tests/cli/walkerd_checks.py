@@ -8,13 +8,19 @@ files — no mocks. One check per invocation, each registered as a ctest test:
                               SIGTERM: forces released, telemetry written, exit 0
   second BIN CFG DIR          a second walkerd on the same socket refuses and names the holder
   badinput BIN CFG DIR        every bad start exits 2 with one line naming the key or file
+  threads BIN CFG DIR         walkerd --sim --fast with every thread busy: the control socket
+                              answers a client all along, SIGTERM: exit 0, every cycle recorded
   walkersim BIN CFG DIR S     walkerd + walkersim over ptys and UDP for S seconds; SIGHUP reloads;
                               the datagrams authenticated, the key in no log, status or telemetry
-  keyfile BIN CFG DIR         a real-device start refuses a missing, shared or foreign key file
-                              (exit 2 naming the key and the problem)
+  keyfile BIN CFG DIR         a real-device start refuses a missing or shared key file (exit 2
+                              naming the key and the problem)
   unauthenticated BIN CFG DIR hal.udp.authentication = "none" works and says so loudly: the
                               log, walkerctl status and sd_notify's STATUS=
   hil BIN CFG DIR S           the same, strict: 0 lost IMU samples and 0 overruns (make hil)
+  walkersim-threads BIN CFG DIR S
+                              the same run for its threads (make tsan): exit 0 and the reloads,
+                              the tracking not judged (a sanitized walkerd on a loaded machine
+                              may lose its inputs' timing and stop safely, which is right)
 
 BIN is the folder of walkerd, walkerctl and walkersim. Waits are bounded and wait for what they
 need (a socket, a reply, a counter), never for a fixed time on a busy machine.
@@ -268,7 +274,69 @@ def check_badinput(bin_dir, cfg, work):
         fail(f"missing config: exit {r.returncode} {r.stderr}")
 
 
-def check_walkersim(bin_dir, cfg, work, seconds, strict):
+def talk(sock, requests, cycles):
+    """One connection, `requests` back to back; the loop's cycle count of each status reply is
+    appended to `cycles`. Returns the number of replies."""
+    with socket.socket(socket.AF_UNIX, socket.SOCK_STREAM) as c:
+        c.settimeout(60)
+        c.connect(sock)
+        f = c.makefile("rwb")
+        for r in requests:
+            f.write(r.encode() + b"\n")
+            f.flush()
+            reply = json.loads(f.readline())
+            if r == "status" and reply["loop"] != "starting":  # before the first cycle
+                cycles.append(reply["loop"]["cycles"])
+    return len(requests)
+
+
+def check_threads(bin_dir, cfg, work):
+    """All of walkerd's threads at work at the same time, as fast as they go (`make tsan` runs it
+    with a ThreadSanitizer walkerd, which exits non-zero at its first report): the loop flat out
+    (--fast), the housekeeping draining records and events, the control socket's thread answering
+    a client that asks for the status and sends commands back to back, the log's thread, and
+    SIGTERM handled by the main thread. The run lasts until the client has seen the loop's cycle
+    count grow between its status replies `wanted` times, however slow the machine."""
+    sock = os.path.join(work, "threads.sock")
+    tl = os.path.join(work, "threads.wtl")
+    wanted = 100
+    for stale in (sock, tl):  # a previous run's
+        if os.path.exists(stale):
+            os.unlink(stale)
+    d = Daemon(bin_dir, ["--config", cfg, "--sim", "--fast", "--duration", "3600",
+                         "--control-socket", sock, "--telemetry", tl,
+                         "--set", "supervisor.auto_arm=true",
+                         "--set", 'supervisor.start_mode="track"'], work, "threads")
+    requests = ["status", "ping", "mode track", "status", "mode active", "status"]
+    replies = 0
+    cycles = []
+    try:
+        wait_for(lambda: os.path.exists(sock) or d.proc.poll() is not None, "the control socket")
+        while sum(1 for a, b in zip(cycles, cycles[1:]) if b > a) < wanted:
+            if d.proc.poll() is not None:
+                fail(f"walkerd exited early ({d.proc.returncode}): {d.log()[-6000:]}")
+            try:
+                replies += talk(sock, requests, cycles)
+            except ConnectionRefusedError:
+                if replies > 0:
+                    raise
+                time.sleep(0.02)  # the socket file is there, not yet listening
+    finally:
+        rc = d.stop()  # SIGTERM; a failed check leaves no daemon behind
+    if rc != 0:
+        fail(f"SIGTERM: exit {rc}: {d.log()[-6000:]}")
+    out = os.path.join(work, "threads.csv")
+    subprocess.run([os.path.join(bin_dir, "walkerctl"), "telemetry", tl, "-o", out], check=True,
+                   capture_output=True)
+    rows = read_csv(out)
+    print(f"threads: {replies} replies over the control socket while the loop ran, {wanted} "
+          f"status replies with more cycles than the one before (last {cycles[-1]}); "
+          f"{len(rows)} records in the telemetry")
+    if len(rows) < cycles[-1]:
+        fail(f"{len(rows)} records in the telemetry, the loop had made {cycles[-1]} cycles")
+
+
+def check_walkersim(bin_dir, cfg, work, seconds, strict, judged=True):
     port = free_udp_port()
     sim, sim_out = start_walkersim(bin_dir, cfg, work, port, seconds + 60)
     sock = os.path.join(work, "hil.sock")
@@ -325,6 +393,14 @@ def check_walkersim(bin_dir, cfg, work, seconds, strict):
     if "mpc.force_rate_weight" not in log:
         fail("the key that needs a restart was not named")
     rows = read_csv(tl)
+    if not judged:
+        loop = s["loop"]
+        print(f"walkersim (threads): {len(rows)} records written by the housekeeping thread, "
+              f"loop cycles {loop['cycles']}, records dropped {loop.get('records_dropped')}, "
+              f"modes {sorted({int(r['mode']) for r in rows})}")
+        if not rows:
+            fail("no telemetry written")
+        return
     track = [r for r in rows if r["mode"] == 1]
     entry = track[0]["t_s"] if track else 0.0
     settled = [r for r in track if r["t_s"] - entry >= 5.0]
@@ -470,8 +546,12 @@ def main():
         check_keyfile(bin_dir, cfg, work)
     elif check == "unauthenticated":
         check_unauthenticated(bin_dir, cfg, work)
+    elif check == "threads":
+        check_threads(bin_dir, cfg, work)
     elif check in ("walkersim", "hil"):
         check_walkersim(bin_dir, cfg, work, float(sys.argv[5]), check == "hil")
+    elif check == "walkersim-threads":
+        check_walkersim(bin_dir, cfg, work, float(sys.argv[5]), False, judged=False)
     else:
         fail(f"unknown check {check}")
     print("ok")
