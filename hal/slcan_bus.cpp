@@ -11,7 +11,8 @@ SlcanBus::SlcanBus(ByteStream& stream, SlcanSettings settings)
 
 BusState SlcanBus::busState() const noexcept {
   if (!opened_ || stream_.state() != DeviceState::kOpen) return BusState::kDown;
-  return flags_state_;
+  // Silence outranks the flags: a bus that delivers nothing is no use whatever F says.
+  return silent_ ? BusState::kSilent : flags_state_;
 }
 
 std::string SlcanBus::open(Clock& clock) {
@@ -41,6 +42,7 @@ std::string SlcanBus::open(Clock& clock) {
         const auto& m = parser_.message();
         if (m.kind != SlcanKind::kOk && m.kind != SlcanKind::kError) continue;
         answered = true;
+        if (m.kind == SlcanKind::kError && step.kind == SlcanKind::kClose) ++replies_.close_refused;
         if (m.kind == SlcanKind::kError && step.kind != SlcanKind::kClose)
           return std::string("SLCAN adapter refused the ") +
                  (step.kind == SlcanKind::kOpen ? "open (O)" : "bitrate (S)") + " command";
@@ -55,7 +57,11 @@ std::string SlcanBus::open(Clock& clock) {
     }
   }
   opened_ = true;
+  close_reply_pending_ = !settings_.expect_replies;
   flags_state_ = BusState::kActive;
+  next_status_ns_ = last_frame_ns_ = -1;
+  frames_at_service_ = stats_.rx_frames;
+  silent_ = false;
   return {};
 }
 
@@ -71,6 +77,7 @@ IoStatus SlcanBus::requestStatus() noexcept {
   std::array<char, protocol::kSlcanMaxLine> line{};
   const std::size_t n = protocol::encodeSlcan(SlcanKind::kStatusRequest, 0, line);
   const IoStatus s = queue(std::span<const char>(line).first(n));
+  if (s == IoStatus::kOk) ++replies_.status_requests;
   flush();
   return s;
 }
@@ -112,8 +119,28 @@ void SlcanBus::service(std::int64_t now_ns) noexcept {
     queue(std::span<const char>(line).first(
         protocol::encodeSlcan(SlcanKind::kBitrate, static_cast<std::uint8_t>(code), line)));
     queue(std::span<const char>(line).first(protocol::encodeSlcan(SlcanKind::kOpen, 0, line)));
+    last_frame_ns_ = now_ns;  // the silence timeout starts again with the new channel
   }
+  if (opened_ && stream_.state() == DeviceState::kOpen) watch(now_ns);
   flush();
+}
+
+void SlcanBus::watch(std::int64_t now_ns) noexcept {
+  if (last_frame_ns_ < 0 || stats_.rx_frames != frames_at_service_) {
+    last_frame_ns_ = now_ns;
+    frames_at_service_ = stats_.rx_frames;
+    silent_ = false;
+  } else if (settings_.silence_timeout_ns > 0 &&
+             now_ns - last_frame_ns_ > settings_.silence_timeout_ns && !silent_) {
+    silent_ = true;
+    ++stats_.silent_events;
+  }
+  if (settings_.status_period_ns > 0 && (next_status_ns_ < 0 || now_ns >= next_status_ns_)) {
+    std::array<char, protocol::kSlcanMaxLine> line{};
+    const std::size_t n = protocol::encodeSlcan(SlcanKind::kStatusRequest, 0, line);
+    if (queue(std::span<const char>(line).first(n)) == IoStatus::kOk) ++replies_.status_requests;
+    next_status_ns_ = now_ns + settings_.status_period_ns;
+  }
 }
 
 IoStatus SlcanBus::send(const protocol::CanFrame& frame) noexcept {
@@ -168,12 +195,21 @@ IoStatus SlcanBus::receive(protocol::CanFrame& frame) noexcept {
 }
 
 void SlcanBus::onReply(const protocol::SlcanMessage& m) noexcept {
+  if (close_reply_pending_ &&
+      (m.kind == SlcanKind::kOk || m.kind == SlcanKind::kError || m.kind == SlcanKind::kTxAck)) {
+    close_reply_pending_ = false;  // whatever answers first is C's answer, or none came
+    if (m.kind == SlcanKind::kError) {
+      ++replies_.close_refused;
+      return;
+    }
+  }
   switch (m.kind) {
     case SlcanKind::kOk:
       ++replies_.ok;
       break;
     case SlcanKind::kError:
       ++stats_.error_frames;
+      bel_since_status_ = true;
       break;
     case SlcanKind::kTxAck:
       ++replies_.tx_acks;
@@ -189,7 +225,9 @@ void SlcanBus::onReply(const protocol::SlcanMessage& m) noexcept {
         flags_state_ = BusState::kActive;
       if ((m.value & (protocol::kSlcanRxFifoFull | protocol::kSlcanDataOverrun)) != 0)
         ++stats_.rx_overflows;
-      if ((m.value & protocol::kSlcanBusError) != 0) ++stats_.error_frames;
+      // The flag says "a bus error since the last F": already counted when a BEL said so.
+      if ((m.value & protocol::kSlcanBusError) != 0 && !bel_since_status_) ++stats_.error_frames;
+      bel_since_status_ = false;
       break;
     }
     case SlcanKind::kMalformed:

@@ -30,6 +30,8 @@ const char* toString(BusState s) noexcept {
       return "bus_off";
     case BusState::kDown:
       return "down";
+    case BusState::kSilent:
+      return "silent";
   }
   return "unknown";
 }

@@ -79,6 +79,12 @@ void walkersimKeys(Builder& b) {
       .unit("s")
       .doc("the drives stop without heartbeat + command for this long");
   d.key("fault_seed", &D::fault_seed);
+  d.key("can_bitrate", &D::can_bitrate)
+      .closed(10000, 1000000)
+      .unit("bit/s")
+      .doc("the simulated bus's; an adapter set to another one sees no frame either way");
+  d.key("slcan_strict_close", &D::slcan_strict_close)
+      .doc("answer C on a closed channel with BEL, as strict Lawicel adapters do");
 
   using F = sim::WireFaults;
   b.section("walkersim.faults", {}, "injected on the wires; all off by default");

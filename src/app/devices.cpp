@@ -1,5 +1,7 @@
 #include "walker/app/devices.hpp"
 
+#include <cmath>
+
 #include "walker/hal/drive_link.hpp"
 #include "walker/hal/slcan_bus.hpp"
 #include "walker/hal/socketcan_bus.hpp"
@@ -28,12 +30,15 @@ std::unique_ptr<hal::UdpSocket> openUdp(const std::string& bind) {
 }
 
 /// SLCAN over `port` (when the transport is slcan), else SocketCAN.
-std::unique_ptr<hal::WheelBus> openBus(const CanConfig& can, hal::SerialPort* port,
-                                       hal::Clock& clock) {
+std::unique_ptr<hal::WheelBus> openBus(const CanConfig& can, double drive_timeout_s,
+                                       hal::SerialPort* port, hal::Clock& clock) {
   if (port != nullptr) {
     hal::SlcanSettings st;
     st.bitrate = static_cast<std::uint32_t>(can.bitrate);
     st.expect_replies = can.slcan_replies;
+    // A bus that has delivered nothing for as long as the supervisor allows the drives' feedback
+    // to be old is named silent (bitrate mismatch, drives not answering), not "active".
+    st.silence_timeout_ns = std::llround(drive_timeout_s * 1e9);
     auto slcan = std::make_unique<hal::SlcanBus>(*port, st);
     require(slcan->open(clock), "hal.can.device " + can.device);
     return slcan;
@@ -52,7 +57,7 @@ Devices::Devices(const WalkerConfig& cfg)
                     ? openSerial(canSerialSettings(cfg.hal.can), clock_, "hal.can.device")
                     : nullptr),
       socket_(openUdp(cfg.hal.udp.bind)),
-      bus_(openBus(cfg.hal.can, can_port_.get(), clock_)),
+      bus_(openBus(cfg.hal.can, cfg.supervisor.drive_timeout_s, can_port_.get(), clock_)),
       imu_(std::make_unique<hal::WitMotionImu>(*imu_port_, clock_, witMotionConfig(cfg.hal.imu))),
       speed_(std::make_unique<hal::UdpSpeedSource>(*socket_, clock_,
                                                    udpOptions(cfg.hal.udp, auth_.get()))),

@@ -195,11 +195,14 @@ TEST(SimHal, CanErrorRepliesAreCountedByTheSlcanBus) {
   EXPECT_GT(dev.can_error_replies, 20u);
   EXPECT_EQ(r.bus.stats().error_frames, dev.can_error_replies);
   EXPECT_EQ(dev.commands + dev.heartbeats + dev.can_error_replies, 2000u);
-  r.bus.requestStatus();
+  // The loop asked for the status flags every 100 ms; their bus-error flag repeats what the
+  // BELs said and is not counted twice (the equality above).
+  EXPECT_GE(r.bus.replies().status_replies, 99u);
+  const auto before = r.bus.replies().status_replies;
+  ASSERT_EQ(r.bus.requestStatus(), IoStatus::kOk);
   r.hal.clock().sleepUntil(r.hal.clock().nowNs() + 1'000'000);
   r.drives.drain();
-  EXPECT_EQ(r.bus.replies().status_replies, 1u);
-  EXPECT_NE(r.bus.replies().last_status_flags & protocol::kSlcanBusError, 0);
+  EXPECT_EQ(r.bus.replies().status_replies, before + 1);
 }
 
 TEST(SimHal, AStallDeliversTheBacklogAtOnceAndNothingIsLost) {

@@ -29,8 +29,9 @@ TEST(SlcanInterop, PythonCanAndOursExchange10000FramesEachWayNoneLostOrAltered) 
   SerialPort port({dir + "/ours", 115200, {}});
   ASSERT_EQ(port.open(), "");
   MonotonicClock clock;
-  // python-can is a host like us, not an adapter: it sends no replies to our commands.
-  SlcanBus bus(port, {500000, false, 500'000'000});
+  // python-can is a host like us, not an adapter: it sends no replies to our commands, and
+  // is asked for no status flags (F) nor expected to keep the bus busy (no silence watch).
+  SlcanBus bus(port, {500000, false, 500'000'000, 0, 0});
   ASSERT_EQ(bus.open(clock), "");
   test::ChildProcess python(
       {"/usr/bin/python3",

@@ -36,6 +36,16 @@ struct WireFaults {
   double udp_duplicate_probability = 0.0;
   double udp_reorder_probability = 0.0;  // the datagram is held back and sent after the next
   double can_error_probability = 0.0;    // a frame from the host is refused with BEL, dropped
+  // Run-time faults of walkersim's fault schedule (`--fault`, docs/walkersim.md): no config
+  // keys, they are switched on and off at a known instant.
+  double imu_checksum_probability = 0.0;  // per IMU cycle: one packet's checksum byte is wrong
+  std::int64_t imu_time_jump_ms = 0;      // added to the device time of the 0x50 packets
+  std::uint8_t udp_mute = 0;              // datagram types not sent: bit 0 speed, bit 1 pose
+  std::uint8_t udp_nonfinite = 0;         // datagram types sent with NaN velocities (same bits)
+  std::int64_t udp_sequence_jump = 0;     // added to the sequence numbers (a sender's clock jump)
+  bool can_silent = false;                // the drives stop answering: no frame reaches the host
+  bool can_bus_off = false;           // the adapter left the bus: frames refused with BEL, none in
+  std::uint8_t can_status_flags = 0;  // reported in every F reply (error-passive, overrun …)
   std::string validate() const;
 };
 
@@ -45,6 +55,11 @@ struct DeviceSimParams {
   double drive_status_rate_hz = 10.0;
   double drive_timeout_s = 0.1;
   std::uint64_t fault_seed = 1;
+  // The bus's bitrate. An adapter set (S) to another one delivers nothing either way, as a
+  // real bus at the wrong bitrate: every frame is an error, no frame is received.
+  int can_bitrate = 500000;
+  // A strict Lawicel adapter: C on a closed channel is answered with BEL (lenient: CR).
+  bool slcan_strict_close = false;
   WireFaults faults;
   std::string validate() const;
 };
@@ -70,6 +85,8 @@ struct DeviceSimStats {
   std::uint64_t commands = 0;            // WheelCommand frames received
   std::uint64_t heartbeats = 0;
   std::uint64_t drive_timeouts = 0;
+  std::uint64_t imu_bad_checksums = 0;    // IMU cycles sent with a wrong checksum
+  std::uint64_t can_silenced_frames = 0;  // drive frames not delivered (silent, bus-off, bitrate)
 };
 
 class DeviceSimulator {
@@ -105,6 +122,10 @@ class DeviceSimulator {
   /// Changes the injected wire faults from now on (a test's or the soak's fault schedule).
   /// Refuses (false) faults that do not validate.
   bool setFaults(const WireFaults& faults) noexcept;
+  /// The IMU link goes silent for `ns` from now, then delivers its backlog at once.
+  void stallImu(std::int64_t ns) noexcept { stall_until_ns_ = walker_.nowNs() + ns; }
+  /// Discards the IMU bytes not yet read (a device unplugged: what it had queued is gone).
+  void discardImu() noexcept;
   const WireFaults& faults() const noexcept { return params_.faults; }
 
   SimulatedWalker& walker() noexcept { return walker_; }
@@ -152,6 +173,7 @@ class DeviceSimulator {
   protocol::SlcanParser host_parser_;
   util::RingBuffer<std::uint8_t, kCanQueue> can_out_;
   bool can_open_ = false;
+  bool bitrate_matches_ = true;  // the adapter's S bitrate is the bus's
   bool error_since_status_ = false;
   Vec4 command_ = Vec4::Zero();
   std::int64_t command_ns_ = -1;

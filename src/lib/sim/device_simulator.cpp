@@ -1,6 +1,7 @@
 #include "walker/sim/device_simulator.hpp"
 
 #include <cmath>
+#include <limits>
 #include <sstream>
 #include <stdexcept>
 
@@ -37,7 +38,8 @@ std::string WireFaults::validate() const {
       {"udp_loss_probability", udp_loss_probability},
       {"udp_duplicate_probability", udp_duplicate_probability},
       {"udp_reorder_probability", udp_reorder_probability},
-      {"can_error_probability", can_error_probability}};
+      {"can_error_probability", can_error_probability},
+      {"imu_checksum_probability", imu_checksum_probability}};
   for (const auto& [name, p] : ps)
     if (!probability(p)) {
       s << name << " must be a probability in [0, 1], got " << p;
@@ -59,6 +61,9 @@ std::string DeviceSimParams::validate() const {
     s << "drive_status_rate_hz must be > 0, got " << drive_status_rate_hz;
   else if (!(std::isfinite(drive_timeout_s) && drive_timeout_s > 0.0))
     s << "drive_timeout_s must be > 0, got " << drive_timeout_s;
+  else if (can_bitrate <= 0 ||
+           protocol::slcanBitrateCode(static_cast<std::uint32_t>(can_bitrate)) < 0)
+    s << "can_bitrate has no SLCAN code, got " << can_bitrate;
   else if (auto f = faults.validate(); !f.empty())
     s << "faults." << f;
   return s.str();
@@ -146,13 +151,26 @@ void DeviceSimulator::emitImu(const msg::ImuSample& s) noexcept {
     return;
   }
   std::array<std::uint8_t, protocol::kWitCycleMaxSize> bytes{};
-  const std::int64_t device_ms = params_.imu_time_packets ? s.t_ns / 1'000'000 : -1;
+  const std::int64_t device_ms =
+      params_.imu_time_packets ? s.t_ns / 1'000'000 + f.imu_time_jump_ms : -1;
   const std::size_t n = protocol::encodeWitMotionCycle(s, device_ms, bytes);
+  if (chance(f.imu_checksum_probability)) {
+    // The last byte of the cycle is its last packet's checksum: one wrong byte, the packet
+    // is refused whole and the decoder finds the next boundary without hunting.
+    bytes[n - 1] = static_cast<std::uint8_t>(bytes[n - 1] + 1);
+    ++stats_.imu_bad_checksums;
+  }
   const std::uint64_t lost_before = imu_out_.overwritten();
   for (std::size_t i = 0; i < n; ++i)
     imu_out_.push(bytes[i]);
   stats_.imu_overflow_bytes += imu_out_.overwritten() - lost_before;
   ++stats_.imu_samples;
+}
+
+void DeviceSimulator::discardImu() noexcept {
+  std::uint8_t b = 0;
+  while (imu_out_.pop(b)) {
+  }
 }
 
 std::size_t DeviceSimulator::readImu(std::span<std::uint8_t> out) noexcept {
@@ -163,12 +181,17 @@ std::size_t DeviceSimulator::readImu(std::span<std::uint8_t> out) noexcept {
   return n;
 }
 
-void DeviceSimulator::emitDatagram(const protocol::SpeedDatagram& d) noexcept {
+void DeviceSimulator::emitDatagram(const protocol::SpeedDatagram& datagram) noexcept {
   const WireFaults& f = params_.faults;
-  if (chance(f.udp_loss_probability)) {
+  const auto type_bit = static_cast<std::uint8_t>(1U << (static_cast<unsigned>(datagram.type) - 1));
+  if ((f.udp_mute & type_bit) != 0 || chance(f.udp_loss_probability)) {
     ++stats_.udp_lost;
     return;
   }
+  protocol::SpeedDatagram d = datagram;
+  d.sequence =
+      static_cast<std::uint32_t>(d.sequence + static_cast<std::uint64_t>(f.udp_sequence_jump));
+  if ((f.udp_nonfinite & type_bit) != 0) d.velocity.x() = std::numeric_limits<double>::quiet_NaN();
   Datagram g;
   g.size = protocol::encodeDatagram(d, auth_, g.bytes);
   const bool duplicate = chance(f.udp_duplicate_probability);
@@ -212,6 +235,11 @@ void DeviceSimulator::emitCanLine(std::span<const char> line) noexcept {
 
 void DeviceSimulator::emitCanFrame(const protocol::CanFrame& f) noexcept {
   if (!can_open_) return;  // a closed channel does not forward bus traffic
+  const WireFaults& faults = params_.faults;
+  if (faults.can_silent || faults.can_bus_off || !bitrate_matches_) {
+    ++stats_.can_silenced_frames;
+    return;
+  }
   std::array<char, protocol::kSlcanMaxLine> line{};
   emitCanLine(std::span<const char>(line).first(protocol::encodeSlcanFrame(f, line)));
   ++stats_.can_tx_frames;
@@ -247,6 +275,15 @@ void DeviceSimulator::onHostMessage(const protocol::SlcanMessage& m) noexcept {
     case SlcanKind::kFrame:
       if (!can_open_) {
         refuse();
+      } else if (params_.faults.can_bus_off) {  // a controller off the bus sends nothing
+        ++stats_.can_error_replies;
+        error_since_status_ = true;
+        reply(SlcanKind::kError);
+      } else if (!bitrate_matches_) {
+        // Queued and "sent" (z), but nobody on a bus at another bitrate acknowledges it: a
+        // bus error the next F reports, and the drives never see the frame.
+        error_since_status_ = true;
+        reply(SlcanKind::kTxAck, m.frame.extended ? 1 : 0);
       } else if (chance(params_.faults.can_error_probability)) {
         ++stats_.can_error_replies;
         error_since_status_ = true;
@@ -267,19 +304,35 @@ void DeviceSimulator::onHostMessage(const protocol::SlcanMessage& m) noexcept {
       }
       break;
     case SlcanKind::kClose:
-      can_open_ = false;  // lenient: closing a closed channel is not an error here
-      reply(SlcanKind::kOk);
+      if (!can_open_ && params_.slcan_strict_close) {
+        refuse();  // strict Lawicel: there was no open channel to close
+      } else {
+        can_open_ = false;  // lenient: closing a closed channel is not an error
+        reply(SlcanKind::kOk);
+      }
       break;
     case SlcanKind::kBitrate:
-      if (can_open_)
+      if (can_open_) {
         refuse();
-      else
+      } else {
+        bitrate_matches_ =
+            m.value < protocol::kSlcanBitrates.size() &&
+            protocol::kSlcanBitrates[m.value] == static_cast<std::uint32_t>(params_.can_bitrate);
         reply(SlcanKind::kOk);
+      }
       break;
-    case SlcanKind::kStatusRequest:
-      reply(SlcanKind::kStatusReply, error_since_status_ ? protocol::kSlcanBusError : 0);
+    case SlcanKind::kStatusRequest: {
+      // Off the bus, or on a bus at another bitrate, the controller is error-passive and sees
+      // only errors; the schedule's flags come on top.
+      std::uint8_t flags = params_.faults.can_status_flags;
+      if (error_since_status_) flags |= protocol::kSlcanBusError;
+      if (params_.faults.can_bus_off || (can_open_ && !bitrate_matches_))
+        flags |=
+            protocol::kSlcanErrorPassive | protocol::kSlcanErrorWarning | protocol::kSlcanBusError;
+      reply(SlcanKind::kStatusReply, flags);
       error_since_status_ = false;
       break;
+    }
     case SlcanKind::kVersionRequest: {
       static constexpr char kVersion[] = "V1013\r";
       emitCanLine(std::span<const char>(kVersion, sizeof kVersion - 1));

@@ -16,6 +16,8 @@ enum class BusState : std::uint8_t {
   kPassive,     // an error counter passed 127: the node may no longer signal errors actively
   kBusOff,      // transmit error counter passed 255: the controller left the bus
   kDown,        // the interface / adapter is not usable (down, closed, unplugged)
+  kSilent,      // open, but no frame arrived for the silence timeout: a bus at another bitrate,
+                // drives that do not answer (it looks like an idle healthy bus otherwise)
 };
 const char* toString(BusState s) noexcept;
 
@@ -25,8 +27,9 @@ struct WheelBusStats {
   std::uint64_t rx_frames = 0;
   std::uint64_t error_frames = 0;  // SocketCAN error frames / SLCAN BEL replies and error flags
   std::uint64_t bus_off_events = 0;
-  std::uint64_t rx_overflows = 0;  // the controller or adapter lost received frames
-  std::uint64_t malformed = 0;     // bytes from the adapter that were not valid SLCAN
+  std::uint64_t rx_overflows = 0;   // the controller or adapter lost received frames
+  std::uint64_t malformed = 0;      // bytes from the adapter that were not valid SLCAN
+  std::uint64_t silent_events = 0;  // onsets of kSilent
 };
 
 class WheelBus {
