@@ -3,6 +3,10 @@
 // WitMotion, the wheel drives behind a pseudo-terminal speaking SLCAN, and the IR speed and
 // camera pose sensors as UDP datagrams. walkerd (or `walkerctl hal-check`) runs unchanged
 // against it: point hal.imu.device and hal.can.device at the printed (or linked) names.
+#include <fcntl.h>
+#include <unistd.h>
+
+#include <algorithm>
 #include <csignal>
 #include <cstdio>
 #include <iostream>
@@ -13,6 +17,7 @@
 #include <CLI/CLI.hpp>
 #include <nlohmann/json.hpp>
 
+#include "fault_schedule.hpp"
 #include "walker/app/walker_config.hpp"
 #include "walker/hal/clock.hpp"
 #include "walker/hal/pseudo_terminal.hpp"
@@ -36,6 +41,38 @@ struct Options {
   std::vector<std::string> overrides;
   double seconds = 0.0;  // 0: until SIGINT / SIGTERM
   bool json = false;
+  std::vector<std::string> faults;  // KIND@T[+D][=V], T from the start
+  bool fault_stdin = false;         // also read such lines from stdin, T from their arrival
+};
+
+/// Fault lines from a non-blocking stdin, one complete line at a time.
+class FaultLines {
+ public:
+  explicit FaultLines(bool enabled) : enabled_(enabled) {
+    if (enabled_) ::fcntl(STDIN_FILENO, F_SETFL, ::fcntl(STDIN_FILENO, F_GETFL) | O_NONBLOCK);
+  }
+  /// The next complete line, or false.
+  bool next(std::string& line) {
+    if (!enabled_) return false;
+    std::array<char, 256> buf{};
+    for (;;) {
+      const ssize_t n = ::read(STDIN_FILENO, buf.data(), buf.size());
+      if (n <= 0) {
+        if (n == 0) enabled_ = false;  // EOF: the runner is done with us
+        break;
+      }
+      pending_.append(buf.data(), static_cast<std::size_t>(n));
+    }
+    const auto nl = pending_.find('\n');
+    if (nl == std::string::npos) return false;
+    line = pending_.substr(0, nl);
+    pending_.erase(0, nl + 1);
+    return true;
+  }
+
+ private:
+  bool enabled_;
+  std::string pending_;
 };
 
 nlohmann::json statsJson(const walker::sim::DeviceSimulator& d, double elapsed_s,
@@ -50,6 +87,7 @@ nlohmann::json statsJson(const walker::sim::DeviceSimulator& d, double elapsed_s
             {"garbage_bursts", s.imu_garbage_bursts},
             {"garbage_bytes", s.imu_garbage_bytes},
             {"stalls", s.imu_stalls},
+            {"bad_checksums", s.imu_bad_checksums},
             {"overflow_bytes", s.imu_overflow_bytes}}},
           {"udp",
            {{"datagrams", s.udp_datagrams},
@@ -68,7 +106,8 @@ nlohmann::json statsJson(const walker::sim::DeviceSimulator& d, double elapsed_s
             {"overflow_bytes", s.can_overflow_bytes},
             {"commands", s.commands},
             {"heartbeats", s.heartbeats},
-            {"drive_timeouts", s.drive_timeouts}}}};
+            {"drive_timeouts", s.drive_timeouts},
+            {"silenced_frames", s.can_silenced_frames}}}};
 }
 
 int run(const Options& o) {
@@ -83,9 +122,16 @@ int run(const Options& o) {
           : app::udpEndpoint(cfg.walkersim.udp_target, "walkersim.udp_target");
   auto devices = std::make_unique<sim::DeviceSimulator>(cfg.sim, cfg.walkersim.devices, auth.get());
 
-  hal::PseudoTerminal imu, can;
+  std::vector<walkersim::FaultEvent> schedule;
+  for (const auto& spec : o.faults)
+    if (auto err = walkersim::parseFault(spec, 0, schedule); !err.empty())
+      throw app::ConfigError("--fault: " + err);
+
+  // The IMU pty is held by pointer: an unplug fault closes it and makes a new one later.
+  auto imu_pty = std::make_unique<hal::PseudoTerminal>();
+  hal::PseudoTerminal can;
   hal::UdpSocket udp;
-  for (auto* e : {&imu, &can})
+  for (auto* e : {imu_pty.get(), &can})
     if (auto err = e->open(); !err.empty()) {
       std::cerr << "walkersim: " << err << "\n";
       return kExitFailure;
@@ -95,14 +141,14 @@ int run(const Options& o) {
     return kExitFailure;
   }
   for (const auto& [pty, link] :
-       {std::pair{&imu, cfg.walkersim.imu_link}, std::pair{&can, cfg.walkersim.can_link}})
+       {std::pair{imu_pty.get(), cfg.walkersim.imu_link}, std::pair{&can, cfg.walkersim.can_link}})
     if (!link.empty())
       if (auto err = pty->link(link); !err.empty()) {
         std::cerr << "walkersim: " << err << "\n";
         return kExitFailure;
       }
 
-  std::printf("walkersim: imu %s (WitMotion, %.0f Hz)%s%s\n", imu.slavePath().c_str(),
+  std::printf("walkersim: imu %s (WitMotion, %.0f Hz)%s%s\n", imu_pty->slavePath().c_str(),
               cfg.sim.sensors.imu.rate_hz, cfg.walkersim.imu_link.empty() ? "" : " linked as ",
               cfg.walkersim.imu_link.c_str());
   std::printf("walkersim: can %s (SLCAN)%s%s\n", can.slavePath().c_str(),
@@ -123,6 +169,8 @@ int run(const Options& o) {
   std::array<std::uint8_t, 1024> from_host{};
   std::uint64_t udp_sent = 0, udp_errors = 0;
   long overruns = 0;
+  FaultLines fault_lines(o.fault_stdin);
+  sim::WireFaults faults = devices->faults();
 
   // 1 ms ticks on absolute deadlines: the simulation follows the monotonic clock, and every
   // sample is on its wire within a millisecond of its simulated time.
@@ -145,12 +193,45 @@ int run(const Options& o) {
       rc = kExitFailure;
       break;
     }
+    // The fault schedule: due switches, in time order, each logged with the monotonic time
+    // at which it took effect (the instant a test measures walkerd's reaction from).
+    for (std::string line; fault_lines.next(line);)
+      if (!line.empty())
+        if (auto err = walkersim::parseFault(line, now - start, schedule); !err.empty())
+          std::fprintf(stderr, "walkersim: %s\n", err.c_str());
+    std::stable_sort(schedule.begin(), schedule.end(),
+                     [](const auto& a, const auto& b) { return a.at_ns < b.at_ns; });
+    while (!schedule.empty() && schedule.front().at_ns <= now - start) {
+      const walkersim::FaultEvent e = schedule.front();
+      schedule.erase(schedule.begin());
+      if (e.kind == walkersim::FaultKind::kImuUnplug) {
+        if (e.on) {
+          imu_pty.reset();  // the client's reads fail; the link disappears with it
+        } else {
+          imu_pty = std::make_unique<hal::PseudoTerminal>();
+          devices->discardImu();  // what the unplugged device had queued is gone
+          std::string err = imu_pty->open();
+          if (err.empty() && !cfg.walkersim.imu_link.empty())
+            err = imu_pty->link(cfg.walkersim.imu_link);
+          if (!err.empty()) {
+            std::cerr << "walkersim: replugging the IMU: " << err << "\n";
+            rc = kExitFailure;
+            g_stop = 1;
+          }
+        }
+      } else {
+        walkersim::applyFault(e, faults, *devices);
+      }
+      std::printf("walkersim: fault %s %s at %lld ns\n", e.spec.c_str(), e.on ? "on" : "off",
+                  static_cast<long long>(clock.nowNs()));
+      std::fflush(stdout);
+    }
     for (;;) {  // host → adapter
       const hal::IoResult r = can.read(from_host);
       if (!r.ok()) break;
       devices->writeCan(std::span<const std::uint8_t>(from_host).first(r.bytes));
     }
-    if (!imu_pump.pump(imu) || !can_pump.pump(can)) {
+    if ((imu_pty && !imu_pump.pump(*imu_pty)) || !can_pump.pump(can)) {
       std::cerr << "walkersim: pseudo-terminal write failed\n";
       rc = kExitFailure;
       break;
@@ -182,6 +263,10 @@ int main(int argc, char** argv) {
   app.add_option("--seconds", o.seconds, "stop after this long (0: at SIGINT/SIGTERM)")
       ->check(CLI::NonNegativeNumber);
   app.add_flag("--json", o.json, "print the final counters as JSON");
+  app.add_option("--fault", o.faults,
+                 "inject KIND@T[+D][=V] at T s after the start, for D s (docs/walkersim.md)");
+  app.add_flag("--fault-stdin", o.fault_stdin,
+               "also read KIND@T[+D][=V] lines from stdin, T counted from each line's arrival");
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
