@@ -43,6 +43,10 @@ struct Channels {
   std::atomic<bool> healthy_once{false};   // a cycle with every input fresh: READY=1
   std::atomic<std::uint64_t> cycles{0};    // the watchdog's evidence of life
   std::atomic<std::uint64_t> next_seq{1};  // the control thread's command numbers
+  // The telemetry file's records written and lost (a full disk), from the housekeeping thread
+  // for `walkerctl status`: a failing file is shown while the walker runs, not only at exit.
+  std::atomic<std::uint64_t> telemetry_written{0};
+  std::atomic<std::uint64_t> telemetry_lost{0};
 };
 
 }  // namespace walker::daemon

@@ -60,6 +60,9 @@ std::string CommandHandler::status() const {
                            {"closed_too_many", c.closed_too_many},
                            {"errors", c.errors}};
   }
+  if (!info_.telemetry_file.empty())
+    j["telemetry"] = {{"records_written", ch_.telemetry_written.load(std::memory_order_relaxed)},
+                      {"records_lost", ch_.telemetry_lost.load(std::memory_order_relaxed)}};
   if (!loaded || ch_.status.version() <= 1) {
     j["loop"] = "starting";
     return j.dump();

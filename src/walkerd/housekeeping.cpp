@@ -51,6 +51,10 @@ bool Housekeeping::pump() {
     ++records_;
     busy = true;
   }
+  if (busy && parts_.telemetry != nullptr) {
+    ch_.telemetry_written.store(parts_.telemetry->recordsWritten(), std::memory_order_relaxed);
+    ch_.telemetry_lost.store(parts_.telemetry->recordsLost(), std::memory_order_relaxed);
+  }
   app::SessionEvent e;
   while (ch_.events.tryPop(e)) {
     log(e);

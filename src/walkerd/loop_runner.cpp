@@ -54,6 +54,12 @@ void LoopRunner::after(const cycle::CycleOutput& out, const app::ControlLoop& lo
   ++cycles_;
   const app::LoopCounters& c = loop.counters();
   lateness_.record(c.last_lateness_ns);
+  window_.record(c.last_lateness_ns);
+  if (cycles_ % kWindowCycles == 0) {
+    last_window_ = summarize(window_);
+    last_window_end_ = cycles_;
+    window_.reset();
+  }
   compute_.record(c.last_compute_ns);
   if (push_record) ch_.records.tryPush(out.record);  // a full queue counts it (refused())
 
@@ -87,6 +93,8 @@ void LoopRunner::after(const cycle::CycleOutput& out, const app::ControlLoop& lo
     ch_.healthy_once.store(true, std::memory_order_relaxed);
   if (cycles_ % 10 == 0 || d.transitioned) {
     snapshot(status_, out, loop, lateness_, compute_, ch_.records.refused(), events_dropped_);
+    status_.lateness_window = last_window_;
+    status_.lateness_window_end = last_window_end_;
     ch_.status.store(status_);
   }
   ch_.cycles.store(cycles_, std::memory_order_relaxed);

@@ -32,6 +32,7 @@ class LoopRunner {
 
   const util::LatencyHistogram& lateness() const noexcept { return lateness_; }
   const util::LatencyHistogram& compute() const noexcept { return compute_; }
+  static constexpr std::uint64_t kWindowCycles = 1000;
 
  private:
   void event(const app::SessionEvent& e) noexcept;
@@ -51,6 +52,11 @@ class LoopRunner {
   predict::PsrParameters psr_;
   util::LatencyHistogram lateness_;
   util::LatencyHistogram compute_;
+  // The lateness of the last completed window of kWindowCycles cycles: the cumulative figure
+  // cannot show a change (a flood starting) once a run is long; a window can.
+  util::LatencyHistogram window_;
+  TimingSummary last_window_;
+  std::uint64_t last_window_end_ = 0;
   StatusSnapshot status_;
   std::uint64_t events_dropped_ = 0;
 };

@@ -53,13 +53,19 @@ void snapshot(StatusSnapshot& s, const cycle::CycleOutput& out, const app::Contr
   s.imu_checksum_errors = d.imu.decoder().checksum_errors;
   s.imu_lost = d.imu.decoder().gaps;
   s.imu_disconnects = d.imu.link().disconnects;
+  s.imu_resyncs = d.imu.decoder().resyncs;
   s.udp_received = d.speed.stats().received;
   s.udp_accepted = d.speed.stats().accepted;
   s.udp_rejected = d.speed.stats().rejectedTotal();
+  s.udp_rejected_by = d.speed.stats().rejected;
+  s.udp_replayed = d.speed.stats().replayed;
+  s.udp_out_of_order = d.speed.stats().out_of_order;
+  s.udp_not_allowed = d.speed.stats().not_allowed;
   const hal::WheelBusStats& bus = d.drives.bus().stats();
   s.can_rx = bus.rx_frames;
   s.can_tx = bus.tx_frames;
   s.can_error_frames = bus.error_frames;
+  s.can_silent_events = bus.silent_events;
   s.drive_fault_frames = d.drives.stats().faults;
   s.bus_state = static_cast<std::uint8_t>(d.drives.bus().busState());
   s.records_dropped = records_dropped;
@@ -82,6 +88,17 @@ nlohmann::ordered_json timing(const TimingSummary& t) {
           {"p99_us", static_cast<double>(t.p99_ns) * 1e-3},
           {"p999_us", static_cast<double>(t.p999_ns) * 1e-3},
           {"max_us", static_cast<double>(t.max_ns) * 1e-3}};
+}
+
+/// Every reason a datagram can be refused, zeros included: a monitor can count on the keys.
+nlohmann::ordered_json rejectedBy(const StatusSnapshot& s) {
+  nlohmann::ordered_json j = nlohmann::ordered_json::object();
+  for (std::size_t i = 1; i < protocol::kDatagramErrorCount; ++i)
+    j[protocol::toString(static_cast<protocol::DatagramError>(i))] = s.udp_rejected_by[i];
+  j["replayed"] = s.udp_replayed;
+  j["out_of_order"] = s.udp_out_of_order;
+  j["not_allowed"] = s.udp_not_allowed;
+  return j;
 }
 
 }  // namespace
@@ -112,19 +129,22 @@ nlohmann::ordered_json statusJson(const StatusSnapshot& s) {
               {"samples", s.imu_samples},
               {"lost", s.imu_lost},
               {"checksum_errors", s.imu_checksum_errors},
-              {"disconnects", s.imu_disconnects}}},
+              {"disconnects", s.imu_disconnects},
+              {"resyncs", s.imu_resyncs}}},
             {"patient_speed", {{"age_s", age(s.speed_age_s)}}},
             {"robot_pose", {{"age_s", age(s.pose_age_s)}}},
             {"udp",
              {{"received", s.udp_received},
               {"accepted", s.udp_accepted},
-              {"rejected", s.udp_rejected}}},
+              {"rejected", s.udp_rejected},
+              {"rejected_by", rejectedBy(s)}}},
             {"drives",
              {{"age_s", age(s.drive_age_s)},
               {"bus", hal::toString(static_cast<hal::BusState>(s.bus_state))},
               {"rx_frames", s.can_rx},
               {"tx_frames", s.can_tx},
               {"error_frames", s.can_error_frames},
+              {"silent_events", s.can_silent_events},
               {"fault_frames", s.drive_fault_frames}}}}},
           {"loop",
            {{"cycles", s.cycles},
@@ -133,6 +153,8 @@ nlohmann::ordered_json statusJson(const StatusSnapshot& s) {
             {"records_dropped", s.records_dropped},
             {"events_dropped", s.events_dropped},
             {"lateness", timing(s.lateness)},
+            {"lateness_window",
+             {{"end_cycle", s.lateness_window_end}, {"timing", timing(s.lateness_window)}}},
             {"compute", timing(s.compute)}}},
           {"transitions", transitions}};
 }

@@ -10,6 +10,7 @@
 
 #include "walker/app/control_loop.hpp"
 #include "walker/control/supervisor.hpp"
+#include "walker/protocol/speed_datagram.hpp"
 #include "walker/util/histogram.hpp"
 
 namespace walker::daemon {
@@ -30,13 +31,20 @@ struct StatusSnapshot {
   double imu_age_s = 0.0, speed_age_s = 0.0, pose_age_s = 0.0, drive_age_s = 0.0;
   std::uint64_t overruns = 0, skipped_deadlines = 0;
   std::uint64_t imu_samples = 0, imu_checksum_errors = 0, imu_lost = 0, imu_disconnects = 0;
+  std::uint64_t imu_resyncs = 0;
   std::uint64_t udp_received = 0, udp_accepted = 0, udp_rejected = 0;
+  // Why datagrams were rejected: by DatagramError (index 0 unused), and the replay window.
+  std::array<std::uint64_t, protocol::kDatagramErrorCount> udp_rejected_by{};
+  std::uint64_t udp_replayed = 0, udp_out_of_order = 0, udp_not_allowed = 0;
   std::uint64_t can_rx = 0, can_tx = 0, can_error_frames = 0, drive_fault_frames = 0;
+  std::uint64_t can_silent_events = 0;
   std::uint8_t bus_state = 0;
   std::uint64_t records_dropped = 0, events_dropped = 0;
   std::uint64_t fall_alarms = 0;
   std::array<std::uint64_t, control::kCauseCount> transitions{};
   TimingSummary lateness, compute;
+  TimingSummary lateness_window;          // the last completed window of LoopRunner::kWindowCycles
+  std::uint64_t lateness_window_end = 0;  // the cycle that ended it; 0: none completed yet
 };
 
 /// Fills `s` from the loop (allocation-free; the loop's thread only).

@@ -470,6 +470,34 @@ add_test(NAME cli.walkerd_against_walkersim_over_ptys_and_udp
                  ${CMAKE_CURRENT_BINARY_DIR}/walkerd_walkersim 20)
 set_tests_properties(cli.walkerd_against_walkersim_over_ptys_and_udp PROPERTIES TIMEOUT 240)
 
+# walkersim's fault schedule refuses what it cannot do, naming the fault and what is wrong.
+set(SIM $<TARGET_FILE:walkersim>)
+add_test(NAME cli.walkersim_fault_unknown_kind_exits_2
+         COMMAND ${EXPECT} 2 "unknown kind 'imu_melt' \\(known: imu_unplug, " --
+                 ${SIM} --config ${CFG} --seconds 1 --fault imu_melt@1)
+add_test(NAME cli.walkersim_fault_bad_probability_exits_2
+         COMMAND ${EXPECT} 2 "imu_checksum@1=1.5': imu_checksum: the value must be a probability" --
+                 ${SIM} --config ${CFG} --seconds 1 --fault imu_checksum@1=1.5)
+add_test(NAME cli.walkersim_fault_stall_needs_a_duration_exits_2
+         COMMAND ${EXPECT} 2 "imu_stall needs \\+D" -- ${SIM} --config ${CFG} --seconds 1
+                 --fault imu_stall@1)
+
+# Issue 13: the fault-injection matrix, one test per row (tools/fault_matrix.py; `make
+# fault-matrix` runs them all and writes docs/fault_matrix.md). The rows come from the runner
+# itself, so a new row is a new test. Bounds are in cycles from walkerd's telemetry; the
+# runner's waits are hang guards only.
+set(FAULT_MATRIX ${PROJECT_SOURCE_DIR}/tools/fault_matrix.py)
+execute_process(COMMAND /usr/bin/python3 ${FAULT_MATRIX} --bin . --config . --list
+                OUTPUT_VARIABLE FAULT_MATRIX_ROWS OUTPUT_STRIP_TRAILING_WHITESPACE
+                COMMAND_ERROR_IS_FATAL ANY)
+set_property(DIRECTORY APPEND PROPERTY CMAKE_CONFIGURE_DEPENDS ${FAULT_MATRIX})
+string(REPLACE "\n" ";" FAULT_MATRIX_ROWS "${FAULT_MATRIX_ROWS}")
+foreach(row ${FAULT_MATRIX_ROWS})
+  add_test(NAME cli.fault_matrix_${row}
+           COMMAND /usr/bin/python3 ${FAULT_MATRIX} --bin ${BIN} --config ${CFG} --row ${row})
+  set_tests_properties(cli.fault_matrix_${row} PROPERTIES TIMEOUT 180)
+endforeach()
+
 # Monte-Carlo fall scenarios (issue 12): the documented JSON, run by run; refusals.
 add_test(NAME cli.scenario_incoordination_json_has_the_documented_fields
          COMMAND sh -c "${CTL} scenario incoordination --config ${CFG} --runs 2 --seed 100 \
