@@ -105,6 +105,15 @@ latency: build
 	@tools/install-deps.sh --with-latency
 	$(PYTHON) tools/latency_compare.py --bin $(BUILD)/bin --config $(CONFIG) --json $(BUILD)/latency.json
 
+# The fault-injection matrix, walkerd against walkersim (issue 13): every row, then the table
+# with the measured reaction times in docs/fault_matrix.md (about 4 min here), then the UDP
+# authentication figures (10 000 spoofed / unauthenticated / replayed datagrams, a 50 000/s
+# flood; about 1.5 min) appended to it.
+.PHONY: fault-matrix
+fault-matrix: build
+	$(PYTHON) tools/fault_matrix.py --bin $(BUILD)/bin --config $(CONFIG) --doc docs/fault_matrix.md \
+	  --auth-json $(BUILD)/udp_auth.json
+
 # walkersim + walkerctl hal-check for 60 s each: clean, and with 1 % IMU garbage (docs/results.md).
 soak-hal: build
 	tests/cli/walkersim_hal_check.sh $(BUILD)/bin $(CONFIG) 60 "c['imu']['lost'] == 0"

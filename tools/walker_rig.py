@@ -16,15 +16,17 @@ def free_udp_port():
     return port
 
 
-def start_walkersim(bin_dir, cfg, work, port, seconds, timeout=30.0):
-    """walkersim for `seconds`, its IMU and CAN ptys linked as WORK/imu and WORK/can, datagrams to
-    127.0.0.1:PORT. Returns (process, stdout file) once it says it is running."""
+def start_walkersim(bin_dir, cfg, work, port, seconds, timeout=30.0, extra=(), stdin=None):
+    """walkersim for `seconds` (0: until SIGTERM), its IMU and CAN ptys linked as WORK/imu and
+    WORK/can, datagrams to 127.0.0.1:PORT, with `extra` arguments (tools/fault_matrix.py: its
+    fault lines on `stdin`). Returns (process, stdout file) once it says it is running."""
     out = open(os.path.join(work, "sim.out"), "w+")
     err = open(os.path.join(work, "sim.err"), "w+")
     proc = subprocess.Popen(
         [os.path.join(bin_dir, "walkersim"), "--config", cfg, "--seconds", str(seconds), "--json",
          "--set", f'hal.udp.bind="127.0.0.1:{port}"', "--set", f'walkersim.imu_link="{work}/imu"',
-         "--set", f'walkersim.can_link="{work}/can"'], stdout=out, stderr=err)
+         "--set", f'walkersim.can_link="{work}/can"', *extra], stdout=out, stderr=err,
+        stdin=stdin, text=stdin is not None)
     deadline = time.monotonic() + timeout
     while time.monotonic() < deadline:
         out.seek(0)

@@ -1,0 +1,715 @@
+#!/usr/bin/python3
+"""The fault-injection matrix (issue 13): walkerd against walkersim over real pseudo-terminals
+(IMU, SLCAN) and UDP loopback, one row per fault. Each row starts both programs, brings the
+walker into TRACK, injects its fault at a known instant (walkersim's fault schedule on stdin;
+walkersim logs the CLOCK_MONOTONIC instant it took effect) and checks, from walkerd's own
+telemetry (one record per cycle, t_s on CLOCK_MONOTONIC) and `walkerctl status`:
+
+  - the expected mode, reached within the row's bound counted in cycles from the detection
+    instant (below), never in wall-clock time;
+  - every cycle's forces within limits.max_force_n, every step within limits.max_rate_nps;
+  - no crash: walkerd alive until the SIGTERM, then exit 0; walkersim alive;
+  - nothing written lost: one telemetry record per cycle (no gap in t_s), 0 records dropped;
+  - the row's counter in `walkerctl status` moved.
+
+Detection instant ("the earliest cycle a correct daemon could know"): for an input that stops
+(unplug, stall, mute, NaN datagrams that are all refused, silent drives), the first cycle whose
+age of that input passes its supervisor.*_timeout_s; for a fault that arrives (bad values,
+error frames), the first cycle at or after walkersim's injection instant. The reaction is the
+number of cycles (and ms on the loop clock) from that cycle to the first cycle in the expected
+mode.
+
+  fault_matrix.py --bin build/bin --config config/walkerd.toml --row imu_stall   (one row: ctest)
+  fault_matrix.py --bin build/bin --config config/walkerd.toml --doc docs/fault_matrix.md
+                                                                  (every row: make fault-matrix)
+Waits are bounded hang guards (generous, wall clock); no check depends on how fast the
+machine is. Exit 0 when every row run passed, 1 otherwise (each failure says why).
+"""
+import argparse
+import json
+import math
+import os
+import platform
+import shutil
+import signal
+import subprocess
+import sys
+import tempfile
+import time
+
+HERE = os.path.dirname(os.path.abspath(__file__))
+sys.path.insert(0, HERE)
+from walker_rig import device_args, free_udp_port, start_walkersim  # noqa: E402
+
+SAFE_STOP, TRACK = 4, 1
+HANG_GUARD_S = 60.0
+FULL_AT = 256 * 1024  # bytes: the telemetry row's "disk" (RLIMIT_FSIZE) fills after ~4 s  # only against a hang: every wait ends as soon as what it waits for happens
+
+
+class RowFailure(Exception):
+    pass
+
+
+def wait_for(predicate, what, timeout=HANG_GUARD_S):
+    deadline = time.monotonic() + timeout
+    while time.monotonic() < deadline:
+        value = predicate()
+        if value:
+            return value
+        time.sleep(0.02)
+    raise RowFailure(f"timed out waiting for {what}")
+
+
+def get(d, path):
+    for k in path.split("."):
+        d = d[k]
+    return d
+
+
+# A row: name, the input, the fault line for walkersim (KIND@0[+D][=V]), what is expected,
+# the telemetry age column whose timeout is the detection instant (None: the injection
+# instant), the counter in `walkerctl status` that must move, and the bound in cycles.
+# expect: "safe_stop" (mode 4 within the bound, latched) or "track" (TRACK all along).
+ROWS = [
+    dict(name="imu_unplug", input="IMU serial", what="unplug (pty closed 1 s)",
+         fault="imu_unplug@0+1", expect="safe_stop", age="imu_age_s", timeout="imu_timeout_s",
+         counter="inputs.imu.disconnects"),
+    dict(name="imu_stall", input="IMU serial", what="stall 0.5 s, then the backlog",
+         fault="imu_stall@0+0.5", expect="safe_stop", age="imu_age_s", timeout="imu_timeout_s",
+         counter="transitions.IMU timeout"),
+    dict(name="imu_burst", input="IMU serial", what="burst: 50 ms stall, 20 samples at once",
+         fault="imu_stall@0+0.05", expect="track", counter="inputs.imu.samples",
+         unchanged=["inputs.imu.lost", "inputs.imu.checksum_errors"]),
+    dict(name="imu_garbage", input="IMU serial", what="garbage bytes, 1 % of cycles, 2 s",
+         fault="imu_garbage@0+2=0.01", expect="track", counter="inputs.imu.resyncs",
+         unchanged=["inputs.imu.lost"]),
+    dict(name="imu_checksum_1", input="IMU serial", what="bad checksums, 1 % of cycles, 2 s",
+         fault="imu_checksum@0+2=0.01", expect="track", counter="inputs.imu.checksum_errors"),
+    dict(name="imu_checksum_50", input="IMU serial", what="bad checksums, 50 % of cycles",
+         fault="imu_checksum@0+2=0.5", expect="safe_stop", storm=0.5 * 4, spread=5,
+         counter="transitions.checksum error storm"),
+    dict(name="imu_clock_jump", input="IMU serial", what="sender clock jumps +5 s (0x50)",
+         fault="imu_time_jump@0=5000", expect="track", counter="inputs.imu.lost"),
+    dict(name="pose_stall", input="UDP pose", what="camera stops sending 1 s",
+         fault="udp_mute@0+1=pose", expect="safe_stop", age="pose_age_s",
+         timeout="pose_timeout_s", counter="transitions.robot pose (camera) timeout"),
+    dict(name="pose_nan", input="UDP pose", what="NaN velocities 1 s",
+         fault="udp_nan@0+1=pose", expect="safe_stop", age="pose_age_s",
+         timeout="pose_timeout_s", counter="inputs.udp.rejected_by.non_finite"),
+    dict(name="pose_replayed", input="UDP pose+speed", what="every datagram replayed, 1 s",
+         fault="udp_duplicate@0+1=1", expect="track", counter="inputs.udp.rejected_by.replayed"),
+    dict(name="udp_clock_jump", input="UDP pose+speed", what="sender clock jumps back (seq -1e6)",
+         fault="udp_seq_jump@0=-1000000", expect="safe_stop", age="pose_age_s",
+         timeout="pose_timeout_s", counter="inputs.udp.rejected_by.out_of_order"),
+    dict(name="speed_stall", input="UDP speed", what="IR sensor stops sending 1 s",
+         fault="udp_mute@0+1=speed", expect="safe_stop", age="speed_age_s",
+         timeout="speed_timeout_s", counter="transitions.patient speed (IR) timeout"),
+    dict(name="speed_nan", input="UDP speed", what="NaN velocities 1 s",
+         fault="udp_nan@0+1=speed", expect="safe_stop", age="speed_age_s",
+         timeout="speed_timeout_s", counter="inputs.udp.rejected_by.non_finite"),
+    dict(name="can_silent", input="CAN (SLCAN)", what="drives stop answering 1 s",
+         fault="can_silent@0+1", expect="safe_stop", age="drive_age_s",
+         timeout="drive_timeout_s", counter="inputs.drives.silent_events"),
+    dict(name="can_errors", input="CAN (SLCAN)", what="error replies (BEL), 2 % of frames, 2 s",
+         fault="can_error@0+2=0.02", expect="track", counter="inputs.drives.error_frames"),
+    dict(name="can_error_passive", input="CAN (SLCAN)", what="error-passive (F flags 0x20), 1 s",
+         fault="can_flags@0+1=0x20", expect="track", counter="inputs.drives.tx_frames",
+         bus_during="passive"),
+    dict(name="can_bus_off", input="CAN (SLCAN)", what="bus-off: every frame refused, none in",
+         fault="can_bus_off@0+1", expect="safe_stop", age="drive_age_s",
+         timeout="drive_timeout_s", storm=2.0, counter="inputs.drives.error_frames"),
+]
+
+
+def config_values(cfg):
+    """The few configuration values the checks need, from walkerctl's own reading of it."""
+    import tomllib
+    with open(cfg, "rb") as f:
+        c = tomllib.load(f)
+    return {"rate_hz": c["loop"]["rate_hz"], "max_force_n": c["limits"]["max_force_n"],
+            "max_rate_nps": c["limits"]["max_rate_nps"], "supervisor": c["supervisor"],
+            "decel": c["stop"]["decel_mps2"]}
+
+
+class Rig:
+    """walkersim (fault lines on its stdin) and walkerd on its devices, in TRACK."""
+
+    def __init__(self, bin_dir, cfg, work, sim_sets=(), walkerd_sets=(), model=None, start=True):
+        self.bin, self.cfg, self.work = bin_dir, cfg, work
+        self.model = model or os.path.join(os.path.dirname(os.path.abspath(cfg)), "fall_model.bin")
+        self.port = free_udp_port()
+        self.sock = os.path.join(work, "walkerd.sock")
+        self.telemetry = os.path.join(work, "telemetry.csv")
+        try:
+            self.sim, self.sim_out = start_walkersim(
+                bin_dir, cfg, work, self.port, 0, HANG_GUARD_S,
+                ["--fault-stdin", *sum((["--set", s] for s in sim_sets), [])], subprocess.PIPE)
+        except RuntimeError as e:
+            raise RowFailure(str(e))
+        self.walkerd = None
+        if start:
+            self.start_walkerd(walkerd_sets)
+
+    def start_walkerd(self, sets=(), telemetry=None, file_size_limit=None):
+        def limit():  # a file-size limit: the telemetry's disk is full at that size
+            import resource
+            resource.setrlimit(resource.RLIMIT_FSIZE, (file_size_limit, file_size_limit))
+        self.d_out = open(os.path.join(self.work, "walkerd.out"), "a+")
+        self.d_err = open(os.path.join(self.work, "walkerd.err"), "a+")
+        self.walkerd = subprocess.Popen(
+            [os.path.join(self.bin, "walkerd"), "--config", self.cfg, "--control-socket", self.sock,
+             "--telemetry", telemetry or self.telemetry, "--set", f'fall.model_file="{self.model}"',
+             *device_args(self.work, self.port), *sum((["--set", s] for s in sets), [])],
+            stdout=self.d_out, stderr=self.d_err, preexec_fn=limit if file_size_limit else None)
+        wait_for(lambda: os.path.exists(self.sock) or self.walkerd.poll() is not None,
+                 "the control socket")
+        self.alive("starting")
+
+    @staticmethod
+    def read(f):
+        f.flush()
+        f.seek(0)
+        return f.read()
+
+    def sim_text(self):
+        return self.read(self.sim_out)
+
+    def log(self):
+        return self.read(self.d_err)
+
+    def alive(self, when):
+        if self.walkerd.poll() is not None:
+            raise RowFailure(f"walkerd exited ({self.walkerd.returncode}) {when}: {self.log()[-2000:]}")
+        if self.sim.poll() is not None:
+            raise RowFailure(f"walkersim exited {when}: {self.sim_text()[-2000:]}")
+
+    def ctl(self, *args, check=True):
+        r = subprocess.run([os.path.join(self.bin, "walkerctl"), "--socket", self.sock, *args],
+                           capture_output=True, text=True, timeout=30)
+        if check and r.returncode != 0:
+            raise RowFailure(f"walkerctl {' '.join(args)}: exit {r.returncode}: {r.stderr.strip()}")
+        return r
+
+    def status(self):
+        r = self.ctl("status", "--json", check=False)
+        return json.loads(r.stdout) if r.returncode == 0 else None
+
+    def into_track(self, settle_cycles):
+        wait_for(lambda: (self.status() or {}).get("health") == "none", "fresh inputs")
+        self.ctl("arm")
+        self.ctl("mode", "track")
+        wait_for(lambda: (self.status() or {}).get("mode") == "TRACK", "TRACK")
+        start = self.status()["loop"]["cycles"]
+        # Moving before the fault: the join has the walker under way after a second.
+        wait_for(lambda: self.status()["loop"]["cycles"] >= start + settle_cycles, "TRACK cycles")
+
+    def inject(self, line):
+        """Sends the fault line; returns the CLOCK_MONOTONIC ns walkersim logged for it."""
+        marker = f"walkersim: fault {line} on at "
+        self.sim.stdin.write(line + "\n")
+        self.sim.stdin.flush()
+        text = wait_for(lambda: marker in self.sim_text() and self.sim_text(), f"walkersim's log of {line}")
+        return int(text.split(marker, 1)[1].split()[0])
+
+    def stop(self):
+        rc = None
+        if self.walkerd is not None and self.walkerd.poll() is None:
+            self.walkerd.send_signal(signal.SIGTERM)
+            try:
+                rc = self.walkerd.wait(HANG_GUARD_S)
+            except subprocess.TimeoutExpired:
+                self.walkerd.kill()
+                raise RowFailure("walkerd did not exit after SIGTERM")
+        elif self.walkerd is not None:
+            rc = self.walkerd.returncode
+        if self.sim.poll() is None:
+            self.sim.stdin.close()
+            self.sim.send_signal(signal.SIGTERM)
+            self.sim.wait(HANG_GUARD_S)
+        return rc
+
+
+def read_csv(path):
+    """The telemetry's complete lines (a daemon killed mid-write leaves at most one partial line,
+    which was never written whole: it is not data lost)."""
+    with open(path) as f:
+        header = f.readline().strip().split(",")
+        return [dict(zip(header, map(float, line.split(",")))) for line in f
+                if line.endswith("\n") and line.strip()]
+
+
+def check_records(rows, cv, where, skipped=None):
+    """Forces within limits at every cycle, and one record per cycle: a gap between deadlines
+    is a whole number of periods, and the periods missing are deadlines walkerd skipped (an
+    overrun; `skipped` is its loop.skipped_deadlines), never records lost."""
+    period = 1.0 / cv["rate_hz"]
+    step = cv["max_rate_nps"] * period
+    worst_f = worst_step = 0.0
+    missing = 0
+    for i, r in enumerate(rows):
+        for w in range(1, 5):
+            f = r[f"f{w}_cmd"]
+            if not math.isfinite(f) or abs(f) > cv["max_force_n"] + 1e-9:
+                raise RowFailure(f"{where}: wheel {w} force {f} N at t {r['t_s']:.3f}")
+            worst_f = max(worst_f, abs(f))
+            if i > 0:
+                d = abs(f - rows[i - 1][f"f{w}_cmd"])
+                if d > step + 1e-6:
+                    raise RowFailure(f"{where}: wheel {w} force step {d:.2f} N > {step:.2f} N")
+                worst_step = max(worst_step, d)
+        if i > 0:
+            periods = (r["t_s"] - rows[i - 1]["t_s"]) / period
+            if periods < 0.5 or abs(periods - round(periods)) > 0.01:
+                raise RowFailure(f"{where}: records {periods:.3f} periods apart at t {r['t_s']:.3f}")
+            missing += round(periods) - 1
+    if skipped is not None and missing > skipped:
+        raise RowFailure(f"{where}: {missing} periods without a record, {skipped} skipped deadlines")
+    return worst_f, worst_step
+
+
+def peak_decel(rows, k_from, rate_hz):
+    """The largest deceleration of the measured speed over 0.2 s windows once stopping."""
+    n = max(1, int(round(0.2 * rate_hz)))
+    speeds = [math.hypot(r["meas_vx"], r["meas_vy"]) for r in rows]
+    worst = 0.0
+    for k in range(k_from, len(rows) - n):
+        if rows[k]["mode"] != SAFE_STOP or rows[k]["phase"] != 1:
+            continue
+        worst = max(worst, (speeds[k] - speeds[k + n]) / (n / rate_hz))
+    return worst
+
+
+def run_fault_row(row, bin_dir, cfg, work, cv):
+    rig = Rig(bin_dir, cfg, work)
+    result = {}
+    try:
+        rig.into_track(settle_cycles=int(cv["rate_hz"]))
+        before = rig.status()
+        t_inj = rig.inject(row["fault"]) * 1e-9
+        if row["expect"] == "safe_stop":
+            wait_for(lambda: (rig.status() or {}).get("mode") == "SAFE_STOP", "SAFE_STOP")
+            wait_for(lambda: rig.status()["phase"] == "released", "the forces released")
+            after = rig.status()
+        else:
+            bus_seen = None
+            # Past the fault's end (each fault line here lasts at most 2 s), counted in cycles.
+            end = before["loop"]["cycles"] + int(3 * cv["rate_hz"])
+            while True:
+                s = rig.status()
+                if row.get("bus_during") and bus_seen is None and \
+                        s["inputs"]["drives"]["bus"] == row["bus_during"]:
+                    bus_seen = s["inputs"]["drives"]["bus"]
+                if s["loop"]["cycles"] >= end:
+                    break
+                rig.alive("during the fault")
+                time.sleep(0.02)
+            after = rig.status()
+            if row.get("bus_during") and bus_seen is None:
+                raise RowFailure(f"the bus never read {row['bus_during']} during the fault")
+        rig.alive("after the fault")
+    finally:
+        rc = rig.stop()
+    if rc != 0:
+        raise RowFailure(f"walkerd exit {rc} after SIGTERM: {rig.log()[-2000:]}")
+    moved = get(after, row["counter"]) if not row["counter"].startswith("transitions.") else \
+        after["transitions"].get(row["counter"].split(".", 1)[1], 0)
+    was = get(before, row["counter"]) if not row["counter"].startswith("transitions.") else \
+        before["transitions"].get(row["counter"].split(".", 1)[1], 0)
+    if not moved > was:
+        raise RowFailure(f"{row['counter']} did not move ({was} -> {moved})")
+    for path in row.get("unchanged", []):
+        if get(after, path) != get(before, path):
+            raise RowFailure(f"{path} changed: {get(before, path)} -> {get(after, path)}")
+    if after["loop"]["records_dropped"] != 0:
+        raise RowFailure(f"{after['loop']['records_dropped']} telemetry records dropped")
+
+    rows = read_csv(rig.telemetry)
+    worst_f, worst_step = check_records(rows, cv, row["name"], after["loop"]["skipped_deadlines"])
+    k_inj = next((k for k, r in enumerate(rows) if r["t_s"] >= t_inj), None)
+    if k_inj is None:
+        raise RowFailure("no telemetry record after the injection")
+    if any(r["mode"] == SAFE_STOP for r in rows[:k_inj]):
+        raise RowFailure("SAFE_STOP before the fault")
+    result.update(counter=f"{row['counter']} {was} → {moved}", max_force=worst_f,
+                  max_step=worst_step)
+    if row.get("bus_during"):
+        result["counter"] = f"inputs.drives.bus \"{row['bus_during']}\" during the fault; " + \
+            result["counter"]
+    if row["expect"] == "track":
+        # Up to the last status read before the SIGTERM (whose controlled stop follows).
+        bad = [r for r in rows[k_inj:] if r["mode"] != TRACK and r["t_s"] <= after["t_s"]]
+        if bad:
+            raise RowFailure(f"left TRACK at t {bad[0]['t_s']:.3f} (mode {bad[0]['mode']:.0f}, "
+                             f"cause {bad[0]['cause']:.0f})")
+        result.update(mode="TRACK kept", reaction=None)
+        return result
+    k_stop = next((k for k in range(k_inj, len(rows)) if rows[k]["mode"] == SAFE_STOP), None)
+    if k_stop is None:
+        raise RowFailure("no SAFE_STOP in the telemetry")
+    # The earliest of the row's detectable instants.
+    k_det, detection = k_inj, "injection"
+    if row.get("age"):
+        timeout = cv["supervisor"][row["timeout"]]
+        k_det = next((k for k in range(k_inj, len(rows)) if rows[k][row["age"]] > timeout), None)
+        if k_det is None:
+            raise RowFailure(f"{row['age']} never passed {timeout} s, yet SAFE_STOP")
+        detection = f"{row['age']} > {timeout} s"
+    if row.get("storm"):
+        # An error storm is detectable once supervisor.crc_storm_errors errors arrived: at
+        # `storm` errors per cycle on average, that many cycles after the injection. Random
+        # errors (a probability below 1) arrive that many cycles late or early by chance: the
+        # row allows `spread` cycles either way (3 standard deviations of the binomial count).
+        need = math.ceil(cv["supervisor"]["crc_storm_errors"] / row["storm"])
+        storm_text = f"injection + {need} cycles ({cv['supervisor']['crc_storm_errors']} errors)"
+        if not row.get("age") or k_inj + need < k_det:
+            k_det, detection = k_inj + need, storm_text
+        else:
+            detection += f" (storm: {storm_text})"
+    reaction = k_stop - k_det
+    bound = 3 + row.get("spread", 0)
+    if not -row.get("spread", 0) - 3 <= reaction <= bound:
+        raise RowFailure(f"SAFE_STOP {reaction} cycles from the detection instant (bound {bound})")
+    cause = int(rows[k_stop]["cause"])
+    result.update(mode=f"SAFE_STOP ({after['latched_fault']})", reaction=reaction,
+                  reaction_ms=(rows[k_stop]["t_s"] - rows[max(k_det, 0)]["t_s"]) * 1e3
+                  if k_det <= k_stop else (rows[k_stop]["t_s"] - rows[k_det]["t_s"]) * 1e3,
+                  detection=detection, cause=cause,
+                  decel=peak_decel(rows, k_stop, cv["rate_hz"]))
+    if result["decel"] > cv["decel"] * 1.5:
+        raise RowFailure(f"braking at {result['decel']:.2f} m/s² (stop.decel_mps2 {cv['decel']})")
+    return result
+
+
+def run_process_row(row, bin_dir, cfg, work, cv):
+    """The process rows: signals, a bad reload, the telemetry on a full disk, a control flood."""
+    name = row["name"]
+    if name == "sighup_bad_config":  # a copy of the configuration, to spoil it
+        conf = os.path.join(work, "walkerd.toml")
+        shutil.copy(cfg, conf)
+        model = os.path.join(os.path.dirname(os.path.abspath(cfg)), "fall_model.bin")
+        rig = Rig(bin_dir, conf, work, model=model)
+    elif name == "telemetry_full":
+        rig = Rig(bin_dir, cfg, work, start=False)
+        rig.start_walkerd(file_size_limit=FULL_AT)
+    else:
+        rig = Rig(bin_dir, cfg, work)
+    result = {"reaction": None, "max_force": None, "max_step": None}
+    try:
+        if name == "sigterm_track":
+            rig.into_track(int(cv["rate_hz"]))
+            rig.walkerd.send_signal(signal.SIGTERM)
+            rc = rig.walkerd.wait(HANG_GUARD_S)
+            if rc != 0:
+                raise RowFailure(f"exit {rc}")
+            rows = read_csv(rig.telemetry)
+            worst_f, worst_step = check_records(rows, cv, name)
+            last = rows[-1]
+            if last["phase"] != 3 or last["enable"] != 0 or any(last[f"f{i}_cmd"] for i in range(1, 5)):
+                raise RowFailure("the last record is not released")
+            if not any(r["mode"] == 0 and r["phase"] == 1 for r in rows):
+                raise RowFailure("no braking before the release")
+            result.update(mode="IDLE released, exit 0", counter="log: SIGTERM: stopping the walker",
+                          max_force=worst_f, max_step=worst_step)
+            if "SIGTERM: stopping the walker" not in rig.log():
+                raise RowFailure("the stop is not logged")
+        elif name == "sigterm_safe_stop":
+            rig.into_track(int(cv["rate_hz"]))
+            rig.inject("udp_mute@0+0.5=pose")
+            wait_for(lambda: (rig.status() or {}).get("mode") == "SAFE_STOP", "SAFE_STOP")
+            rig.walkerd.send_signal(signal.SIGTERM)
+            rc = rig.walkerd.wait(HANG_GUARD_S)
+            if rc != 0:
+                raise RowFailure(f"exit {rc}")
+            rows = read_csv(rig.telemetry)
+            worst_f, worst_step = check_records(rows, cv, name)
+            last = rows[-1]
+            if last["phase"] != 3 or last["enable"] != 0:
+                raise RowFailure("the last record is not released")
+            result.update(mode="released, exit 0", counter="exit status 0", max_force=worst_f,
+                          max_step=worst_step)
+        elif name == "sigkill_restart":
+            rig.into_track(int(cv["rate_hz"]))
+            cycles = rig.status()["loop"]["cycles"]
+            rig.walkerd.send_signal(signal.SIGKILL)
+            rig.walkerd.wait(HANG_GUARD_S)
+            first = read_csv(rig.telemetry)  # every record written before the kill is readable
+            if not first:
+                raise RowFailure("the killed daemon's telemetry is empty")
+            check_records(first, cv, name)
+            # As systemd's Restart= does: the same command line, the same devices and socket.
+            rig.start_walkerd(telemetry=os.path.join(work, "telemetry2.csv"))
+            wait_for(lambda: (rig.status() or {}).get("health") == "none", "fresh inputs again")
+            s = rig.status()
+            if s["mode"] != "IDLE" or s["armed"]:
+                raise RowFailure(f"restarted in {s['mode']}, armed {s['armed']}")
+            result.update(mode="restarted IDLE, disarmed",
+                          counter=f"first run: {len(first)} complete records readable "
+                                  f"(≥ {cycles} cycles run; the rest were still in memory)",
+                          max_force=max(abs(r[f"f{i}_cmd"]) for r in first for i in range(1, 5)),
+                          max_step=None)
+        elif name == "sighup_bad_config":
+            rig.into_track(int(cv["rate_hz"]))
+            with open(conf, "a") as f:
+                f.write("\n[nonsense]\nkey = 1\n")
+            rig.walkerd.send_signal(signal.SIGHUP)
+            wait_for(lambda: "SIGHUP: reload refused" in rig.log(), "the refused reload")
+            s = rig.status()
+            if s["mode"] != "TRACK":
+                raise RowFailure(f"mode {s['mode']} after the refused reload")
+            result.update(mode="TRACK kept", counter="log: SIGHUP: reload refused")
+        elif name == "telemetry_full":
+            rig.into_track(int(cv["rate_hz"]))
+            full = wait_for(lambda: (lambda s: s if s.get("telemetry", {}).get("records_lost", 0) > 0
+                                     else None)(rig.status()), "the telemetry's disk to fill")
+            more = full["loop"]["cycles"] + int(cv["rate_hz"])
+            s = wait_for(lambda: (lambda s: s if s["loop"]["cycles"] >= more else None)(rig.status()),
+                         "a second with the disk full")
+            if s["mode"] != "TRACK":
+                raise RowFailure(f"mode {s['mode']} with the telemetry's disk full")
+            rig.walkerd.send_signal(signal.SIGTERM)
+            rc = rig.walkerd.wait(HANG_GUARD_S)
+            log = rig.log()
+            if rc == 0 or "telemetry records could not be written" not in log:
+                raise RowFailure(f"exit {rc} without naming the lost records: {log[-500:]}")
+            rows = read_csv(rig.telemetry)  # what was written before the disk filled
+            if os.path.getsize(rig.telemetry) > FULL_AT or not rows:
+                raise RowFailure("the telemetry file is not what fitted")
+            worst_f, worst_step = check_records(rows, cv, name, s["loop"]["skipped_deadlines"])
+            result.update(mode=f"TRACK kept; SIGTERM: released, exit {rc} naming the loss",
+                          counter=f"telemetry.records_lost {s['telemetry']['records_lost']} "
+                                  f"(written {s['telemetry']['records_written']}, all readable)",
+                          max_force=worst_f, max_step=worst_step)
+        elif name == "control_flood":
+            import socket as socketlib
+            rig.into_track(int(cv["rate_hz"]))
+            before = rig.status()
+            # Garbage, an over-long request, and 50 000 pipelined requests from a client that
+            # never reads its answers, each held open a moment.
+            for payload in (b"\x00\xff garbage\n", b"x" * 300, b"status\n" * 50000):
+                c = socketlib.socket(socketlib.AF_UNIX, socketlib.SOCK_STREAM)
+                c.connect(rig.sock)
+                c.setblocking(False)
+                try:
+                    c.sendall(payload)
+                except (BlockingIOError, BrokenPipeError, ConnectionResetError):
+                    pass
+                time.sleep(0.3)
+                c.close()
+            after = wait_for(lambda: (lambda s: s if s["loop"]["cycles"] > before["loop"]["cycles"]
+                                      + cv["rate_hz"] else None)(rig.status()), "cycles after the flood")
+            # Overruns are reported, not judged: a shared machine stalls processes by itself.
+            if after["mode"] != "TRACK":
+                raise RowFailure(f"the loop was disturbed: {after['mode']}, {after['loop']}")
+            cs, cs0 = after.get("control_socket", {}), before.get("control_socket", {})
+            closed = sum(v - cs0.get(k, 0) for k, v in cs.items() if k.startswith("closed"))
+            if closed < 2:
+                raise RowFailure(f"the bad clients were not closed and counted: {cs}")
+            result.update(mode=f"TRACK kept, overruns {before['loop']['overruns']} → "
+                               f"{after['loop']['overruns']}",
+                          counter="control_socket: " + ", ".join(
+                              f"{k} +{v - cs0.get(k, 0)}" for k, v in cs.items()
+                              if k.startswith("closed")))
+        else:
+            raise RowFailure(f"unknown process row {name}")
+        if name in ("sighup_bad_config", "control_flood", "sigkill_restart"):
+            rig.alive("at the end")
+    finally:
+        rc = rig.stop()
+    if name in ("sighup_bad_config", "control_flood", "sigkill_restart") and rc != 0:
+        raise RowFailure(f"walkerd exit {rc}")
+    if result["max_force"] is None:  # the rows that did not look at the telemetry yet
+        worst_f, worst_step = check_records(read_csv(rig.telemetry), cv, name)
+        result.update(max_force=worst_f, max_step=worst_step)
+    return result
+
+
+PROCESS_ROWS = [
+    dict(name="sigterm_track", input="process", what="SIGTERM in TRACK"),
+    dict(name="sigterm_safe_stop", input="process", what="SIGTERM in SAFE_STOP"),
+    dict(name="sigkill_restart", input="process", what="SIGKILL in TRACK, restart"),
+    dict(name="sighup_bad_config", input="process", what="SIGHUP with a bad file"),
+    dict(name="telemetry_full", input="process", what="telemetry disk full (file-size limit)"),
+    dict(name="control_flood", input="process", what="control socket flooded (3 x 350 kB)"),
+]
+
+
+def run_row(row, bin_dir, cfg, keep=None):
+    cv = config_values(cfg)
+    work = keep or tempfile.mkdtemp(prefix=f"walker_fm_{row['name']}_")
+    os.makedirs(work, exist_ok=True)
+    try:
+        if row in PROCESS_ROWS:
+            return run_process_row(row, bin_dir, cfg, work, cv)
+        return run_fault_row(row, bin_dir, cfg, work, cv)
+    finally:
+        if keep is None:
+            shutil.rmtree(work, ignore_errors=True)
+
+
+def fmt(v, spec):
+    return "—" if v is None else format(v, spec)
+
+
+def auth_section(auth):
+    """docs/fault_matrix.md's part for tools/udp_auth_figures.py's figures."""
+    if auth is None:
+        return []
+    if "error" in auth:
+        return ["## UDP authentication under attack", "", f"**FAIL**: {auth['error']}", ""]
+    lines = ["## UDP authentication under attack", "",
+             "`tools/udp_auth_figures.py` (run by `make fault-matrix`): walkerd with",
+             "`hal.udp.hmac_key_file` set, in TRACK on walkersim's signed datagrams (relayed by",
+             "the tool, which keeps them to replay). Each attack is paced at "
+             f"{auth['rate']:.0f}/s so that the kernel drops none (walkerd's `received` grows by",
+             "exactly what was sent); `rejected` is the growth of the named",
+             "`inputs.udp.rejected_by` counters of `walkerctl status`.", "",
+             "| attack | sent | received | rejected (counted as) | accepted meanwhile (genuine forwarded) |",
+             "|---|---|---|---|---|"]
+    for n in ("spoofed", "unauthenticated", "replayed"):
+        a = auth[n]
+        by = ", ".join(f"{k} {v}" for k, v in a["by"].items())
+        lines.append(f"| {n} | {a['sent']} | {a['received']} | {a['rejected']} "
+                     f"({100.0 * a['rejected'] / a['sent']:.1f} %: {by}) | "
+                     f"{a['accepted']} ({a['genuine_forwarded']}) |")
+    fl = auth["flood"]
+    uw = ", ".join(f"{w['p99_us']:.0f}" for w in auth["unloaded_windows"].values())
+    fw = ", ".join(f"{w['p99_us']:.0f}" for w in auth["flood_windows"].values())
+    lines += ["",
+              f"Flood: {fl['sent']} spoofed datagrams in {fl['seconds']:.1f} s "
+              f"({fl['rate']:.0f}/s) from one sender. The loop's wake-up lateness p99 "
+              "(`loop.lateness_window`, windows of 1000 cycles, the worst window of each phase):",
+              "",
+              "| phase | windows' p99 (µs) | p99 (µs) |", "|---|---|---|",
+              f"| before the flood | {uw} | {auth['unloaded_p99_us']:.0f} |",
+              f"| during the flood | {fw} | {auth['flood_p99_us']:.0f} |", "",
+              f"Ratio {auth['ratio']:.2f} (acceptance: ≤ 1.5); overruns {auth['overruns']} in the "
+              "whole run.", "",
+              "The flood is of unauthenticated datagrams, sent first, while the walker tracks "
+              f"(a bad tag would trip the checksum-error storm at once). Mode after it: "
+              f"**{auth['mode_after_flood']}**, latched: {auth['latched']}. walkerd reads at most "
+              "64 datagrams per cycle (`UdpSpeedSource::kMaxPerCall`, 6 400/s) and the socket's "
+              "receive buffer (the kernel's default, a few hundred datagrams) overflows between "
+              "two cycles at 500 arrivals per cycle: the kernel drops the camera's and the IR "
+              "sensor's datagrams with the flood's, and an input that misses its timeout stops "
+              "the walker (the fail-safe; never a wrong command). The lateness windows during "
+              "the flood are therefore mostly in SAFE_STOP. Keeping the inputs alive under a "
+              "flood needs the flood kept out of their socket — a kernel filter on "
+              "`hal.udp.allow` (SO_ATTACH_FILTER), or a port per sender — not done here.", "",
+              "Spoofed datagrams (a bad tag) count toward the checksum-error storm "
+              "(`supervisor.crc_storm_errors` within `crc_storm_window_s`): an attacker who can "
+              "reach the port can stop the walker safely, never move it. The replays were "
+              "captured datagrams older than the anti-replay window, hence `out_of_order` (too "
+              "old); a replay within the window is `replayed` (row pose_replayed).",
+              ""]
+    return lines
+
+
+def write_doc(path, results, command, auth=None):
+    lines = [
+        "# The fault-injection matrix: walkerd against walkersim",
+        "",
+        "Generated by `make fault-matrix` (`" + command + "`) on " +
+        f"{platform.node() and 'the project'}'s 2-core Debian 12 KVM guest; do not edit by hand.",
+        "Each row is also a ctest test (`fault_matrix_<row>`). walkerd runs its real devices:",
+        "the IMU and SLCAN adapter are walkersim's pseudo-terminals, the speed and pose",
+        "datagrams UDP loopback; walkersim injects each fault on the wire at a known instant",
+        "(`--fault-stdin`, logged on CLOCK_MONOTONIC, the clock of walkerd's telemetry).",
+        "",
+        "Detection instant: for an input that stops arriving, the first cycle whose age passes",
+        "its `supervisor.*_timeout_s` (the earliest a correct daemon can know); for a fault that",
+        "arrives, the first cycle after the injection; for an error storm, the cycle by which",
+        "`supervisor.crc_storm_errors` errors can have arrived at the injected rate. Reaction:",
+        "cycles (and ms on the loop clock) from there to the first SAFE_STOP record. Every row",
+        "checks every cycle's forces (|f| ≤ `limits.max_force_n`, steps ≤ `limits.max_rate_nps`",
+        "per cycle), one telemetry record per cycle, walkerd alive and exiting 0 on SIGTERM, and",
+        "the named counter of `walkerctl status` moving. Peak deceleration: the measured speed's",
+        "largest drop over 0.2 s while braking (`stop.decel_mps2` = 0.5 m/s²; camera noise",
+        "included).",
+        "",
+        "| row | input | fault | expected | result | reaction (cycles / ms) | detection | peak decel (m/s²) | max \\|f\\| (N) | max step (N) | counter |",
+        "|---|---|---|---|---|---|---|---|---|---|---|",
+    ]
+    for row, res, err in results:
+        expected = row.get("expect", "process")
+        if err:
+            lines.append(f"| {row['name']} | {row['input']} | {row['what']} | {expected} | "
+                         f"**FAIL**: {err} | | | | | | |")
+            continue
+        reaction = "—" if res.get("reaction") is None else \
+            f"{res['reaction']} / {res['reaction_ms']:.0f}"
+        lines.append(
+            f"| {row['name']} | {row['input']} | {row['what']} | {expected} | {res['mode']} | "
+            f"{reaction} | {res.get('detection', '—')} | {fmt(res.get('decel'), '.2f')} | "
+            f"{fmt(res.get('max_force'), '.1f')} | {fmt(res.get('max_step'), '.2f')} | "
+            f"{res.get('counter', '')} |")
+    lines += [
+        "",
+        "## What the matrix does not cover, and why",
+        "",
+        "- NaN / Inf in IMU packets: WitMotion carries int16 values, there is no NaN on that",
+        "  wire; the decoder's range is the sensor's full scale. (NaN in datagrams: rows",
+        "  pose_nan and speed_nan — refused by the decoder, counted, then the input's timeout.)",
+        "- Bus-off and error-passive are SLCAN-only rows: Lawicel's F flags have error-passive",
+        "  but no bus-off bit, so walkersim's bus-off is an adapter that refuses every frame",
+        "  (BEL) and receives none — walkerd sees the error storm and a silent bus. SocketCAN's",
+        "  own error-passive / bus-off frames are covered by tests/hal/test_socketcan.cpp on",
+        "  vcan; the qemu guest (tests/vm) was not used for these rows.",
+        "- Spoofed, replayed and unauthenticated datagrams in bulk and the 50 000/s flood:",
+        "  the section below (tools/udp_auth_figures.py).",
+        "",
+    ]
+    lines += auth_section(auth)
+    with open(path, "w") as f:
+        f.write("\n".join(lines))
+
+
+def main():
+    ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    ap.add_argument("--bin", required=True)
+    ap.add_argument("--config", required=True)
+    ap.add_argument("--row", help="run one row (its name); default: all")
+    ap.add_argument("--doc", help="write the table here (all rows)")
+    ap.add_argument("--keep", help="keep the row's files in this folder")
+    ap.add_argument("--list", action="store_true", help="print the row names")
+    ap.add_argument("--auth-json", help="also run tools/udp_auth_figures.py (its figures here)")
+    a = ap.parse_args()
+    rows = ROWS + PROCESS_ROWS
+    if a.list:
+        print("\n".join(r["name"] for r in rows))
+        return 0
+    if a.row:
+        sel = [r for r in rows if r["name"] == a.row]
+        if not sel:
+            print(f"unknown row {a.row}; rows: {', '.join(r['name'] for r in rows)}")
+            return 2
+        rows = sel
+    results = []
+    for row in rows:
+        try:
+            res = run_row(row, a.bin, a.config, a.keep)
+            results.append((row, res, None))
+            print(f"{row['name']}: ok {json.dumps(res, default=str)}", flush=True)
+        except RowFailure as e:
+            results.append((row, None, str(e)))
+            print(f"{row['name']}: FAIL: {e}", flush=True)
+    auth = None
+    if a.auth_json:
+        import udp_auth_figures
+        try:
+            auth = udp_auth_figures.run(argparse.Namespace(
+                bin=a.bin, config=a.config, count=10000, rate=1000.0, flood_rate=50000.0,
+                windows=2))
+            auth["ok"] = udp_auth_figures.judge(auth, 50000.0)
+        except RowFailure as e:
+            auth = {"error": str(e), "ok": False}
+        with open(a.auth_json, "w") as f:
+            json.dump(auth, f, indent=2)
+        print(f"udp auth: {json.dumps(auth)}", flush=True)
+    if a.doc:
+        write_doc(a.doc, results, " ".join(["tools/fault_matrix.py"] + sys.argv[1:]), auth)
+    ok = all(err is None for _, _, err in results) and (auth is None or auth["ok"])
+    return 0 if ok else 1
+
+
+if __name__ == "__main__":
+    sys.exit(main())
