@@ -11,8 +11,10 @@ replay), receives
   4. 10 000 spoofed datagrams (well-formed, HMAC flag set, a tag made with the wrong key) —
      last, because they are a checksum-error storm that stops the walker (SAFE_STOP);
 
-each of 2–4 paced at --rate so that the kernel's socket buffer drops none, and every one must
-be rejected and counted under its reason in `walkerctl status` (inputs.udp.rejected_by).
+each of 2–4 paced at --rate and never more than 100 datagrams ahead of what walkerd has
+counted, so that the kernel's socket buffer drops none even when the machine stalls walkerd,
+and every one must be rejected and counted under its reason in `walkerctl status`
+(inputs.udp.rejected_by).
 
   udp_auth_figures.py --bin build/bin --config config/walkerd.toml [--json out.json]
 Exit 0 when 100 % were rejected and counted and the flood's p99 is within 1.5x; 1 otherwise.
@@ -77,12 +79,20 @@ def status(bin_dir, sock):
     return json.loads(ctl(bin_dir, sock, "status", "--json"))
 
 
-def paced(sock, to, datagrams, rate):
+BATCH = 100  # datagrams in flight at most: far below what the socket's receive buffer holds
+
+
+def paced(sock, to, datagrams, rate, counted):
+    """Sends at most `rate`/s, and never more than BATCH ahead of what walkerd has counted
+    (`counted()`), so that a machine that stalls walkerd cannot make the kernel drop any: each
+    datagram sent reaches walkerd. Returns when all are sent (the last batch maybe uncounted)."""
     t0 = time.monotonic()
-    for i, d in enumerate(datagrams):
-        sock.sendto(d, to)
-        if rate > 0 and i % 10 == 9:
-            time.sleep(max(0.0, t0 + (i + 1) / rate - time.monotonic()))
+    for i in range(0, len(datagrams), BATCH):
+        wait_for(lambda: counted() >= i, "walkerd to count the previous batch")
+        for j, d in enumerate(datagrams[i:i + BATCH]):
+            sock.sendto(d, to)
+            if rate > 0 and j % 10 == 9:
+                time.sleep(max(0.0, t0 + (i + j + 1) / rate - time.monotonic()))
 
 
 def flood_child(port, rate, seconds):
@@ -187,9 +197,11 @@ def run(a):
             datagrams, reasons = attacks[name]
             before = status(a.bin, sock)["inputs"]["udp"]
             fwd_before = relay.forwarded
-            paced(tx, to, datagrams, a.rate)
+
             def counted(u):
                 return sum(u["rejected_by"][r] - before["rejected_by"][r] for r in reasons)
+
+            paced(tx, to, datagrams, a.rate, lambda: counted(status(a.bin, sock)["inputs"]["udp"]))
 
             # Done when all are counted (a datagram lost or accepted instead never is: the hang
             # guard then ends the wait and the figures show the shortfall).

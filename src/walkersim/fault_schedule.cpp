@@ -101,12 +101,12 @@ std::string parseFault(const std::string& spec, std::int64_t now_ns, std::vector
   std::string value_text;
   if (const auto eq = rest.find('='); eq != std::string::npos) {
     value_text = rest.substr(eq + 1);
-    rest = rest.substr(0, eq);
+    rest.resize(eq);
   }
   std::string duration_text;
   if (const auto plus = rest.find('+'); plus != std::string::npos) {
     duration_text = rest.substr(plus + 1);
-    rest = rest.substr(0, plus);
+    rest.resize(plus);
   }
   double t = 0.0, d = -1.0, v = 0.0;
   if (!number(rest, t) || t < 0.0)
