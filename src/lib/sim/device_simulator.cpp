@@ -275,7 +275,8 @@ void DeviceSimulator::onHostMessage(const protocol::SlcanMessage& m) noexcept {
     case SlcanKind::kFrame:
       if (!can_open_) {
         refuse();
-      } else if (params_.faults.can_bus_off) {  // a controller off the bus sends nothing
+      } else if (params_.faults.can_bus_off || chance(params_.faults.can_error_probability)) {
+        // Refused: a controller off the bus sends nothing; an injected error refuses one frame.
         ++stats_.can_error_replies;
         error_since_status_ = true;
         reply(SlcanKind::kError);
@@ -284,10 +285,6 @@ void DeviceSimulator::onHostMessage(const protocol::SlcanMessage& m) noexcept {
         // bus error the next F reports, and the drives never see the frame.
         error_since_status_ = true;
         reply(SlcanKind::kTxAck, m.frame.extended ? 1 : 0);
-      } else if (chance(params_.faults.can_error_probability)) {
-        ++stats_.can_error_replies;
-        error_since_status_ = true;
-        reply(SlcanKind::kError);
       } else {
         ++stats_.can_rx_frames;
         reply(SlcanKind::kTxAck, m.frame.extended ? 1 : 0);
