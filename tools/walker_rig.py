@@ -25,10 +25,11 @@ def key_file(bin_dir, work):
     return path
 
 
-def start_walkersim(bin_dir, cfg, work, port, seconds, timeout=30.0, extra=()):
-    """walkersim for `seconds`, its IMU and CAN ptys linked as WORK/imu and WORK/can, datagrams to
-    127.0.0.1:PORT signed with WORK/udp.key. Returns (process, stdout file) once it says it is
-    running."""
+def start_walkersim(bin_dir, cfg, work, port, seconds, timeout=30.0, extra=(), stdin=None):
+    """walkersim for `seconds` (0: until SIGTERM), its IMU and CAN ptys linked as WORK/imu and
+    WORK/can, datagrams to 127.0.0.1:PORT signed with WORK/udp.key, with `extra` arguments
+    (tools/fault_matrix.py: its fault lines on `stdin`). Returns (process, stdout file) once it
+    says it is running."""
     out = open(os.path.join(work, "sim.out"), "w+")
     err = open(os.path.join(work, "sim.err"), "w+")
     proc = subprocess.Popen(
@@ -36,7 +37,7 @@ def start_walkersim(bin_dir, cfg, work, port, seconds, timeout=30.0, extra=()):
          "--set", f'hal.udp.bind="127.0.0.1:{port}"', "--set", f'walkersim.imu_link="{work}/imu"',
          "--set", f'walkersim.can_link="{work}/can"',
          "--set", f'hal.udp.hmac_key_file="{key_file(bin_dir, work)}"', *extra],
-        stdout=out, stderr=err)
+        stdout=out, stderr=err, stdin=stdin, text=stdin is not None)
     deadline = time.monotonic() + timeout
     while time.monotonic() < deadline:
         out.seek(0)

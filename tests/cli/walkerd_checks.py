@@ -393,6 +393,11 @@ def check_walkersim(bin_dir, cfg, work, seconds, strict, judged=True):
     if "mpc.force_rate_weight" not in log:
         fail("the key that needs a restart was not named")
     rows = read_csv(tl)
+    udp = s["inputs"]["udp"]
+    if udp["authentication"] != "hmac-sha256" or udp["accepted"] == 0:
+        fail(f"datagrams not authenticated and accepted: {udp}")
+    no_secret_anywhere(work, {"walkerd log": log, "walkerd stdout": d.stdout(),
+                              "status": json.dumps(s), "telemetry": open(tl).read()})
     if not judged:
         loop = s["loop"]
         print(f"walkersim (threads): {len(rows)} records written by the housekeeping thread, "
@@ -423,11 +428,6 @@ def check_walkersim(bin_dir, cfg, work, seconds, strict, judged=True):
         fail(f"tracking {rms} m")
     if strict and loop["overruns"] != 0:
         fail(f"{loop['overruns']} overruns")
-    udp = s["inputs"]["udp"]
-    if udp["authentication"] != "hmac-sha256" or udp["accepted"] == 0:
-        fail(f"datagrams not authenticated and accepted: {udp}")
-    no_secret_anywhere(work, {"walkerd log": log, "walkerd stdout": d.stdout(),
-                              "status": json.dumps(s), "telemetry": open(tl).read()})
 
 
 def no_secret_anywhere(work, texts):
