@@ -113,17 +113,17 @@ nlohmann::json statsJson(const walker::sim::DeviceSimulator& d, double elapsed_s
 int run(const Options& o) {
   using namespace walker;
   const app::WalkerConfig cfg = app::loadConfig(o.config, o.overrides);
+  // The command line first: a bad --fault is bad usage, whatever the key file says.
+  std::vector<walkersim::FaultEvent> schedule;
+  for (const auto& spec : o.faults)
+    if (auto err = walkersim::parseFault(spec, 0, schedule); !err.empty())
+      throw app::ConfigError("--fault: " + err);
   const auto auth = app::walkersimSigner(cfg.hal.udp, cfg.walkersim);
   const hal::Endpoint target =
       cfg.walkersim.udp_target.empty()
           ? app::udpEndpoint(cfg.hal.udp.bind, "hal.udp.bind")
           : app::udpEndpoint(cfg.walkersim.udp_target, "walkersim.udp_target");
   auto devices = std::make_unique<sim::DeviceSimulator>(cfg.sim, cfg.walkersim.devices, auth.get());
-
-  std::vector<walkersim::FaultEvent> schedule;
-  for (const auto& spec : o.faults)
-    if (auto err = walkersim::parseFault(spec, 0, schedule); !err.empty())
-      throw app::ConfigError("--fault: " + err);
 
   // The IMU pty is held by pointer: an unplug fault closes it and makes a new one later.
   auto imu_pty = std::make_unique<hal::PseudoTerminal>();
