@@ -148,7 +148,10 @@ void processKeys(Builder& b) {
   b.section("daemon");
   auto d = b.keysOf([](auto& c) -> auto& { return c.daemon; });
   d.key("telemetry_file", &D::telemetry_file).path().doc("per-cycle telemetry (\"\" = none)");
-  d.key("control_socket", &D::control_socket).path().nonEmpty().doc("Unix socket for walkerctl (0660)");
+  d.key("control_socket", &D::control_socket)
+      .path()
+      .nonEmpty()
+      .doc("Unix socket for walkerctl (0660)");
   d.key("control_group", &D::control_group)
       .nonEmpty()
       .doc("this group (and root) may send moving commands");

@@ -34,5 +34,4 @@ void checkFallConfig(ConfigReader& r, FallConfig& c) {
   if (auto e = c.axes.parse(entries); !e.empty()) r.fail("fall.axis_map: " + e);
 }
 
-
 }  // namespace walker::app

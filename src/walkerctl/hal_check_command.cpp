@@ -46,7 +46,7 @@ struct ImuLossMeter {
   static constexpr std::int64_t kMsPerDay = 86'400'000;
   const hal::WitMotionImu& imu;
   double rate_hz;
-  std::int64_t last_ms = -1;   // the device time last observed; −1 before the first
+  std::int64_t last_ms = -1;    // the device time last observed; −1 before the first
   std::int64_t elapsed_ms = 0;  // device time since the first time-stamped sample
   std::uint64_t base = 0;
   void observe() {

@@ -18,8 +18,9 @@ namespace {
 int run(const std::string& path) {
   const int e = hal::createHmacKeyFile(path);
   if (e == EEXIST) {
-    std::cerr << "walkerctl udp-key: " << path
-              << ": exists; a key is never overwritten (the senders may have it): remove it first\n";
+    std::cerr
+        << "walkerctl udp-key: " << path
+        << ": exists; a key is never overwritten (the senders may have it): remove it first\n";
     return kExitUsage;
   }
   if (e != 0) {

@@ -57,8 +57,8 @@ std::map<std::string, DbcMessage> readDbc() {
       out[current] = {id, dlc, {}};
     } else if (std::sscanf(line.c_str(), " SG_ %63s : %d|%d@%c%c (%lf,%lf) [%lf|%lf]", name, &start,
                            &length, &order, &sign, &factor, &offset, &min, &max) == 9) {
-      out[current].signals[name] = {start,  length, order == '1', sign == '-', factor,
-                                    offset, min,    max};
+      out[current].signals[name] = {start,  length, order == '1', sign == '-',
+                                    factor, offset, min,          max};
     }
   }
   return out;

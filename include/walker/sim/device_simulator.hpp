@@ -50,7 +50,7 @@ struct WireFaults {
 };
 
 struct DeviceSimParams {
-  bool imu_time_packets = true;  // lead every IMU cycle with a 0x50 time packet
+  bool imu_time_packets = true;    // lead every IMU cycle with a 0x50 time packet
   double imu_clock_start_s = 0.0;  // the IMU's clock at t = 0, seconds since its midnight
   double drive_feedback_rate_hz = 100.0;
   double drive_status_rate_hz = 10.0;

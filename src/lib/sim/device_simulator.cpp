@@ -153,11 +153,10 @@ void DeviceSimulator::emitImu(const msg::ImuSample& s) noexcept {
   std::array<std::uint8_t, protocol::kWitCycleMaxSize> bytes{};
   // The encoder wraps the clock at midnight, as the device's does; a jump is injected by
   // walkersim's fault schedule.
-  const std::int64_t device_ms =
-      params_.imu_time_packets
-          ? std::llround(params_.imu_clock_start_s * 1000.0) + s.t_ns / 1'000'000 +
-                f.imu_time_jump_ms
-          : -1;
+  const std::int64_t device_ms = params_.imu_time_packets
+                                     ? std::llround(params_.imu_clock_start_s * 1000.0) +
+                                           s.t_ns / 1'000'000 + f.imu_time_jump_ms
+                                     : -1;
   const std::size_t n = protocol::encodeWitMotionCycle(s, device_ms, bytes);
   if (chance(f.imu_checksum_probability)) {
     // The last byte of the cycle is its last packet's checksum: one wrong byte, the packet

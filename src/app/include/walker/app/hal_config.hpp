@@ -34,7 +34,7 @@ struct UdpConfig {
   // authentication at all, only by this explicit setting (logged and shown loudly).
   std::string authentication = "hmac";
   std::string hmac_key_file = "udp.key";
-  double restart_after_s = 2.0;    // a sender silent this long may restart its sequence
+  double restart_after_s = 2.0;  // a sender silent this long may restart its sequence
 };
 
 struct CanConfig {
