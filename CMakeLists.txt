@@ -38,6 +38,8 @@ add_subdirectory(src/app)
 add_subdirectory(src/walkerctl)
 # The daemon: the real-time loop, its non-real-time side, control socket, systemd.
 add_subdirectory(src/walkerd)
+# walkerd's loop for simulated hours with injected faults (make soak).
+add_subdirectory(src/soak)
 # The simulated walker behind the real wire protocols (pseudo-terminals, UDP).
 add_subdirectory(src/walkersim)
 add_subdirectory(bench)

@@ -11,7 +11,7 @@ DEMO_DIR  ?= $(BUILD)/demo
 # Seed 2 draws a fatigue event (legs give out for good); seed 1 a stumble the patient recovers.
 SEED      ?= 2
 
-.PHONY: all deps configure build test unit lint format demo fall-eval asan clean train bench soak-hal
+.PHONY: all deps configure build test unit lint format demo fall-eval asan clean train bench soak-hal soak
 
 all: build
 
@@ -110,6 +110,19 @@ soak-hal: build
 	tests/cli/walkersim_hal_check.sh $(BUILD)/bin $(CONFIG) 60 "c['imu']['lost'] == 0"
 	tests/cli/walkersim_hal_check.sh $(BUILD)/bin $(CONFIG) 60 "c['imu']['lost'] == 0" \
 	  --set walkersim.faults.imu_garbage_probability=0.01
+
+# walkerd's own loop (LoopRunner, Channels, SimSession) for 24 simulated hours at 100 Hz, an
+# operator script arming, training, stopping and resetting it, and one of 12 faults injected at
+# the simulated HAL every few simulated minutes (docs/soak.md). Fails, naming the check, on an
+# undetected fault, a SAFE_STOP without one, a counter off by one, a force outside the limits or
+# RSS growth; compute time is reported (this shared machine's speed is not judged). About 30 min
+# here. SOAK_HOURS=1 for a shorter one; the report: $(BUILD)/soak/soak.{txt,json}.
+SOAK_HOURS ?= 24
+soak: configure
+	cmake --build $(BUILD) -j $(JOBS) --target walker-soak
+	@mkdir -p $(BUILD)/soak
+	@$(BUILD)/bin/walker-soak --config $(CONFIG) --hours $(SOAK_HOURS) \
+	  --json $(BUILD)/soak/soak.json > $(BUILD)/soak/soak.txt; rc=$$?; cat $(BUILD)/soak/soak.txt; exit $$rc
 
 # The Debian package, build/walkerd_VERSION-1_ARCH.deb: the three programs, the systemd unit, the
 # default configuration and model (docs/daemon.md, "systemd and packaging").

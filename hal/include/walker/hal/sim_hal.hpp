@@ -3,12 +3,14 @@
 // ByteStream / DatagramChannel / Clock interfaces the real devices implement, so WitMotionImu,
 // UdpSpeedSource, SlcanBus and DriveLink run unchanged against the simulated walker —
 // deterministically and faster than real time. The clock is virtual: sleepUntil(t) advances
-// the simulation to t instead of sleeping.
+// the simulation to t instead of sleeping. Every read passes through a SimFaultInjector, idle
+// until a caller (the soak) starts a fault.
 #include <memory>
 
 #include "walker/hal/byte_stream.hpp"
 #include "walker/hal/clock.hpp"
 #include "walker/hal/datagram_channel.hpp"
+#include "walker/hal/sim_fault_injector.hpp"
 #include "walker/sim/device_simulator.hpp"
 
 namespace walker::hal {
@@ -28,6 +30,8 @@ class SimHal {
   ByteStream& can() noexcept { return can_; }
   DatagramChannel& udp() noexcept { return udp_; }
   sim::DeviceSimulator& devices() noexcept { return *devices_; }
+  /// The faults injected between the devices and the daemon's decoders.
+  SimFaultInjector& faults() noexcept { return faults_; }
 
   /// Where the datagrams appear to come from (127.0.0.1:47801).
   static constexpr Endpoint kSender{0x7F000001, 47801};
@@ -42,33 +46,37 @@ class SimHal {
    private:
     sim::DeviceSimulator& d_;
   };
-  /// A device's byte queues as a stream: reads drain `read`, writes go to `write` (or are
-  /// swallowed, as an IMU ignores what the host sends it).
+  /// A device's byte queues as a stream: reads drain the device through the injector's
+  /// `read`, writes go to `write` (or are swallowed, as an IMU ignores what the host sends it).
   class DeviceStream final : public ByteStream {
    public:
-    using Read = std::size_t (sim::DeviceSimulator::*)(std::span<std::uint8_t>) noexcept;
+    using Read = std::size_t (SimFaultInjector::*)(sim::DeviceSimulator&,
+                                                   std::span<std::uint8_t>) noexcept;
     using Write = void (sim::DeviceSimulator::*)(std::span<const std::uint8_t>) noexcept;
-    DeviceStream(sim::DeviceSimulator& d, Read from, Write to) noexcept
-        : d_(d), read_(from), write_(to) {}
+    DeviceStream(sim::DeviceSimulator& d, SimFaultInjector& f, Read from, Write to) noexcept
+        : d_(d), f_(f), read_(from), write_(to) {}
     IoResult read(std::span<std::uint8_t> into) noexcept override;
     IoResult write(std::span<const std::uint8_t> bytes) noexcept override;
     DeviceState state() const noexcept override { return DeviceState::kOpen; }
 
    private:
     sim::DeviceSimulator& d_;
+    SimFaultInjector& f_;
     Read read_;
     Write write_;
   };
   class Udp final : public DatagramChannel {
    public:
-    explicit Udp(sim::DeviceSimulator& d) noexcept : d_(d) {}
+    Udp(sim::DeviceSimulator& d, SimFaultInjector& f) noexcept : d_(d), f_(f) {}
     IoResult receive(std::span<std::uint8_t> into, ReceivedDatagram& meta) noexcept override;
 
    private:
     sim::DeviceSimulator& d_;
+    SimFaultInjector& f_;
   };
 
   std::unique_ptr<sim::DeviceSimulator> devices_;  // large (its queues); on the heap
+  SimFaultInjector faults_;
   VirtualClock clock_;
   DeviceStream imu_;
   DeviceStream can_;
