@@ -12,7 +12,9 @@ namespace walker::hal {
 
 namespace {
 
-constexpr std::int64_t ns(double s) noexcept { return static_cast<std::int64_t>(s * 1e9); }
+constexpr std::int64_t ns(double s) noexcept {
+  return static_cast<std::int64_t>(s * 1e9);
+}
 
 /// Every third packet, so that a good packet lies between two bad ones and the decoder counts
 /// each bad checksum once (it counts a failed boundary only while in sync).
@@ -93,8 +95,8 @@ bool SimFaultInjector::start(InjectedFault f, std::int64_t now_ns) noexcept {
     }
     case InjectedFault::kCanErrorBurst:
     case InjectedFault::kCanErrorStorm:
-      can_inject_size_ = static_cast<std::size_t>(
-          f == InjectedFault::kCanErrorBurst ? kSmallBurst : kStormBurst);
+      can_inject_size_ =
+          static_cast<std::size_t>(f == InjectedFault::kCanErrorBurst ? kSmallBurst : kStormBurst);
       std::fill_n(can_inject_.begin(), can_inject_size_, protocol::kSlcanBell);
       break;
   }
@@ -102,7 +104,8 @@ bool SimFaultInjector::start(InjectedFault f, std::int64_t now_ns) noexcept {
   return true;
 }
 
-std::size_t SimFaultInjector::readImu(sim::DeviceSimulator& d, std::span<std::uint8_t> into) noexcept {
+std::size_t SimFaultInjector::readImu(sim::DeviceSimulator& d,
+                                      std::span<std::uint8_t> into) noexcept {
   const std::int64_t now = d.nowNs();
   if (windowOpen(InjectedFault::kImuStall, now)) return 0;  // the bytes wait in the link
   const std::size_t n = d.readImu(into);
@@ -126,7 +129,8 @@ std::size_t SimFaultInjector::readImu(sim::DeviceSimulator& d, std::span<std::ui
   return out;
 }
 
-std::size_t SimFaultInjector::readCan(sim::DeviceSimulator& d, std::span<std::uint8_t> into) noexcept {
+std::size_t SimFaultInjector::readCan(sim::DeviceSimulator& d,
+                                      std::span<std::uint8_t> into) noexcept {
   const std::int64_t now = d.nowNs();
   std::size_t out = 0;
   while (out < into.size()) {

@@ -26,8 +26,8 @@ int main(int argc, char** argv) {
   walker::soak::SoakOptions o;
   app.add_option("--config", config, "configuration file")->capture_default_str();
   app.add_option("--set", overrides, "override a key: --set sim.seed=3 (TOML value)");
-  auto* h = app.add_option("--hours", hours, "simulated hours (default 24)")
-                ->check(CLI::PositiveNumber);
+  auto* h =
+      app.add_option("--hours", hours, "simulated hours (default 24)")->check(CLI::PositiveNumber);
   app.add_option("--minutes", minutes, "simulated minutes instead")
       ->check(CLI::PositiveNumber)
       ->excludes(h);

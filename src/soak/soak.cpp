@@ -28,8 +28,15 @@ using hal::InjectedFault;
 using Injector = hal::SimFaultInjector;
 
 constexpr std::size_t kMaxFailuresKept = 50;
-constexpr double kVerdictAfterS = 2.0;  // counters are read this long after the fault's window
+constexpr double kVerdictAfterS = 2.0;   // counters are read this long after the fault's window
 constexpr double kDetectWithinS = 0.35;  // SAFE_STOP after the start: the longest timeout + margin
+
+/// "12.34" (seconds in the failure messages).
+std::string seconds(double s) {
+  char buf[32];
+  std::snprintf(buf, sizeof buf, "%.2f", s);
+  return buf;
+}
 
 std::int64_t rssKib() {
   std::ifstream statm("/proc/self/statm");
@@ -40,7 +47,13 @@ std::int64_t rssKib() {
 }
 
 /// The status counters a fault may move (docs/soak.md, "What each fault must do").
-enum class Counter : std::uint8_t { kImuChecksum, kImuLost, kUdpRejected, kCanErrors, kDriveFaults };
+enum class Counter : std::uint8_t {
+  kImuChecksum,
+  kImuLost,
+  kUdpRejected,
+  kCanErrors,
+  kDriveFaults
+};
 constexpr std::size_t kCounterCount = 5;
 constexpr std::array<const char*, kCounterCount> kCounterNames = {
     "imu checksum_errors", "imu lost", "udp rejected", "drives error_frames",
@@ -182,7 +195,8 @@ class Driver {
   void send(OperatorCommand c) {
     awaiting_seq_ = ch_->next_seq.fetch_add(1);
     awaiting_ = c;
-    if (!ch_->commands.tryPush({awaiting_seq_, c})) awaiting_seq_ = 0;  // full: never, one at a time
+    if (!ch_->commands.tryPush({awaiting_seq_, c}))
+      awaiting_seq_ = 0;  // full: never, one at a time
   }
 
   /// The operator: one command at a time, each answered before the next.
@@ -234,7 +248,7 @@ class Driver {
       case OperatorCommand::kActive:
         ++r_.sessions;
         session_end_s_ = t + (awaiting_ == OperatorCommand::kTrack ? rng_.uniform(60.0, 300.0)
-                                                                    : rng_.uniform(10.0, 40.0));
+                                                                   : rng_.uniform(10.0, 40.0));
         start_mode_ = rng_.uniform() < 0.7 ? OperatorCommand::kTrack : OperatorCommand::kActive;
         break;
       case OperatorCommand::kResetFault:
@@ -273,11 +287,11 @@ class Driver {
     if (tr.to != Mode::kSafeStop || tr.from == Mode::kSafeStop) return;
     const Expectation x = expectationOf(fault_);
     if (!pending_) {
-      fail(t, std::string("SAFE_STOP (") + control::toString(tr.cause) +
-                  ") with no fault injected");
+      fail(t,
+           std::string("SAFE_STOP (") + control::toString(tr.cause) + ") with no fault injected");
     } else if (x.stop != tr.cause || t - fault_t_ > kDetectWithinS) {
       fail(t, std::string("SAFE_STOP (") + control::toString(tr.cause) + ") " +
-                  std::to_string(t - fault_t_) + " s after " + hal::toString(fault_) +
+                  seconds(t - fault_t_) + " s after " + hal::toString(fault_) +
                   ", which must cause " +
                   (x.stop == Cause::kNone ? "none" : control::toString(x.stop)));
     } else {
@@ -316,8 +330,8 @@ class Driver {
     const auto now = countersOf(s);
     bool ok = x.stop == Cause::kNone || fault_stopped_ || fault_detected_;
     if (!ok)
-      fail(t, std::string(hal::toString(fault_)) + " at " + std::to_string(fault_t_) +
-                  " s: no " + control::toString(x.stop));
+      fail(t, std::string(hal::toString(fault_)) + " at " + seconds(fault_t_) + " s: no " +
+                  control::toString(x.stop));
     FaultTally& tally = r_.faults[static_cast<std::size_t>(fault_)];
     for (std::size_t i = 0; i < kCounterCount; ++i) {
       const auto moved = static_cast<std::int64_t>(now[i] - baseline_[i]);
@@ -326,20 +340,26 @@ class Driver {
       // move a counter it is not about.
       const bool may_move = static_cast<Counter>(i) == Counter::kImuLost && imuFault(fault_);
       bool good = true;
-      if (mine && x.exact >= 0) good = moved == x.exact;
-      else if (mine) good = moved >= 1;
-      else if (!may_move) good = moved == 0;
+      if (mine && x.exact >= 0)
+        good = moved == x.exact;
+      else if (mine)
+        good = moved >= 1;
+      else if (!may_move)
+        good = moved == 0;
       if (mine) tally.counter_delta += static_cast<std::uint64_t>(moved);
       if (!good) {
         ok = false;
-        fail(t, std::string(hal::toString(fault_)) + " at " + std::to_string(fault_t_) + " s: " +
-                    kCounterNames[i] + " moved by " + std::to_string(moved));
+        fail(t, std::string(hal::toString(fault_)) + " at " + seconds(fault_t_) +
+                    " s: " + kCounterNames[i] + " moved by " + std::to_string(moved));
       }
     }
     if (ok) ++tally.detected;
   }
 
-  void sample(double t, double wall) { r_.rss.push_back({t, rssKib(), wall}); progress(); }
+  void sample(double t, double wall) {
+    r_.rss.push_back({t, rssKib(), wall});
+    progress();
+  }
 
   void progress() const {
     if (!o_.progress) return;
@@ -386,8 +406,8 @@ class Driver {
   void judge() {
     const double t = r_.simulated_s;
     if (r_.rss_growth_kib > o_.max_rss_growth_kib)
-      fail(t, "RSS grew by " + std::to_string(r_.rss_growth_kib) + " KiB after the warm-up (at most " +
-                  std::to_string(o_.max_rss_growth_kib) + ")");
+      fail(t, "RSS grew by " + std::to_string(r_.rss_growth_kib) +
+                  " KiB after the warm-up (at most " + std::to_string(o_.max_rss_growth_kib) + ")");
     if (o_.max_overruns >= 0 && r_.overruns > static_cast<std::uint64_t>(o_.max_overruns))
       fail(t, std::to_string(r_.overruns) + " compute-budget overruns (at most " +
                   std::to_string(o_.max_overruns) + ")");
@@ -401,8 +421,8 @@ class Driver {
     // Every stopping fault stopped the walker once, as `walkerctl status` counts it — except one
     // that came just as a session ended (then the health shows it and nothing moves).
     if (fault_stops > stops)
-      fail(t, "the daemon counts " + std::to_string(fault_stops) +
-                  " fault transitions for " + std::to_string(stops) + " stopping faults injected");
+      fail(t, "the daemon counts " + std::to_string(fault_stops) + " fault transitions for " +
+                  std::to_string(stops) + " stopping faults injected");
     if (r_.events_dropped > 0)
       fail(t, std::to_string(r_.events_dropped) + " of the daemon's events dropped");
     if (failures_dropped_ > 0)

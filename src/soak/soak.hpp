@@ -38,8 +38,8 @@ struct RssSample {
 
 struct FaultTally {
   std::uint64_t injected = 0;
-  std::uint64_t detected = 0;      // the expected counter moved, the expected mode entered
-  double max_detection_s = 0.0;    // injection → SAFE_STOP (faults that stop the walker)
+  std::uint64_t detected = 0;       // the expected counter moved, the expected mode entered
+  double max_detection_s = 0.0;     // injection → SAFE_STOP (faults that stop the walker)
   std::uint64_t counter_delta = 0;  // sum of the counter's moves over the injections
 };
 
@@ -50,18 +50,18 @@ struct SoakResult {
   double period_s = 0.01;
   std::uint64_t overruns = 0;  // cycles computing longer than the period (the machine's speed)
   std::int64_t max_compute_ns = 0, p50_compute_ns = 0, p99_compute_ns = 0, p999_compute_ns = 0;
-  std::vector<RssSample> rss;  // start, every report_every_s, end
+  std::vector<RssSample> rss;       // start, every report_every_s, end
   std::int64_t rss_growth_kib = 0;  // end − the sample at warmup_s
   std::array<FaultTally, hal::kInjectedFaultCount> faults{};
   std::array<std::uint64_t, control::kModeCount> mode_entries{};
   std::array<std::uint64_t, control::kModeCount> mode_cycles{};
   std::array<std::uint64_t, control::kCauseCount> transitions{};  // the daemon's, by cause
-  std::uint64_t sessions = 0;        // accepted track/active starts
-  std::uint64_t resets = 0;          // accepted reset-fault
+  std::uint64_t sessions = 0;                                     // accepted track/active starts
+  std::uint64_t resets = 0;                                       // accepted reset-fault
   std::uint64_t refusals = 0;        // commands refused (unhealthy right after a fault, …)
   std::uint64_t events_dropped = 0;  // the daemon's event queue (never, when drained)
   double max_force_n = 0.0, max_force_step_n = 0.0;  // over every cycle
-  std::vector<std::string> failures;  // each check that failed, with its time
+  std::vector<std::string> failures;                 // each check that failed, with its time
   bool ok() const noexcept { return failures.empty(); }
 };
 

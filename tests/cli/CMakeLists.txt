@@ -516,3 +516,30 @@ assert j['recorded']['fall_trials'] == 1, j['recorded']\"")
 add_test(NAME cli.scenario_monte_carlo_without_a_fall_model_exits_2
          COMMAND ${EXPECT} 2 "/nonexistent.bin: cannot open fall-model file" -- ${CTL} scenario
                  normal --config ${CFG} --runs 4 --jobs 2 --set fall.model_file=\"/nonexistent.bin\")
+
+# --- Issue 13: the soak (make soak runs 24 simulated hours; docs/soak.md) -----------------------
+# 10 simulated minutes of walkerd's loop with a fault every ~30 s: every one of the 12 kinds
+# injected at least once and each detected as it must be (counters, SAFE_STOP cause), nothing
+# else stopping the walker, forces within the limits, RSS flat after the first minute. Judged on
+# the virtual clock only: a loaded machine changes the wall time, not the verdict.
+add_test(NAME cli.soak_ten_simulated_minutes_every_fault_detected
+         COMMAND sh -c "$<TARGET_FILE:walker-soak> --config ${CFG} --minutes 10 --fault-every 30 \
+           --warmup 60 --report-every 60 --json soak10.json && /usr/bin/python3 -c \"
+import json; j = json.load(open('soak10.json')); f = j['faults']
+assert j['ok'] and j['cycles'] >= 60000, j['failures']
+assert all(v['injected'] >= 1 and v['detected'] == v['injected'] for v in f.values()), f\"")
+set_tests_properties(cli.soak_ten_simulated_minutes_every_fault_detected PROPERTIES TIMEOUT 180)
+# The soak's checks can fail: an IMU timeout longer than the injected stall leaves the stall
+# undetected; a storm threshold below the small bursts stops the walker where nothing should.
+add_test(NAME cli.soak_fails_on_an_undetected_fault
+         COMMAND ${EXPECT} 1 "FAILED: .*imu_stall at .* s: no IMU timeout" --
+                 $<TARGET_FILE:walker-soak> --config ${CFG} --minutes 10 --fault-every 30
+                 --warmup 60 --set supervisor.imu_timeout_s=1.0)
+add_test(NAME cli.soak_fails_on_a_safe_stop_no_fault_explains
+         COMMAND ${EXPECT} 1 "FAILED: .*SAFE_STOP \\(checksum error storm\\) .* after [a-z_]+_burst, which must cause none" --
+                 $<TARGET_FILE:walker-soak> --config ${CFG} --minutes 10 --fault-every 30
+                 --warmup 60 --set supervisor.crc_storm_errors=2)
+set_tests_properties(cli.soak_fails_on_an_undetected_fault cli.soak_fails_on_a_safe_stop_no_fault_explains
+                     PROPERTIES TIMEOUT 180)
+add_test(NAME cli.soak_bad_option_exits_2
+         COMMAND ${EXPECT} 2 "--minutes" -- $<TARGET_FILE:walker-soak> --config ${CFG} --minutes -3)

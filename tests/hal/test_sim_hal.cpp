@@ -214,6 +214,85 @@ TEST(SimHal, AStallDeliversTheBacklogAtOnceAndNothingIsLost) {
   EXPECT_EQ(s.imu_samples, r.hal.devices().stats().imu_samples);
 }
 
+// The soak's faults (SimFaultInjector): each is one event of a known size, and the daemon's
+// decoders count exactly that much.
+TEST(SimHal, EachInjectedFaultMovesItsCounterByExactlyWhatWasInjected) {
+  Rig r;
+  r.run(1.0);
+  using F = InjectedFault;
+  const int small = SimFaultInjector::kSmallBurst;
+  const int storm = SimFaultInjector::kStormBurst;
+  const auto inject = [&](F f) {
+    ASSERT_TRUE(r.hal.faults().start(f, r.hal.clock().nowNs())) << toString(f);
+    r.run(1.0);
+    EXPECT_FALSE(r.hal.faults().busy(r.hal.clock().nowNs())) << toString(f);
+  };
+  const auto& dec = r.imu.decoder();
+  const auto& udp = r.speed.stats().rejected;
+  const auto bad_crc = static_cast<std::size_t>(protocol::DatagramError::kBadCrc);
+  const auto non_finite = static_cast<std::size_t>(protocol::DatagramError::kNonFinite);
+  inject(F::kImuChecksumBurst);
+  EXPECT_EQ(dec.checksum_errors, static_cast<std::uint64_t>(small));
+  inject(F::kImuChecksumStorm);
+  EXPECT_EQ(dec.checksum_errors, static_cast<std::uint64_t>(small + storm));
+  inject(F::kUdpBadCrc);
+  EXPECT_EQ(udp[bad_crc], static_cast<std::uint64_t>(small));
+  inject(F::kUdpNonFinite);
+  EXPECT_EQ(udp[non_finite], 1u);
+  inject(F::kCanErrorBurst);
+  EXPECT_EQ(r.bus.stats().error_frames, static_cast<std::uint64_t>(small));
+  inject(F::kCanErrorStorm);
+  EXPECT_EQ(r.bus.stats().error_frames, static_cast<std::uint64_t>(small + storm));
+  inject(F::kDriveFaultFrame);
+  EXPECT_EQ(r.drives.stats().faults, 1u);
+  // Nothing else was touched: the other links stayed clean, every line whole.
+  EXPECT_EQ(r.speed.stats().rejectedTotal(), static_cast<std::uint64_t>(small + 1));
+  EXPECT_EQ(r.bus.stats().malformed, 0u);
+  EXPECT_EQ(r.hal.faults().started()[static_cast<std::size_t>(F::kDriveFaultFrame)], 1u);
+}
+
+TEST(SimHal, InjectedStallsWithholdDropoutsLoseAndBothEnd) {
+  Rig r;
+  r.run(1.0);
+  using F = InjectedFault;
+  const auto& c = r.loop.counters();
+  const auto window = [&](F f, double s) {
+    const auto imu = c.imu_samples, speed = c.speed_updates, pose = c.pose_updates;
+    const auto can = r.bus.stats().rx_frames;
+    EXPECT_TRUE(r.hal.faults().start(f, r.hal.clock().nowNs()));
+    EXPECT_FALSE(r.hal.faults().start(F::kUdpBadCrc, r.hal.clock().nowNs()));  // one at a time
+    r.run(s);
+    return std::array<std::uint64_t, 4>{c.imu_samples - imu, c.speed_updates - speed,
+                                        c.pose_updates - pose, r.bus.stats().rx_frames - can};
+  };
+  EXPECT_EQ(window(F::kImuStall, 0.25)[0], 0u);
+  r.run(1.0);
+  EXPECT_EQ(r.imu.decoder().gaps, 0u);  // the backlog came, nothing lost
+  EXPECT_EQ(c.imu_samples, r.hal.devices().stats().imu_samples);
+  EXPECT_EQ(window(F::kImuDropout, 0.25)[0], 0u);
+  r.run(1.0);
+  // What the cycles within the 0.3 s window read: 29 or 30 cycles' 4 samples at 400 Hz.
+  EXPECT_GE(r.imu.decoder().gaps, 116u);
+  EXPECT_LE(r.imu.decoder().gaps, 120u);
+  EXPECT_EQ(r.imu.decoder().checksum_errors, 0u);  // whole packets dropped
+  const auto speed = window(F::kSpeedStall, 0.45);
+  EXPECT_EQ(speed[1], 0u);
+  EXPECT_GE(speed[2], 44u);
+  r.run(1.0);
+  const auto pose = window(F::kPoseStall, 0.25);
+  EXPECT_EQ(pose[2], 0u);
+  EXPECT_GE(pose[1], 24u);
+  r.run(1.0);
+  EXPECT_EQ(window(F::kDriveSilent, 0.25)[3], 0u);
+  r.run(0.1);
+  const auto can = r.bus.stats().rx_frames;
+  r.run(1.0);
+  EXPECT_GE(r.bus.stats().rx_frames - can, 100u);  // the adapter speaks again
+  EXPECT_EQ(r.bus.stats().malformed, 0u);
+  EXPECT_EQ(r.bus.stats().error_frames, 0u);
+  EXPECT_EQ(r.speed.stats().rejectedTotal(), 0u);
+}
+
 TEST(SimHal, TheDeviceHalfOfACycleAllocatesNothing) {
   Rig r;
   r.run(0.5);

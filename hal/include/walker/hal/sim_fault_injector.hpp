@@ -24,18 +24,18 @@ class DeviceSimulator;
 namespace walker::hal {
 
 enum class InjectedFault : std::uint8_t {
-  kImuStall,           // the IMU link holds its bytes for kStallS, then delivers the backlog
-  kImuDropout,         // the IMU's packets of kStallS are lost on the wire
-  kImuChecksumBurst,   // kSmallBurst WitMotion packets with a wrong checksum (below a storm)
-  kImuChecksumStorm,   // kStormBurst of them, within 0.1 s
-  kUdpBadCrc,          // kSmallBurst datagrams with a flipped payload byte (bad CRC)
-  kUdpNonFinite,       // one patient-speed datagram carrying a NaN, correctly signed
-  kSpeedStall,         // no patient-speed datagram for kSpeedStallS
-  kPoseStall,          // no camera pose datagram for kStallS
-  kDriveSilent,        // the drives' adapter sends nothing for kStallS (whole SLCAN lines)
-  kDriveFaultFrame,    // one DriveFault frame (wheel 1, over-temperature) on the bus
-  kCanErrorBurst,      // kSmallBurst error replies (BEL) from the adapter
-  kCanErrorStorm,      // kStormBurst of them at once
+  kImuStall,          // the IMU link holds its bytes for kStallS, then delivers the backlog
+  kImuDropout,        // the IMU's packets of kStallS are lost on the wire
+  kImuChecksumBurst,  // kSmallBurst WitMotion packets with a wrong checksum (below a storm)
+  kImuChecksumStorm,  // kStormBurst of them, within 0.1 s
+  kUdpBadCrc,         // kSmallBurst datagrams with a flipped payload byte (bad CRC)
+  kUdpNonFinite,      // one patient-speed datagram carrying a NaN, correctly signed
+  kSpeedStall,        // no patient-speed datagram for kSpeedStallS
+  kPoseStall,         // no camera pose datagram for kStallS
+  kDriveSilent,       // the drives' adapter sends nothing for kStallS (whole SLCAN lines)
+  kDriveFaultFrame,   // one DriveFault frame (wheel 1, over-temperature) on the bus
+  kCanErrorBurst,     // kSmallBurst error replies (BEL) from the adapter
+  kCanErrorStorm,     // kStormBurst of them at once
 };
 inline constexpr std::size_t kInjectedFaultCount = 12;
 /// "imu_stall", "imu_dropout", … (the names in the soak's report).
