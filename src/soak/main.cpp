@@ -3,7 +3,7 @@
 //
 //   walker-soak --config FILE [--set KEY=VALUE]... [--hours H | --minutes M] [--seed N]
 //               [--fault-every S] [--warmup S] [--report-every S] [--max-rss-growth KIB]
-//               [--max-overruns N] [--json FILE]
+//               [--max-overruns N] [--cpu-time] [--json FILE]
 //
 // Exit 0 when every check passed, 1 when one failed (each is named), 2 for a bad command line or
 // configuration.
@@ -46,6 +46,8 @@ int main(int argc, char** argv) {
       ->capture_default_str();
   app.add_option("--max-overruns", o.max_overruns,
                  "fail above N compute-budget overruns (default: report only)");
+  app.add_flag("--cpu-time", o.cpu_time,
+               "time the cycles in thread CPU time (preemption not counted), not CLOCK_MONOTONIC");
   app.add_option("--json", json_file, "write the report as JSON to FILE");
   try {
     app.parse(argc, argv);

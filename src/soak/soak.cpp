@@ -5,6 +5,7 @@
 #include <chrono>
 #include <cmath>
 #include <cstdio>
+#include <ctime>
 #include <fstream>
 #include <memory>
 
@@ -45,6 +46,18 @@ std::int64_t rssKib() {
   statm >> size >> resident;
   return static_cast<std::int64_t>(resident) * sysconf(_SC_PAGESIZE) / 1024;
 }
+
+/// This thread's CPU time: what a cycle costs, without the time a preempting neighbour took.
+/// It only times (ControlLoop's compute timer); nothing sleeps on it.
+class ThreadCpuClock final : public hal::Clock {
+ public:
+  std::int64_t nowNs() noexcept override {
+    timespec t{};
+    clock_gettime(CLOCK_THREAD_CPUTIME_ID, &t);
+    return static_cast<std::int64_t>(t.tv_sec) * 1'000'000'000 + t.tv_nsec;
+  }
+  void sleepUntil(std::int64_t /*deadline_ns*/) noexcept override {}
+};
 
 /// The status counters a fault may move (docs/soak.md, "What each fault must do").
 enum class Counter : std::uint8_t {
@@ -114,7 +127,7 @@ class Driver {
   Driver(const app::WalkerConfig& cfg, const std::string& config_path, const SoakOptions& o)
       : o_(o),
         settings_(daemon::daemonSettings(cfg, daemonOptions(config_path))),
-        session_(cfg, config_path, sessionOptions(settings_)),
+        session_(cfg, config_path, sessionOptions(settings_, o.cpu_time ? &cpu_clock_ : nullptr)),
         ch_(std::make_unique<daemon::Channels>()),
         runner_(*ch_, session_.cycle(), cfg.loop.rate_hz,
                 static_cast<std::uint64_t>(std::llround(o.simulated_s * cfg.loop.rate_hz)),
@@ -165,9 +178,11 @@ class Driver {
     d.fast = true;
     return d;
   }
-  static app::SimSessionOptions sessionOptions(const daemon::DaemonSettings& s) {
+  static app::SimSessionOptions sessionOptions(const daemon::DaemonSettings& s,
+                                               hal::Clock* compute_timer) {
     app::SimSessionOptions so;
     so.cycle = s.cycle;
+    so.compute_timer = compute_timer;
     so.start = Mode::kIdle;  // the operator script arms and starts it
     return so;
   }
@@ -217,6 +232,8 @@ class Driver {
   void maybeInject(double t, const control::SupervisorDecision& d) {
     if (pending_ || t < next_fault_s_ || !moving(d.mode) || d.phase != StopPhase::kNone) return;
     if (t - mode_since_s_ < 2.0 || t > session_end_s_ - 3.0) return;
+    // Judged before the run's end: its shutdown must not be taken for the fault's stop.
+    if (t > o_.simulated_s - kVerdictAfterS - 2.0 * Injector::kSpeedStallS) return;
     if (d.mode == Mode::kActive && t - mode_since_s_ > repetition_s_ - 3.0) return;
     const InjectedFault f = bag_[bag_next_];
     if (!session_.hal().faults().start(f, session_.hal().clock().nowNs())) return;
@@ -381,7 +398,7 @@ class Driver {
   void finish(double wall) {
     const double t = static_cast<double>(session_.loop().counters().cycles) * dt_;
     if (r_.rss.back().t_s < t) sample(t, wall);
-    if (pending_) --r_.faults[static_cast<std::size_t>(fault_)].injected;  // the end came first
+    if (pending_) fail(t, std::string(hal::toString(fault_)) + " still being judged at the end");
     r_.simulated_s = t;
     r_.wall_s = wall;
     const app::LoopCounters& c = session_.loop().counters();
@@ -430,6 +447,7 @@ class Driver {
   }
 
   SoakOptions o_;
+  ThreadCpuClock cpu_clock_;  // before the session, which may time with it
   daemon::DaemonSettings settings_;
   app::SimSession session_;
   std::unique_ptr<daemon::Channels> ch_;  // large (its queues): on the heap

@@ -28,6 +28,7 @@ struct SoakOptions {
   std::int64_t max_overruns = -1;  // -1: compute-budget overruns are reported, not judged
   double report_every_s = 3600.0;  // an RSS sample (and a progress line) this often
   bool progress = true;            // a line on stderr at every sample
+  bool cpu_time = false;           // compute time in thread CPU time, not CLOCK_MONOTONIC
 };
 
 struct RssSample {

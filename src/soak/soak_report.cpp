@@ -50,7 +50,8 @@ std::string reportJson(const SoakResult& r, const SoakOptions& o) {
                     {"wall_s", r.wall_s},
                     {"cycles", r.cycles},
                     {"compute",
-                     {{"budget_us", r.period_s * 1e6},
+                     {{"clock", o.cpu_time ? "thread_cpu" : "monotonic"},
+                      {"budget_us", r.period_s * 1e6},
                       {"overruns", r.overruns},
                       {"overruns_judged", o.max_overruns >= 0},
                       {"p50_us", us(r.p50_compute_ns)},
@@ -81,10 +82,11 @@ std::string reportText(const SoakResult& r, const SoakOptions& o) {
       r.ok() ? "PASS" : "FAIL", r.simulated_s / 3600.0, static_cast<unsigned long long>(r.cycles),
       r.wall_s, r.wall_s > 0 ? r.simulated_s / r.wall_s : 0.0);
   s += line(
-      "  compute: p50 %.1f / p99 %.1f / p99.9 %.1f / max %.1f us of a %.0f us budget; "
+      "  compute (%s): p50 %.1f / p99 %.1f / p99.9 %.1f / max %.1f us of a %.0f us budget; "
       "%llu overruns (%s)\n",
-      us(r.p50_compute_ns), us(r.p99_compute_ns), us(r.p999_compute_ns), us(r.max_compute_ns),
-      r.period_s * 1e6, static_cast<unsigned long long>(r.overruns),
+      o.cpu_time ? "thread CPU time" : "CLOCK_MONOTONIC", us(r.p50_compute_ns),
+      us(r.p99_compute_ns), us(r.p999_compute_ns), us(r.max_compute_ns), r.period_s * 1e6,
+      static_cast<unsigned long long>(r.overruns),
       o.max_overruns >= 0 ? "judged" : "reported, not judged: the machine's speed");
   s += line("  RSS: start %lld KiB, end %lld KiB, growth after the warm-up %lld KiB (limit %lld)\n",
             static_cast<long long>(r.rss.front().rss_kib),

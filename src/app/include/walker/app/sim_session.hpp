@@ -51,6 +51,9 @@ struct SimSessionOptions {
   double settle_s = 5.0;       // the tracking figures skip this much
   bool reestimate_psr = true;  // τ, k re-estimated (synchronously) as the daemon does
   control::MpcQpObserver* qp_observer = nullptr;  // every QP the MPC solves (not real-time)
+  /// Measures the loop's compute time (nullptr: CLOCK_MONOTONIC, as the daemon does). The soak
+  /// can time in thread CPU time instead, which a preempting neighbour does not inflate.
+  hal::Clock* compute_timer = nullptr;
   /// After every cycle, with the daemon's output and the simulator's truth (scenario figures).
   CycleCallback on_cycle;
 };
