@@ -80,9 +80,9 @@ SimSession::SimSession(const WalkerConfig& config, const std::string& config_pat
   LoopOptions lo;
   lo.rate_hz = config.loop.rate_hz;
   lo.compute_overruns = false;  // virtual time: the machine's speed must not change the run
-  hal::Clock& timer = options.compute_timer != nullptr ? *options.compute_timer : timer_;
+  hal::Clock* timer = options.compute_timer != nullptr ? options.compute_timer : &timer_;
   loop_ = std::make_unique<ControlLoop>(LoopDevices{hal_->clock(), *imu_, *speed_, *drives_},
-                                        *cycle_, timer, lo);
+                                        *cycle_, *timer, lo);
   observer_ = std::make_unique<sim::TruthObserver>(hal_->devices().walker(), cycle_->prescription(),
                                                    cycle_->periodS(), options.settle_s);
   if (!options.telemetry_file.empty()) {
