@@ -88,11 +88,12 @@ LearningIdentity learningIdentity(const path::Path& path, std::size_t samples, d
   return id;
 }
 
-void saveLearning(const std::string& file, const control::ActiveLearning& learning,
-                  const LearningIdentity& identity) {
-  std::vector<unsigned char> bytes;
+std::vector<unsigned char> encodeLearning(const control::ActiveLearning& learning,
+                                          const LearningIdentity& identity) {
+  // Constructed from the magic, not inserted into an empty vector: GCC 12 sees a bogus
+  // overflow (-Wstringop-overflow) in the inlined insert.
+  std::vector<unsigned char> bytes(kMagic.begin(), kMagic.end());
   bytes.reserve(fileBytes(learning.samples));
-  bytes.insert(bytes.end(), kMagic.begin(), kMagic.end());
   putU32(bytes, kVersion);
   putU32(bytes, static_cast<std::uint32_t>(learning.samples));
   putU32(bytes, learning.repetitions);
@@ -106,7 +107,12 @@ void saveLearning(const std::string& file, const control::ActiveLearning& learni
       for (double v : row)
         putF64(bytes, v);
   putU32(bytes, protocol::crc32(bytes));
+  return bytes;
+}
 
+void saveLearning(const std::string& file, const control::ActiveLearning& learning,
+                  const LearningIdentity& identity) {
+  const std::vector<unsigned char> bytes = encodeLearning(learning, identity);
   const std::string tmp = file + ".tmp";
   const int fd = ::open(tmp.c_str(), O_WRONLY | O_CREAT | O_TRUNC | O_CLOEXEC, 0644);
   if (fd < 0) fail(tmp, "create");
@@ -140,18 +146,9 @@ void saveLearning(const std::string& file, const control::ActiveLearning& learni
   if (!synced) fail(file, "fsync its directory");
 }
 
-LoadedLearning loadLearning(const std::string& file, const LearningIdentity& expected) {
+LoadedLearning parseLearning(std::span<const unsigned char> bytes,
+                             const LearningIdentity& expected) {
   LoadedLearning out;
-  struct stat st {};
-  if (::stat(file.c_str(), &st) != 0 && errno == ENOENT) return out;  // no learning yet
-  std::ifstream in(file, std::ios::binary);
-  if (!in) {
-    out.status = LoadedLearning::Status::kRefused;
-    out.message = "cannot open it";
-    return out;
-  }
-  const std::vector<unsigned char> bytes((std::istreambuf_iterator<char>(in)),
-                                         std::istreambuf_iterator<char>());
   out.status = LoadedLearning::Status::kRefused;
   if (bytes.size() < kHeaderBytes + 4 ||
       !std::equal(kMagic.begin(), kMagic.end(), reinterpret_cast<const char*>(bytes.data()))) {
@@ -194,18 +191,44 @@ LoadedLearning loadLearning(const std::string& file, const LearningIdentity& exp
   learning->samples = samples;
   learning->repetitions = getU32(&bytes[16]);
   const unsigned char* p = &bytes[kHeaderBytes];
+  // The CRC only says the file is what was written: a learning that diverged (or a file made by
+  // hand) can hold NaN or infinity, which would become the controller's force.
   for (std::size_t i = 0; i < samples; ++i)
-    for (int a = 0; a < 3; ++a, p += 8)
+    for (int a = 0; a < 3; ++a, p += 8) {
       learning->eta[i][a] = getF64(p);
-  for (auto& table : learning->q)
-    for (auto& row : table)
+      if (!std::isfinite(learning->eta[i][a])) {
+        out.message = "its eta of sample " + std::to_string(i) + " is not finite";
+        return out;
+      }
+    }
+  for (std::size_t axis = 0; axis < learning->q.size(); ++axis)
+    for (auto& row : learning->q[axis])
       for (double& v : row) {
         v = getF64(p);
         p += 8;
+        if (!std::isfinite(v)) {
+          out.message = "its Q-table of axis " + std::to_string(axis) + " is not finite";
+          return out;
+        }
       }
   out.status = LoadedLearning::Status::kLoaded;
   out.learning = std::move(learning);
   return out;
+}
+
+LoadedLearning loadLearning(const std::string& file, const LearningIdentity& expected) {
+  LoadedLearning out;
+  struct stat st {};
+  if (::stat(file.c_str(), &st) != 0 && errno == ENOENT) return out;  // no learning yet
+  std::ifstream in(file, std::ios::binary);
+  if (!in) {
+    out.status = LoadedLearning::Status::kRefused;
+    out.message = "cannot open it";
+    return out;
+  }
+  const std::vector<unsigned char> bytes((std::istreambuf_iterator<char>(in)),
+                                         std::istreambuf_iterator<char>());
+  return parseLearning(bytes, expected);
 }
 
 }  // namespace walker::app

@@ -8,6 +8,7 @@
 #include <filesystem>
 #include <fstream>
 #include <iterator>
+#include <limits>
 #include <memory>
 #include <numbers>
 #include <string>
@@ -127,6 +128,23 @@ TEST_F(LearningFile, SomethingElseOrAnotherVersionIsRefused) {
   b[8] = 2;  // version 2
   write(b);
   EXPECT_NE(loadLearning(file_, id_).message.find("version 2"), std::string::npos);
+}
+
+// Found by tests/fuzz/fuzz_learning.cpp (tests/fuzz/corpus/learning/crash-nonfinite-q): with a
+// right CRC, a NaN or infinity was loaded into η̂ or the Q-tables, i.e. into the controller.
+TEST_F(LearningFile, ANonFiniteValueIsRefusedThoughItsCrcMatches) {
+  learning_->q[1][0][2] = std::numeric_limits<double>::quiet_NaN();
+  saveLearning(file_, *learning_, id_);
+  LoadedLearning l = loadLearning(file_, id_);
+  EXPECT_EQ(l.status, LoadedLearning::Status::kRefused);
+  EXPECT_EQ(l.message, "its Q-table of axis 1 is not finite");
+  EXPECT_EQ(l.learning, nullptr);
+  learning_->q[1][0][2] = 0.0;
+  learning_->eta[1999].z() = -std::numeric_limits<double>::infinity();
+  saveLearning(file_, *learning_, id_);
+  l = loadLearning(file_, id_);
+  EXPECT_EQ(l.status, LoadedLearning::Status::kRefused);
+  EXPECT_EQ(l.message, "its eta of sample 1999 is not finite");
 }
 
 TEST_F(LearningFile, ALeftoverTemporaryFileDoesNotMatter) {

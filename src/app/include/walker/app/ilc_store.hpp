@@ -16,7 +16,9 @@
 //   …  u32 CRC-32 (IEEE 802.3) of every byte before it
 #include <cstdint>
 #include <memory>
+#include <span>
 #include <string>
+#include <vector>
 
 #include "walker/control/ilc_controller.hpp"
 #include "walker/path/path.hpp"
@@ -33,6 +35,10 @@ struct LearningIdentity {
 /// The identity of a repetition of `samples` loop periods of `period_s` on `path`.
 LearningIdentity learningIdentity(const path::Path& path, std::size_t samples, double period_s);
 
+/// The file's bytes (the layout above), CRC included.
+std::vector<unsigned char> encodeLearning(const control::ActiveLearning& learning,
+                                          const LearningIdentity& identity);
+
 /// Writes `learning` to `file` atomically (see above). Throws std::runtime_error naming the file
 /// and the failing step.
 void saveLearning(const std::string& file, const control::ActiveLearning& learning,
@@ -44,6 +50,10 @@ struct LoadedLearning {
   std::string message;  // why it was refused
   std::unique_ptr<control::ActiveLearning> learning;
 };
+
+/// Checks a learning file's bytes against `expected`: kLoaded or kRefused with the reason.
+LoadedLearning parseLearning(std::span<const unsigned char> bytes,
+                             const LearningIdentity& expected);
 
 /// Reads `file`; a missing file is kMissing, any problem kRefused with the reason.
 LoadedLearning loadLearning(const std::string& file, const LearningIdentity& expected);
