@@ -82,7 +82,10 @@ predict::FallModel parseFallModel(std::span<const unsigned char> bytes, const st
     m.std[i] = r.at<float>(68 + 4 * static_cast<std::size_t>(i));
   }
   m.weights.resize(n_weights);
-  std::memcpy(m.weights.data(), bytes.data() + kFallModelHeaderBytes, 4ULL * n_weights);
+  // An empty vector's data() may be null, and memcpy's arguments must not be, even for 0 bytes
+  // (a header announcing no weights; validate() below names the shape).
+  if (n_weights != 0)
+    std::memcpy(m.weights.data(), bytes.data() + kFallModelHeaderBytes, 4ULL * n_weights);
   const auto* meta = bytes.data() + kFallModelHeaderBytes + 4ULL * n_weights;
   m.metadata.assign(meta, meta + n_meta);
   if (auto e = m.validate(); !e.empty()) r.fail(e);

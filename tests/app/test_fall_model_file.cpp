@@ -132,6 +132,19 @@ TEST(FallModelFile, NonFiniteWeightsAndBadParametersAreRefused) {
   EXPECT_NE(errorOf(b).find("alarm threshold must be in (0, 1)"), std::string::npos);
 }
 
+// Found by tests/fuzz/fuzz_fall_model.cpp (tests/fuzz/corpus/fall_model/crash-no-weights): a
+// header announcing no weights made the loader memcpy into an empty vector's null data(),
+// undefined behaviour before the shape check refused it: `make asan` (UBSan: "null pointer
+// passed as argument 1") fails this test without the fix.
+TEST(FallModelFile, AFileWithoutWeightsIsRefusedByTheShapeCheck) {
+  auto b = validFile();
+  const std::size_t n = predict::ShippedFallNetwork::Weights::kCount;
+  b.erase(b.begin() + 128, b.begin() + 128 + static_cast<std::ptrdiff_t>(4 * n));
+  put<std::uint32_t>(b, 92, 0);
+  reseal(b);
+  EXPECT_NE(errorOf(b).find("m.bin: weight block has 0 values"), std::string::npos) << errorOf(b);
+}
+
 TEST(FallModelFile, AMissingFileNamesThePath) {
   try {
     loadFallModel("/nonexistent/fall_model.bin");
