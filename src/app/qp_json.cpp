@@ -115,7 +115,9 @@ JsonQp qpFromJson(const json& j) {
 json parseJson(std::string_view text, const std::string& source) {
   try {
     return json::parse(text);
-  } catch (const json::parse_error& e) {
+  } catch (const json::exception& e) {
+    // parse_error for the syntax, out_of_range for a number beyond a double ("1e999"): both
+    // are the file's fault, and both name the byte where it happened.
     throw QpJsonError(source + ": " + e.what());
   }
 }

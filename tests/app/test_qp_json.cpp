@@ -78,5 +78,16 @@ TEST(QpJson, SyntaxErrorsCarryThePosition) {
   EXPECT_NE(e.find("line 2, column 10"), std::string::npos) << e;
 }
 
+// Found by tests/fuzz/fuzz_qp_json.cpp (tests/fuzz/corpus/qp_json/crash-number-overflow): a
+// number beyond a double is nlohmann's out_of_range, not a parse_error, and escaped qp-solve's
+// handler (exit 1 with the bare library message, no file name) instead of being a QpJsonError.
+TEST(QpJson, ANumberBeyondADoubleIsAnErrorNamingTheFile) {
+  for (const char* text : {R"({"H": [[1e999]], "g": [0]})", R"({"H": [[1]], "g": [-0.33e3333]})"}) {
+    const std::string e = errorOf(text);
+    EXPECT_NE(e.find("t.json: "), std::string::npos) << e;
+    EXPECT_NE(e.find("number overflow"), std::string::npos) << e;
+  }
+}
+
 }  // namespace
 }  // namespace walker::app
