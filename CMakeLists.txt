@@ -17,6 +17,14 @@ set(CMAKE_ARCHIVE_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/lib)
 list(APPEND CMAKE_MODULE_PATH ${CMAKE_SOURCE_DIR}/cmake)
 include(WalkerWarnings)
 
+# The libFuzzer targets (tests/fuzz, docs/fuzzing.md) are a tree of their own, built by clang in
+# build-fuzz (tools/fuzz.sh): only the decoders and loaders they fuzz, nothing else of the project.
+option(WALKER_FUZZ "Build only the libFuzzer targets of tests/fuzz (needs clang)" OFF)
+if(WALKER_FUZZ)
+  add_subdirectory(tests/fuzz)
+  return()
+endif()
+
 find_package(Eigen3 3.4 REQUIRED NO_MODULE)
 find_package(spdlog REQUIRED)
 find_package(CLI11 REQUIRED)

@@ -2,6 +2,9 @@
 # Everything else is a convenience target over CMake/CTest.
 
 BUILD     ?= build
+# The libFuzzer tree (clang; tools/fuzz.sh configures it): `make fuzz`, and the short runs of
+# `make test`.
+FUZZ_BUILD ?= build-fuzz
 JOBS      ?= $(shell nproc)
 CMAKE_ARGS ?=
 CONFIG    ?= config/walkerd.toml
@@ -11,7 +14,8 @@ DEMO_DIR  ?= $(BUILD)/demo
 # Seed 2 draws a fatigue event (legs give out for good); seed 1 a stumble the patient recovers.
 SEED      ?= 2
 
-.PHONY: all deps configure build test unit lint format demo fall-eval asan clean train bench soak-hal
+.PHONY: all deps configure build test unit lint format demo fall-eval asan clean train bench soak-hal \
+        fuzz fuzz-short
 
 all: build
 
@@ -26,11 +30,13 @@ configure: deps $(BUILD)/CMakeCache.txt
 build: configure
 	cmake --build $(BUILD) -j $(JOBS)
 
-# The whole suite: set-up, build, lint, then every test through ctest.
+# The whole suite: set-up, build, lint, every test through ctest, then a short run of each
+# fuzzer (a few thousand inputs each from the committed seeds; a crash fails the suite).
 test: build
 	@tools/lint.sh $(BUILD)
 	ctest --test-dir $(BUILD) --output-on-failure -j $(JOBS) --timeout 600
 	@grep -h '^SKIPPED: ' $(BUILD)/Testing/Temporary/LastTest.log 2>/dev/null | sort -u || true
+	@tools/fuzz.sh --short --build $(FUZZ_BUILD) --jobs $(JOBS)
 
 unit: build
 	ctest --test-dir $(BUILD) --output-on-failure -j $(JOBS)
@@ -89,8 +95,17 @@ train:
 	@tools/install-deps.sh --with-training
 	nice -n 10 $(PYTHON) tools/train_fall.py --data $(SISFALL)
 
+# The fuzzers' long runs (docs/fuzzing.md): 1,000,000 executions each (FUZZ_RUNS), corpus kept
+# in $(FUZZ_BUILD)/corpus/, execs and coverage per fuzzer in $(FUZZ_BUILD)/fuzz-summary.txt.
+FUZZ_RUNS ?= 1000000
+fuzz: deps
+	tools/fuzz.sh --runs $(FUZZ_RUNS) --build $(FUZZ_BUILD) --jobs $(JOBS)
+
+fuzz-short: deps
+	tools/fuzz.sh --short --build $(FUZZ_BUILD) --jobs $(JOBS)
+
 clean:
-	rm -rf $(BUILD) build-asan
+	rm -rf $(BUILD) build-asan $(FUZZ_BUILD)
 
 # walkerd + walkersim as two processes for 60 s on the elliptic path: tracked, 0 IMU samples lost,
 # 0 overruns (issue 11; run it on a quiet machine: it judges real-time behaviour).

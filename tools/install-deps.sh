@@ -26,6 +26,8 @@ packages=(
   dpkg-dev systemd
   # Issue 11: walkerd's log lines to journald with their priorities (spdlog's systemd sink).
   libsystemd-dev
+  # Issue 13: the libFuzzer targets of tests/fuzz (clang 14, its fuzzer and sanitizer runtimes).
+  clang libclang-rt-14-dev libfuzzer-14-dev
 )
 if [[ " $* " == *" --with-training "* ]]; then
   packages+=(python3-torch)
