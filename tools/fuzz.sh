@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # The libFuzzer runs of tests/fuzz (docs/fuzzing.md), for `make fuzz` and `make test`.
 #
-#   tools/fuzz.sh [--short] [--runs N] [--build DIR] [--jobs J] [NAME...]
+#   tools/fuzz.sh [--short] [--runs N] [--build DIR] [--jobs J] [--summary FILE] [NAME...]
 #
 # Configures DIR (default build-fuzz) with clang and -DWALKER_FUZZ=ON when it is not, builds the
 # fuzzers, and runs each (all, or the NAMEs: witmotion, config, ...) for a counted number of
@@ -13,7 +13,7 @@
 #            2-core machine; summary in DIR/fuzz-short-summary.txt
 # A crash, leak, sanitizer report or broken invariant fails the script (exit 1) after the other
 # fuzzers ran; the input is kept as DIR/artifacts/NAME-crash-* (add it to the corpus with the fix),
-# the log as DIR/logs/NAME.log (DIR/logs-short/ for --short).
+# libFuzzer's log as SUMMARY-logs/NAME.log (DIR/fuzz-summary-logs/NAME.log by default).
 set -euo pipefail
 cd "$(dirname "$0")/.."
 
@@ -21,6 +21,7 @@ short=0
 runs=1000000
 build=build-fuzz
 jobs=$(nproc)
+summary=
 names=()
 while [[ $# -gt 0 ]]; do
   case "$1" in
@@ -28,6 +29,7 @@ while [[ $# -gt 0 ]]; do
     --runs) runs=$2; shift ;;
     --build) build=$2; shift ;;
     --jobs) jobs=$2; shift ;;
+    --summary) summary=$2; shift ;;
     -*) echo "fuzz.sh: unknown option $1" >&2; exit 2 ;;
     *) names+=("$1") ;;
   esac
@@ -52,13 +54,11 @@ if [[ ! -f "$build/CMakeCache.txt" ]]; then
 fi
 cmake --build "$build" -j "$jobs" --target "${names[@]/#/fuzz_}"
 
-if [[ $short -eq 1 ]]; then
-  summary=$build/fuzz-short-summary.txt
-  logs=$build/logs-short
-else
+if [[ -z $summary ]]; then
   summary=$build/fuzz-summary.txt
-  logs=$build/logs
+  [[ $short -eq 1 ]] && summary=$build/fuzz-short-summary.txt
 fi
+logs=${summary%.txt}-logs  # beside the summary: two runs at once (--summary) keep theirs apart
 mkdir -p "$build/artifacts" "$logs"
 {
   echo "# tools/fuzz.sh $([[ $short -eq 1 ]] && echo --short || echo --runs "$runs") on $(uname -n)," \
