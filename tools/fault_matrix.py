@@ -38,7 +38,8 @@ import time
 
 HERE = os.path.dirname(os.path.abspath(__file__))
 sys.path.insert(0, HERE)
-from walker_rig import device_args, free_udp_port, start_walkersim  # noqa: E402
+from walker_rig import (device_args, flood_control_socket, free_udp_port,  # noqa: E402
+                        start_walkersim)
 
 SAFE_STOP, TRACK = 4, 1
 HANG_GUARD_S = 60.0
@@ -514,21 +515,9 @@ def run_process_row(row, bin_dir, cfg, work, cv):
                                   f"(written {s['telemetry']['records_written']}, all readable)",
                           max_force=worst_f, max_step=worst_step)
         elif name == "control_flood":
-            import socket as socketlib
             rig.into_track(int(cv["rate_hz"]))
             before = rig.status()
-            # Garbage, an over-long request, and 50 000 pipelined requests from a client that
-            # never reads its answers, each held open a moment.
-            for payload in (b"\x00\xff garbage\n", b"x" * 300, b"status\n" * 50000):
-                c = socketlib.socket(socketlib.AF_UNIX, socketlib.SOCK_STREAM)
-                c.connect(rig.sock)
-                c.setblocking(False)
-                try:
-                    c.sendall(payload)
-                except (BlockingIOError, BrokenPipeError, ConnectionResetError):
-                    pass
-                time.sleep(0.3)
-                c.close()
+            flood_control_socket(rig.sock, pipelined=50000, hold_s=0.3)
             after = wait_for(lambda: (lambda s: s if s["loop"]["cycles"] > before["loop"]["cycles"]
                                       + cv["rate_hz"] else None)(rig.status()), "cycles after the flood")
             # Overruns are reported, not judged: a shared machine stalls processes by itself.

@@ -50,6 +50,21 @@ def start_walkersim(bin_dir, cfg, work, port, seconds, timeout=30.0, extra=(), s
     raise RuntimeError(f"walkersim did not start: {err.read()}")
 
 
+def flood_control_socket(sock, pipelined, hold_s):
+    """walkerd's control socket abused three ways, each connection held open `hold_s`: garbage,
+    an over-long request, and `pipelined` requests from a client that never reads its answers."""
+    for payload in (b"\x00\xff garbage\n", b"x" * 300, b"status\n" * pipelined):
+        c = socket.socket(socket.AF_UNIX, socket.SOCK_STREAM)
+        c.connect(sock)
+        c.setblocking(False)
+        try:
+            c.sendall(payload)
+        except (BlockingIOError, BrokenPipeError, ConnectionResetError):
+            pass
+        time.sleep(hold_s)
+        c.close()
+
+
 def device_args(work, port):
     """walkerd's --set options for the devices start_walkersim made (and its key)."""
     return ["--set", f'hal.udp.bind="127.0.0.1:{port}"', "--set", f'hal.imu.device="{work}/imu"',

@@ -34,7 +34,8 @@ import sys
 import time
 
 sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "..", "tools"))
-from walker_rig import device_args, free_udp_port, start_walkersim  # noqa: E402
+from walker_rig import (device_args, flood_control_socket, free_udp_port,  # noqa: E402
+                        start_walkersim)
 
 
 def fail(message):
@@ -192,16 +193,7 @@ def check_control(bin_dir, cfg, work):
     # Garbage, an over-long request and a client that floods without reading: each connection
     # closed and counted, the loop unaffected.
     before = status(bin_dir, sock)["loop"]["cycles"]
-    for payload in (b"\x00\xff garbage\n", b"x" * 300, b"status\n" * 20000):
-        c = socket.socket(socket.AF_UNIX, socket.SOCK_STREAM)
-        c.connect(sock)
-        c.setblocking(False)
-        try:
-            c.sendall(payload)
-        except (BlockingIOError, BrokenPipeError, ConnectionResetError):
-            pass
-        time.sleep(0.2)
-        c.close()
+    flood_control_socket(sock, pipelined=20000, hold_s=0.2)
     s = status(bin_dir, sock)
     cs = s["control_socket"]
     if cs["closed_garbage"] < 1 or cs["closed_overlong"] < 1:
