@@ -82,33 +82,26 @@ hal::SerialSettings canSerialSettings(const CanConfig& c) {
   return {c.device, c.baud, {ns(c.reopen_min_s), ns(c.reopen_max_s)}};
 }
 
-std::unique_ptr<hal::HmacSha256> loadAuthenticator(const std::string& key_file) {
-  if (key_file.empty()) return nullptr;
+namespace {
+/// The key of `key_file`, named by the configuration key that gave it; `why` ends the message.
+std::unique_ptr<hal::HmacSha256> loadKey(const std::string& key, const std::string& key_file,
+                                         const std::string& why = {}) {
   try {
     return std::make_unique<hal::HmacSha256>(hal::loadHmacKeyFile(key_file));
   } catch (const std::exception& e) {
-    throw ConfigError(e.what());
+    throw ConfigError(key + ": " + e.what() + why);
   }
 }
+}  // namespace
 
 std::unique_ptr<hal::HmacSha256> udpAuthenticator(const UdpConfig& c) {
   if (c.authentication == "none") return nullptr;
-  try {
-    return std::make_unique<hal::HmacSha256>(hal::loadHmacKeyFile(c.hmac_key_file));
-  } catch (const std::exception& e) {
-    throw ConfigError("hal.udp.hmac_key_file: " + std::string(e.what()) +
-                      " (hal.udp.authentication = \"hmac\" needs the key the senders sign with)");
-  }
+  return loadKey("hal.udp.hmac_key_file", c.hmac_key_file,
+                 " (hal.udp.authentication = \"hmac\" needs the key the senders sign with)");
 }
 
 std::unique_ptr<hal::HmacSha256> walkersimSigner(const UdpConfig& udp, const WalkersimConfig& w) {
-  if (!w.hmac_key_file.empty()) {
-    try {
-      return std::make_unique<hal::HmacSha256>(hal::loadHmacKeyFile(w.hmac_key_file));
-    } catch (const std::exception& e) {
-      throw ConfigError("walkersim.hmac_key_file: " + std::string(e.what()));
-    }
-  }
+  if (!w.hmac_key_file.empty()) return loadKey("walkersim.hmac_key_file", w.hmac_key_file);
   return udpAuthenticator(udp);
 }
 

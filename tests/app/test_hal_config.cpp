@@ -43,15 +43,33 @@ TEST(HalConfig, BadValuesAreRefusedNamingTheKey) {
             std::string::npos);
 }
 
-TEST(HalConfig, AMissingKeyFileIsAConfigErrorNamingIt) {
-  EXPECT_EQ(loadAuthenticator(""), nullptr);
+TEST(HalConfig, AMissingKeyFileIsAConfigErrorNamingTheKeyAndTheFile) {
+  UdpConfig c;
+  c.hmac_key_file = "/nonexistent/udp.key";
   try {
-    loadAuthenticator("/nonexistent/udp.key");
+    udpAuthenticator(c);
     FAIL() << "accepted";
   } catch (const ConfigError& e) {
-    EXPECT_NE(std::string(e.what()).find("/nonexistent/udp.key: cannot read HMAC key file"),
+    EXPECT_NE(std::string(e.what()).find("hal.udp.hmac_key_file: /nonexistent/udp.key: cannot "
+                                         "read HMAC key file"),
               std::string::npos);
   }
+  WalkersimConfig w;
+  w.hmac_key_file = "/nonexistent/sim.key";
+  try {
+    walkersimSigner(c, w);
+    FAIL() << "accepted";
+  } catch (const ConfigError& e) {
+    EXPECT_NE(std::string(e.what()).find("walkersim.hmac_key_file: /nonexistent/sim.key"),
+              std::string::npos);
+  }
+  c.authentication = "none";
+  EXPECT_EQ(udpAuthenticator(c), nullptr);
+  EXPECT_EQ(walkersimSigner(c, {}), nullptr);  // unsigned: nothing asks for a key
+  EXPECT_EQ(simulatedUdpAuthenticator(c), nullptr);
+  c.authentication = "hmac";
+  EXPECT_NE(simulatedUdpAuthenticator(c), nullptr);
+  EXPECT_EQ(simulatedUdpAuthenticator(c), simulatedUdpAuthenticator(c));  // one per process
 }
 
 }  // namespace

@@ -4,11 +4,13 @@
 // Checked: a frame is accepted by at most one message, only with its identifier and DBC length;
 // accepted values are finite and inside the signal's range; re-encoding an accepted message
 // gives the very frame back (every bit of every accepted frame is a defined signal or a zero
-// reserved bit); a refusal is a named error.
+// reserved bit) — but for an int16 of −32768, which the decoders accept (the DBC's range) and the
+// encoders never send (they saturate symmetrically at ±32767); a refusal is a named error.
 #include <cmath>
 #include <cstddef>
 #include <cstdint>
 #include <cstring>
+#include <type_traits>
 
 #include "fuzz_check.hpp"
 #include "walker/protocol/wheel_frames.hpp"
@@ -20,6 +22,13 @@ using namespace walker::protocol;
 bool named(FrameError e) {
   const char* name = toString(e);
   return name != nullptr && name[0] != '\0' && std::strcmp(name, "unknown") != 0;
+}
+
+/// The frame walkerd's encoder makes of a decoded four-int16 message: −32768 becomes −32767.
+CanFrame symmetric(CanFrame f) {
+  for (std::size_t i = 0; i < 8; i += 2)
+    if (f.data[i] == 0x00 && f.data[i + 1] == 0x80) f.data[i] = 0x01;
+  return f;
 }
 
 /// Decodes `f` as message M; on success checks the re-encoding and `inRange`. Returns whether it
@@ -35,7 +44,11 @@ bool check(const CanFrame& f, std::uint32_t id, std::uint8_t dlc, InRange inRang
   FUZZ_CHECK(inRange(m));
   CanFrame again;
   FUZZ_CHECK(encode(m, again) == FrameError::kOk);
-  FUZZ_CHECK(again == f);
+  if constexpr (std::is_same_v<M, WheelCommandFrame> || std::is_same_v<M, DriveFeedbackFrame>) {
+    FUZZ_CHECK(again == symmetric(f));
+  } else {
+    FUZZ_CHECK(again == f);
+  }
   return true;
 }
 
@@ -65,7 +78,8 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
   accepted += check<DriveFeedbackFrame>(f, kDriveFeedbackId, 8, [](const DriveFeedbackFrame& m) {
     return vec4Within(m.wheel_speed_mps, kWheelSpeedScale);
   });
-  accepted += check<HeartbeatFrame>(f, kHeartbeatId, 3, [](const HeartbeatFrame&) { return true; });
+  accepted += check<HeartbeatFrame>(f, kHeartbeatId, 3,
+                                    [](const HeartbeatFrame& m) { return m.mode <= 4; });
   accepted += check<DriveStatusFrame>(f, kDriveStatusId, 4, [](const DriveStatusFrame& m) {
     return static_cast<std::uint8_t>(m.state) <= 2 && m.fault_wheels <= 0x0F;
   });

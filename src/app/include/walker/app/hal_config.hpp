@@ -75,12 +75,9 @@ protocol::WitMotionConfig witMotionConfig(const ImuConfig& c);
 hal::SerialSettings imuSerialSettings(const ImuConfig& c);
 hal::SerialSettings canSerialSettings(const CanConfig& c);
 
-/// The authenticator of a key file (nullptr when `key_file` is empty). Throws ConfigError naming
-/// the key file when it cannot be used.
-std::unique_ptr<hal::HmacSha256> loadAuthenticator(const std::string& key_file);
-
 /// The receiver's authenticator on real devices: hal.udp.hmac_key_file's key, nullptr when
-/// hal.udp.authentication = "none".
+/// hal.udp.authentication = "none". Throws ConfigError naming the configuration key, the file and
+/// the problem when the key cannot be used (so does walkersimSigner).
 std::unique_ptr<hal::HmacSha256> udpAuthenticator(const UdpConfig& c);
 /// What walkersim signs with: walkersim.hmac_key_file, else hal.udp's key; nullptr (unsigned)
 /// when neither applies.
