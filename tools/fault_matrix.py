@@ -39,7 +39,7 @@ import time
 HERE = os.path.dirname(os.path.abspath(__file__))
 sys.path.insert(0, HERE)
 from walker_rig import (device_args, flood_control_socket, free_udp_port,  # noqa: E402
-                        start_walkersim)
+                        poll, start_walkersim)
 
 SAFE_STOP, TRACK = 4, 1
 HANG_GUARD_S = 60.0
@@ -59,13 +59,10 @@ ATTEMPTS = 3  # runs of a row before a disturbed machine is the row's failure
 OVERRUNS = 16  # control::Cause::kOverruns
 
 def wait_for(predicate, what, timeout=HANG_GUARD_S):
-    deadline = time.monotonic() + timeout
-    while time.monotonic() < deadline:
-        value = predicate()
-        if value:
-            return value
-        time.sleep(0.02)
-    raise RowFailure(f"timed out waiting for {what}")
+    value = poll(predicate, timeout)
+    if not value:
+        raise RowFailure(f"timed out waiting for {what}")
+    return value
 
 
 def get(d, path):

@@ -134,23 +134,19 @@ def windows_between(bin_dir, sock, first_cycle, count):
 
 def run(a):
     work = tempfile.mkdtemp(prefix="walker_auth_")
-    key_file = os.path.join(work, "udp.key")
-    with open(key_file, "w") as f:
-        f.write(secrets.token_hex(32) + "\n")
-    os.chmod(key_file, 0o600)
+    # The rig's key (WORK/udp.key, made by walkerctl udp-key): start_walkersim signs with it and
+    # device_args gives it to walkerd. The spoofer signs with another.
     wrong = secrets.token_bytes(32)
     port = free_udp_port()
     relay = Relay(port)
     relay.start()
     # walkersim sends to the relay (its hal.udp.bind here), the relay to walkerd's port.
-    sim, _ = start_walkersim(a.bin, a.config, work, relay.port, 0, HANG_GUARD_S,
-                             ["--set", f'walkersim.hmac_key_file="{key_file}"'])
+    sim, _ = start_walkersim(a.bin, a.config, work, relay.port, 0, HANG_GUARD_S)
     sock = os.path.join(work, "walkerd.sock")
     model = os.path.join(os.path.dirname(os.path.abspath(a.config)), "fall_model.bin")
     d = subprocess.Popen(
         [os.path.join(a.bin, "walkerd"), "--config", a.config, "--control-socket", sock,
-         "--set", f'fall.model_file="{model}"', "--set", f'hal.udp.hmac_key_file="{key_file}"',
-         *device_args(work, port)],
+         "--set", f'fall.model_file="{model}"', *device_args(work, port)],
         stdout=open(os.path.join(work, "walkerd.out"), "w"),
         stderr=open(os.path.join(work, "walkerd.err"), "w"))
     out = {"machine": "the project's 2-core Debian 12 KVM guest", "rate": a.rate}

@@ -16,6 +16,18 @@ def free_udp_port():
     return port
 
 
+def poll(predicate, timeout):
+    """predicate()'s first true value within `timeout` seconds (checked every 20 ms), else None.
+    A bound on a hang, never a judgement of how fast the machine is."""
+    deadline = time.monotonic() + timeout
+    while time.monotonic() < deadline:
+        value = predicate()
+        if value:
+            return value
+        time.sleep(0.02)
+    return None
+
+
 def key_file(bin_dir, work):
     """WORK/udp.key, the datagrams' HMAC key of this rig (made by `walkerctl udp-key` once)."""
     path = os.path.join(work, "udp.key")

@@ -35,7 +35,7 @@ import time
 
 sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "..", "tools"))
 from walker_rig import (device_args, flood_control_socket, free_udp_port,  # noqa: E402
-                        start_walkersim)
+                        poll, start_walkersim)
 
 
 def fail(message):
@@ -44,13 +44,10 @@ def fail(message):
 
 
 def wait_for(predicate, what, timeout=30.0):
-    deadline = time.monotonic() + timeout
-    while time.monotonic() < deadline:
-        value = predicate()
-        if value:
-            return value
-        time.sleep(0.02)
-    fail(f"timed out waiting for {what}")
+    value = poll(predicate, timeout)
+    if not value:
+        fail(f"timed out waiting for {what}")
+    return value
 
 
 class Daemon:
