@@ -101,12 +101,16 @@ bench: build
 	$(BUILD)/bin/walker-bench
 
 # Retrains the fall model from the raw SisFall archives (Debian's PyTorch, CPU, single thread,
-# seeds fixed; about 30 min on the project machine): writes config/fall_model.bin and
-# tests/data/fall/, prints progress and the validation (and held-out test) metrics.
+# seeds fixed; under an hour on the project machine): writes config/fall_model.bin and
+# tests/data/fall/, prints progress and the validation (and held-out test) metrics, and draws
+# the alarm's trade-off curve and reliability diagram (build/fall-train/fall_*.png; the
+# committed ones are docs/img/fall_*.png).
 SISFALL ?= ../shared/data/sisfall
 train:
 	@tools/install-deps.sh --with-training
 	nice -n 10 $(PYTHON) tools/train_fall.py --data $(SISFALL)
+	$(PYTHON) tools/plot_fall_tradeoff.py build/fall-train/report.json -o build/fall-train/fall \
+	  --markdown build/fall-train/tradeoff.md
 
 # The fuzzers' long runs (docs/fuzzing.md): 1,000,000 executions each (FUZZ_RUNS), corpus kept
 # in $(FUZZ_BUILD)/corpus/, execs and coverage per fuzzer in $(FUZZ_BUILD)/fuzz-summary.txt.

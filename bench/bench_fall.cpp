@@ -1,8 +1,8 @@
-// The fall predictor's per-sample cost (issue 4: one step of both LSTM layers + attention
-// ≤ 3 µs for 2×32 on the project machine). Besides Google Benchmark's mean time per iteration,
-// each benchmark times every step on its own and reports the median and p99 of those times
-// (counters p50_us, p99_us, max_us; call_times.hpp): a control loop cares about the tail, not the
-// mean.
+// The fall predictor's per-sample cost (issues 4 and 14: one step of both LSTM layers +
+// attention + output, median ≤ 3 µs and p99 ≤ 6 µs for 2×32 on the project machine). Besides Google
+// Benchmark's mean time per iteration, each benchmark times every step on its own and reports the
+// median and p99 of those times (counters p50_us, p99_us, max_us; call_times.hpp): a control loop
+// cares about the tail, not the mean.
 #include <benchmark/benchmark.h>
 
 #include <cmath>
@@ -33,7 +33,7 @@ using StepTimes = walker::bench::CallTimes;
 
 template <int H>
 void BM_FallNetworkStep(benchmark::State& state) {
-  using Net = FallNetwork<6, H, H, H, 25>;
+  using Net = FallNetwork<walker::predict::kFallInputs, H, H, H, 25>;
   auto net = std::make_unique<Net>(randomWeights<typename Net::Weights>(1));
   typename Net::Input x = Net::Input::Constant(0.1F);
   StepTimes times;
@@ -45,16 +45,18 @@ void BM_FallNetworkStep(benchmark::State& state) {
   times.report(state);
 }
 BENCHMARK(BM_FallNetworkStep<32>)->Name("BM_FallNetworkStep/2x32");
+BENCHMARK(BM_FallNetworkStep<48>)->Name("BM_FallNetworkStep/2x48");
 BENCHMARK(BM_FallNetworkStep<64>)->Name("BM_FallNetworkStep/2x64");
 
 /// The two LSTM layers alone (the issue's reference point: 1.35 µs for 2×32 in plain Eigen).
 template <int H>
 void BM_LstmLayersStep(benchmark::State& state) {
-  using Net = FallNetwork<6, H, H, H, 25>;
+  using Net = FallNetwork<walker::predict::kFallInputs, H, H, H, 25>;
   const auto w = randomWeights<typename Net::Weights>(2);
-  auto l1 = std::make_unique<walker::predict::LstmLayer<6, H>>(w.lstm1);
+  auto l1 = std::make_unique<walker::predict::LstmLayer<walker::predict::kFallInputs, H>>(w.lstm1);
   auto l2 = std::make_unique<walker::predict::LstmLayer<H, H>>(w.lstm2);
-  Eigen::Matrix<float, 6, 1> x = Eigen::Matrix<float, 6, 1>::Constant(0.1F);
+  Eigen::Matrix<float, walker::predict::kFallInputs, 1> x =
+      Eigen::Matrix<float, walker::predict::kFallInputs, 1>::Constant(0.1F);
   StepTimes times;
   float phase = 0.0F;
   for (auto _ : state) {
@@ -65,6 +67,21 @@ void BM_LstmLayersStep(benchmark::State& state) {
 }
 BENCHMARK(BM_LstmLayersStep<32>)->Name("BM_LstmLayersStep/2x32");
 BENCHMARK(BM_LstmLayersStep<64>)->Name("BM_LstmLayersStep/2x64");
+
+/// The input channels of one model step (issue 14's feature set 1: norms, jerk, tilt).
+void BM_FallFeaturesStep(benchmark::State& state) {
+  walker::predict::FallFeatures f(50.0);
+  walker::predict::FallFeatures::Raw x;
+  x << 0.1, 0.2, 9.81, 0.0, 0.1, 0.0;
+  StepTimes times;
+  double phase = 0.0;
+  for (auto _ : state) {
+    x(0) = std::sin(phase += 0.1);
+    times.time([&] { benchmark::DoNotOptimize(f.step(x).data()); });
+  }
+  times.report(state);
+}
+BENCHMARK(BM_FallFeaturesStep);
 
 /// What the loop pays per IMU sample at 400 Hz: mounting, checks, resampling, and on every 8th
 /// sample a model step and the alarm.

@@ -26,7 +26,7 @@ import numpy as np
 import torch
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
-from fall import alarm, modelfile, sisfall, vectors  # noqa: E402
+from fall import alarm, calibration, features, modelfile, sisfall, vectors  # noqa: E402
 from fall.model import FallNet  # noqa: E402
 
 # Subject split, fixed before any training (docs/fall_predictor.md). Validation chooses the
@@ -117,6 +117,19 @@ def labels_for(trial: dict, args) -> np.ndarray:
     return y
 
 
+def step_weights(trial: dict, y: np.ndarray, args) -> np.ndarray:
+    """Loss weight of each step: 0 where ignored, 1 for negatives, and for positives pos_weight
+    × (1 + early_weight · time before impact / pre_s): an alarm is worth more the earlier it
+    comes (a loss that weighs time-to-impact, issue 14), so the network is pushed to commit
+    at the start of the falling phase rather than near the impact."""
+    w = np.where(y == IGNORE, 0.0, 1.0)
+    if trial["fall"]:
+        before = np.clip((trial["impact_ns"] - step_times_ns(len(y))) * 1e-9, 0.0, None)
+        pos = args.pos_weight * (1.0 + args.early_weight * before / args.pre_s)
+        w = np.where(y == 1, pos, w)
+    return w.astype(np.float32)
+
+
 # ---------------------------------------------------------------------------------------------
 # Placement: SisFall is a waist (belt) sensor, the walker's IMU is on the chest.
 
@@ -203,8 +216,15 @@ def normalise(x: np.ndarray, mean: np.ndarray, std: np.ndarray) -> np.ndarray:
     return ((x - mean) / std).astype(np.float32)
 
 
-def predict(net: FallNet, xs: list[np.ndarray], mean, std, batch: int = 64) -> list[np.ndarray]:
-    """P(fall) per step for whole sequences (streaming-equivalent)."""
+def model_inputs(xb: np.ndarray, feature_set: int) -> np.ndarray:
+    """(B, T, 6) raw model-step averages, each row from a fresh start → the network's channels
+    (features.py; feature set 0 = the six raw channels of format 1, kept for comparison runs)."""
+    return features.features(xb, MODEL_RATE_HZ) if feature_set else xb
+
+
+def logits_for(net: FallNet, xs: list[np.ndarray], mean, std, feature_set: int,
+               batch: int = 64) -> list[np.ndarray]:
+    """z₁ − z₀ (the log-odds of a fall) per step for whole sequences (streaming-equivalent)."""
     net.eval()
     out: list = [None] * len(xs)
     order = sorted(range(len(xs)), key=lambda i: len(xs[i]))
@@ -212,13 +232,21 @@ def predict(net: FallNet, xs: list[np.ndarray], mean, std, batch: int = 64) -> l
         for b in range(0, len(order), batch):
             idx = order[b:b + batch]
             tmax = max(len(xs[i]) for i in idx)
-            xb = np.zeros((len(idx), tmax, 6), dtype=np.float32)
+            xb = np.zeros((len(idx), tmax, 6))
             for j, i in enumerate(idx):
-                xb[j, :len(xs[i])] = normalise(xs[i], mean, std)
-            p = net.probability(torch.from_numpy(xb)).numpy()
+                xb[j, :len(xs[i])] = xs[i]
+            z = net(torch.from_numpy(normalise(model_inputs(xb, feature_set), mean, std)))
+            z = (z[..., 1] - z[..., 0]).double().numpy()
             for j, i in enumerate(idx):
-                out[i] = p[j, :len(xs[i])].astype(np.float64)
+                out[i] = z[j, :len(xs[i])]
     return out
+
+
+def probabilities(logits: list[np.ndarray], scale: float = 1.0, offset: float = 0.0):
+    """P = σ(scale · z + offset) in float32, as the exported network computes it after the
+    calibration is folded into its output layer."""
+    return [(1.0 / (1.0 + np.exp(-(scale * z + offset)))).astype(np.float32).astype(np.float64)
+            for z in logits]
 
 
 def trial_level_loss(logits: torch.Tensor, y: torch.Tensor) -> torch.Tensor:
@@ -258,12 +286,29 @@ def metrics_for(trials, probs, threshold, on_steps) -> dict:
                            len(trials) - falls)
 
 
-def choose_alarm(trials, probs, args) -> tuple[dict, dict]:
-    """Threshold and debounce that maximise F1 on these trials among those with a mean lead
-    time ≥ min_lead_s (if none reaches it: the best F1); ties go to the longer lead time."""
-    best = None
+# Issue 14's targets. The operating point (and the epoch) chosen is the one closest to them: the
+# smallest sum of shortfalls, Σ max(0, target − value), the rates as fractions and the lead
+# times in seconds — so 10 ms of lead weigh as much as one point of precision. Ties go to F1,
+# then to the longer mean lead. A point meeting every target has shortfall 0.
+TARGETS = {"precision": 0.98, "sensitivity": 0.98, "specificity": 0.985}
+
+
+def shortfall(m: dict, args) -> float:
+    lead = m["lead_time_s"]
+    have = {**{k: m[k] for k in TARGETS}, "mean": lead["mean"], "p10": lead["p10"]}
+    want = {**TARGETS, "mean": args.min_lead_s, "p10": args.min_p10_s}
+    return sum(max(0.0, want[k] - have[k]) for k in want)
+
+
+def operating_key(m: dict, args) -> tuple:
+    return (-round(shortfall(m, args), 6), round(m["f1"], 6), m["lead_time_s"]["mean"])
+
+
+def alarm_grid(trials, probs, args) -> list[dict]:
+    """Every (threshold, debounce) of the search with its metrics: the trade-off curve."""
     debounces = range(0, args.max_debounce_steps + 1)
     falls = sum(t["fall"] for t in trials)
+    grid = []
     for t in np.round(np.arange(args.threshold_min, 0.9901, 0.01), 2):
         threshold = float(np.float32(t))  # the value the model file stores and C++ compares
         # First onset of every trial for every debounce from one run-length pass per trial.
@@ -271,12 +316,18 @@ def choose_alarm(trials, probs, args) -> tuple[dict, dict]:
         for d in debounces:
             outs = [alarm.score_trial(t["fall"], None if o[d] is None else (o[d] + 1) * STEP_NS,
                                       t["impact_ns"]) for t, o in zip(trials, onsets)]
-            m = alarm.summarise(outs, falls, len(trials) - falls)
-            ok = m["lead_time_s"]["mean"] >= args.min_lead_s
-            key = (ok, round(m["f1"], 6), m["lead_time_s"]["mean"])
-            if best is None or key > best[0]:
-                best = (key, {"threshold": threshold, "debounce_s": d / MODEL_RATE_HZ}, m)
-    return best[1], best[2]
+            grid.append({"threshold": threshold, "debounce_s": d / MODEL_RATE_HZ,
+                         "metrics": alarm.summarise(outs, falls, len(trials) - falls)})
+    return grid
+
+
+def choose_alarm(trials, probs, args) -> tuple[dict, dict, list[dict]]:
+    """The operating point of the grid with the best operating_key (ties: the first, i.e. the
+    lower threshold and shorter debounce)."""
+    grid = alarm_grid(trials, probs, args)
+    best = max(grid, key=lambda g: operating_key(g["metrics"], args))
+    return ({"threshold": best["threshold"], "debounce_s": best["debounce_s"]}, best["metrics"],
+            grid)
 
 
 def per_type(trials, probs, threshold, on_steps) -> dict:
@@ -289,18 +340,57 @@ def per_type(trials, probs, threshold, on_steps) -> dict:
 
 
 def fmt(m: dict) -> str:
+    lead = m["lead_time_s"]
     return (f"precision {100 * m['precision']:.1f} %, sensitivity {100 * m['sensitivity']:.1f} %, "
             f"specificity {100 * m['specificity']:.1f} %, F1 {m['f1']:.3f}, lead time mean "
-            f"{m['lead_time_s']['mean']:.3f} s (median {m['lead_time_s']['median']:.3f}, min "
-            f"{m['lead_time_s']['min']:.3f}); TP {m['tp']} FP {m['fp']} FN {m['fn']} TN {m['tn']}")
+            f"{lead['mean']:.3f} s (p10 {lead['p10']:.3f}, median {lead['median']:.3f}, min "
+            f"{lead['min']:.3f}); TP {m['tp']} FP {m['fp']} FN {m['fn']} TN {m['tn']}")
+
+
+def labelled_steps(trials, values, args) -> tuple[np.ndarray, np.ndarray]:
+    """(values, labels) of every labelled step (ignored steps dropped), trial after trial."""
+    vs, ys = [], []
+    for t, v in zip(trials, values):
+        y = labels_for(t, args)
+        vs.append(v[y != IGNORE])
+        ys.append(y[y != IGNORE])
+    return np.concatenate(vs), np.concatenate(ys).astype(np.float64)
+
+
+def calibration_report(trials, logits, args) -> dict:
+    """Platt fit on all the validation subjects (what the file ships) with its ECE and
+    reliability diagram there, and the honest figure: each subject's steps calibrated by a fit
+    on the other validation subjects only (leave one subject out), pooled."""
+    z, y = labelled_steps(trials, logits, args)
+    scale, offset = calibration.fit_platt(z, y)
+    raw = 1.0 / (1.0 + np.exp(-z))
+    cal = 1.0 / (1.0 + np.exp(-(scale * z + offset)))
+    subjects = np.concatenate([[t["subject"]] * int((labels_for(t, args) != IGNORE).sum())
+                               for t in trials])
+    crossed = np.empty_like(cal)
+    for s in sorted(set(subjects)):
+        a, b = calibration.fit_platt(z[subjects != s], y[subjects != s])
+        crossed[subjects == s] = 1.0 / (1.0 + np.exp(-(a * z[subjects == s] + b)))
+    return {"scale": scale, "offset": offset, "steps": len(z), "positive_steps": int(y.sum()),
+            "ece_uncalibrated": calibration.ece(raw, y), "ece": calibration.ece(cal, y),
+            "ece_leave_one_subject_out": calibration.ece(crossed, y),
+            "reliability": calibration.reliability(cal, y),
+            "reliability_uncalibrated": calibration.reliability(raw, y)}
+
+
+def validate(net, val, mean, std, args) -> tuple[dict, dict, dict, list]:
+    """Validation at one epoch: log-odds, calibration, the operating point on calibrated P."""
+    logits = logits_for(net, [t["x"] for t in val], mean, std, args.features)
+    cal = calibration_report(val, logits, args)
+    probs = probabilities(logits, cal["scale"], cal["offset"])
+    choice, m, grid = choose_alarm(val, probs, args)
+    return choice, m, cal, grid
 
 
 # ---------------------------------------------------------------------------------------------
 
 
-def main() -> int:
-    here = os.path.dirname(os.path.abspath(__file__))
-    root = os.path.dirname(here)
+def parse_args(root: str):
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--data", default=os.path.join(root, "..", "shared", "data", "sisfall"))
     ap.add_argument("--model-out", default=os.path.join(root, "config", "fall_model.bin"))
@@ -313,12 +403,19 @@ def main() -> int:
     ap.add_argument("--batch", type=int, default=32)
     ap.add_argument("--crop-steps", type=int, default=400)
     ap.add_argument("--lr", type=float, default=3e-3)
+    ap.add_argument("--features", type=int, choices=(0, features.FEATURE_SET),
+                    default=features.FEATURE_SET,
+                    help="input feature set (0: the six raw channels, for comparison runs only: "
+                         "model-file format 2 stores feature set 1)")
     ap.add_argument("--pos-weight", type=float, default=2.0)
+    ap.add_argument("--early-weight", type=float, default=1.0,
+                    help="positive steps weigh pos_weight · (1 + this · time before impact "
+                         "/ pre_s)")
     ap.add_argument("--mil-weight", type=float, default=1.0,
                     help="weight of the per-window extreme-step loss (trial_level_loss)")
     ap.add_argument("--hidden", type=int, default=32)
     ap.add_argument("--window-s", type=float, default=0.5)
-    ap.add_argument("--pre-s", type=float, default=1.0)
+    ap.add_argument("--pre-s", type=float, default=1.5)
     ap.add_argument("--grey-s", type=float, default=0.5)
     ap.add_argument("--post-ignore-s", type=float, default=1.0)
     ap.add_argument("--yaw-deg", type=float, default=20.0)
@@ -326,13 +423,23 @@ def main() -> int:
     ap.add_argument("--acc-scale-min", type=float, default=0.8)
     ap.add_argument("--acc-scale-max", type=float, default=1.4)
     ap.add_argument("--clean-fraction", type=float, default=0.2)
-    ap.add_argument("--min-lead-s", type=float, default=0.3)
-    ap.add_argument("--threshold-min", type=float, default=0.3)
+    ap.add_argument("--min-lead-s", type=float, default=0.45)
+    ap.add_argument("--min-p10-s", type=float, default=0.2)
+    ap.add_argument("--threshold-min", type=float, default=0.05)
     ap.add_argument("--max-debounce-steps", type=int, default=10)
     ap.add_argument("--subjects", help="comma-separated subset (quick pipeline checks)")
     ap.add_argument("--validate-every", type=int, default=2, help="epochs between validations")
     ap.add_argument("--no-export", action="store_true", help="train and report only")
-    args = ap.parse_args()
+    ap.add_argument("--no-test", action="store_true",
+                    help="leave the test subjects unevaluated (comparison runs: the test subjects "
+                         "are evaluated once, on the model finally chosen)")
+    return ap.parse_args()
+
+
+def main() -> int:
+    here = os.path.dirname(os.path.abspath(__file__))
+    root = os.path.dirname(here)
+    args = parse_args(root)
 
     torch.set_num_threads(args.threads)
     torch.manual_seed(args.seed)
@@ -353,22 +460,23 @@ def main() -> int:
         log("need training and validation subjects")
         return 2
 
-    allx = np.concatenate([t["x"] for t in train])
+    allx = np.concatenate([model_inputs(t["x"][None], args.features)[0] for t in train])
     mean, std = modelfile.stored_normalisation(allx.mean(axis=0), allx.std(axis=0))
+    channels = allx.shape[1]
     ys = [labels_for(t, args) for t in train]
+    ws = [step_weights(t, y, args) for t, y in zip(train, ys)]
     pos = sum(int((y == 1).sum()) for y in ys)
     log(f"labels: {pos} positive steps of {sum(len(y) for y in ys)} "
-        f"(pre {args.pre_s} s, grey {args.grey_s} s, post-ignore {args.post_ignore_s} s)")
+        f"(pre {args.pre_s} s, grey {args.grey_s} s, post-ignore {args.post_ignore_s} s, "
+        f"early weight {args.early_weight}); {channels} input channels")
 
     window = int(round(args.window_s * MODEL_RATE_HZ))
-    net = FallNet(6, args.hidden, args.hidden, args.hidden, window)
+    net = FallNet(channels, args.hidden, args.hidden, args.hidden, window)
     opt = torch.optim.Adam(net.parameters(), lr=args.lr)
     per_epoch = math.ceil(len(make_crops(train, args.crop_steps, np.random.default_rng(0)))
                           / args.batch)
     sched = torch.optim.lr_scheduler.OneCycleLR(opt, max_lr=args.lr, pct_start=0.15,
                                                 total_steps=args.epochs * per_epoch)
-    loss_fn = torch.nn.CrossEntropyLoss(weight=torch.tensor([1.0, args.pos_weight]),
-                                        ignore_index=IGNORE)
     best = None
     history = []
     for epoch in range(1, args.epochs + 1):
@@ -378,14 +486,20 @@ def main() -> int:
         bl = batches(make_crops(train, args.crop_steps, rng), args.batch, rng)
         for bi, b in enumerate(bl):
             tmax = max(c[2] - c[1] for c in b)
-            xb = np.zeros((len(b), tmax, 6), dtype=np.float32)
+            xr = np.zeros((len(b), tmax, 6))
             yb = np.full((len(b), tmax), IGNORE, dtype=np.int64)
+            wb = np.zeros((len(b), tmax), dtype=np.float32)
             for j, (i, s, e) in enumerate(b):
-                xb[j, :e - s] = normalise(augment(train[i]["x"][s:e], rng, args), mean, std)
+                xr[j, :e - s] = augment(train[i]["x"][s:e], rng, args)
                 yb[j, :e - s] = ys[i][s:e]
+                wb[j, :e - s] = ws[i][s:e]
+            xb = normalise(model_inputs(xr, args.features), mean, std)
             logits = net(torch.from_numpy(xb))
             yt = torch.from_numpy(yb)
-            loss = loss_fn(logits.reshape(-1, 2), yt.reshape(-1))
+            wt = torch.from_numpy(wb)
+            ce = torch.nn.functional.cross_entropy(logits.reshape(-1, 2),
+                                                   yt.clamp(min=0).reshape(-1), reduction="none")
+            loss = (ce * wt.reshape(-1)).sum() / wt.sum()
             if args.mil_weight > 0:
                 loss = loss + args.mil_weight * trial_level_loss(logits, yt)
             opt.zero_grad()
@@ -401,36 +515,46 @@ def main() -> int:
             log(f"epoch {epoch}/{args.epochs} ({time.time() - t0:.0f} s): loss {total / count:.4f}")
             continue
         t1 = time.time()
-        probs = predict(net, [t["x"] for t in val], mean, std)
-        t2 = time.time()
-        choice, m = choose_alarm(val, probs, args)
-        log(f"epoch {epoch}: training {t1 - t0:.0f} s, validation pass {t2 - t1:.0f} s, "
-            f"alarm search {time.time() - t2:.0f} s")
-        history.append({"epoch": epoch, "loss": total / count, "validation": m, "alarm": choice})
+        choice, m, cal, _ = validate(net, val, mean, std, args)
+        log(f"epoch {epoch}: training {t1 - t0:.0f} s, validation {time.time() - t1:.0f} s")
+        history.append({"epoch": epoch, "loss": total / count, "validation": m, "alarm": choice,
+                        "ece": cal["ece"]})
         log(f"epoch {epoch}/{args.epochs} ({time.time() - t0:.0f} s): loss {total / count:.4f}; "
             f"validation at threshold {choice['threshold']:.2f}, debounce "
-            f"{choice['debounce_s']:.2f} s: {fmt(m)}")
-        key = (m["lead_time_s"]["mean"] >= args.min_lead_s, round(m["f1"], 6),
-               m["lead_time_s"]["mean"])
+            f"{choice['debounce_s']:.2f} s: {fmt(m)}; ECE {cal['ece']:.4f}; shortfall "
+            f"{shortfall(m, args):.4f}")
+        key = operating_key(m, args)
         if best is None or key > best[0]:
-            best = (key, epoch, {k: v.clone() for k, v in net.state_dict().items()}, choice, m)
+            best = (key, epoch, {k: v.clone() for k, v in net.state_dict().items()})
 
-    _, epoch, state, choice, vm = best
+    _, epoch, state = best
     net.load_state_dict(state)
+    # Calibrate on the validation subjects, fold it into the output layer, then choose the alarm
+    # on what the exported network computes (float32, as the C++ does).
+    cal = calibration_report(val, logits_for(net, [t["x"] for t in val], mean, std, args.features),
+                             args)
+    calibration.fold(net, cal["scale"], cal["offset"])
+    val_probs = probabilities(logits_for(net, [t["x"] for t in val], mean, std, args.features))
+    choice, vm, grid = choose_alarm(val, val_probs, args)
     on_steps = alarm.steps_for(choice["debounce_s"], MODEL_RATE_HZ)
     log(f"chosen: epoch {epoch}, threshold {choice['threshold']:.2f}, debounce "
-        f"{choice['debounce_s']:.2f} s")
-    val_probs = predict(net, [t["x"] for t in val], mean, std)
+        f"{choice['debounce_s']:.2f} s; calibration scale {cal['scale']:.4f} offset "
+        f"{cal['offset']:.4f}: ECE {cal['ece_uncalibrated']:.4f} → {cal['ece']:.4f} "
+        f"(leave one subject out {cal['ece_leave_one_subject_out']:.4f})")
     report = {"split": {k: sorted({t["subject"] for t in v}) for k, v in split.items()},
               "epoch": epoch, "alarm": choice, "args": vars(args), "history": history,
-              "validation": metrics_for(val, val_probs, choice["threshold"], on_steps),
+              "calibration": cal, "validation": vm, "tradeoff": grid,
               "validation_per_type": per_type(val, val_probs, choice["threshold"], on_steps)}
     log(f"VALIDATION ({','.join(report['split']['validation'])}): {fmt(report['validation'])}")
-    if test:
-        test_probs = predict(net, [t["x"] for t in test], mean, std)
+    if test and not args.no_test:
+        test_probs = probabilities(logits_for(net, [t["x"] for t in test], mean, std,
+                                              args.features))
         report["test"] = metrics_for(test, test_probs, choice["threshold"], on_steps)
         report["test_per_type"] = per_type(test, test_probs, choice["threshold"], on_steps)
-        log(f"TEST ({','.join(report['split']['test'])}): {fmt(report['test'])}")
+        tz, ty = labelled_steps(test, test_probs, args)
+        report["test_ece"] = calibration.ece(tz, ty)
+        log(f"TEST ({','.join(report['split']['test'])}): {fmt(report['test'])}; "
+            f"ECE {report['test_ece']:.4f}")
     os.makedirs(os.path.dirname(os.path.abspath(args.report)), exist_ok=True)
     with open(args.report, "w") as f:
         json.dump(report, f, indent=1)
@@ -439,15 +563,23 @@ def main() -> int:
     log(f"report: {args.report} (and the weights beside it, .pt)")
     if args.no_export:
         return 0
+    if args.features != features.FEATURE_SET:
+        log(f"not exported: model-file format {modelfile.VERSION} stores feature set "
+            f"{features.FEATURE_SET}")
+        return 0
 
     alarm_params = {"threshold": choice["threshold"], "debounce_s": choice["debounce_s"],
                     "release_threshold": RELEASE_FRACTION * choice["threshold"],
                     "release_s": RELEASE_S}
     metadata = {"trainer": "tools/train_fall.py", "dataset": "SisFall (Sucerquia et al. 2017)",
                 "split": report["split"], "epoch": epoch, "seed": args.seed,
-                "torch": torch.__version__, "labels": {"pre_s": args.pre_s, "grey_s": args.grey_s,
-                                                       "post_ignore_s": args.post_ignore_s},
-                "validation": {k: report["validation"][k] for k in
+                "torch": torch.__version__,
+                "labels": {"pre_s": args.pre_s, "grey_s": args.grey_s,
+                           "post_ignore_s": args.post_ignore_s},
+                "probability": f"P(impact within {args.pre_s} s), Platt-calibrated on validation",
+                "calibration": {k: cal[k] for k in ("scale", "offset", "ece",
+                                                     "ece_leave_one_subject_out")},
+                "validation": {k: vm[k] for k in
                                ("precision", "sensitivity", "specificity", "f1", "lead_time_s")},
                 "units": "acc m/s^2, gyro rad/s, body frame x fwd y left z up"}
     modelfile.write(args.model_out, net, MODEL_RATE_HZ, mean, std, alarm_params, metadata)

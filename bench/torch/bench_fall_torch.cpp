@@ -61,8 +61,8 @@ void BM_TorchFallNetworkStep(benchmark::State& state) {
   torch::set_num_threads(1);
   c10::InferenceMode guard;
   const int h = static_cast<int>(state.range(0));
-  TorchFallStep net(6, h, h, 25);
-  auto x = torch::full({1, 6}, 0.1F);
+  TorchFallStep net(10, h, h, 25);  // feature set 1: ten channels
+  auto x = torch::full({1, 10}, 0.1F);
   float phase = 0.0F;
   for (auto _ : state) {
     x[0][0] = std::sin(phase += 0.1F);

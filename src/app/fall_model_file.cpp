@@ -41,19 +41,26 @@ predict::FallModel parseFallModel(std::span<const unsigned char> bytes, const st
   const Reader r(bytes, source);
   if (bytes.size() < 8 || std::memcmp(bytes.data(), kFallModelMagic, 8) != 0)
     r.fail("not a walkerd fall-model file (no WALKFALL magic)");
-  if (bytes.size() < kFallModelHeaderBytes + 4)
-    r.fail("truncated: " + std::to_string(bytes.size()) + " bytes, shorter than the " +
-           std::to_string(kFallModelHeaderBytes) + "-byte header");
+  // The version first (it sits in every format's first 10 bytes): a file of another format is
+  // named as such, not as a truncated file of this one.
+  if (bytes.size() < 10)
+    r.fail("truncated: " + std::to_string(bytes.size()) + " bytes, no format version");
   const auto version = r.at<std::uint16_t>(8);
   if (version != kFallModelVersion)
     r.fail("format version " + std::to_string(version) + ", this build reads version " +
-           std::to_string(kFallModelVersion));
+           std::to_string(kFallModelVersion) +
+           (version == 1 ? " (format 1 models have the six raw inputs of issue 4; retrain with "
+                           "`make train` for this build's ten channels)"
+                         : ""));
+  if (bytes.size() < kFallModelHeaderBytes + 4)
+    r.fail("truncated: " + std::to_string(bytes.size()) + " bytes, shorter than the " +
+           std::to_string(kFallModelHeaderBytes) + "-byte header");
   const auto header = r.at<std::uint16_t>(10);
   if (header != kFallModelHeaderBytes)
     r.fail("header size " + std::to_string(header) + ", expected " +
            std::to_string(kFallModelHeaderBytes));
-  const auto n_weights = r.at<std::uint32_t>(92);
-  const auto n_meta = r.at<std::uint32_t>(96);
+  const auto n_weights = r.at<std::uint32_t>(132);
+  const auto n_meta = r.at<std::uint32_t>(136);
   const std::uint64_t expected =
       kFallModelHeaderBytes + 4ULL * n_weights + static_cast<std::uint64_t>(n_meta) + 4ULL;
   if (bytes.size() < expected)
@@ -72,15 +79,17 @@ predict::FallModel parseFallModel(std::span<const unsigned char> bytes, const st
   m.attention = r.at<std::uint16_t>(18);
   m.window = r.at<std::uint16_t>(20);
   m.classes = r.at<std::uint16_t>(22);
-  m.rate_hz = r.at<float>(24);
-  m.alarm.threshold = r.at<float>(28);
-  m.alarm.debounce_s = r.at<float>(32);
-  m.alarm.release_threshold = r.at<float>(36);
-  m.alarm.release_s = r.at<float>(40);
+  m.feature_set = r.at<std::uint16_t>(24);
+  m.rate_hz = r.at<float>(28);
+  m.alarm.threshold = r.at<float>(32);
+  m.alarm.debounce_s = r.at<float>(36);
+  m.alarm.release_threshold = r.at<float>(40);
+  m.alarm.release_s = r.at<float>(44);
   for (int i = 0; i < predict::kFallInputs; ++i) {
-    m.mean[i] = r.at<float>(44 + 4 * static_cast<std::size_t>(i));
-    m.std[i] = r.at<float>(68 + 4 * static_cast<std::size_t>(i));
+    m.mean[i] = r.at<float>(48 + 4 * static_cast<std::size_t>(i));
+    m.std[i] = r.at<float>(88 + 4 * static_cast<std::size_t>(i));
   }
+  m.tilt_tau_s = r.at<float>(128);
   m.weights.resize(n_weights);
   // An empty vector's data() may be null, and memcpy's arguments must not be, even for 0 bytes
   // (a header announcing no weights; validate() below names the shape).

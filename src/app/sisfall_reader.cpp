@@ -4,12 +4,14 @@
 #include <archive_entry.h>
 
 #include <algorithm>
+#include <array>
 #include <charconv>
 #include <filesystem>
 #include <fstream>
 #include <map>
 #include <numbers>
 #include <optional>
+#include <span>
 #include <sstream>
 #include <stdexcept>
 #include <string>
@@ -244,6 +246,56 @@ void readSisFallSource(const std::string& path, const std::function<void(SisFall
     readFolder(path, on_trial, note);
   else
     readArchive(path, on_trial, note);
+}
+
+std::string_view sisfallActivityName(std::string_view code) noexcept {
+  static constexpr std::array<std::string_view, 19> kAdl = {
+      "walking slowly",
+      "walking quickly",
+      "jogging slowly",
+      "jogging quickly",
+      "stairs up and down, slowly",
+      "stairs up and down, quickly",
+      "sit in a half-height chair slowly, get up",
+      "sit in a half-height chair quickly, get up",
+      "sit in a low chair slowly, get up",
+      "sit in a low chair quickly, get up",
+      "sitting, get up, collapse into the chair",
+      "sitting, lie down slowly, sit again",
+      "sitting, lie down quickly, sit again",
+      "lying: back to side and back",
+      "standing, bend at the knees, get up",
+      "standing, bend without the knees, get up",
+      "get into and out of a car",
+      "stumble while walking (no fall)",
+      "gentle jump, reaching high",
+  };
+  static constexpr std::array<std::string_view, 15> kFall = {
+      "forward, walking, slip",
+      "backward, walking, slip",
+      "lateral, walking, slip",
+      "forward, walking, trip",
+      "forward, jogging, trip",
+      "vertical, walking, fainting",
+      "walking, fainting, hands on a table",
+      "forward, trying to get up",
+      "lateral, trying to get up",
+      "forward, trying to sit down",
+      "backward, trying to sit down",
+      "lateral, trying to sit down",
+      "forward, sitting, fainting or asleep",
+      "backward, sitting, fainting or asleep",
+      "lateral, sitting, fainting or asleep",
+  };
+  if (code.size() != 3 || (code[0] != 'D' && code[0] != 'F') || code[1] < '0' || code[1] > '9' ||
+      code[2] < '0' || code[2] > '9')
+    return {};
+  const int n = (code[1] - '0') * 10 + (code[2] - '0');
+  const auto& names = code[0] == 'D' ? std::span<const std::string_view>(kAdl)
+                                     : std::span<const std::string_view>(kFall);
+  return n >= 1 && static_cast<std::size_t>(n) <= names.size()
+             ? names[static_cast<std::size_t>(n) - 1]
+             : std::string_view{};
 }
 
 }  // namespace walker::app

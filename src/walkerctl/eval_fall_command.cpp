@@ -34,8 +34,12 @@ std::vector<std::string> splitList(const std::string& s) {
   return out;
 }
 
-nlohmann::ordered_json toJson(const app::FallEvaluation& ev) {
-  const predict::FallMetrics& m = ev.totals;
+nlohmann::ordered_json leadJson(const predict::LeadTimeSummary& l) {
+  return {{"mean", l.mean}, {"median", l.median}, {"min", l.min}, {"p10", l.p10},
+          {"p25", l.p25},   {"p75", l.p75},       {"p90", l.p90}};
+}
+
+nlohmann::ordered_json metricsJson(const predict::FallMetrics& m) {
   nlohmann::ordered_json j;
   j["trials"] = m.trials;
   j["falls"] = m.falls;
@@ -48,8 +52,18 @@ nlohmann::ordered_json toJson(const app::FallEvaluation& ev) {
   j["sensitivity"] = m.sensitivity;
   j["specificity"] = m.specificity;
   j["f1"] = m.f1;
-  j["lead_time_s"] = {
-      {"mean", m.lead_time_s.mean}, {"median", m.lead_time_s.median}, {"min", m.lead_time_s.min}};
+  j["lead_time_s"] = leadJson(m.lead_time_s);
+  return j;
+}
+
+nlohmann::ordered_json toJson(const app::FallEvaluation& ev) {
+  nlohmann::ordered_json j = metricsJson(ev.totals);
+  nlohmann::ordered_json types = nlohmann::ordered_json::object();
+  for (const auto& [activity, m] : ev.per_activity) {
+    types[activity] = metricsJson(m);
+    types[activity]["name"] = app::sisfallActivityName(activity);
+  }
+  j["per_activity"] = std::move(types);
   nlohmann::ordered_json per = nlohmann::ordered_json::array();
   for (const auto& t : ev.trials)
     per.push_back({{"file", t.file}, {"alarm_onsets_s", t.alarm_onsets_s}});
@@ -64,28 +78,35 @@ void printText(const app::FallEvaluation& ev, const std::string& model_path,
       "%.2f s\n",
       model_path.c_str(), model.rate_hz, model.alarm.threshold, model.alarm.debounce_s,
       model.alarm.release_threshold, model.alarm.release_s);
-  std::printf("\n%-5s %6s %4s %4s %4s %4s  %s\n", "type", "trials", "TP", "FP", "FN", "TN",
-              "per type");
-  for (const auto& [activity, m] : ev.per_activity) {
-    if (m.falls > 0) {
-      std::printf(
-          "%-5s %6d %4d %4d %4d %4s  sensitivity %5.1f %%, lead time mean %.3f s (min "
-          "%.3f)\n",
-          activity.c_str(), m.trials, m.tp, m.fp, m.fn, "-", 100.0 * m.sensitivity,
-          m.lead_time_s.mean, m.lead_time_s.min);
-    } else {
-      std::printf("%-5s %6d %4s %4d %4s %4d  specificity %5.1f %%\n", activity.c_str(), m.trials,
-                  "-", m.fp, "-", m.tn, 100.0 * m.specificity);
-    }
-  }
+  // Falls first (which are missed, which are late: the lead's p10 and minimum), then the daily
+  // activities (which raise false alarms).
+  if (ev.totals.falls > 0)
+    std::printf("\n%-4s %-42s %6s %4s %4s %4s  %s\n", "fall", "(SisFall type)", "trials", "TP",
+                "FP", "FN", "sensitivity, lead time mean / p10 / min");
+  for (const auto& [activity, m] : ev.per_activity)
+    if (m.falls > 0)
+      std::printf("%-4s %-42.42s %6d %4d %4d %4d  %5.1f %%, %.3f / %.3f / %.3f s\n",
+                  activity.c_str(), std::string(app::sisfallActivityName(activity)).c_str(),
+                  m.trials, m.tp, m.fp, m.fn, 100.0 * m.sensitivity, m.lead_time_s.mean,
+                  m.lead_time_s.p10, m.lead_time_s.min);
+  if (ev.totals.adls > 0)
+    std::printf("\n%-4s %-42s %6s %4s %4s  %s\n", "ADL", "(SisFall activity)", "trials", "FP", "TN",
+                "specificity");
+  for (const auto& [activity, m] : ev.per_activity)
+    if (m.falls == 0)
+      std::printf("%-4s %-42.42s %6d %4d %4d  %5.1f %%\n", activity.c_str(),
+                  std::string(app::sisfallActivityName(activity)).c_str(), m.trials, m.fp, m.tn,
+                  100.0 * m.specificity);
   const predict::FallMetrics& m = ev.totals;
   std::printf("\ntotal: %d trials (%d falls, %d ADLs): TP %d, FP %d, FN %d, TN %d\n", m.trials,
               m.falls, m.adls, m.tp, m.fp, m.fn, m.tn);
   std::printf("  precision   %6.2f %%   (paper 000: 95.2 %%)\n", 100.0 * m.precision);
   std::printf("  sensitivity %6.2f %%\n  specificity %6.2f %%\n  F1          %6.4f\n",
               100.0 * m.sensitivity, 100.0 * m.specificity, m.f1);
-  std::printf("  lead time   mean %.3f s, median %.3f s, min %.3f s (true positives)\n",
-              m.lead_time_s.mean, m.lead_time_s.median, m.lead_time_s.min);
+  const predict::LeadTimeSummary& l = m.lead_time_s;
+  std::printf("  lead time   mean %.3f s, min %.3f s (true positives)\n", l.mean, l.min);
+  std::printf("  percentiles p10 %.3f, p25 %.3f, median %.3f, p75 %.3f, p90 %.3f s\n", l.p10, l.p25,
+              l.median, l.p75, l.p90);
   if (!ev.notes.empty())
     std::printf("  %zu notes (skipped files, malformed lines) on stderr\n", ev.notes.size());
 }

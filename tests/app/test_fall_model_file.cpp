@@ -21,29 +21,35 @@ void put(std::vector<unsigned char>& b, std::size_t at, T v) {
   std::memcpy(b.data() + at, &v, sizeof v);
 }
 
+// Format 2's offsets (docs/fall_predictor.md, "Model file").
+constexpr std::size_t kRate = 28, kThreshold = 32, kMean = 48, kStd = 88, kTau = 128,
+                      kWeightCount = 132, kMetaBytes = 136, kWeights = 192;
+
 /// A valid file written independently of tools/fall/modelfile.py, from the documented layout.
-std::vector<unsigned char> validFile(std::uint16_t hidden1 = predict::kFallHidden1) {
+std::vector<unsigned char> validFile(std::uint16_t hidden1 = predict::kFallHidden1,
+                                     std::uint16_t feature_set = 1) {
   const std::size_t n = predict::ShippedFallNetwork::Weights::kCount;
   const std::string meta = R"({"test":true})";
   std::vector<unsigned char> b(kFallModelHeaderBytes + 4 * n + meta.size() + 4, 0);
   std::memcpy(b.data(), kFallModelMagic, 8);
-  put<std::uint16_t>(b, 8, 1);
-  put<std::uint16_t>(b, 10, 128);
-  const std::uint16_t shape[6] = {6, hidden1, 32, 32, 25, 2};
-  for (int i = 0; i < 6; ++i)
+  put<std::uint16_t>(b, 8, 2);
+  put<std::uint16_t>(b, 10, 192);
+  const std::uint16_t shape[7] = {10, hidden1, 32, 32, 25, 2, feature_set};
+  for (int i = 0; i < 7; ++i)
     put<std::uint16_t>(b, 12 + 2 * static_cast<std::size_t>(i), shape[i]);
   const float params[5] = {50.0F, 0.6F, 0.1F, 0.3F, 1.0F};
   for (int i = 0; i < 5; ++i)
-    put<float>(b, 24 + 4 * static_cast<std::size_t>(i), params[i]);
-  for (int i = 0; i < 6; ++i) {
-    put<float>(b, 44 + 4 * static_cast<std::size_t>(i), i == 2 ? 9.8F : 0.0F);
-    put<float>(b, 68 + 4 * static_cast<std::size_t>(i), 2.0F);
+    put<float>(b, kRate + 4 * static_cast<std::size_t>(i), params[i]);
+  for (int i = 0; i < 10; ++i) {
+    put<float>(b, kMean + 4 * static_cast<std::size_t>(i), i == 2 ? 9.8F : 0.0F);
+    put<float>(b, kStd + 4 * static_cast<std::size_t>(i), 2.0F);
   }
-  put<std::uint32_t>(b, 92, static_cast<std::uint32_t>(n));
-  put<std::uint32_t>(b, 96, static_cast<std::uint32_t>(meta.size()));
+  put<float>(b, kTau, 0.25F);
+  put<std::uint32_t>(b, kWeightCount, static_cast<std::uint32_t>(n));
+  put<std::uint32_t>(b, kMetaBytes, static_cast<std::uint32_t>(meta.size()));
   for (std::size_t i = 0; i < n; ++i)
-    put<float>(b, 128 + 4 * i, 0.01F * static_cast<float>(i % 7));
-  std::memcpy(b.data() + 128 + 4 * n, meta.data(), meta.size());
+    put<float>(b, kWeights + 4 * i, 0.01F * static_cast<float>(i % 7));
+  std::memcpy(b.data() + kWeights + 4 * n, meta.data(), meta.size());
   put<std::uint32_t>(b, b.size() - 4, protocol::crc32(std::span(b).first(b.size() - 4)));
   return b;
 }
@@ -69,13 +75,15 @@ TEST(FallModelFile, TheShippedModelLoadsAndFitsThisBuild) {
   EXPECT_NE(m.metadata.find("\"split\""), std::string::npos);  // provenance travels with it
   EXPECT_NO_THROW(predict::FallPredictor(m, {}));
   std::ifstream f(kShipped, std::ios::binary | std::ios::ate);
-  EXPECT_LT(static_cast<long>(f.tellg()), 1 << 20);  // < 1 MB
+  EXPECT_LE(static_cast<long>(f.tellg()), 256 << 10);  // issue 14: ≤ 256 KiB
 }
 
 TEST(FallModelFile, AnIndependentlyWrittenFileParses) {
   const predict::FallModel m = parseFallModel(validFile(), "m.bin");
   EXPECT_FLOAT_EQ(static_cast<float>(m.alarm.threshold), 0.6F);
-  EXPECT_DOUBLE_EQ(m.std[3], 2.0);
+  EXPECT_DOUBLE_EQ(m.std[9], 2.0);
+  EXPECT_EQ(m.feature_set, 1);
+  EXPECT_FLOAT_EQ(static_cast<float>(m.tilt_tau_s), 0.25F);
   EXPECT_EQ(m.metadata, R"({"test":true})");
 }
 
@@ -90,7 +98,9 @@ TEST(FallModelFile, TruncationIsNamedWithTheSizes) {
   b.resize(b.size() - 100);
   EXPECT_NE(errorOf(b).find("m.bin: truncated: "), std::string::npos) << errorOf(b);
   b.resize(60);
-  EXPECT_NE(errorOf(b).find("shorter than the 128-byte header"), std::string::npos);
+  EXPECT_NE(errorOf(b).find("shorter than the 192-byte header"), std::string::npos);
+  b.resize(9);
+  EXPECT_NE(errorOf(b).find("9 bytes, no format version"), std::string::npos) << errorOf(b);
   EXPECT_NE(errorOf({}).find("no WALKFALL magic"), std::string::npos);
 }
 
@@ -105,9 +115,37 @@ TEST(FallModelFile, OtherFilesAndVersionsAreRefused) {
   b[0] = 'X';
   EXPECT_NE(errorOf(b).find("not a walkerd fall-model file"), std::string::npos);
   b = validFile();
-  put<std::uint16_t>(b, 8, 2);
+  put<std::uint16_t>(b, 8, 3);
   reseal(b);
-  EXPECT_NE(errorOf(b).find("format version 2, this build reads version 1"), std::string::npos);
+  EXPECT_NE(errorOf(b).find("format version 3, this build reads version 2"), std::string::npos);
+}
+
+// The model of issue 4, as it shipped (format 1: six raw inputs, a 128-byte header): refused by
+// its version, whatever else its header says, with the way out.
+TEST(FallModelFile, AModelOfTheOldFormatIsRefusedNamingBothVersions) {
+  const std::string old = std::string(WALKER_SOURCE_DIR) + "/tests/data/fall/format1_model.bin";
+  try {
+    loadFallModel(old);
+    FAIL() << "a format-1 file was accepted";
+  } catch (const FallModelError& e) {
+    EXPECT_NE(std::string(e.what()).find("format1_model.bin: format version 1, this build reads "
+                                         "version 2 (format 1 models have the six raw inputs"),
+              std::string::npos)
+        << e.what();
+    EXPECT_NE(std::string(e.what()).find("make train"), std::string::npos);
+  }
+}
+
+TEST(FallModelFile, AnotherFeatureSetOrTiltConstantIsRefused) {
+  EXPECT_NE(errorOf(validFile(32, 0)).find("feature set is 0, this build is compiled for 1"),
+            std::string::npos)
+      << errorOf(validFile(32, 0));
+  auto b = validFile();
+  put<float>(b, kTau, 0.5F);
+  reseal(b);
+  EXPECT_NE(errorOf(b).find("tilt time constant is 0.500000 s, this build computes 0.250000 s"),
+            std::string::npos)
+      << errorOf(b);
 }
 
 TEST(FallModelFile, AModelOfOtherSizesIsAMismatchNamingTheShape) {
@@ -119,15 +157,15 @@ TEST(FallModelFile, AModelOfOtherSizesIsAMismatchNamingTheShape) {
 
 TEST(FallModelFile, NonFiniteWeightsAndBadParametersAreRefused) {
   auto b = validFile();
-  put<float>(b, 128 + 4 * 17, std::numeric_limits<float>::quiet_NaN());
+  put<float>(b, kWeights + 4 * 17, std::numeric_limits<float>::quiet_NaN());
   reseal(b);
   EXPECT_NE(errorOf(b).find("weight 17 is not finite"), std::string::npos);
   b = validFile();
-  put<float>(b, 68 + 4, 0.0F);  // std of channel 1
+  put<float>(b, kStd + 4, 0.0F);  // std of channel 1
   reseal(b);
   EXPECT_NE(errorOf(b).find("input std 1 must be finite and > 0"), std::string::npos);
   b = validFile();
-  put<float>(b, 28, 1.5F);  // threshold
+  put<float>(b, kThreshold, 1.5F);
   reseal(b);
   EXPECT_NE(errorOf(b).find("alarm threshold must be in (0, 1)"), std::string::npos);
 }
@@ -139,8 +177,8 @@ TEST(FallModelFile, NonFiniteWeightsAndBadParametersAreRefused) {
 TEST(FallModelFile, AFileWithoutWeightsIsRefusedByTheShapeCheck) {
   auto b = validFile();
   const std::size_t n = predict::ShippedFallNetwork::Weights::kCount;
-  b.erase(b.begin() + 128, b.begin() + 128 + static_cast<std::ptrdiff_t>(4 * n));
-  put<std::uint32_t>(b, 92, 0);
+  b.erase(b.begin() + kWeights, b.begin() + kWeights + static_cast<std::ptrdiff_t>(4 * n));
+  put<std::uint32_t>(b, kWeightCount, 0);
   reseal(b);
   EXPECT_NE(errorOf(b).find("m.bin: weight block has 0 values"), std::string::npos) << errorOf(b);
 }

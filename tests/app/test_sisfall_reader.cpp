@@ -142,5 +142,14 @@ TEST(SisFallReader, ListingAMissingDirectoryThrowsNamingIt) {
   EXPECT_THROW(listSisFallSources("/nonexistent/sisfall"), std::runtime_error);
 }
 
+TEST(SisFallReader, ActivityCodesHaveTheDatasetsNamesAndUnknownOnesNone) {
+  EXPECT_EQ(sisfallActivityName("D01"), "walking slowly");
+  EXPECT_EQ(sisfallActivityName("D19"), "gentle jump, reaching high");
+  EXPECT_EQ(sisfallActivityName("F01"), "forward, walking, slip");
+  EXPECT_EQ(sisfallActivityName("F15"), "lateral, sitting, fainting or asleep");
+  for (const char* bad : {"D00", "D20", "F16", "X01", "F1", "F011", "", "D0a"})
+    EXPECT_EQ(sisfallActivityName(bad), "") << bad;
+}
+
 }  // namespace
 }  // namespace walker::app

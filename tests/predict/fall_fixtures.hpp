@@ -15,10 +15,39 @@ inline FallModel randomModel(std::uint64_t seed, double scale = 0.3) {
   m.weights.resize(ShippedFallNetwork::Weights::kCount);
   for (auto& w : m.weights)
     w = static_cast<float>(rng.uniform(-scale, scale));
-  m.mean = {0.0, 0.0, 9.8, 0.0, 0.0, 0.0};
-  m.std = {3.0, 3.0, 3.0, 1.0, 1.0, 1.0};
+  // acc, rate, |acc|, |rate|, jerk, tilt (fall_features.hpp)
+  m.mean = {0.0, 0.0, 9.8, 0.0, 0.0, 0.0, 9.8, 0.5, 20.0, 0.3};
+  m.std = {3.0, 3.0, 3.0, 1.0, 1.0, 1.0, 3.0, 0.5, 20.0, 0.3};
   m.alarm = {0.6, 0.1, 0.3, 0.5};
   return m;
+}
+
+/// The ten input channels of FallFeatures from a sequence of raw six-channel step averages,
+/// written out independently (SPEC-level definitions, plain loops).
+inline std::vector<std::vector<double>> referenceFeatures(
+    const std::vector<std::vector<double>>& raw, double rate_hz) {
+  const double alpha = 1.0 - std::exp(-1.0 / (0.25 * rate_hz));
+  std::vector<std::vector<double>> out;
+  double g[3] = {0, 0, 0}, prev[3] = {0, 0, 0};
+  for (std::size_t k = 0; k < raw.size(); ++k) {
+    const auto& x = raw[k];
+    std::vector<double> f(x.begin(), x.begin() + 6);
+    double a2 = 0, w2 = 0, d2 = 0;
+    for (int i = 0; i < 3; ++i) {
+      g[i] = k == 0 ? x[i] : g[i] + alpha * (x[i] - g[i]);
+      const double d = k == 0 ? 0.0 : x[i] - prev[i];
+      a2 += x[i] * x[i];
+      w2 += x[3 + i] * x[3 + i];
+      d2 += d * d;
+      prev[i] = x[i];
+    }
+    f.push_back(std::sqrt(a2));
+    f.push_back(std::sqrt(w2));
+    f.push_back(std::sqrt(d2) * rate_hz);
+    f.push_back(std::atan2(std::sqrt(g[0] * g[0] + g[1] * g[1]), g[2]));
+    out.push_back(f);
+  }
+  return out;
 }
 
 /// y = W x + b for a row-major block of the flat weights.

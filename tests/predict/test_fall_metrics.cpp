@@ -57,6 +57,22 @@ TEST(FallMetrics, RatiosFollowTheDocumentedDefinitions) {
   EXPECT_DOUBLE_EQ(m.lead_time_s.min, 0.5);
 }
 
+TEST(FallMetrics, LeadTimePercentilesInterpolateBetweenOrderStatistics) {
+  FallMetricsAccumulator acc;
+  constexpr std::int64_t kMs = 1'000'000;
+  const std::int64_t impact = 10'000 * kMs;
+  for (const std::int64_t lead_ms : {500, 100, 400, 200, 300})  // added out of order
+    acc.add(true, scoreTrial(true, impact - lead_ms * kMs, impact));
+  const LeadTimeSummary l = acc.summary().lead_time_s;
+  // Positions (n − 1)·q = 4q in 0.1 … 0.5 s: 0.4 → 0.14, 1 → 0.2, 3 → 0.4, 3.6 → 0.46.
+  EXPECT_NEAR(l.p10, 0.14, 1e-12);
+  EXPECT_NEAR(l.p25, 0.20, 1e-12);
+  EXPECT_NEAR(l.median, 0.30, 1e-12);
+  EXPECT_NEAR(l.p75, 0.40, 1e-12);
+  EXPECT_NEAR(l.p90, 0.46, 1e-12);
+  EXPECT_NEAR(l.min, 0.10, 1e-12);
+}
+
 TEST(FallMetrics, EmptyDenominatorsGiveZeroNotNan) {
   const FallMetrics m = FallMetricsAccumulator{}.summary();
   EXPECT_EQ(m.precision, 0.0);

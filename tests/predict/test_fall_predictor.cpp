@@ -90,7 +90,7 @@ TEST(FallPredictor, MatchesTheReferenceNetworkOnBlockAveragedInput) {
       acc.assign(6, 0.0);
     }
   }
-  const auto ref = testing::referenceProbabilities(model, blocks);
+  const auto ref = testing::referenceProbabilities(model, testing::referenceFeatures(blocks, 50.0));
   ASSERT_EQ(got.size(), 99u);
   for (std::size_t k = 0; k < got.size(); ++k)
     ASSERT_NEAR(got[k], ref[k], 1e-5) << "step " << k;
@@ -140,6 +140,11 @@ TEST(FallPredictor, ALongDropoutResetsAndAShortOneHoldsTheInput) {
   u = p->push(sampleAt(5'000 * kMs, 0));  // 4.4 s of silence
   EXPECT_EQ(u.status, FallStatus::kGapReset);
   EXPECT_EQ(p->counters().gap_resets, 1u);
+  // The network, the features (jerk, tilt average) and the alarm start afresh with that sample.
+  auto fresh = predictor();
+  fresh->push(sampleAt(5'000 * kMs, 0));
+  const std::int64_t t0 = 5'005 * kMs;
+  EXPECT_EQ(stream(*p, 200, 200.0, t0), stream(*fresh, 200, 200.0, t0));
 }
 
 TEST(FallPredictor, TheMountingRotationIsAppliedBeforeTheNetwork) {

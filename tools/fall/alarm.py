@@ -57,6 +57,21 @@ def first_onsets(p: np.ndarray, threshold: float, count: int) -> list[int | None
     return [int(i) if i < len(p) else None for i in idx]
 
 
+PERCENTILES = (10, 25, 50, 75, 90)
+
+
+def percentile(sorted_values: list[float], q: int) -> float:
+    """Linear interpolation between order statistics (numpy's default), written as the C++
+    util::quantile computes it, (1 − f)·a + f·b at position (n − 1) · q / 100."""
+    if not sorted_values:
+        return 0.0
+    pos = (len(sorted_values) - 1) * (q / 100)
+    lo = int(math.floor(pos))
+    hi = min(lo + 1, len(sorted_values) - 1)
+    f = pos - lo
+    return float((1.0 - f) * sorted_values[lo] + f * sorted_values[hi])
+
+
 @dataclasses.dataclass
 class Outcome:
     kind: str  # "tp" | "fp" | "fn" | "tn"
@@ -90,6 +105,8 @@ def summarise(outcomes: list[Outcome], n_falls: int, n_adls: int) -> dict:
     lead = {"mean": float(np.mean(leads)) if leads else 0.0,
             "median": float(np.median(leads)) if leads else 0.0,
             "min": float(leads[0]) if leads else 0.0}
+    for q in PERCENTILES:
+        lead[f"p{q}"] = percentile(leads, q)
     return {"trials": len(outcomes), "falls": n_falls, "adls": n_adls, "tp": tp, "fp": fp,
             "fn": fn, "tn": tn, "precision": precision, "sensitivity": sensitivity,
             "specificity": specificity, "f1": f1, "lead_time_s": lead}

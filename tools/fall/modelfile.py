@@ -1,20 +1,23 @@
 """The fall-model file (docs/fall_predictor.md, "Model file"): written here, read by
-src/app/fall_model_file.cpp. Little-endian throughout.
+src/app/fall_model_file.cpp. Little-endian throughout. Format 2 (issue 14); format 1 (six raw
+inputs, a 128-byte header) is refused by the reader, naming both versions.
 
     offset size  field
     0      8     magic "WALKFALL"
-    8      2     u16 format version (1)
-    10     2     u16 header size in bytes (128): the weights start here
-    12     2     u16 inputs (6)          14  2  u16 hidden1      16  2  u16 hidden2
+    8      2     u16 format version (2)
+    10     2     u16 header size in bytes (192): the weights start here
+    12     2     u16 inputs (10)         14  2  u16 hidden1      16  2  u16 hidden2
     18     2     u16 attention dim       20  2  u16 window W (model steps)   22  2  u16 classes (2)
-    24     4     f32 model rate (Hz)
-    28     4     f32 alarm threshold     32  4  f32 debounce (s)
-    36     4     f32 release threshold   40  4  f32 release time (s)
-    44     24    f32 input mean[6]       68  24 f32 input std[6]
-    92     4     u32 number of float32 weights that follow the header
-    96     4     u32 bytes of UTF-8 metadata (JSON) that follow the weights
-    100    28    reserved, zero
-    128    4·n   weights, float32, in the order of WEIGHT_ORDER, each row-major
+    24     2     u16 feature set (1: features.py)                26  2  reserved, zero
+    28     4     f32 model rate (Hz)
+    32     4     f32 alarm threshold     36  4  f32 debounce (s)
+    40     4     f32 release threshold   44  4  f32 release time (s)
+    48     40    f32 input mean[10]      88  40 f32 input std[10]
+    128    4     f32 tilt time constant (s)
+    132    4     u32 number of float32 weights that follow the header
+    136    4     u32 bytes of UTF-8 metadata (JSON) that follow the weights
+    140    52    reserved, zero
+    192    4·n   weights, float32, in the order of WEIGHT_ORDER, each row-major
     …      m     metadata
     end−4  4     u32 CRC-32 (IEEE 802.3, as zlib's crc32) of every byte before it
 """
@@ -26,10 +29,12 @@ import zlib
 
 import numpy as np
 
+from . import features
+
 MAGIC = b"WALKFALL"
-VERSION = 1
-HEADER_BYTES = 128
-_HEADER = struct.Struct("<8sHHHHHHHHfffff6f6fII")
+VERSION = 2
+HEADER_BYTES = 192
+_HEADER = struct.Struct("<8s10H5f10f10ffII")
 
 
 def weight_order(net) -> list[tuple[str, np.ndarray]]:
@@ -55,10 +60,11 @@ def write(path: str, net, rate_hz: float, mean, std, alarm: dict, metadata: dict
     weights = np.concatenate([a.reshape(-1) for _, a in weight_order(net)]).astype("<f4")
     meta = json.dumps(metadata, sort_keys=True, separators=(",", ":")).encode("utf-8")
     header = _HEADER.pack(MAGIC, VERSION, HEADER_BYTES, net.n_in, net.hidden1, net.hidden2,
-                          net.attention, net.window, 2, rate_hz, alarm["threshold"],
-                          alarm["debounce_s"], alarm["release_threshold"], alarm["release_s"],
-                          *[float(v) for v in mean], *[float(v) for v in std],
-                          weights.size, len(meta))
+                          net.attention, net.window, 2, features.FEATURE_SET, 0, rate_hz,
+                          alarm["threshold"], alarm["debounce_s"], alarm["release_threshold"],
+                          alarm["release_s"], *[float(v) for v in mean], *[float(v) for v in std],
+                          features.TILT_TAU_S, weights.size, len(meta))
+    assert len(header) == 140, len(header)
     header += b"\0" * (HEADER_BYTES - len(header))
     body = header + weights.tobytes() + meta
     blob = body + struct.pack("<I", zlib.crc32(body) & 0xFFFFFFFF)

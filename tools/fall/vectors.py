@@ -21,7 +21,7 @@ import os
 import numpy as np
 import torch
 
-from . import sisfall
+from . import features, sisfall
 
 G = 9.80665
 
@@ -86,7 +86,8 @@ def write_all(out_dir: str, net, mean, std, model_rate: int, seed: int) -> list[
     for name, make, rate in SEQUENCES:
         lines = _text(make(rate, rng))
         x = np.array([[float(v) for v in ln.split()] for ln in lines])  # what C++ will read
-        steps = sisfall.block_average(x, rate // model_rate)
+        steps = features.features(sisfall.block_average(x, rate // model_rate),
+                                  model_rate)
         xn = ((steps - mean) / std).astype(np.float32)
         with torch.no_grad():
             p = net.probability(torch.from_numpy(xn).unsqueeze(0))[0].double().numpy()

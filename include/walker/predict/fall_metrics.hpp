@@ -40,10 +40,16 @@ TrialScore scoreTrial(bool is_fall, std::optional<std::int64_t> first_onset_ns,
 /// axes are common) are broken identically here and in tools/fall/sisfall.py.
 std::size_t impactIndex(std::span<const std::int64_t> squared_counts) noexcept;
 
+/// Over the true positives; percentiles interpolate linearly between order statistics
+/// (util::quantile, numpy's default), so that tools/fall/alarm.py reports the same numbers.
 struct LeadTimeSummary {
   double mean = 0.0;
   double median = 0.0;
   double min = 0.0;
+  double p10 = 0.0;  // one alarm in ten comes later than this
+  double p25 = 0.0;
+  double p75 = 0.0;
+  double p90 = 0.0;
 };
 
 struct FallMetrics {

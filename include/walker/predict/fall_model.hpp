@@ -7,13 +7,14 @@
 #include <string>
 #include <vector>
 
+#include "walker/predict/fall_features.hpp"
 #include "walker/predict/fall_network.hpp"
 
 namespace walker::predict {
 
 // The sizes this build's real-time predictor is compiled for (SPEC §4: 32/32, W = 0.5 s at the
 // 50 Hz model rate). Changing them means retraining with the same sizes.
-inline constexpr int kFallInputs = 6;  // acc x, y, z (m/s²), rate x, y, z (rad/s), body frame
+inline constexpr int kFallInputs = FallFeatures::kChannels;  // fall_features.hpp
 inline constexpr int kFallHidden1 = 32;
 inline constexpr int kFallHidden2 = 32;
 inline constexpr int kFallAttention = 32;
@@ -39,10 +40,16 @@ struct FallModel {
   int attention = kFallAttention;
   int window = kFallWindow;
   int classes = 2;
+  int feature_set = FallFeatures::kFeatureSet;
+  double tilt_tau_s = FallFeatures::kTiltTauS;
   double rate_hz = 50.0;  // model steps per second
   FallAlarmParams alarm;
   std::array<double, kFallInputs> mean{};  // per-channel normalisation: (x − mean) / std
-  std::array<double, kFallInputs> std{1.0, 1.0, 1.0, 1.0, 1.0, 1.0};
+  std::array<double, kFallInputs> std = [] {
+    std::array<double, kFallInputs> ones{};
+    ones.fill(1.0);
+    return ones;
+  }();
   std::vector<float> weights;  // ShippedFallNetwork::Weights::kCount values, file order
   std::string metadata;        // training provenance (JSON text), informational
 

@@ -2,7 +2,8 @@
 // The fall predictor the control loop calls once per IMU sample (SPEC §2 step 1, §4):
 //
 //   ImuSample (sensor axes) → mounting rotation into the body frame → validity check →
-//   resampling to the model rate → normalisation → FallNetwork step(s) → FallAlarm
+//   resampling to the model rate → FallFeatures → normalisation → FallNetwork step(s) →
+//   FallAlarm
 //
 // push() is noexcept, allocation-free and bounded (at most 1 + max hold model steps). Bad input
 // is a value, not an exception: a NaN/Inf or physically impossible sample, or time running
@@ -77,10 +78,11 @@ class FallPredictor {
  private:
   ShippedFallNetwork net_;
   ImuResampler resampler_;
+  FallFeatures features_;
   FallAlarm alarm_;
   Mat3 body_from_sensor_;
-  Eigen::Matrix<double, 6, 1> mean_;
-  Eigen::Matrix<double, 6, 1> std_;
+  FallFeatures::Channels mean_;
+  FallFeatures::Channels std_;
   double rate_hz_;
   FallCounters counters_;
 };

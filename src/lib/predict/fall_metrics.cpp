@@ -79,6 +79,10 @@ FallMetrics FallMetricsAccumulator::summary() const {
     m.lead_time_s.mean = std::accumulate(leads_.begin(), leads_.end(), 0.0) / n;
     m.lead_time_s.median = util::quantile(leads_, 0.5);
     m.lead_time_s.min = *std::min_element(leads_.begin(), leads_.end());
+    m.lead_time_s.p10 = util::quantile(leads_, 0.10);
+    m.lead_time_s.p25 = util::quantile(leads_, 0.25);
+    m.lead_time_s.p75 = util::quantile(leads_, 0.75);
+    m.lead_time_s.p90 = util::quantile(leads_, 0.90);
   }
   return m;
 }

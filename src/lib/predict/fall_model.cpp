@@ -27,6 +27,11 @@ std::string FallModel::validate() const {
   if (attention != kFallAttention) return shapeError("attention size", attention, kFallAttention);
   if (window != kFallWindow) return shapeError("attention window", window, kFallWindow);
   if (classes != 2) return shapeError("classes", classes, 2);
+  if (feature_set != FallFeatures::kFeatureSet)
+    return shapeError("feature set", feature_set, FallFeatures::kFeatureSet);
+  if (!(std::abs(tilt_tau_s - FallFeatures::kTiltTauS) <= 1e-6))
+    return "tilt time constant is " + std::to_string(tilt_tau_s) + " s, this build computes " +
+           std::to_string(FallFeatures::kTiltTauS) + " s";
   if (!(rate_hz >= 1.0 && rate_hz <= 1000.0)) return "model rate must be in [1, 1000] Hz";
   if (auto e = alarm.validate(); !e.empty()) return e;
   for (int i = 0; i < kFallInputs; ++i) {

@@ -42,6 +42,7 @@ FallPredictor::FallPredictor(const FallModel& model, const FallPredictorConfig& 
     : net_(checked(model, config).networkWeights()),
       resampler_(std::llround(1e9 / model.rate_hz),
                  static_cast<int>(std::floor(config.max_gap_s * model.rate_hz))),
+      features_(model.rate_hz),
       alarm_(model.alarm, model.rate_hz),
       body_from_sensor_(config.body_from_sensor),
       rate_hz_(model.rate_hz) {
@@ -54,6 +55,7 @@ FallPredictor::FallPredictor(const FallModel& model, const FallPredictorConfig& 
 void FallPredictor::reset() noexcept {
   net_.reset();
   resampler_.reset();
+  features_.reset();
   alarm_.reset();
 }
 
@@ -86,18 +88,22 @@ FallUpdate FallPredictor::push(const msg::ImuSample& sample) noexcept {
     case ImuResampler::Status::kGap:
       ++counters_.gap_resets;
       net_.reset();
+      features_.reset();
       alarm_.reset();
       u.status = FallStatus::kGapReset;
       return u;
     case ImuResampler::Status::kEmitted:
       break;
   }
-  // Normalised as in training (tools/train_fall.py: double arithmetic, then float32).
-  const ShippedFallNetwork::Input in =
-      ((resampler_.average() - mean_).array() / std_.array()).cast<float>().matrix();
   u.status = FallStatus::kStepped;
   u.steps = resampler_.steps();
   for (int i = 0; i < u.steps; ++i) {
+    // A held step is a step of its own for the features (no jerk, the tilt average moves on).
+    // Normalised as in training (tools/train_fall.py: double arithmetic, then float32).
+    const ShippedFallNetwork::Input in =
+        ((features_.step(resampler_.average()) - mean_).array() / std_.array())
+            .cast<float>()
+            .matrix();
     const FallAlarm::Event e = alarm_.update(net_.step(in));
     if (e.onset) {
       u.onset = true;

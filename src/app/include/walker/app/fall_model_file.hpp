@@ -20,8 +20,10 @@ class FallModelError : public std::runtime_error {
 };
 
 inline constexpr char kFallModelMagic[8] = {'W', 'A', 'L', 'K', 'F', 'A', 'L', 'L'};
-inline constexpr unsigned kFallModelVersion = 1;
-inline constexpr std::size_t kFallModelHeaderBytes = 128;
+// Format 2 (issue 14): ten input channels (feature set 1) and the tilt time constant; format 1
+// (six raw channels, 128-byte header) is refused by name.
+inline constexpr unsigned kFallModelVersion = 2;
+inline constexpr std::size_t kFallModelHeaderBytes = 192;
 
 /// Parses a model file's bytes; `source` names it in messages.
 predict::FallModel parseFallModel(std::span<const unsigned char> bytes, const std::string& source);

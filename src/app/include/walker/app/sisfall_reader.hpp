@@ -13,6 +13,7 @@
 #include <cstdint>
 #include <functional>
 #include <string>
+#include <string_view>
 #include <vector>
 
 #include "walker/msg/messages.hpp"
@@ -54,6 +55,10 @@ std::vector<std::string> listSisFallSources(const std::string& dir,
 /// in name order.
 void readSisFallSource(const std::string& path, const std::function<void(SisFallTrial&&)>& on_trial,
                        const SisFallNote& note);
+
+/// What a SisFall activity code stands for (Sucerquia et al. 2017, Tables 1 and 2): "D17" →
+/// "get into and out of a car"; an unknown code gives "".
+std::string_view sisfallActivityName(std::string_view code) noexcept;
 
 /// Parses one trial file's text (exposed for tests). `where` names it in notes.
 void parseSisFallText(std::string_view text, const std::string& where, SisFallTrial& trial,
