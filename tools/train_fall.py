@@ -1,14 +1,15 @@
 #!/usr/bin/python3
-"""Retrains walkerd's fall model from the raw SisFall archives (SPEC §4, issue 4).
+"""Retrains walkerd's fall model from the raw SisFall archives (SPEC §4, issues 4 and 14).
 
     /usr/bin/python3 tools/train_fall.py --data ../shared/data/sisfall      (= make train)
 
 Reads every trial (tools/fall/sisfall.py), maps it into the body frame in m/s² and rad/s,
-resamples 200 Hz → 50 Hz by block averaging (what the C++ resampler does), splits by subject
-into train / validation / test, labels each model step, trains the 2-layer LSTM + attention
-network on whole sequences (so streaming is what is trained), chooses the alarm threshold and
-debounce on the validation subjects, reports the untouched test subjects once, and exports the
-model file and the C++ test vectors. Seeds are fixed and torch runs single-threaded, so a rerun
+resamples 200 Hz → 50 Hz by block averaging (what the C++ resampler does), computes the ten
+input channels (fall/features.py), splits by subject into train / validation / test, labels
+each model step, trains the 2-layer LSTM + attention network on whole sequences (so streaming
+is what is trained), calibrates P and chooses the alarm threshold and debounce on the
+validation subjects (fall/calibration.py; the point closest to issue 14's targets), reports the
+untouched test subjects once, and exports the model file (format 2) and the C++ test vectors. Seeds are fixed and torch runs single-threaded, so a rerun
 on the same data gives the same file.
 """
 from __future__ import annotations
