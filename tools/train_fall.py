@@ -348,44 +348,52 @@ def fmt(m: dict) -> str:
             f"{lead['min']:.3f}); TP {m['tp']} FP {m['fp']} FN {m['fn']} TN {m['tn']}")
 
 
-def labelled_steps(trials, values, args) -> tuple[np.ndarray, np.ndarray]:
-    """(values, labels) of every labelled step (ignored steps dropped), trial after trial."""
-    vs, ys = [], []
+def labelled_steps(trials, values, args) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """(values, labels, subjects) of every labelled step (ignored steps dropped), trial after
+    trial."""
+    vs, ys, subjects = [], [], []
     for t, v in zip(trials, values):
         y = labels_for(t, args)
-        vs.append(v[y != IGNORE])
-        ys.append(y[y != IGNORE])
-    return np.concatenate(vs), np.concatenate(ys).astype(np.float64)
+        keep = y != IGNORE
+        vs.append(v[keep])
+        ys.append(y[keep])
+        subjects.append(np.full(int(keep.sum()), t["subject"]))
+    return np.concatenate(vs), np.concatenate(ys).astype(np.float64), np.concatenate(subjects)
+
+
+def platt_fit(z: np.ndarray, y: np.ndarray) -> dict:
+    """The Platt fit on these labelled steps (what the file ships) and its ECE there."""
+    scale, offset = calibration.fit_platt(z, y)
+    return {"scale": scale, "offset": offset,
+            "ece": calibration.ece(1.0 / (1.0 + np.exp(-(scale * z + offset))), y)}
 
 
 def calibration_report(trials, logits, args) -> dict:
-    """Platt fit on all the validation subjects (what the file ships) with its ECE and
-    reliability diagram there, and the honest figure: each subject's steps calibrated by a fit
-    on the other validation subjects only (leave one subject out), pooled."""
-    z, y = labelled_steps(trials, logits, args)
-    scale, offset = calibration.fit_platt(z, y)
+    """platt_fit on all the validation subjects with the reliability diagram there, and the
+    honest figure: each subject's steps calibrated by a fit on the other validation subjects
+    only (leave one subject out), pooled. Once, for the chosen epoch; each validation epoch
+    needs only platt_fit."""
+    z, y, subjects = labelled_steps(trials, logits, args)
+    fit = platt_fit(z, y)
     raw = 1.0 / (1.0 + np.exp(-z))
-    cal = 1.0 / (1.0 + np.exp(-(scale * z + offset)))
-    subjects = np.concatenate([[t["subject"]] * int((labels_for(t, args) != IGNORE).sum())
-                               for t in trials])
+    cal = 1.0 / (1.0 + np.exp(-(fit["scale"] * z + fit["offset"])))
     crossed = np.empty_like(cal)
     for s in sorted(set(subjects)):
         a, b = calibration.fit_platt(z[subjects != s], y[subjects != s])
         crossed[subjects == s] = 1.0 / (1.0 + np.exp(-(a * z[subjects == s] + b)))
-    return {"scale": scale, "offset": offset, "steps": len(z), "positive_steps": int(y.sum()),
-            "ece_uncalibrated": calibration.ece(raw, y), "ece": calibration.ece(cal, y),
+    return {**fit, "steps": len(z), "positive_steps": int(y.sum()),
+            "ece_uncalibrated": calibration.ece(raw, y),
             "ece_leave_one_subject_out": calibration.ece(crossed, y),
             "reliability": calibration.reliability(cal, y),
             "reliability_uncalibrated": calibration.reliability(raw, y)}
 
 
-def validate(net, val, mean, std, args) -> tuple[dict, dict, dict, list]:
-    """Validation at one epoch: log-odds, calibration, the operating point on calibrated P."""
+def validate(net, val, mean, std, args) -> tuple[dict, dict, dict]:
+    """Validation at one epoch: log-odds, Platt fit, the operating point on calibrated P."""
     logits = logits_for(net, [t["x"] for t in val], mean, std, args.features)
-    cal = calibration_report(val, logits, args)
-    probs = probabilities(logits, cal["scale"], cal["offset"])
-    choice, m, grid = choose_alarm(val, probs, args)
-    return choice, m, cal, grid
+    fit = platt_fit(*labelled_steps(val, logits, args)[:2])
+    choice, m, _ = choose_alarm(val, probabilities(logits, fit["scale"], fit["offset"]), args)
+    return choice, m, fit
 
 
 # ---------------------------------------------------------------------------------------------
@@ -516,7 +524,7 @@ def main() -> int:
             log(f"epoch {epoch}/{args.epochs} ({time.time() - t0:.0f} s): loss {total / count:.4f}")
             continue
         t1 = time.time()
-        choice, m, cal, _ = validate(net, val, mean, std, args)
+        choice, m, cal = validate(net, val, mean, std, args)
         log(f"epoch {epoch}: training {t1 - t0:.0f} s, validation {time.time() - t1:.0f} s")
         history.append({"epoch": epoch, "loss": total / count, "validation": m, "alarm": choice,
                         "ece": cal["ece"]})
@@ -552,8 +560,8 @@ def main() -> int:
                                               args.features))
         report["test"] = metrics_for(test, test_probs, choice["threshold"], on_steps)
         report["test_per_type"] = per_type(test, test_probs, choice["threshold"], on_steps)
-        tz, ty = labelled_steps(test, test_probs, args)
-        report["test_ece"] = calibration.ece(tz, ty)
+        tp, ty, _ = labelled_steps(test, test_probs, args)
+        report["test_ece"] = calibration.ece(tp, ty)
         log(f"TEST ({','.join(report['split']['test'])}): {fmt(report['test'])}; "
             f"ECE {report['test_ece']:.4f}")
     os.makedirs(os.path.dirname(os.path.abspath(args.report)), exist_ok=True)
