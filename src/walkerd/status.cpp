@@ -91,6 +91,20 @@ nlohmann::ordered_json timing(const TimingSummary& t) {
           {"max_us", static_cast<double>(t.max_ns) * 1e-3}};
 }
 
+nlohmann::ordered_json risk(const StatusSnapshot& s) {
+  nlohmann::ordered_json sources = nlohmann::ordered_json::array();
+  nlohmann::ordered_json entries = nlohmann::ordered_json::object();
+  for (std::size_t i = 0; i < std::size(kRiskSourceNames); ++i) {
+    if ((s.risk_sources & (1U << i)) != 0) sources.push_back(kRiskSourceNames[i]);
+    entries[kRiskSourceNames[i]] = s.fall_guard_entries_by_source[i];
+  }
+  const std::size_t tier = s.risk_tier < std::size(kRiskTierNames) ? s.risk_tier : 0;
+  return {{"tier", kRiskTierNames[tier]},
+          {"sources", sources},
+          {"caution_entries", s.caution_entries},
+          {"fall_guard_entries", entries}};
+}
+
 /// Every reason a datagram can be refused, zeros included: a monitor can count on the keys.
 nlohmann::ordered_json rejectedBy(const StatusSnapshot& s) {
   nlohmann::ordered_json j = nlohmann::ordered_json::object();
@@ -125,6 +139,7 @@ nlohmann::ordered_json statusJson(const StatusSnapshot& s) {
         {"probability", s.fall_probability},
         {"alarm", s.fall_alarm != 0},
         {"alarms", s.fall_alarms}}},
+      {"risk", risk(s)},
       {"inputs",
        {{"imu",
          {{"age_s", age(s.imu_age_s)},

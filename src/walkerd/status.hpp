@@ -47,11 +47,22 @@ struct StatusSnapshot {
   std::uint8_t bus_state = 0;
   std::uint64_t records_dropped = 0, events_dropped = 0;
   std::uint64_t fall_alarms = 0;
+  // The graded response (issue 21): the risk tier (0 none, 1 caution, 2 fall_guard), the
+  // control::FallSource bits that hold it now, and how often each tier was entered (FALL_GUARD by
+  // source: lstm, displacement, speed_gap, lean — the order of kRiskSourceNames).
+  std::uint8_t risk_tier = 0;
+  std::uint8_t risk_sources = 0;
+  std::uint64_t caution_entries = 0;
+  std::array<std::uint64_t, 4> fall_guard_entries_by_source{};
   std::array<std::uint64_t, control::kCauseCount> transitions{};
   TimingSummary lateness, compute;
   TimingSummary lateness_window;          // the last completed window of LoopRunner::kWindowCycles
   std::uint64_t lateness_window_end = 0;  // the cycle that ended it; 0: none completed yet
 };
+
+/// The tiers' and the sources' names in the status and the metrics, by value and by bit.
+inline constexpr const char* kRiskTierNames[] = {"none", "caution", "fall_guard"};
+inline constexpr const char* kRiskSourceNames[] = {"lstm", "displacement", "speed_gap", "lean"};
 
 /// Fills `s` from the loop (allocation-free; the loop's thread only).
 void snapshot(StatusSnapshot& s, const cycle::CycleOutput& out, const app::ControlLoop& loop,
