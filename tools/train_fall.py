@@ -20,6 +20,7 @@ import json
 import math
 import os
 import pickle
+import subprocess
 import sys
 import time
 
@@ -27,8 +28,8 @@ import numpy as np
 import torch
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
-from fall import alarm, calibration, features, modelfile, sisfall, vectors  # noqa: E402
-from fall.model import FallNet  # noqa: E402
+from fall import alarm, calibration, features, modelfile, sisfall, tiers, vectors  # noqa: E402
+from fall.model import FallEnsemble, FallNet  # noqa: E402
 
 # Subject split, fixed before any training (docs/fall_predictor.md). Validation chooses the
 # epoch, threshold and debounce; test is evaluated once, at the end, and never tunes anything.
@@ -166,8 +167,43 @@ def augment(x: np.ndarray, rng: np.random.Generator, args) -> np.ndarray:
                      np.convolve(np.ones(len(x)), kernel, mode="same") for i in range(3)], axis=1)
     acc = slow + rng.uniform(args.acc_scale_min, args.acc_scale_max) * (acc - slow)
     acc = acc @ r.T + rng.normal(0, 0.2, 3) + rng.normal(0, 0.05, acc.shape)
+    if args.gyro_scale > 0:
+        gyr = gyr * rng.uniform(1.0 - args.gyro_scale, 1.0 + args.gyro_scale)
     gyr = gyr @ r.T + rng.normal(0, 0.01, 3) + rng.normal(0, 0.01, gyr.shape)
     return np.concatenate([acc, gyr], axis=1)
+
+
+def warped(trial: dict, s: int, e: int, rng: np.random.Generator, args):
+    """The crop [s, e) played r ∈ U(1 − time_warp, 1 + time_warp) times as fast (issue 21): the
+    same movement by a quicker or slower person. The recording around the crop is resampled
+    linearly onto e − s steps, the rate scaled by r and the dynamic acceleration (minus its 1 s
+    average) by r²; the labels and weights are those of the warped time line (the impact moves
+    with it, the label window stays 1.5 s of the new time)."""
+    n = e - s
+    r = rng.uniform(1.0 - args.time_warp, 1.0 + args.time_warp)
+    x0 = trial["x"]
+    src = s + np.arange(n) * r
+    if src[-1] > len(x0) - 1:  # keep the crop inside the recording
+        src -= src[-1] - (len(x0) - 1)
+    src = np.clip(src, 0, len(x0) - 1)
+    lo = np.floor(src).astype(np.int64)
+    hi = np.minimum(lo + 1, len(x0) - 1)
+    f = (src - lo)[:, None]
+    x = (1 - f) * x0[lo] + f * x0[hi]
+    k = min(MODEL_RATE_HZ, n)
+    kernel = np.ones(k) / k
+    norm = np.convolve(np.ones(n), kernel, mode="same")
+    slow = np.stack([np.convolve(x[:, c], kernel, mode="same") / norm for c in range(3)], axis=1)
+    x = np.concatenate([slow + r * r * (x[:, 0:3] - slow), r * x[:, 3:6]], axis=1)
+    pseudo = dict(trial)
+    pseudo["x"] = x
+    if trial["fall"]:
+        # Step k decides at (k + 1) · 20 ms; the impact's step on the warped line, from the
+        # first output step's source position.
+        k_impact = (trial["impact_ns"] / STEP_NS - 1 - src[0]) / r
+        pseudo["impact_ns"] = int(round((k_impact + 1) * STEP_NS))
+    y = labels_for(pseudo, args)
+    return x, y, step_weights(pseudo, y, args)
 
 
 # ---------------------------------------------------------------------------------------------
@@ -269,7 +305,7 @@ def trial_level_loss(logits: torch.Tensor, y: torch.Tensor) -> torch.Tensor:
 
 
 # ---------------------------------------------------------------------------------------------
-# Alarm choice and metrics
+# Metrics and calibration
 
 
 def outcomes_for(trials, probs, threshold, on_steps) -> list:
@@ -287,50 +323,6 @@ def metrics_for(trials, probs, threshold, on_steps) -> dict:
                            len(trials) - falls)
 
 
-# Issue 14's targets. The operating point (and the epoch) chosen is the one closest to them: the
-# smallest sum of shortfalls, Σ max(0, target − value), the rates as fractions and the lead
-# times in seconds — so 10 ms of lead weigh as much as one point of precision. Ties go to F1,
-# then to the longer mean lead. A point meeting every target has shortfall 0.
-TARGETS = {"precision": 0.98, "sensitivity": 0.98, "specificity": 0.985}
-
-
-def shortfall(m: dict, args) -> float:
-    lead = m["lead_time_s"]
-    have = {**{k: m[k] for k in TARGETS}, "mean": lead["mean"], "p10": lead["p10"]}
-    want = {**TARGETS, "mean": args.min_lead_s, "p10": args.min_p10_s}
-    return sum(max(0.0, want[k] - have[k]) for k in want)
-
-
-def operating_key(m: dict, args) -> tuple:
-    return (-round(shortfall(m, args), 6), round(m["f1"], 6), m["lead_time_s"]["mean"])
-
-
-def alarm_grid(trials, probs, args) -> list[dict]:
-    """Every (threshold, debounce) of the search with its metrics: the trade-off curve."""
-    debounces = range(0, args.max_debounce_steps + 1)
-    falls = sum(t["fall"] for t in trials)
-    grid = []
-    for t in np.round(np.arange(args.threshold_min, 0.9901, 0.01), 2):
-        threshold = float(np.float32(t))  # the value the model file stores and C++ compares
-        # First onset of every trial for every debounce from one run-length pass per trial.
-        onsets = [alarm.first_onsets(p, threshold, len(debounces)) for p in probs]
-        for d in debounces:
-            outs = [alarm.score_trial(t["fall"], None if o[d] is None else (o[d] + 1) * STEP_NS,
-                                      t["impact_ns"]) for t, o in zip(trials, onsets)]
-            grid.append({"threshold": threshold, "debounce_s": d / MODEL_RATE_HZ,
-                         "metrics": alarm.summarise(outs, falls, len(trials) - falls)})
-    return grid
-
-
-def choose_alarm(trials, probs, args) -> tuple[dict, dict, list[dict]]:
-    """The operating point of the grid with the best operating_key (ties: the first, i.e. the
-    lower threshold and shorter debounce)."""
-    grid = alarm_grid(trials, probs, args)
-    best = max(grid, key=lambda g: operating_key(g["metrics"], args))
-    return ({"threshold": best["threshold"], "debounce_s": best["debounce_s"]}, best["metrics"],
-            grid)
-
-
 def per_type(trials, probs, threshold, on_steps) -> dict:
     rows: dict = {}
     for t, o in zip(trials, outcomes_for(trials, probs, threshold, on_steps)):
@@ -346,6 +338,16 @@ def fmt(m: dict) -> str:
             f"specificity {100 * m['specificity']:.1f} %, F1 {m['f1']:.3f}, lead time mean "
             f"{lead['mean']:.3f} s (p10 {lead['p10']:.3f}, median {lead['median']:.3f}, min "
             f"{lead['min']:.3f}); TP {m['tp']} FP {m['fp']} FN {m['fn']} TN {m['tn']}")
+
+
+def fmt_points(points: dict) -> str:
+    out = []
+    for tier in ("guard", "caution"):
+        p = points[tier]
+        out.append(f"{tier} " + ("none admissible" if p is None else
+                                 f"{p['threshold']:.2f}/{p['debounce_s']:.2f} s: "
+                                 f"{fmt(p['metrics'])}"))
+    return "; ".join(out)
 
 
 def labelled_steps(trials, values, args) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -371,7 +373,7 @@ def platt_fit(z: np.ndarray, y: np.ndarray) -> dict:
 def calibration_report(trials, logits, args) -> dict:
     """platt_fit on all the validation subjects with the reliability diagram there, and the
     honest figure: each subject's steps calibrated by a fit on the other validation subjects
-    only (leave one subject out), pooled. Once, for the chosen epoch; each validation epoch
+    only (leave one subject out), pooled. Once, for the chosen model; each validation epoch
     needs only platt_fit."""
     z, y, subjects = labelled_steps(trials, logits, args)
     fit = platt_fit(z, y)
@@ -388,71 +390,29 @@ def calibration_report(trials, logits, args) -> dict:
             "reliability_uncalibrated": calibration.reliability(raw, y)}
 
 
-def validate(net, val, mean, std, args) -> tuple[dict, dict, dict]:
-    """Validation at one epoch: log-odds, Platt fit, the operating point on calibrated P."""
+def choose_points(trials, probs, args) -> dict:
+    return tiers.tier_points(trials, probs, STEP_NS, MODEL_RATE_HZ, args.threshold_min,
+                             args.max_debounce_steps)
+
+
+def validate(net, val, mean, std, args) -> tuple[dict, dict]:
+    """Validation at one epoch: log-odds, Platt fit, both tiers' points on calibrated P."""
     logits = logits_for(net, [t["x"] for t in val], mean, std, args.features)
     fit = platt_fit(*labelled_steps(val, logits, args)[:2])
-    choice, m, _ = choose_alarm(val, probabilities(logits, fit["scale"], fit["offset"]), args)
-    return choice, m, fit
+    return choose_points(val, probabilities(logits, fit["scale"], fit["offset"]), args), fit
+
+
+def point_summary(p: dict | None) -> dict | None:
+    return None if p is None else {"threshold": p["threshold"], "debounce_s": p["debounce_s"],
+                                   "metrics": p["metrics"]}
 
 
 # ---------------------------------------------------------------------------------------------
+# One member
 
 
-def parse_args(root: str):
-    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    ap.add_argument("--data", default=os.path.join(root, "..", "shared", "data", "sisfall"))
-    ap.add_argument("--model-out", default=os.path.join(root, "config", "fall_model.bin"))
-    ap.add_argument("--vectors-out", default=os.path.join(root, "tests", "data", "fall"))
-    ap.add_argument("--report", default=os.path.join(root, "build", "fall-train", "report.json"))
-    ap.add_argument("--cache", default=os.path.join(root, "build", "fall-train", "cache"))
-    ap.add_argument("--epochs", type=int, default=50)
-    ap.add_argument("--seed", type=int, default=1)
-    ap.add_argument("--threads", type=int, default=1)
-    ap.add_argument("--batch", type=int, default=32)
-    ap.add_argument("--crop-steps", type=int, default=400)
-    ap.add_argument("--lr", type=float, default=3e-3)
-    ap.add_argument("--features", type=int, choices=(0, features.FEATURE_SET),
-                    default=features.FEATURE_SET,
-                    help="input feature set (0: the six raw channels, for comparison runs only: "
-                         "model-file format 2 stores feature set 1)")
-    ap.add_argument("--pos-weight", type=float, default=2.0)
-    ap.add_argument("--early-weight", type=float, default=1.0,
-                    help="positive steps weigh pos_weight · (1 + this · time before impact "
-                         "/ pre_s)")
-    ap.add_argument("--mil-weight", type=float, default=1.0,
-                    help="weight of the per-window extreme-step loss (trial_level_loss)")
-    ap.add_argument("--hidden", type=int, default=32)
-    ap.add_argument("--window-s", type=float, default=0.5)
-    ap.add_argument("--pre-s", type=float, default=1.5)
-    ap.add_argument("--grey-s", type=float, default=0.5)
-    ap.add_argument("--post-ignore-s", type=float, default=1.0)
-    ap.add_argument("--yaw-deg", type=float, default=20.0)
-    ap.add_argument("--tilt-deg", type=float, default=20.0)
-    ap.add_argument("--acc-scale-min", type=float, default=0.8)
-    ap.add_argument("--acc-scale-max", type=float, default=1.4)
-    ap.add_argument("--clean-fraction", type=float, default=0.2)
-    ap.add_argument("--min-lead-s", type=float, default=0.45)
-    ap.add_argument("--min-p10-s", type=float, default=0.2)
-    ap.add_argument("--threshold-min", type=float, default=0.05)
-    ap.add_argument("--max-debounce-steps", type=int, default=10)
-    ap.add_argument("--subjects", help="comma-separated subset (quick pipeline checks)")
-    ap.add_argument("--validate-every", type=int, default=2, help="epochs between validations")
-    ap.add_argument("--no-export", action="store_true", help="train and report only")
-    ap.add_argument("--no-test", action="store_true",
-                    help="leave the test subjects unevaluated (comparison runs: the test subjects "
-                         "are evaluated once, on the model finally chosen)")
-    return ap.parse_args()
-
-
-def main() -> int:
-    here = os.path.dirname(os.path.abspath(__file__))
-    root = os.path.dirname(here)
-    args = parse_args(root)
-
-    torch.set_num_threads(args.threads)
-    torch.manual_seed(args.seed)
-    rng = np.random.default_rng(args.seed)
+def prepare(args) -> dict:
+    """The data, split by subject, the normalisation and the labels: the same for every member."""
     subjects = set(args.subjects.split(",")) if args.subjects else None
     trials = load_dataset(args.data, args.cache, subjects)
     split = {"train": [], "validation": [], "test": []}
@@ -464,23 +424,29 @@ def main() -> int:
         subj = sorted({t["subject"] for t in ts})
         log(f"split {name}: {len(subj)} subjects {','.join(subj)}; {len(ts)} trials, "
             f"{sum(t['fall'] for t in ts)} falls, {sum(len(t['x']) for t in ts)} steps")
-    train, val, test = split["train"], split["validation"], split["test"]
-    if not train or not val:
-        log("need training and validation subjects")
-        return 2
-
-    allx = np.concatenate([model_inputs(t["x"][None], args.features)[0] for t in train])
+    train = split["train"]
+    allx = np.concatenate([model_inputs(t["x"][None], args.features)[0] for t in train]) \
+        if train else np.zeros((1, features.CHANNELS))
     mean, std = modelfile.stored_normalisation(allx.mean(axis=0), allx.std(axis=0))
-    channels = allx.shape[1]
+    return {"split": split, "mean": mean, "std": std, "channels": allx.shape[1]}
+
+
+def train_member(args, data: dict, seed: int) -> dict:
+    """Trains one network from `seed` (torch single-threaded, seeds fixed: the same file on a
+    rerun) and keeps the epoch whose validation points fall least short of the targets."""
+    torch.manual_seed(seed)
+    rng = np.random.default_rng(seed)
+    train, val = data["split"]["train"], data["split"]["validation"]
+    mean, std = data["mean"], data["std"]
     ys = [labels_for(t, args) for t in train]
     ws = [step_weights(t, y, args) for t, y in zip(train, ys)]
     pos = sum(int((y == 1).sum()) for y in ys)
-    log(f"labels: {pos} positive steps of {sum(len(y) for y in ys)} "
+    log(f"member seed {seed}: {pos} positive steps of {sum(len(y) for y in ys)} "
         f"(pre {args.pre_s} s, grey {args.grey_s} s, post-ignore {args.post_ignore_s} s, "
-        f"early weight {args.early_weight}); {channels} input channels")
-
+        f"early weight {args.early_weight}); {data['channels']} input channels")
     window = int(round(args.window_s * MODEL_RATE_HZ))
-    net = FallNet(channels, args.hidden, args.hidden, args.hidden, window)
+    net = FallNet(data["channels"], args.hidden, args.hidden, args.hidden, window, args.conv,
+                  args.conv_kernel)
     opt = torch.optim.Adam(net.parameters(), lr=args.lr)
     per_epoch = math.ceil(len(make_crops(train, args.crop_steps, np.random.default_rng(0)))
                           / args.batch)
@@ -499,9 +465,13 @@ def main() -> int:
             yb = np.full((len(b), tmax), IGNORE, dtype=np.int64)
             wb = np.zeros((len(b), tmax), dtype=np.float32)
             for j, (i, s, e) in enumerate(b):
-                xr[j, :e - s] = augment(train[i]["x"][s:e], rng, args)
-                yb[j, :e - s] = ys[i][s:e]
-                wb[j, :e - s] = ws[i][s:e]
+                if args.time_warp > 0:
+                    x, y, w = warped(train[i], s, e, rng, args)
+                else:
+                    x, y, w = train[i]["x"][s:e], ys[i][s:e], ws[i][s:e]
+                xr[j, :e - s] = augment(x, rng, args)
+                yb[j, :e - s] = y
+                wb[j, :e - s] = w
             xb = normalise(model_inputs(xr, args.features), mean, std)
             logits = net(torch.from_numpy(xb))
             yt = torch.from_numpy(yb)
@@ -519,83 +489,272 @@ def main() -> int:
             total += float(loss) * len(b)
             count += len(b)
             if (bi + 1) % 20 == 0:
-                log(f"epoch {epoch}: batch {bi + 1}/{len(bl)} loss {total / count:.4f}")
-        if epoch % args.validate_every and epoch != args.epochs:
-            log(f"epoch {epoch}/{args.epochs} ({time.time() - t0:.0f} s): loss {total / count:.4f}")
+                log(f"seed {seed} epoch {epoch}: batch {bi + 1}/{len(bl)} loss {total / count:.4f}")
+        if (epoch < args.validate_from or epoch % args.validate_every) and epoch != args.epochs:
+            log(f"seed {seed} epoch {epoch}/{args.epochs} ({time.time() - t0:.0f} s): loss "
+                f"{total / count:.4f}")
             continue
         t1 = time.time()
-        choice, m, cal = validate(net, val, mean, std, args)
-        log(f"epoch {epoch}: training {t1 - t0:.0f} s, validation {time.time() - t1:.0f} s")
-        history.append({"epoch": epoch, "loss": total / count, "validation": m, "alarm": choice,
-                        "ece": cal["ece"]})
-        log(f"epoch {epoch}/{args.epochs} ({time.time() - t0:.0f} s): loss {total / count:.4f}; "
-            f"validation at threshold {choice['threshold']:.2f}, debounce "
-            f"{choice['debounce_s']:.2f} s: {fmt(m)}; ECE {cal['ece']:.4f}; shortfall "
-            f"{shortfall(m, args):.4f}")
-        key = operating_key(m, args)
+        points, cal = validate(net, val, mean, std, args)
+        short = tiers.tier_shortfall(points)
+        history.append({"epoch": epoch, "loss": total / count, "ece": cal["ece"],
+                        "shortfall": short, "guard": point_summary(points["guard"]),
+                        "caution": point_summary(points["caution"])})
+        log(f"seed {seed} epoch {epoch}/{args.epochs} (training {t1 - t0:.0f} s, validation "
+            f"{time.time() - t1:.0f} s): loss {total / count:.4f}; {fmt_points(points)}; "
+            f"ECE {cal['ece']:.4f}; shortfall {short:.4f}")
+        key = -round(short, 6)
         if best is None or key > best[0]:
             best = (key, epoch, {k: v.clone() for k, v in net.state_dict().items()})
-
     _, epoch, state = best
-    net.load_state_dict(state)
-    # Calibrate on the validation subjects, fold it into the output layer, then choose the alarm
-    # on what the exported network computes (float32, as the C++ does).
-    cal = calibration_report(val, logits_for(net, [t["x"] for t in val], mean, std, args.features),
-                             args)
-    calibration.fold(net, cal["scale"], cal["offset"])
-    val_probs = probabilities(logits_for(net, [t["x"] for t in val], mean, std, args.features))
-    choice, vm, grid = choose_alarm(val, val_probs, args)
-    on_steps = alarm.steps_for(choice["debounce_s"], MODEL_RATE_HZ)
-    log(f"chosen: epoch {epoch}, threshold {choice['threshold']:.2f}, debounce "
-        f"{choice['debounce_s']:.2f} s; calibration scale {cal['scale']:.4f} offset "
+    return {"state": state, "epoch": epoch, "seed": seed, "history": history, "mean": mean,
+            "std": std, "args": vars(args)}
+
+
+def member_net(member: dict) -> FallNet:
+    a = member["args"]
+    net = FallNet(features.CHANNELS if a["features"] else 6, a["hidden"], a["hidden"], a["hidden"],
+                  int(round(a["window_s"] * MODEL_RATE_HZ)), a.get("conv", 0),
+                  a.get("conv_kernel", 5))
+    net.load_state_dict(member["state"])
+    return net
+
+
+def train_members(args, data: dict, root: str) -> list[dict]:
+    """Every member: in this process (jobs 1), or one process per member, `jobs` at a time —
+    each deterministic on its own, so the file does not depend on how many ran at once."""
+    seeds = [args.seed + i for i in range(args.members)]
+    out_dir = os.path.dirname(os.path.abspath(args.report))
+    os.makedirs(out_dir, exist_ok=True)
+    paths = {s: os.path.join(out_dir, f"member-seed{s}.pt") for s in seeds}
+    if args.jobs <= 1 or len(seeds) == 1:
+        for s in seeds:
+            torch.save(train_member(args, data, s), paths[s])
+    else:
+        running: list = []
+        todo = list(seeds)
+        while todo or running:
+            while todo and len(running) < args.jobs:
+                s = todo.pop(0)
+                cmd = [sys.executable, os.path.abspath(__file__), *sys.argv[1:], "--seed", str(s),
+                       "--member-out", paths[s]]
+                log(f"member seed {s}: {' '.join(cmd[1:])}")
+                logf = open(paths[s] + ".log", "w")
+                running.append((s, subprocess.Popen(cmd, stdout=logf, stderr=subprocess.STDOUT),
+                                logf))
+            time.sleep(5)
+            for r in list(running):
+                if r[1].poll() is not None:
+                    r[2].close()
+                    running.remove(r)
+                    if r[1].returncode != 0:
+                        raise SystemExit(f"member seed {r[0]} failed (rc {r[1].returncode}): "
+                                         f"see {paths[r[0]]}.log")
+                    log(f"member seed {r[0]} done")
+    return [torch.load(paths[s]) for s in seeds]
+
+
+# ---------------------------------------------------------------------------------------------
+
+
+def parse_args(root: str):
+    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    ap.add_argument("--data", default=os.path.join(root, "..", "shared", "data", "sisfall"))
+    ap.add_argument("--model-out", default=os.path.join(root, "config", "fall_model.bin"))
+    ap.add_argument("--vectors-out", default=os.path.join(root, "tests", "data", "fall"))
+    ap.add_argument("--report", default=os.path.join(root, "build", "fall-train", "report.json"))
+    ap.add_argument("--cache", default=os.path.join(root, "build", "fall-train", "cache"))
+    ap.add_argument("--epochs", type=int, default=50)
+    ap.add_argument("--seed", type=int, default=1, help="the first member's seed")
+    ap.add_argument("--members", type=int, default=1,
+                    help="ensemble members, seeds seed … seed + members − 1")
+    ap.add_argument("--jobs", type=int, default=1, help="members trained at once, one process "
+                                                        "(and one thread) each")
+    ap.add_argument("--member-out", help=argparse.SUPPRESS)  # a member process: train, save, exit
+    ap.add_argument("--members-from", help="comma-separated member files (.pt) to combine "
+                                           "instead of training (comparison runs)")
+    ap.add_argument("--threads", type=int, default=1)
+    ap.add_argument("--batch", type=int, default=32)
+    ap.add_argument("--crop-steps", type=int, default=400)
+    ap.add_argument("--lr", type=float, default=3e-3)
+    ap.add_argument("--features", type=int, choices=(0, features.FEATURE_SET),
+                    default=features.FEATURE_SET,
+                    help="input feature set (0: the six raw channels, for comparison runs only: "
+                         "the model file stores feature set 1)")
+    ap.add_argument("--pos-weight", type=float, default=2.0)
+    ap.add_argument("--early-weight", type=float, default=1.0,
+                    help="positive steps weigh pos_weight · (1 + this · time before impact "
+                         "/ pre_s)")
+    ap.add_argument("--mil-weight", type=float, default=1.0,
+                    help="weight of the per-window extreme-step loss (trial_level_loss)")
+    ap.add_argument("--hidden", type=int, default=32)
+    ap.add_argument("--conv", type=int, default=0,
+                    help="channels of a causal convolutional front end (0: none)")
+    ap.add_argument("--conv-kernel", type=int, default=5)
+    ap.add_argument("--time-warp", type=float, default=0.0,
+                    help="training windows played up to this fraction faster or slower")
+    ap.add_argument("--gyro-scale", type=float, default=0.0,
+                    help="the rate scaled by U(1 − this, 1 + this)")
+    ap.add_argument("--window-s", type=float, default=0.5)
+    ap.add_argument("--pre-s", type=float, default=1.5)
+    ap.add_argument("--grey-s", type=float, default=0.5)
+    ap.add_argument("--post-ignore-s", type=float, default=1.0)
+    ap.add_argument("--yaw-deg", type=float, default=20.0)
+    ap.add_argument("--tilt-deg", type=float, default=20.0)
+    ap.add_argument("--acc-scale-min", type=float, default=0.8)
+    ap.add_argument("--acc-scale-max", type=float, default=1.4)
+    ap.add_argument("--clean-fraction", type=float, default=0.2)
+    ap.add_argument("--threshold-min", type=float, default=0.05)
+    ap.add_argument("--max-debounce-steps", type=int, default=10)
+    ap.add_argument("--subjects", help="comma-separated subset (quick pipeline checks)")
+    ap.add_argument("--validate-every", type=int, default=2, help="epochs between validations")
+    ap.add_argument("--validate-from", type=int, default=30,
+                    help="the first epoch validated: the one-cycle schedule's best epochs come "
+                         "late (issue 4: 46 of 50, issue 14: 44), and each validation streams "
+                         "every validation trial")
+    ap.add_argument("--no-export", action="store_true", help="train and report only")
+    ap.add_argument("--no-test", action="store_true",
+                    help="leave the test subjects unevaluated (comparison runs: the test subjects "
+                         "are evaluated once, on the model finally chosen)")
+    return ap.parse_args()
+
+
+def load_members(path: str, args) -> list[dict]:
+    """Members to combine from a member file (.pt: train_member's, or a report's weights) or
+    from a model file (every member of its ensemble, its calibration folded in: the combination
+    calibrates again on top)."""
+    if path.endswith(".bin"):
+        f = modelfile.read(path)
+        meta = f["metadata"]
+        seeds = [m["seed"] for m in meta.get("members", [{"seed": meta.get("seed")}])]
+        epochs = [m["epoch"] for m in meta.get("members", [{"epoch": meta.get("epoch")}])]
+        out = []
+        for net, seed, epoch in zip(f["ensemble"].members, seeds, epochs):
+            a = {**vars(args), "hidden": net.hidden1, "conv": net.conv_channels,
+                 "conv_kernel": net.conv_kernel or 5, "window_s": net.window / MODEL_RATE_HZ}
+            out.append({"state": net.state_dict(), "mean": f["mean"], "std": f["std"], "args": a,
+                        "seed": seed, "epoch": epoch, "history": [], "source": path})
+        return out
+    m = torch.load(path)
+    m.setdefault("seed", m.get("args", {}).get("seed"))
+    m.setdefault("epoch", None)
+    m.setdefault("history", [])
+    m["source"] = path
+    return [m]
+
+
+def ensemble_logits(nets: list[FallNet], trials, mean, std, args) -> list[np.ndarray]:
+    """The members' mean log-odds per step (what the calibration is fitted on)."""
+    per = [logits_for(n, [t["x"] for t in trials], mean, std, args.features) for n in nets]
+    return [np.mean([p[i] for p in per], axis=0) for i in range(len(trials))]
+
+
+def combine(args, data: dict, members: list[dict]) -> int:
+    """The ensemble: calibrated on the validation subjects (Platt on the members' mean
+    log-odds, folded into every member), both tiers' points chosen by the product rule on what
+    the exported network computes (float32, as the C++ does), the test subjects scored once, the
+    model file and the test vectors written."""
+    split = data["split"]
+    val, test = split["validation"], split["test"]
+    mean, std = data["mean"], data["std"]
+    for m in members:
+        if not (np.array_equal(m["mean"], mean) and np.array_equal(m["std"], std)):
+            raise SystemExit(f"member seed {m['seed']}: another normalisation (other data?)")
+    nets = [member_net(m) for m in members]
+    cal = calibration_report(val, ensemble_logits(nets, val, mean, std, args), args)
+    calibration.fold_ensemble(nets, cal["scale"], cal["offset"])
+    ensemble = FallEnsemble(nets)
+    val_probs = probabilities(logits_for(ensemble, [t["x"] for t in val], mean, std,
+                                         args.features))
+    points = choose_points(val, val_probs, args)
+    log(f"chosen: members {[m['seed'] for m in members]} at epochs "
+        f"{[m['epoch'] for m in members]}; calibration scale {cal['scale']:.4f} offset "
         f"{cal['offset']:.4f}: ECE {cal['ece_uncalibrated']:.4f} → {cal['ece']:.4f} "
         f"(leave one subject out {cal['ece_leave_one_subject_out']:.4f})")
+    log(f"VALIDATION ({','.join(sorted({t['subject'] for t in val}))}): {fmt_points(points)}; "
+        f"shortfall {tiers.tier_shortfall(points):.4f}")
+    if points["guard"] is None or points["caution"] is None:
+        log("no admissible operating point for a tier: nothing exported")
+        return 1
+    on = {k: alarm.steps_for(points[k]["debounce_s"], MODEL_RATE_HZ) for k in ("guard", "caution")}
     report = {"split": {k: sorted({t["subject"] for t in v}) for k, v in split.items()},
-              "epoch": epoch, "alarm": choice, "args": vars(args), "history": history,
-              "calibration": cal, "validation": vm, "tradeoff": grid,
-              "validation_per_type": per_type(val, val_probs, choice["threshold"], on_steps)}
-    log(f"VALIDATION ({','.join(report['split']['validation'])}): {fmt(report['validation'])}")
+              "members": [{"seed": m["seed"], "epoch": m["epoch"], "history": m["history"]}
+                          for m in members],
+              "args": vars(args), "calibration": cal,
+              "guard": point_summary(points["guard"]), "caution": point_summary(points["caution"]),
+              "shortfall": tiers.tier_shortfall(points),
+              "tradeoff": points["guard_grid"], "caution_tradeoff": points["caution_grid"],
+              "validation_per_type": per_type(val, val_probs, points["guard"]["threshold"],
+                                              on["guard"])}
     if test and not args.no_test:
-        test_probs = probabilities(logits_for(net, [t["x"] for t in test], mean, std,
+        test_probs = probabilities(logits_for(ensemble, [t["x"] for t in test], mean, std,
                                               args.features))
-        report["test"] = metrics_for(test, test_probs, choice["threshold"], on_steps)
-        report["test_per_type"] = per_type(test, test_probs, choice["threshold"], on_steps)
-        tp, ty, _ = labelled_steps(test, test_probs, args)
-        report["test_ece"] = calibration.ece(tp, ty)
-        log(f"TEST ({','.join(report['split']['test'])}): {fmt(report['test'])}; "
+        report["test"] = tiers.at_points(test, test_probs, points, STEP_NS, MODEL_RATE_HZ)
+        report["test_per_type"] = per_type(test, test_probs, points["guard"]["threshold"],
+                                           on["guard"])
+        zs, ty, _ = labelled_steps(test, test_probs, args)
+        report["test_ece"] = calibration.ece(zs, ty)
+        log(f"TEST ({','.join(report['split']['test'])}): FALL_GUARD "
+            f"{fmt(report['test']['guard'])}; CAUTION {fmt(report['test']['caution'])}; "
             f"ECE {report['test_ece']:.4f}")
     os.makedirs(os.path.dirname(os.path.abspath(args.report)), exist_ok=True)
     with open(args.report, "w") as f:
         json.dump(report, f, indent=1)
-    torch.save({"state": net.state_dict(), "mean": mean, "std": std, "alarm": choice,
-                "args": vars(args)}, os.path.splitext(args.report)[0] + ".pt")
-    log(f"report: {args.report} (and the weights beside it, .pt)")
+    log(f"report: {args.report}")
     if args.no_export:
         return 0
     if args.features != features.FEATURE_SET:
-        log(f"not exported: model-file format {modelfile.VERSION} stores feature set "
-            f"{features.FEATURE_SET}")
+        log(f"not exported: the model file stores feature set {features.FEATURE_SET}")
         return 0
-
-    alarm_params = {"threshold": choice["threshold"], "debounce_s": choice["debounce_s"],
-                    "release_threshold": RELEASE_FRACTION * choice["threshold"],
-                    "release_s": RELEASE_S}
+    alarms = {k: {"threshold": points[k]["threshold"], "debounce_s": points[k]["debounce_s"],
+                  "release_threshold": float(np.float32(RELEASE_FRACTION *
+                                                        points[k]["threshold"])),
+                  "release_s": RELEASE_S} for k in ("guard", "caution")}
     metadata = {"trainer": "tools/train_fall.py", "dataset": "SisFall (Sucerquia et al. 2017)",
-                "split": report["split"], "epoch": epoch, "seed": args.seed,
+                "split": report["split"],
+                "members": [{"seed": m["seed"], "epoch": m["epoch"]} for m in members],
                 "torch": torch.__version__,
+                "architecture": {"conv": args.conv, "conv_kernel": args.conv_kernel if args.conv
+                                 else 0, "hidden": args.hidden},
                 "labels": {"pre_s": args.pre_s, "grey_s": args.grey_s,
                            "post_ignore_s": args.post_ignore_s},
                 "probability": f"P(impact within {args.pre_s} s), Platt-calibrated on validation",
                 "calibration": {k: cal[k] for k in ("scale", "offset", "ece",
                                                      "ece_leave_one_subject_out")},
-                "validation": {k: vm[k] for k in
-                               ("precision", "sensitivity", "specificity", "f1", "lead_time_s")},
+                "operating_points": "FALL_GUARD: the largest mean lead at activity specificity "
+                                    ">= 99 %; CAUTION: the same at >= 95 % (validation)",
+                "validation": {k: {q: points[k]["metrics"][q] for q in
+                                   ("precision", "sensitivity", "specificity", "f1",
+                                    "lead_time_s")} for k in ("guard", "caution")},
                 "units": "acc m/s^2, gyro rad/s, body frame x fwd y left z up"}
-    modelfile.write(args.model_out, net, MODEL_RATE_HZ, mean, std, alarm_params, metadata)
+    modelfile.write(args.model_out, ensemble, MODEL_RATE_HZ, mean, std, alarms["guard"],
+                    alarms["caution"], metadata)
     log(f"model: {args.model_out} ({os.path.getsize(args.model_out)} bytes)")
-    written = vectors.write_all(args.vectors_out, net, mean, std, MODEL_RATE_HZ, seed=args.seed)
+    written = vectors.write_all(args.vectors_out, ensemble, mean, std, MODEL_RATE_HZ,
+                                seed=args.seed)
     log(f"test vectors: {', '.join(written)}")
     return 0
+
+
+def main() -> int:
+    here = os.path.dirname(os.path.abspath(__file__))
+    root = os.path.dirname(here)
+    args = parse_args(root)
+    torch.set_num_threads(args.threads)
+    data = prepare(args)
+    if not data["split"]["train"] or not data["split"]["validation"]:
+        log("need training and validation subjects")
+        return 2
+    if args.member_out:
+        torch.save(train_member(args, data, args.seed), args.member_out)
+        return 0
+    if args.members_from:
+        members = []
+        for path in args.members_from.split(","):
+            members.extend(load_members(path, args))
+    else:
+        members = train_members(args, data, root)
+    return combine(args, data, members)
 
 
 if __name__ == "__main__":

@@ -173,6 +173,16 @@ void fallKeys(Builder& b) {
       .leftOpen(0.0, 10.0)
       .unit("s")
       .doc("an IMU dropout longer than this resets the predictor");
+  f.key("guard_threshold", &F::guard_threshold)
+      .closed(0.0, 1.0)
+      .doc(
+          "P(fall) at which FALL_PREDICTED raises FALL_GUARD; 0: the model file's (the largest "
+          "mean lead at 99 % activity specificity on validation)");
+  f.key("caution_threshold", &F::caution_threshold)
+      .closed(0.0, 1.0)
+      .doc(
+          "P(fall) at which the predictor raises CAUTION, below guard_threshold; 0: the model "
+          "file's (the largest mean lead at 95 % specificity)");
 }
 
 }  // namespace

@@ -93,7 +93,9 @@ void fallPreventionKeys(Builder& b) {
   t.key("lean_rad", &T::lean_rad)
       .closed(0.0, 1.6)
       .unit("rad")
-      .doc("the chest IMU's tilt from vertical, low-passed over lean_filter_s");
+      .doc(
+          "the trunk's tilt from vertical (the fall predictor's tilt channel), low-passed over "
+          "lean_filter_s");
   t.key("displacement_leak_s", &T::displacement_leak_s)
       .closed(0.0, 100000.0)
       .unit("s")
@@ -103,6 +105,30 @@ void fallPreventionKeys(Builder& b) {
   t.key("support_point_m", &T::support_point_body)
       .unit("m")
       .doc("where the patient stands, walker frame");
+
+  using C = CautionConfig;
+  b.section("caution",
+            "The graded response's first tier (docs/supervisor.md, \"Risk tiers\"): inside TRACK "
+            "and ACTIVE the reference eases (see [pacing]) while any enabled source holds; a "
+            "threshold of 0 disables its source. FALL_GUARD's sources are [trigger].");
+  auto k = b.keysOf([](auto& c) -> auto& { return c.caution; });
+  k.key("lstm", &C::lstm).doc("the fall predictor's CAUTION alarm (fall.caution_threshold)");
+  k.key("lag_m", &C::lag_m)
+      .closed(0.0, 2.0)
+      .unit("m")
+      .doc("the patient's lag behind the support point beyond this");
+  k.key("speed_gap_mps", &C::speed_gap_mps)
+      .closed(0.0, 5.0)
+      .unit("m/s")
+      .doc("the patient falling behind the support point faster than this");
+  k.key("lean_rad", &C::lean_rad)
+      .closed(0.0, 1.6)
+      .unit("rad")
+      .doc("the trunk's tilt from vertical (the fall predictor's tilt channel) beyond this");
+  k.key("min_dwell_s", &C::min_dwell_s)
+      .closed(0.0, 60.0)
+      .unit("s")
+      .doc("once raised, CAUTION lasts at least this long");
 
   using P = PacingConfig;
   b.section("pacing",
@@ -116,6 +142,16 @@ void fallPreventionKeys(Builder& b) {
       .leftOpen(0.0, 100.0)
       .unit("1/s")
       .doc("how fast the prescription's pace may change");
+  p.key("caution_pace_scale", &P::caution_pace_scale)
+      .leftOpen(0.0, 1.0)
+      .doc("CAUTION: the prescription's pace at most this fraction");
+  p.key("caution_rate_change_per_s", &P::caution_rate_change_per_s)
+      .leftOpen(0.0, 100.0)
+      .unit("1/s")
+      .doc("CAUTION: how fast the pace eases, and comes back after it");
+  p.key("caution_lag_scale", &P::caution_lag_scale)
+      .leftOpen(0.0, 1.0)
+      .doc("CAUTION: wait_start_m and wait_full_m scaled by this (the walker waits sooner)");
 }
 
 void motionKeys(Builder& b) {

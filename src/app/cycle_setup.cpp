@@ -53,6 +53,7 @@ cycle::CycleSetup makeCycleSetup(const WalkerConfig& c, const std::string& confi
   s.join = c.join;
   s.pacing = c.pacing;
   s.trigger = c.trigger;
+  s.caution = c.caution;
   if (!cycle::parseGuardReference(sc.fall_guard_reference, s.guard))
     throw ConfigError("supervisor.fall_guard_reference: unknown \"" + sc.fall_guard_reference +
                       "\"");
@@ -72,6 +73,11 @@ cycle::CycleSetup makeCycleSetup(const WalkerConfig& c, const std::string& confi
       s.fall_model = loadFallModel(c.fall.model_file);
     } catch (const FallModelError& e) {
       throw FallModelError(config_path + ": fall.model_file: " + e.what());
+    }
+    try {
+      applyFallThresholds(c.fall, *s.fall_model);
+    } catch (const ConfigError& e) {
+      throw ConfigError(config_path + ": " + e.what());
     }
   }
   s.fall = c.fall.predictorConfig();

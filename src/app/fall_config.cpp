@@ -32,6 +32,35 @@ void checkFallConfig(ConfigReader& r, FallConfig& c) {
     return;
   }
   if (auto e = c.axes.parse(entries); !e.empty()) r.fail("fall.axis_map: " + e);
+  if (c.guard_threshold > 0.0 && c.caution_threshold > 0.0 &&
+      !(c.caution_threshold < c.guard_threshold))
+    r.fail("fall.caution_threshold (" + std::to_string(c.caution_threshold) +
+           ") must be below fall.guard_threshold (" + std::to_string(c.guard_threshold) +
+           "): CAUTION comes before FALL_GUARD");
+}
+
+namespace {
+/// The point with its threshold replaced; the release threshold keeps the file's ratio.
+void setThreshold(predict::FallAlarmParams& p, double threshold) {
+  if (threshold <= 0.0) return;
+  p.release_threshold *= threshold / p.threshold;
+  p.threshold = threshold;
+}
+}  // namespace
+
+void applyFallThresholds(const FallConfig& c, predict::FallModel& model) {
+  setThreshold(model.guard, c.guard_threshold);
+  setThreshold(model.caution, c.caution_threshold);
+  if (!(model.caution.threshold < model.guard.threshold)) {
+    auto named = [](const char* key, double configured, double value) {
+      return std::string(key) + " (" + std::to_string(value) +
+             (configured > 0.0 ? "" : ", the model file's") + ")";
+    };
+    throw ConfigError(named("fall.caution_threshold", c.caution_threshold, model.caution.threshold) +
+                      " must be below " +
+                      named("fall.guard_threshold", c.guard_threshold, model.guard.threshold) +
+                      ": CAUTION comes before FALL_GUARD");
+  }
 }
 
 }  // namespace walker::app

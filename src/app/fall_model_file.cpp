@@ -51,7 +51,10 @@ predict::FallModel parseFallModel(std::span<const unsigned char> bytes, const st
            std::to_string(kFallModelVersion) +
            (version == 1 ? " (format 1 models have the six raw inputs of issue 4; retrain with "
                            "`make train` for this build's ten channels)"
-                         : ""));
+            : version == 2
+                ? " (format 2 models carry one operating point, issue 14's; retrain with `make "
+                  "train` for FALL_GUARD's and CAUTION's)"
+                : ""));
   if (bytes.size() < kFallModelHeaderBytes + 4)
     r.fail("truncated: " + std::to_string(bytes.size()) + " bytes, shorter than the " +
            std::to_string(kFallModelHeaderBytes) + "-byte header");
@@ -59,8 +62,9 @@ predict::FallModel parseFallModel(std::span<const unsigned char> bytes, const st
   if (header != kFallModelHeaderBytes)
     r.fail("header size " + std::to_string(header) + ", expected " +
            std::to_string(kFallModelHeaderBytes));
-  const auto n_weights = r.at<std::uint32_t>(132);
-  const auto n_meta = r.at<std::uint32_t>(136);
+  using namespace fall_file;
+  const auto n_weights = r.at<std::uint32_t>(kWeightCount);
+  const auto n_meta = r.at<std::uint32_t>(kMetadataBytes);
   const std::uint64_t expected =
       kFallModelHeaderBytes + 4ULL * n_weights + static_cast<std::uint64_t>(n_meta) + 4ULL;
   if (bytes.size() < expected)
@@ -73,23 +77,25 @@ predict::FallModel parseFallModel(std::span<const unsigned char> bytes, const st
   if (crc != stored_crc) r.fail("CRC mismatch: the file is corrupt");
 
   predict::FallModel m;
-  m.inputs = r.at<std::uint16_t>(12);
-  m.hidden1 = r.at<std::uint16_t>(14);
-  m.hidden2 = r.at<std::uint16_t>(16);
-  m.attention = r.at<std::uint16_t>(18);
-  m.window = r.at<std::uint16_t>(20);
-  m.classes = r.at<std::uint16_t>(22);
-  m.feature_set = r.at<std::uint16_t>(24);
-  m.rate_hz = r.at<float>(28);
-  m.alarm.threshold = r.at<float>(32);
-  m.alarm.debounce_s = r.at<float>(36);
-  m.alarm.release_threshold = r.at<float>(40);
-  m.alarm.release_s = r.at<float>(44);
+  int* const shape[] = {&m.inputs, &m.hidden1,  &m.hidden2,    &m.attention,
+                        &m.window, &m.classes, &m.feature_set};
+  for (std::size_t i = 0; i < std::size(shape); ++i)
+    *shape[i] = r.at<std::uint16_t>(kShape + 2 * i);
+  m.conv_channels = r.at<std::uint16_t>(kConvChannels);
+  m.conv_kernel = r.at<std::uint16_t>(kConvKernel);
+  m.members = r.at<std::uint16_t>(kMembers);
+  m.rate_hz = r.at<float>(kRate);
+  auto point = [&](std::size_t at) {
+    return predict::FallAlarmParams{r.at<float>(at), r.at<float>(at + 4), r.at<float>(at + 8),
+                                    r.at<float>(at + 12)};
+  };
+  m.guard = point(kGuard);
+  m.caution = point(kCaution);
   for (int i = 0; i < predict::kFallInputs; ++i) {
-    m.mean[i] = r.at<float>(48 + 4 * static_cast<std::size_t>(i));
-    m.std[i] = r.at<float>(88 + 4 * static_cast<std::size_t>(i));
+    m.mean[i] = r.at<float>(kMean + 4 * static_cast<std::size_t>(i));
+    m.std[i] = r.at<float>(kStd + 4 * static_cast<std::size_t>(i));
   }
-  m.tilt_tau_s = r.at<float>(128);
+  m.tilt_tau_s = r.at<float>(kTiltTau);
   m.weights.resize(n_weights);
   // An empty vector's data() may be null, and memcpy's arguments must not be, even for 0 bytes
   // (a header announcing no weights; validate() below names the shape).

@@ -35,6 +35,8 @@ struct RunWatcher {
   control::ForceLimits limits;
   double dt_s;
   double impact_s;
+  double event_start_s;
+  bool caution = false;
   Vec4 last = Vec4::Zero();
   bool converged = false;  // FALL_GUARD: the walker has reached its reference once
 
@@ -45,6 +47,19 @@ struct RunWatcher {
       run.alarm_sources = r.fall_alarm;
     }
     const auto mode = static_cast<control::Mode>(r.mode);
+    const bool at_caution = r.risk_tier != 0;  // CAUTION or higher
+    if (std::isnan(run.caution_s) && at_caution) {
+      run.caution_s = r.t_s;
+      run.caution_sources = r.risk_sources;
+    }
+    if (r.t_s >= event_start_s) {
+      const bool tracking = mode == control::Mode::kTrack || mode == control::Mode::kActive;
+      if (tracking) run.tracked_s += dt_s;
+      if (tracking && r.risk_tier == 1) run.caution_time_s += dt_s;
+      if (r.risk_tier == 1 && !caution) ++run.caution_entries;
+      if (mode == control::Mode::kFallGuard) run.guard_after_start = true;
+    }
+    caution = r.risk_tier == 1;
     if (mode == control::Mode::kFallGuard) {
       if (std::isnan(run.guard_s)) run.guard_s = r.t_s;
       const Vec2 e = truth.velocity.head<2>() - r.patient_velocity_measured.head<2>();
@@ -78,7 +93,8 @@ FallRun runFallScenario(const WalkerConfig& config, const std::string& config_pa
                         const FallRunOptions& options) {
   FallRun run;
   run.seed = config.sim.seed;
-  RunWatcher watch{run, config.limits, 1.0 / config.loop.rate_hz, options.impact_s};
+  RunWatcher watch{run, config.limits, 1.0 / config.loop.rate_hz, options.impact_s,
+                   options.event_start_s};
   const std::string track = options.controller == "tracking" ? "tracking" : "mpc";
   const ScenarioRun s = runScenario(config, config_path, options.scenario, track, options.seconds,
                                     options.telemetry_file, nullptr, std::ref(watch));
@@ -118,7 +134,14 @@ FallSummary summarize(const std::vector<FallRun>& runs, const std::vector<FallRu
     } else if (!r.source.empty() && r.event == "none") {
       ++s.activity_runs;
       s.activity_guard += std::isnan(r.guard_s) ? 0 : 1;
+      s.activity_caution += r.caution_entries > 0 || r.guard_after_start ? 1 : 0;
     }
+    s.caution_alarms += std::isnan(r.caution_s) ? 0 : 1;
+    s.false_caution_alarms += !std::isnan(r.caution_s) && r.event == "none" ? 1 : 0;
+    s.tracked_s += r.tracked_s;
+    s.caution_time_s += r.caution_time_s;
+    s.caution_entries += r.caution_entries;
+    s.false_guard_after_start += r.guard_after_start && r.event == "none" ? 1 : 0;
     const bool event = r.event != "none";
     const bool alarm = !std::isnan(r.alarm_s);
     s.falls += r.fell ? 1 : 0;

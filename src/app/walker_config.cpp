@@ -63,6 +63,7 @@ WalkerConfig readConfig(const toml::table& root, const std::string& source) {
   checkPsrConfig(r, c.psr);
   checkFallConfig(r, c.fall);
   r.crossCheck("trigger.", c.trigger.validate());
+  r.crossCheck("caution.", c.caution.validate());
   r.crossCheck("pacing.", c.pacing.validate());
   checkHalConfig(r, c.hal);
   checkWalkersimConfig(r, c.walkersim);

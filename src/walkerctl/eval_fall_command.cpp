@@ -1,8 +1,10 @@
-// walkerctl eval-fall --data DIR: the shipped fall predictor over SisFall-format trials.
+// walkerctl eval-fall --data DIR: the shipped fall predictor over SisFall-format trials, with the
+// daemon's tier logic (FALL_GUARD and CAUTION) on top, as walkerd.toml configures it.
 #include <unistd.h>
 
 #include <cstdio>
 #include <iostream>
+#include <map>
 #include <sstream>
 #include <string>
 #include <vector>
@@ -12,6 +14,7 @@
 #include "commands.hpp"
 #include "walker/app/fall_evaluation.hpp"
 #include "walker/app/fall_model_file.hpp"
+#include "walker/app/walker_config.hpp"
 
 namespace walker::ctl {
 
@@ -19,7 +22,9 @@ namespace {
 
 struct Options {
   std::string data;
-  std::string model = "config/fall_model.bin";
+  std::string config = "config/walkerd.toml";
+  std::vector<std::string> overrides;
+  std::string model;     // empty: the configuration's fall.model_file
   std::string subjects;  // comma-separated
   bool json = false;
   bool quiet = false;
@@ -56,48 +61,52 @@ nlohmann::ordered_json metricsJson(const predict::FallMetrics& m) {
   return j;
 }
 
-nlohmann::ordered_json toJson(const app::FallEvaluation& ev) {
-  nlohmann::ordered_json j = metricsJson(ev.totals);
+nlohmann::ordered_json perActivityJson(const std::map<std::string, predict::FallMetrics>& per) {
   nlohmann::ordered_json types = nlohmann::ordered_json::object();
-  for (const auto& [activity, m] : ev.per_activity) {
+  for (const auto& [activity, m] : per) {
     types[activity] = metricsJson(m);
     types[activity]["name"] = app::sisfallActivityName(activity);
   }
-  j["per_activity"] = std::move(types);
+  return types;
+}
+
+/// The FALL_GUARD tier's totals at the top level (issue 4's object), CAUTION's under "caution".
+nlohmann::ordered_json toJson(const app::FallEvaluation& ev) {
+  nlohmann::ordered_json j = metricsJson(ev.totals);
+  j["per_activity"] = perActivityJson(ev.per_activity);
+  j["caution"] = metricsJson(ev.caution_totals);
+  j["caution"]["per_activity"] = perActivityJson(ev.caution_per_activity);
   nlohmann::ordered_json per = nlohmann::ordered_json::array();
   for (const auto& t : ev.trials)
-    per.push_back({{"file", t.file}, {"alarm_onsets_s", t.alarm_onsets_s}});
+    per.push_back({{"file", t.file},
+                   {"alarm_onsets_s", t.alarm_onsets_s},
+                   {"caution_onsets_s", t.caution_onsets_s}});
   j["per_trial"] = std::move(per);
   return j;
 }
 
-void printText(const app::FallEvaluation& ev, const std::string& model_path,
-               const predict::FallModel& model) {
-  std::printf(
-      "fall model %s: %.0f Hz, threshold %.2f, debounce %.2f s, release below %.2f for "
-      "%.2f s\n",
-      model_path.c_str(), model.rate_hz, model.alarm.threshold, model.alarm.debounce_s,
-      model.alarm.release_threshold, model.alarm.release_s);
+void printTier(const char* title, const predict::FallMetrics& m,
+               const std::map<std::string, predict::FallMetrics>& per) {
+  std::printf("\n%s\n", title);
   // Falls first (which are missed, which are late: the lead's p10 and minimum), then the daily
   // activities (which raise false alarms).
-  if (ev.totals.falls > 0)
-    std::printf("\n%-4s %-42s %6s %4s %4s %4s  %s\n", "fall", "(SisFall type)", "trials", "TP",
-                "FP", "FN", "sensitivity, lead time mean / p10 / min");
-  for (const auto& [activity, m] : ev.per_activity)
-    if (m.falls > 0)
+  if (m.falls > 0)
+    std::printf("%-4s %-42s %6s %4s %4s %4s  %s\n", "fall", "(SisFall type)", "trials", "TP", "FP",
+                "FN", "sensitivity, lead time mean / p10 / min");
+  for (const auto& [activity, a] : per)
+    if (a.falls > 0)
       std::printf("%-4s %-42.42s %6d %4d %4d %4d  %5.1f %%, %.3f / %.3f / %.3f s\n",
                   activity.c_str(), std::string(app::sisfallActivityName(activity)).c_str(),
-                  m.trials, m.tp, m.fp, m.fn, 100.0 * m.sensitivity, m.lead_time_s.mean,
-                  m.lead_time_s.p10, m.lead_time_s.min);
-  if (ev.totals.adls > 0)
+                  a.trials, a.tp, a.fp, a.fn, 100.0 * a.sensitivity, a.lead_time_s.mean,
+                  a.lead_time_s.p10, a.lead_time_s.min);
+  if (m.adls > 0)
     std::printf("\n%-4s %-42s %6s %4s %4s  %s\n", "ADL", "(SisFall activity)", "trials", "FP", "TN",
                 "specificity");
-  for (const auto& [activity, m] : ev.per_activity)
-    if (m.falls == 0)
+  for (const auto& [activity, a] : per)
+    if (a.falls == 0)
       std::printf("%-4s %-42.42s %6d %4d %4d  %5.1f %%\n", activity.c_str(),
-                  std::string(app::sisfallActivityName(activity)).c_str(), m.trials, m.fp, m.tn,
-                  100.0 * m.specificity);
-  const predict::FallMetrics& m = ev.totals;
+                  std::string(app::sisfallActivityName(activity)).c_str(), a.trials, a.fp, a.tn,
+                  100.0 * a.specificity);
   std::printf("\ntotal: %d trials (%d falls, %d ADLs): TP %d, FP %d, FN %d, TN %d\n", m.trials,
               m.falls, m.adls, m.tp, m.fp, m.fn, m.tn);
   std::printf("  precision   %6.2f %%   (paper 000: 95.2 %%)\n", 100.0 * m.precision);
@@ -107,15 +116,43 @@ void printText(const app::FallEvaluation& ev, const std::string& model_path,
   std::printf("  lead time   mean %.3f s, min %.3f s (true positives)\n", l.mean, l.min);
   std::printf("  percentiles p10 %.3f, p25 %.3f, median %.3f, p75 %.3f, p90 %.3f s\n", l.p10, l.p25,
               l.median, l.p75, l.p90);
+}
+
+void printPoint(const char* name, const predict::FallAlarmParams& a) {
+  std::printf("  %-10s P >= %.2f for %.2f s, released below %.2f for %.2f s\n", name, a.threshold,
+              a.debounce_s, a.release_threshold, a.release_s);
+}
+
+void printText(const app::FallEvaluation& ev, const std::string& model_path,
+               const predict::FallModel& model) {
+  std::printf("fall model %s: %.0f Hz, %d member%s\n", model_path.c_str(), model.rate_hz,
+              model.members, model.members == 1 ? "" : "s");
+  printPoint("FALL_GUARD", model.guard);
+  printPoint("CAUTION", model.caution);
+  printTier("FALL_GUARD tier (FALL_PREDICTED, and the lean when [trigger] enables it)", ev.totals,
+            ev.per_activity);
+  printTier("CAUTION tier (CAUTION or higher: a trial's first step at either tier)",
+            ev.caution_totals, ev.caution_per_activity);
   if (!ev.notes.empty())
     std::printf("  %zu notes (skipped files, malformed lines) on stderr\n", ev.notes.size());
 }
 
 int run(const Options& o) {
   predict::FallModel model;
+  app::TierLogic logic;
+  std::string model_path;
   try {
-    model = app::loadFallModel(o.model);
+    const app::WalkerConfig config = app::loadConfig(o.config, o.overrides);
+    model_path = o.model.empty() ? config.fall.model_file : o.model;
+    model = app::loadFallModel(model_path);
+    app::applyFallThresholds(config.fall, model);
+    logic.trigger = config.trigger;
+    logic.caution = config.caution;
+    logic.cycle_hz = config.loop.rate_hz;
   } catch (const app::FallModelError& e) {
+    std::cerr << "walkerctl eval-fall: " << e.what() << "\n";
+    return kExitUsage;
+  } catch (const app::ConfigError& e) {
     std::cerr << "walkerctl eval-fall: " << e.what() << "\n";
     return kExitUsage;
   }
@@ -134,7 +171,7 @@ int run(const Options& o) {
   };
   app::FallEvaluation ev;
   try {
-    ev = app::evaluateFallDirectory(model, o.data, splitList(o.subjects), progress, note);
+    ev = app::evaluateFallDirectory(model, o.data, splitList(o.subjects), progress, note, logic);
   } catch (const std::runtime_error& e) {
     std::cerr << "walkerctl eval-fall: " << e.what() << "\n";
     return kExitUsage;
@@ -146,7 +183,7 @@ int run(const Options& o) {
   if (o.json) {
     std::cout << toJson(ev).dump() << "\n";
   } else {
-    printText(ev, o.model, model);
+    printText(ev, model_path, model);
   }
   return kExitOk;
 }
@@ -157,11 +194,17 @@ void addEvalFallCommand(CLI::App& app, Action& run_action) {
   auto opts = std::make_shared<Options>();
   CLI::App* cmd = app.add_subcommand(
       "eval-fall",
-      "Run the shipped fall predictor over SisFall-format trials (.tar.xz archives and subject "
-      "folders of .txt files) and report per-type results and the totals");
+      "Run the shipped fall predictor and the daemon's tier logic over SisFall-format trials "
+      "(.tar.xz archives and subject folders of .txt files) and report, per tier, per-type "
+      "results and the totals");
   cmd->add_option("--data", opts->data, "folder of SUBJECT.tar.xz archives or SUBJECT/ folders")
       ->required();
-  cmd->add_option("--model", opts->model, "fall-model file")->capture_default_str();
+  cmd->add_option("--config", opts->config,
+                  "configuration: the tiers' logic ([trigger], [caution], fall.*_threshold) and "
+                  "the model file")
+      ->capture_default_str();
+  cmd->add_option("--set", opts->overrides, "Override a configuration key: key=value (TOML value)");
+  cmd->add_option("--model", opts->model, "fall-model file (default: the configuration's)");
   cmd->add_option("--subjects", opts->subjects, "only these subjects, comma-separated (SA04,SE02)");
   cmd->add_flag("--json", opts->json, "print one JSON object instead of the table");
   cmd->add_flag("--quiet", opts->quiet, "no progress bar even on a terminal");

@@ -51,6 +51,11 @@ nlohmann::ordered_json runJson(const app::FallRun& r, const app::FallRun* b) {
   j["max_force_n"] = r.max_force_n;
   j["alarm_sources"] = sourcesOf(r.alarm_sources);
   j["guard_s"] = num(r.guard_s);
+  j["caution_s"] = num(r.caution_s);
+  j["caution_sources"] = sourcesOf(r.caution_sources);
+  j["tracked_s"] = r.tracked_s;
+  j["caution_time_s"] = r.caution_time_s;
+  j["caution_entries"] = r.caution_entries;
   j["max_force_rate_nps"] = r.max_force_rate_nps;
   j["force_violations"] = r.force_violations;
   j["rms_position_error_m"] = r.rms_position_error_m;
@@ -74,6 +79,15 @@ nlohmann::ordered_json summaryJson(const app::FallSummary& s) {
   j["prevented"] = s.prevented;
   j["alarms"] = s.alarms;
   j["false_alarms"] = s.false_alarms;
+  j["caution_alarms"] = s.caution_alarms;
+  j["false_caution_alarms"] = s.false_caution_alarms;
+  const double hours = s.tracked_s / 3600.0;
+  j["tiers"] = {{"tracked_hours", hours},
+                {"caution_time_fraction", s.tracked_s > 0 ? s.caution_time_s / s.tracked_s : 0.0},
+                {"caution_entries", s.caution_entries},
+                {"caution_entries_per_hour", hours > 0 ? s.caution_entries / hours : 0.0},
+                {"false_fall_guard", s.false_guard_after_start},
+                {"false_fall_guard_per_hour", hours > 0 ? s.false_guard_after_start / hours : 0.0}};
   j["mean_lead_s"] = num(s.mean_lead_s);
   j["velocity_rmse_after_alarm"] = num(s.velocity_rmse_after_alarm);
   j["walking_velocity_rmse_after_alarm"] = num(s.walking_velocity_rmse_after_alarm);
@@ -90,7 +104,8 @@ nlohmann::ordered_json summaryJson(const app::FallSummary& s) {
                      {"baseline_median_displacement_at_impact_m",
                       num(s.baseline_median_displacement_at_impact_m)},
                      {"activity_trials", s.activity_runs},
-                     {"activity_trials_fall_guard", s.activity_guard}};
+                     {"activity_trials_fall_guard", s.activity_guard},
+                     {"activity_trials_caution", s.activity_caution}};
   }
   if (!s.baseline.empty()) {
     j["baseline"] = {{"controller", s.baseline},
@@ -110,6 +125,15 @@ void printSummary(const FallScenarioOptions& o, const app::FallSummary& s) {
   std::printf("  falls %d, prevented %d (runs with an event and no fall)\n", s.falls, s.prevented);
   std::printf("  alarms %d, false alarms %d (alarm, no event); mean lead %.3f s\n", s.alarms,
               s.false_alarms, s.mean_lead_s);
+  const double hours = s.tracked_s / 3600.0;
+  std::printf(
+      "  tiers: CAUTION or higher in %d runs (%d without an event); %.2f h tracked (from each "
+      "run's event start): CAUTION %.2f %% of the time, %d episodes (%.1f per hour), "
+      "FALL_GUARD without an event %d (%.2f per hour)\n",
+      s.caution_alarms, s.false_caution_alarms, hours,
+      s.tracked_s > 0 ? 100.0 * s.caution_time_s / s.tracked_s : 0.0, s.caution_entries,
+      hours > 0 ? s.caution_entries / hours : 0.0, s.false_guard_after_start,
+      hours > 0 ? s.false_guard_after_start / hours : 0.0);
   std::printf(
       "  in FALL_GUARD: |v_walker - v_patient| RMS %.4f m/s against the IR measurement, %.4f "
       "m/s against his walking velocity (the gait's sway removed); %.4f m/s against the IR "
@@ -122,9 +146,11 @@ void printSummary(const FallScenarioOptions& o, const app::FallSummary& s) {
   if (s.impact_runs + s.activity_runs > 0) {
     std::printf(
         "  recorded falls: displacement at the recorded impact within the support radius in %d "
-        "of %d, median %.3f m (baseline %.3f m); activities: FALL_GUARD in %d of %d\n",
+        "of %d, median %.3f m (baseline %.3f m); activities: FALL_GUARD in %d of %d, CAUTION "
+        "in %d\n",
         s.within_radius, s.impact_runs, s.median_displacement_at_impact_m,
-        s.baseline_median_displacement_at_impact_m, s.activity_guard, s.activity_runs);
+        s.baseline_median_displacement_at_impact_m, s.activity_guard, s.activity_runs,
+        s.activity_caution);
   }
   if (!s.baseline.empty()) {
     std::printf(
@@ -177,6 +203,7 @@ std::vector<app::FallRun> runAll(const FallScenarioOptions& o, const std::string
           app::applyRecorded(c, cfg.sim);
           ro.seconds = c.fall ? c.impact_s + kAfterImpactS : c.track->durationS();
           ro.impact_s = c.fall ? c.impact_s : app::kNoTime;
+          ro.event_start_s = c.event_start_s;
           source = c.walking_source + " + " + c.event_source;
         }
         app::FallRun r = app::runFallScenario(cfg, o.config, ro);

@@ -86,10 +86,10 @@ void Housekeeping::notify(bool force_status) {
   }
   if (have && (force_status || now >= next_status_ns_)) {
     char text[160];
-    std::snprintf(text, sizeof text, "%s%s%s, lateness p99 %.0f us, compute p99 %.0f us",
+    std::snprintf(text, sizeof text, "%s%s%s%s, lateness p99 %.0f us, compute p99 %.0f us",
                   s.udp_authenticated == 0 ? "UDP UNAUTHENTICATED, " : "",
                   control::toString(static_cast<control::Mode>(s.mode)),
-                  s.latched != 0 ? " (fault latched)" : "",
+                  s.risk_tier == 1 ? " (CAUTION)" : "", s.latched != 0 ? " (fault latched)" : "",
                   static_cast<double>(s.lateness.p99_ns) * 1e-3,
                   static_cast<double>(s.compute.p99_ns) * 1e-3);
     n->status(text);

@@ -41,6 +41,11 @@ void snapshot(StatusSnapshot& s, const cycle::CycleOutput& out, const app::Contr
   const predict::FallPredictor* fall = loop.cycle().fallPredictor();
   s.fall_model = fall != nullptr ? 1 : 0;
   s.fall_alarms = fall != nullptr ? fall->counters().alarms : 0;
+  const control::RiskTier& risk = loop.cycle().risk();
+  s.risk_tier = r.risk_tier;
+  s.risk_sources = r.risk_sources;
+  s.caution_entries = risk.cautionEntries();
+  s.fall_guard_entries_by_source = risk.fallGuardEntriesBySource();
   s.imu_age_s = r.imu_age_s;
   s.speed_age_s = r.speed_age_s;
   s.pose_age_s = r.pose_age_s;

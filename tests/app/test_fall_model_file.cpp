@@ -21,9 +21,10 @@ void put(std::vector<unsigned char>& b, std::size_t at, T v) {
   std::memcpy(b.data() + at, &v, sizeof v);
 }
 
-// Format 2's offsets (docs/fall_predictor.md, "Model file").
-constexpr std::size_t kRate = 28, kThreshold = 32, kMean = 48, kStd = 88, kTau = 128,
-                      kWeightCount = 132, kMetaBytes = 136, kWeights = 192;
+// Format 3's offsets (docs/fall_predictor.md, "Model file"), written out here on purpose: the
+// test checks the reader against the documented layout, not against the reader's constants.
+constexpr std::size_t kMembers = 30, kRate = 32, kGuard = 36, kCaution = 52, kMean = 68,
+                      kStd = 108, kTau = 148, kWeightCount = 152, kMetaBytes = 156, kWeights = 256;
 
 /// A valid file written independently of tools/fall/modelfile.py, from the documented layout.
 std::vector<unsigned char> validFile(std::uint16_t hidden1 = predict::kFallHidden1,
@@ -32,13 +33,16 @@ std::vector<unsigned char> validFile(std::uint16_t hidden1 = predict::kFallHidde
   const std::string meta = R"({"test":true})";
   std::vector<unsigned char> b(kFallModelHeaderBytes + 4 * n + meta.size() + 4, 0);
   std::memcpy(b.data(), kFallModelMagic, 8);
-  put<std::uint16_t>(b, 8, 2);
-  put<std::uint16_t>(b, 10, 192);
-  const std::uint16_t shape[7] = {10, hidden1, 32, 32, 25, 2, feature_set};
-  for (int i = 0; i < 7; ++i)
+  put<std::uint16_t>(b, 8, 3);
+  put<std::uint16_t>(b, 10, 256);
+  const std::uint16_t shape[10] = {10,          hidden1, 32, 32, 25, 2, feature_set,
+                                   predict::kFallConvChannels, predict::kFallConvKernel,
+                                   predict::kFallMembers};
+  for (int i = 0; i < 10; ++i)
     put<std::uint16_t>(b, 12 + 2 * static_cast<std::size_t>(i), shape[i]);
-  const float params[5] = {50.0F, 0.6F, 0.1F, 0.3F, 1.0F};
-  for (int i = 0; i < 5; ++i)
+  // rate; FALL_GUARD's threshold, debounce, release threshold, release s; CAUTION's
+  const float params[9] = {50.0F, 0.6F, 0.1F, 0.3F, 1.0F, 0.3F, 0.0F, 0.15F, 1.0F};
+  for (int i = 0; i < 9; ++i)
     put<float>(b, kRate + 4 * static_cast<std::size_t>(i), params[i]);
   for (int i = 0; i < 10; ++i) {
     put<float>(b, kMean + 4 * static_cast<std::size_t>(i), i == 2 ? 9.8F : 0.0F);
@@ -80,7 +84,11 @@ TEST(FallModelFile, TheShippedModelLoadsAndFitsThisBuild) {
 
 TEST(FallModelFile, AnIndependentlyWrittenFileParses) {
   const predict::FallModel m = parseFallModel(validFile(), "m.bin");
-  EXPECT_FLOAT_EQ(static_cast<float>(m.alarm.threshold), 0.6F);
+  EXPECT_FLOAT_EQ(static_cast<float>(m.guard.threshold), 0.6F);
+  EXPECT_FLOAT_EQ(static_cast<float>(m.guard.debounce_s), 0.1F);
+  EXPECT_FLOAT_EQ(static_cast<float>(m.caution.threshold), 0.3F);
+  EXPECT_FLOAT_EQ(static_cast<float>(m.caution.release_threshold), 0.15F);
+  EXPECT_EQ(m.members, predict::kFallMembers);
   EXPECT_DOUBLE_EQ(m.std[9], 2.0);
   EXPECT_EQ(m.feature_set, 1);
   EXPECT_FLOAT_EQ(static_cast<float>(m.tilt_tau_s), 0.25F);
@@ -98,7 +106,7 @@ TEST(FallModelFile, TruncationIsNamedWithTheSizes) {
   b.resize(b.size() - 100);
   EXPECT_NE(errorOf(b).find("m.bin: truncated: "), std::string::npos) << errorOf(b);
   b.resize(60);
-  EXPECT_NE(errorOf(b).find("shorter than the 192-byte header"), std::string::npos);
+  EXPECT_NE(errorOf(b).find("shorter than the 256-byte header"), std::string::npos);
   b.resize(9);
   EXPECT_NE(errorOf(b).find("9 bytes, no format version"), std::string::npos) << errorOf(b);
   EXPECT_NE(errorOf({}).find("no WALKFALL magic"), std::string::npos);
@@ -115,9 +123,9 @@ TEST(FallModelFile, OtherFilesAndVersionsAreRefused) {
   b[0] = 'X';
   EXPECT_NE(errorOf(b).find("not a walkerd fall-model file"), std::string::npos);
   b = validFile();
-  put<std::uint16_t>(b, 8, 3);
+  put<std::uint16_t>(b, 8, 4);
   reseal(b);
-  EXPECT_NE(errorOf(b).find("format version 3, this build reads version 2"), std::string::npos);
+  EXPECT_NE(errorOf(b).find("format version 4, this build reads version 3"), std::string::npos);
 }
 
 // The model of issue 4, as it shipped (format 1: six raw inputs, a 128-byte header): refused by
@@ -129,11 +137,61 @@ TEST(FallModelFile, AModelOfTheOldFormatIsRefusedNamingBothVersions) {
     FAIL() << "a format-1 file was accepted";
   } catch (const FallModelError& e) {
     EXPECT_NE(std::string(e.what()).find("format1_model.bin: format version 1, this build reads "
-                                         "version 2 (format 1 models have the six raw inputs"),
+                                         "version 3 (format 1 models have the six raw inputs"),
               std::string::npos)
         << e.what();
     EXPECT_NE(std::string(e.what()).find("make train"), std::string::npos);
   }
+}
+
+// Issue 14's model as it shipped (format 2: one operating point): refused by its version.
+TEST(FallModelFile, AModelWithOneOperatingPointIsRefusedNamingBothVersions) {
+  const std::string old = std::string(WALKER_SOURCE_DIR) + "/tests/data/fall/format2_model.bin";
+  try {
+    loadFallModel(old);
+    FAIL() << "a format-2 file was accepted";
+  } catch (const FallModelError& e) {
+    EXPECT_NE(std::string(e.what()).find("format2_model.bin: format version 2, this build reads "
+                                         "version 3 (format 2 models carry one operating point"),
+              std::string::npos)
+        << e.what();
+    EXPECT_NE(std::string(e.what()).find("FALL_GUARD's and CAUTION's"), std::string::npos);
+  }
+}
+
+// Issue 21, bad input: a tier without its threshold, or CAUTION's at or above FALL_GUARD's, is
+// refused at load naming the field.
+TEST(FallModelFile, ATierWithoutItsThresholdOrCautionAboveTheGuardIsRefused) {
+  auto b = validFile();
+  put<float>(b, kCaution, 0.0F);
+  reseal(b);
+  EXPECT_NE(errorOf(b).find("caution operating point: threshold missing (0)"), std::string::npos)
+      << errorOf(b);
+  b = validFile();
+  put<float>(b, kGuard, 0.0F);
+  reseal(b);
+  EXPECT_NE(errorOf(b).find("guard (FALL_GUARD) operating point: threshold missing (0)"),
+            std::string::npos)
+      << errorOf(b);
+  b = validFile();
+  put<float>(b, kCaution, 0.6F);  // = FALL_GUARD's
+  put<float>(b, kCaution + 8, 0.3F);
+  reseal(b);
+  EXPECT_NE(errorOf(b).find("caution threshold 0.600000 is not below the guard threshold "
+                            "0.600000"),
+            std::string::npos)
+      << errorOf(b);
+}
+
+TEST(FallModelFile, AnotherEnsembleSizeIsAMismatchNamingTheShape) {
+  auto b = validFile();
+  put<std::uint16_t>(b, kMembers, predict::kFallMembers + 1);
+  reseal(b);
+  EXPECT_NE(errorOf(b).find("ensemble members is " + std::to_string(predict::kFallMembers + 1) +
+                            ", this build is compiled for " +
+                            std::to_string(predict::kFallMembers)),
+            std::string::npos)
+      << errorOf(b);
 }
 
 TEST(FallModelFile, AnotherFeatureSetOrTiltConstantIsRefused) {
@@ -165,9 +223,12 @@ TEST(FallModelFile, NonFiniteWeightsAndBadParametersAreRefused) {
   reseal(b);
   EXPECT_NE(errorOf(b).find("input std 1 must be finite and > 0"), std::string::npos);
   b = validFile();
-  put<float>(b, kThreshold, 1.5F);
+  put<float>(b, kGuard, 1.5F);
   reseal(b);
-  EXPECT_NE(errorOf(b).find("alarm threshold must be in (0, 1)"), std::string::npos);
+  EXPECT_NE(errorOf(b).find("guard (FALL_GUARD) operating point: threshold 1.500000 must be in "
+                            "(0, 1)"),
+            std::string::npos)
+      << errorOf(b);
 }
 
 // Found by tests/fuzz/fuzz_fall_model.cpp (tests/fuzz/corpus/fall_model/crash-no-weights): a

@@ -130,23 +130,27 @@ TEST(FallTrigger, TheSpeedGapTriggersOnlyWhenItLasts) {
   EXPECT_LT(k, 40);
 }
 
-TEST(FallTrigger, TheLeanTriggersOnTheChestsTilt) {
+TEST(FallTrigger, TheLeanTriggersOnTheTrunksTilt) {
   FallTrigger t(only(0.0, 0.0, 0.3));
   FallTriggerInput in;
-  in.imu_fresh = true;
-  in.imu_angle = Vec3(0.0, 0.1, 1.0);  // the nominal forward lean; yaw does not count
+  in.lean_fresh = true;
+  in.lean_rad = 0.1;  // an upright walker's trunk
   for (int k = 0; k < 100; ++k)
     EXPECT_EQ(t.update(in), 0);
-  in.imu_angle = Vec3(0.25, 0.25, 0.0);  // cos(tilt) = cos²(0.25): tilt 0.353 rad
+  in.lean_rad = 0.353;
   for (int k = 0; k < 100; ++k)
     t.update(in);
   EXPECT_EQ(t.sources(), kSourceLean);
-  EXPECT_NEAR(t.lean(), std::acos(std::cos(0.25) * std::cos(0.25)), 1e-3);
-  in.imu_fresh = false;  // a stale attitude is not used
-  in.imu_angle = Vec3::Zero();
+  EXPECT_NEAR(t.lean(), 0.353, 1e-3);
+  in.lean_fresh = false;  // a stale tilt is not used: the lean holds
+  in.lean_rad = 0.0;
   for (int k = 0; k < 100; ++k)
     t.update(in);
   EXPECT_EQ(t.sources(), kSourceLean);
+  in.lean_fresh = true;  // nor is a tilt that is not a number (a predictor just reset)
+  in.lean_rad = std::numeric_limits<double>::quiet_NaN();
+  t.update(in);
+  EXPECT_NEAR(t.lean(), 0.353, 1e-3);
 }
 
 TEST(FallTrigger, TheLstmSourceFollowsTheAlarmWhenEnabled) {

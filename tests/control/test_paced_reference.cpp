@@ -18,9 +18,9 @@ struct Clock {
   PacedReference ref;
   double t = 0.0;
   explicit Clock(const PacingParams& p) : ref(p) { ref.start(kLine); }
-  path::PathSample step(double lag) {
+  path::PathSample step(double lag, bool caution = false) {
     t += 0.01;
-    ref.advance(t, lag);
+    ref.advance(t, lag, caution);
     return ref.at(t);
   }
 };
@@ -111,6 +111,48 @@ TEST(PacedReference, DurationStretchesWithThePace) {
   EXPECT_TRUE(std::isinf(r.ref.duration()));
 }
 
+// Issue 21: CAUTION eases the pace to caution_pace_scale at caution_rate_change_per_s, and
+// the prescription comes back at the same rate once it ends — never a step in the velocity.
+TEST(PacedReference, CautionEasesThePaceAndItResumesWithoutAStep) {
+  PacingParams p;  // pace 0.6, 1 /s, lag thresholds halved
+  Clock r(p);
+  for (int k = 0; k < 100; ++k)
+    r.step(0.0);
+  double last_v = r.ref.at(r.t).velocity.x();
+  auto within = [&](const path::PathSample& s, double rate) {
+    const bool ok = std::abs(s.velocity.x() - last_v) <= 0.4 * rate * 0.01 + 1e-12;
+    last_v = s.velocity.x();
+    return ok;
+  };
+  for (int k = 0; k < 100; ++k)  // 1 s of CAUTION: 1 − 0.6 takes 0.4 s at 1 /s
+    ASSERT_TRUE(within(r.step(0.0, true), 1.0)) << k;
+  EXPECT_DOUBLE_EQ(r.ref.rate(), 0.6);
+  EXPECT_TRUE(r.ref.recovering());
+  for (int k = 0; k < 100; ++k)  // CAUTION ended: back at 1 /s, not at max_rate_change's 2 /s
+    ASSERT_TRUE(within(r.step(0.0, false), 1.0)) << k;
+  EXPECT_DOUBLE_EQ(r.ref.rate(), 1.0);
+  EXPECT_FALSE(r.ref.recovering());
+}
+
+TEST(PacedReference, CautionTightensTheLagPacing) {
+  Clock plain(PacingParams{}), careful(PacingParams{});
+  for (int k = 0; k < 300; ++k) {
+    plain.step(0.06);
+    careful.step(0.06, true);
+  }
+  EXPECT_NEAR(plain.ref.rate(), 0.9, 1e-9);  // (0.15 − 0.06) / 0.10
+  EXPECT_NEAR(careful.ref.rate(), 0.3, 1e-9);  // (0.075 − 0.06) / (0.075 − 0.025)
+}
+
+TEST(PacedReference, DisabledCautionChangesNothing) {
+  PacingParams p;
+  p.enabled = false;  // the baselines: the prescription whatever the patient does
+  Clock r(p);
+  for (int k = 0; k < 300; ++k)
+    r.step(0.5, true);
+  EXPECT_EQ(r.ref.rate(), 1.0);
+}
+
 TEST(PacedReference, BadParametersAreNamed) {
   auto message = [](const PacingParams& p) {
     try {
@@ -129,6 +171,15 @@ TEST(PacedReference, BadParametersAreNamed) {
   p = {};
   p.max_rate_change_per_s = 0.0;
   EXPECT_NE(message(p).find("max_rate_change_per_s"), std::string::npos);
+  p = {};
+  p.caution_pace_scale = 1.5;
+  EXPECT_NE(message(p).find("pacing.caution_pace_scale must be in (0, 1]"), std::string::npos);
+  p = {};
+  p.caution_rate_change_per_s = -1.0;
+  EXPECT_NE(message(p).find("pacing.caution_rate_change_per_s must be > 0"), std::string::npos);
+  p = {};
+  p.caution_lag_scale = 0.0;
+  EXPECT_NE(message(p).find("pacing.caution_lag_scale must be in (0, 1]"), std::string::npos);
 }
 
 }  // namespace

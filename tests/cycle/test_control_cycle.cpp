@@ -212,6 +212,70 @@ TEST(ControlCycle, InActiveTheLagPacesButDoesNotEndTheSession) {
   EXPECT_EQ(b.cycle().pacing().rate(), 0.0);
 }
 
+// Issue 21: CAUTION (here from its lag source, so that the test does not depend on the trained
+// model) eases the reference within the pacing's CAUTION rate and the force limits, and the
+// prescription comes back after it the same way.
+TEST(ControlCycle, CautionEasesTheWalkerAndThePrescriptionResumesWithinTheLimits) {
+  Bench b({"caution.lstm=false", "caution.lag_m=0.03", "caution.min_dwell_s=0.5",
+           "trigger.speed_gap_mps=0.0"});
+  b.step(OperatorCommand::kArm);
+  b.step(OperatorCommand::kTrack);
+  const app::WalkerConfig c = config();
+  const double dt = 0.01, step_n = c.limits.max_rate_nps * dt + 1e-9;
+  Vec4 last_f = b.cycle().output().force_n;
+  double last_rate = b.cycle().pacing().rate();
+  int caution_cycles = 0, entries = 0;
+  bool was = false;
+  auto cycle = [&](double patient_vx) {
+    const CycleOutput& out = b.step(OperatorCommand::kNone, moving(patient_vx));
+    EXPECT_LE((out.force_n - last_f).cwiseAbs().maxCoeff(), step_n);
+    EXPECT_LE(out.force_n.cwiseAbs().maxCoeff(), c.limits.max_force_n + 1e-9);
+    const double rate = b.cycle().pacing().rate();
+    EXPECT_LE(std::abs(rate - last_rate), c.pacing.caution_rate_change_per_s * dt + 1e-12);
+    last_f = out.force_n;
+    last_rate = rate;
+    const bool now = out.record.risk_tier == static_cast<std::uint8_t>(control::Tier::kCaution);
+    caution_cycles += now ? 1 : 0;
+    entries += now && !was ? 1 : 0;
+    was = now;
+    return out;
+  };
+  for (int k = 0; k < 110; ++k)  // 3 cm/s behind: beyond 0.03 m of lag after 1 s
+    cycle(0.27);
+  EXPECT_EQ(b.cycle().risk().tier(), control::Tier::kCaution);
+  EXPECT_EQ(b.cycle().output().record.risk_sources, control::kSourceDisplacement);
+  for (int k = 0; k < 60; ++k)  // he keeps the lag: the pace falls to CAUTION's 0.6 (or less)
+    cycle(0.3);
+  EXPECT_LE(b.cycle().pacing().rate(), c.pacing.caution_pace_scale + 1e-12);
+  EXPECT_EQ(b.cycle().output().decision.mode, Mode::kTrack);  // never a mode change
+  for (int k = 0; k < 300; ++k)  // he catches up: CAUTION ends, the prescription resumes
+    cycle(0.4);
+  EXPECT_EQ(b.cycle().risk().tier(), control::Tier::kNone);
+  EXPECT_EQ(b.cycle().pacing().rate(), 1.0);
+  EXPECT_EQ(entries, 1);
+  EXPECT_GE(caution_cycles, 50);
+  EXPECT_EQ(b.cycle().risk().cautionEntries(), 1u);
+}
+
+TEST(ControlCycle, ANonFiniteImuInCautionEndsTheTierAndStops) {
+  Bench b({"caution.lstm=false", "caution.lag_m=0.03", "trigger.speed_gap_mps=0.0"});
+  b.step(OperatorCommand::kArm);
+  b.step(OperatorCommand::kTrack);
+  for (int k = 0; k < 120 && b.cycle().risk().tier() != control::Tier::kCaution; ++k)
+    b.step(OperatorCommand::kNone, moving(0.27));
+  ASSERT_EQ(b.cycle().risk().tier(), control::Tier::kCaution);
+  const CycleOutput& out = b.step(OperatorCommand::kNone, [](CycleInput& in) {
+    moving(0.27)(in);
+    static msg::ImuSample bad;
+    bad.t_ns = in.now_ns;
+    bad.accel_mps2 = Vec3(std::numeric_limits<double>::quiet_NaN(), 0.0, 9.81);
+    in.imu = std::span<const msg::ImuSample>(&bad, 1);
+  });
+  EXPECT_EQ(out.record.risk_tier, 0);
+  EXPECT_EQ(out.decision.mode, Mode::kSafeStop);
+  EXPECT_EQ(out.decision.latched, Cause::kNonFinite);
+}
+
 /// A bench in FALL_GUARD: the patient stopped behind the moving walker.
 Bench inFallGuard() {
   Bench b;

@@ -18,7 +18,8 @@ inline FallModel randomModel(std::uint64_t seed, double scale = 0.3) {
   // acc, rate, |acc|, |rate|, jerk, tilt (fall_features.hpp)
   m.mean = {0.0, 0.0, 9.8, 0.0, 0.0, 0.0, 9.8, 0.5, 20.0, 0.3};
   m.std = {3.0, 3.0, 3.0, 1.0, 1.0, 1.0, 3.0, 0.5, 20.0, 0.3};
-  m.alarm = {0.6, 0.1, 0.3, 0.5};
+  m.guard = {0.6, 0.1, 0.3, 0.5};
+  m.caution = {0.3, 0.1, 0.15, 0.5};
   return m;
 }
 
@@ -74,12 +75,22 @@ inline double sigmoid(double x) {
   return 1.0 / (1.0 + std::exp(-x));
 }
 
-/// The network of SPEC §4 written out in double, whole sequence at a time, from the file's flat
-/// weight layout (tools/fall/modelfile.py): an independent check of the Eigen streaming code.
-inline std::vector<double> referenceProbabilities(const FallModel& model,
-                                                  const std::vector<std::vector<double>>& xs) {
-  Flat f{model.weights};
-  const std::size_t in = kFallInputs, h1 = kFallHidden1, h2 = kFallHidden2, d = kFallAttention;
+/// A network's sizes, for the reference below.
+struct NetShape {
+  std::size_t in, h1, h2, d, window, conv = 0, kernel = 0;
+};
+
+inline NetShape shippedShape() {
+  return {kFallInputs,     kFallHidden1,      kFallHidden2,     kFallAttention,
+          kFallWindow,     kFallConvChannels, kFallConvKernel};
+}
+
+/// One network of SPEC §4 (with issue 21's optional causal convolution) written out in double,
+/// whole sequence at a time, from the file's flat weight layout (tools/fall/modelfile.py),
+/// starting at `f.at`: its log-odds z₁ − z₀ per step of normalised inputs. An independent check
+/// of the Eigen streaming code.
+inline std::vector<double> referenceLogOdds(Flat& f, const NetShape& n,
+                                            const std::vector<std::vector<double>>& xn) {
   struct Lstm {
     std::vector<double> wih, whh, b;
     std::vector<double> h, c;
@@ -99,23 +110,40 @@ inline std::vector<double> referenceProbabilities(const FallModel& model,
       return h;
     }
   };
-  Lstm l1{f.take(4 * h1 * in),     f.take(4 * h1 * h1),     f.take(4 * h1),
-          std::vector<double>(h1), std::vector<double>(h1), h1};
-  Lstm l2{f.take(4 * h2 * h1),     f.take(4 * h2 * h2),     f.take(4 * h2),
-          std::vector<double>(h2), std::vector<double>(h2), h2};
-  const auto wq = f.take(d * h2), wk = f.take(d * h2), wv = f.take(d * h2);
+  std::vector<double> cw, cb;
+  if (n.conv) {
+    cw = f.take(n.conv * n.in * n.kernel);  // [c][i][k], tap K − 1 the newest step
+    cb = f.take(n.conv);
+  }
+  const std::size_t l1_in = n.conv ? n.conv : n.in;
+  Lstm l1{f.take(4 * n.h1 * l1_in),  f.take(4 * n.h1 * n.h1),  f.take(4 * n.h1),
+          std::vector<double>(n.h1), std::vector<double>(n.h1), n.h1};
+  Lstm l2{f.take(4 * n.h2 * n.h1),   f.take(4 * n.h2 * n.h2),  f.take(4 * n.h2),
+          std::vector<double>(n.h2), std::vector<double>(n.h2), n.h2};
+  const std::size_t d = n.d;
+  const auto wq = f.take(d * n.h2), wk = f.take(d * n.h2), wv = f.take(d * n.h2);
   const auto fcw = f.take(2 * d), fcb = f.take(2);
   std::vector<std::vector<double>> keys, values;
-  std::vector<double> p;
-  for (const auto& x : xs) {
-    std::vector<double> xn(in);
-    for (std::size_t i = 0; i < in; ++i)
-      xn[i] = (x[i] - model.mean[i]) / model.std[i];
-    const auto h = l2.step(l1.step(xn));
+  std::vector<double> z;
+  for (std::size_t t = 0; t < xn.size(); ++t) {
+    std::vector<double> x = xn[t];
+    if (n.conv) {
+      std::vector<double> y(cb);
+      for (std::size_t c = 0; c < n.conv; ++c) {
+        for (std::size_t i = 0; i < n.in; ++i)
+          for (std::size_t k = 0; k < n.kernel; ++k) {
+            const long step = static_cast<long>(t) - static_cast<long>(n.kernel - 1 - k);
+            if (step >= 0) y[c] += cw[(c * n.in + i) * n.kernel + k] * xn[step][i];
+          }
+        y[c] = std::max(0.0, y[c]);
+      }
+      x = y;
+    }
+    const auto h = l2.step(l1.step(x));
     keys.push_back(matvec(wk, h, d));
     values.push_back(matvec(wv, h, d));
     const auto q = matvec(wq, h, d);
-    const std::size_t lo = keys.size() > kFallWindow ? keys.size() - kFallWindow : 0;
+    const std::size_t lo = keys.size() > n.window ? keys.size() - n.window : 0;
     std::vector<double> s;
     double top = -1e300;
     for (std::size_t k = lo; k < keys.size(); ++k) {
@@ -132,10 +160,42 @@ inline std::vector<double> referenceProbabilities(const FallModel& model,
     for (std::size_t k = lo; k < keys.size(); ++k)
       for (std::size_t i = 0; i < d; ++i)
         ctx[i] += s[k - lo] / sum * values[k][i];
-    const auto z = matvec(fcw, ctx, 2);
-    p.push_back(1.0 / (1.0 + std::exp((z[0] + fcb[0]) - (z[1] + fcb[1]))));
+    const auto zz = matvec(fcw, ctx, 2);
+    z.push_back((zz[1] + fcb[1]) - (zz[0] + fcb[0]));
   }
+  return z;
+}
+
+/// An ensemble of `members` networks of shape `n` (their blocks one after the other): P per
+/// step, σ of the members' summed log-odds (fall_ensemble.hpp).
+inline std::vector<double> referenceEnsemble(const std::vector<float>& weights, const NetShape& n,
+                                             int members,
+                                             const std::vector<std::vector<double>>& xn) {
+  Flat f{weights};
+  std::vector<double> z(xn.size(), 0.0);
+  for (int m = 0; m < members; ++m) {
+    const auto zm = referenceLogOdds(f, n, xn);
+    for (std::size_t t = 0; t < z.size(); ++t)
+      z[t] += zm[t];
+  }
+  std::vector<double> p;
+  for (const double v : z)
+    p.push_back(sigmoid(v));
   return p;
+}
+
+/// The shipped network (its sizes, its members) on raw ten-channel steps, normalised as the
+/// predictor normalises them.
+inline std::vector<double> referenceProbabilities(const FallModel& model,
+                                                  const std::vector<std::vector<double>>& xs) {
+  std::vector<std::vector<double>> xn;
+  for (const auto& x : xs) {
+    std::vector<double> v(kFallInputs);
+    for (std::size_t i = 0; i < v.size(); ++i)
+      v[i] = (x[i] - model.mean[i]) / model.std[i];
+    xn.push_back(v);
+  }
+  return referenceEnsemble(model.weights, shippedShape(), kFallMembers, xn);
 }
 
 }  // namespace walker::predict::testing

@@ -6,6 +6,7 @@
 
 #include "alloc_counter.hpp"
 #include "fall_fixtures.hpp"
+#include "walker/predict/fall_ensemble.hpp"
 #include "walker/predict/fall_network.hpp"
 
 namespace walker::predict {
@@ -77,18 +78,99 @@ TEST(FallNetwork, SaturatingInputsGiveAProbabilityInsideZeroOne) {
 TEST(FallNetworkWeights, AssignRefusesABlockOfTheWrongSize) {
   ShippedFallNetwork::Weights w;
   std::vector<float> flat(ShippedFallNetwork::Weights::kCount - 1, 0.0F);
-  EXPECT_NE(w.assign(flat).find("the network needs"), std::string::npos);
+  EXPECT_NE(w.assign(flat).find("ensemble needs"), std::string::npos) << w.assign(flat);
+  FallMemberNetwork::Weights one;
+  std::vector<float> short_one(FallMemberNetwork::Weights::kCount - 1, 0.0F);
+  EXPECT_NE(one.assign(short_one).find("the network needs"), std::string::npos);
 }
 
 TEST(FallNetworkWeights, RowMajorBlocksLandInTheirMatrices) {
-  std::vector<float> flat(ShippedFallNetwork::Weights::kCount);
+  using Net = FallNetwork<kFallInputs, 32, 32, 32, 25>;
+  std::vector<float> flat(Net::Weights::kCount);
   for (std::size_t i = 0; i < flat.size(); ++i)
     flat[i] = static_cast<float>(i);
-  ShippedFallNetwork::Weights w;
+  Net::Weights w;
   ASSERT_EQ(w.assign(flat), "");
   EXPECT_EQ(w.lstm1.w_ih(0, 1), 1.0F);                // row 0, column 1 is the second value
   EXPECT_EQ(w.lstm1.w_ih(1, 0), float(kFallInputs));  // row 1 starts after one row
   EXPECT_EQ(w.fc_b(1), float(flat.size() - 1));       // the last value is the last fc bias
+}
+
+// Issue 21's shapes, whatever this build ships: a convolutional front end (PyTorch's
+// weight[c][i][k] order, causal, zero before the start) and an ensemble of three.
+using ConvNet = FallNetwork<kFallInputs, 8, 8, 8, 5, 6, 3>;
+constexpr testing::NetShape kConvShape{kFallInputs, 8, 8, 8, 5, 6, 3};
+
+std::vector<float> randomWeights(std::size_t n, std::uint64_t seed) {
+  util::Rng rng(seed);
+  std::vector<float> w(n);
+  for (auto& v : w)
+    v = static_cast<float>(rng.uniform(-0.4, 0.4));
+  return w;
+}
+
+std::vector<std::vector<double>> normalisedInputs(std::size_t n, std::uint64_t seed) {
+  util::Rng rng(seed);
+  std::vector<std::vector<double>> xs(n, std::vector<double>(kFallInputs));
+  for (auto& x : xs)
+    for (auto& v : x)
+      v = rng.normal();
+  return xs;
+}
+
+ShippedFallNetwork::Input asInput(const std::vector<double>& x) {
+  ShippedFallNetwork::Input in;
+  for (int i = 0; i < kFallInputs; ++i)
+    in(i) = static_cast<float>(x[i]);
+  return in;
+}
+
+TEST(FallNetwork, AConvolutionalFrontEndEqualsTheDoubleReference) {
+  const auto flat = randomWeights(ConvNet::Weights::kCount, 21);
+  ConvNet::Weights w;
+  ASSERT_EQ(w.assign(flat), "");
+  EXPECT_EQ(w.conv.taps[2](0, 1), flat[1 * 3 + 2]);  // c 0, i 1, k 2
+  auto net = std::make_unique<ConvNet>(w);
+  const auto xs = normalisedInputs(40, 22);
+  const auto ref = testing::referenceEnsemble(flat, kConvShape, 1, xs);
+  double worst = 0.0;
+  for (std::size_t t = 0; t < xs.size(); ++t)
+    worst = std::max(worst, std::abs(net->step(asInput(xs[t])) - ref[t]));
+  EXPECT_LT(worst, 1e-5);
+  net->reset();  // the ring is zero again: the same sequence gives the same outputs
+  for (std::size_t t = 0; t < 5; ++t)
+    EXPECT_NEAR(net->step(asInput(xs[t])), ref[t], 1e-5);
+}
+
+TEST(FallEnsemble, ThreeMembersSumTheirLogOddsInTheDoubleReference) {
+  using Ensemble = FallEnsemble<3, ConvNet>;
+  const auto flat = randomWeights(Ensemble::Weights::kCount, 23);
+  Ensemble::Weights w;
+  ASSERT_EQ(w.assign(flat), "");
+  auto e = std::make_unique<Ensemble>(w);
+  const auto xs = normalisedInputs(30, 24);
+  const auto ref = testing::referenceEnsemble(flat, kConvShape, 3, xs);
+  double worst = 0.0;
+  for (std::size_t t = 0; t < xs.size(); ++t)
+    worst = std::max(worst, std::abs(e->step(asInput(xs[t])) - ref[t]));
+  EXPECT_LT(worst, 1e-5);
+  walker::test::AllocationCounter counter;
+  for (int i = 0; i < 100; ++i)
+    e->step(asInput(xs[static_cast<std::size_t>(i) % xs.size()]));
+  EXPECT_EQ(counter.count(), 0u);
+}
+
+TEST(FallEnsemble, OneMemberIsTheNetworkBitForBit) {
+  using Net = FallNetwork<kFallInputs, 8, 8, 8, 5>;
+  const auto flat = randomWeights(Net::Weights::kCount, 25);
+  Net::Weights nw;
+  ASSERT_EQ(nw.assign(flat), "");
+  FallEnsemble<1, Net>::Weights ew;
+  ASSERT_EQ(ew.assign(flat), "");
+  auto net = std::make_unique<Net>(nw);
+  auto one = std::make_unique<FallEnsemble<1, Net>>(ew);
+  for (const auto& x : normalisedInputs(30, 26))
+    ASSERT_EQ(net->step(asInput(x)), one->step(asInput(x)));
 }
 
 }  // namespace

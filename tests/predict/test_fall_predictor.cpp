@@ -167,7 +167,7 @@ TEST(FallPredictor, RaisesTheAlarmOnceAndReportsItsOnset) {
   FallModel m = testing::randomModel(6);
   // Make the network certain: a huge fc bias towards "fall".
   m.weights[m.weights.size() - 1] = 50.0F;
-  m.alarm = {0.5, 0.1, 0.25, 1.0};  // debounce 0.1 s = 6 model steps
+  m.guard = {0.5, 0.1, 0.25, 1.0};  // debounce 0.1 s = 6 model steps
   FallPredictor p(m, {});
   int onsets = 0;
   std::int64_t onset_t = -1;

@@ -71,3 +71,12 @@ def fold(net, scale: float, offset: float) -> None:
         b1 = scale * (b[1] - b[0]) + offset
         net.fc.weight.copy_(torch.stack([torch.zeros_like(w1), w1]).to(net.fc.weight.dtype))
         net.fc.bias.copy_(torch.stack([torch.zeros_like(b1), b1]).to(net.fc.bias.dtype))
+
+
+def fold_ensemble(members, scale: float, offset: float) -> None:
+    """The calibration σ(scale · mean_m z_m + offset) folded into M members: each carries
+    (scale/M) · z_m + offset/M, so that their sum is the calibrated log-odds
+    (include/walker/predict/fall_ensemble.hpp). One member: fold()."""
+    n = len(members)
+    for m in members:
+        fold(m, scale / n, offset / n)

@@ -19,11 +19,17 @@ from torch import nn
 
 class FallNet(nn.Module):
     def __init__(self, n_in: int = 6, hidden1: int = 32, hidden2: int = 32, attention: int = 32,
-                 window: int = 25):
+                 window: int = 25, conv: int = 0, kernel: int = 5):
         super().__init__()
         self.n_in, self.hidden1, self.hidden2 = n_in, hidden1, hidden2
         self.attention, self.window = attention, window
-        self.lstm1 = nn.LSTM(n_in, hidden1, batch_first=True)
+        # Optional convolutional front end (issue 21): a causal 1-D convolution over the last
+        # `kernel` normalised inputs, ReLU, feeding layer 1. Before the sequence start its
+        # inputs are zero (the training mean), as in the C++ ring buffer after a reset.
+        self.conv_channels, self.conv_kernel = conv, kernel if conv else 0
+        if conv:
+            self.conv = nn.Conv1d(n_in, conv, kernel)
+        self.lstm1 = nn.LSTM(conv or n_in, hidden1, batch_first=True)
         self.lstm2 = nn.LSTM(hidden1, hidden2, batch_first=True)
         self.wq = nn.Linear(hidden2, attention, bias=False)
         self.wk = nn.Linear(hidden2, attention, bias=False)
@@ -32,6 +38,9 @@ class FallNet(nn.Module):
 
     def forward(self, x: torch.Tensor) -> torch.Tensor:
         """x: (B, T, n_in) normalised inputs → logits (B, T, 2)."""
+        if self.conv_channels:
+            xc = nn.functional.pad(x.transpose(1, 2), (self.conv_kernel - 1, 0))
+            x = torch.relu(self.conv(xc)).transpose(1, 2)
         h1, _ = self.lstm1(x)
         h2, _ = self.lstm2(h1)
         return self.fc(windowed_attention(self.wq(h2), self.wk(h2), self.wv(h2), self.window))
@@ -39,6 +48,37 @@ class FallNet(nn.Module):
     def probability(self, x: torch.Tensor) -> torch.Tensor:
         """P(fall imminent) per step, (B, T)."""
         return torch.softmax(self.forward(x), dim=-1)[..., 1]
+
+
+class FallEnsemble(nn.Module):
+    """Members trained from different seeds, run side by side (issue 21). With the calibration
+    folded into each member (calibration.fold_ensemble), P = σ(Σ_m (z₁ − z₀)_m): the members'
+    log-odds summed in member order in float32, as include/walker/predict/fall_ensemble.hpp
+    does. One member is the single network."""
+
+    def __init__(self, members: list[FallNet]):
+        super().__init__()
+        self.members = nn.ModuleList(members)
+        first = members[0]
+        for name in ("n_in", "hidden1", "hidden2", "attention", "window", "conv_channels",
+                     "conv_kernel"):
+            setattr(self, name, getattr(first, name))
+
+    def log_odds(self, x: torch.Tensor) -> torch.Tensor:
+        z = None
+        for m in self.members:
+            logits = m(x)
+            zm = logits[..., 1] - logits[..., 0]
+            z = zm if z is None else z + zm
+        return z
+
+    def forward(self, x: torch.Tensor) -> torch.Tensor:
+        """logits (B, T, 2) = (0, Σ_m log-odds): the same softmax as one network."""
+        z = self.log_odds(x)
+        return torch.stack([torch.zeros_like(z), z], dim=-1)
+
+    def probability(self, x: torch.Tensor) -> torch.Tensor:
+        return 1.0 / (1.0 + torch.exp(-self.log_odds(x)))
 
 
 def windowed_attention(q: torch.Tensor, k: torch.Tensor, v: torch.Tensor,

@@ -17,8 +17,11 @@
 // fatigued patient held behind by the paced reference for tens of seconds — and the walker would
 // then drive away from him: it is off by default (the IR and camera velocities are unbiased; a
 // sensor with a known bias needs a leak of some minutes, docs/fall_prevention.md).
-// A chest IMU's lean and the speed gap itself (ḋ against the walker's motion, low-passed: the
-// gait's sideways sway is no sign) are further signs, each with its own threshold. Each source
+// The chest's lean — the fall predictor's tilt channel (the angle between the body's z axis,
+// after the mounting rotation, and the low-passed specific force; fall_features.hpp), so that
+// walkerctl eval-fall computes it from a recording exactly as the daemon does — and the speed
+// gap itself (ḋ against the walker's motion, low-passed: the gait's sideways sway is no sign)
+// are further signs, each with its own threshold. Each source
 // is enabled on its own (a threshold of 0 disables it); the trigger is active while any enabled
 // source is. docs/fall_prevention.md measures each alone and combined.
 //
@@ -35,7 +38,7 @@ enum FallSource : std::uint8_t {
   kSourceLstm = 1,          // the fall predictor's FALL_PREDICTED
   kSourceDisplacement = 2,  // the patient's estimated lag behind the support point beyond it
   kSourceSpeedGap = 4,      // the patient falling behind the support point faster than that
-  kSourceLean = 8,          // the chest's tilt from vertical beyond its threshold
+  kSourceLean = 8,          // the trunk's tilt from vertical beyond its threshold
 };
 
 struct FallTriggerParams {
@@ -59,8 +62,8 @@ struct FallTriggerInput {
   bool walker_fresh = false;  // a fresh, finite walker pose and velocity
   Vec3 walker_pose = Vec3::Zero();
   Vec3 walker_velocity = Vec3::Zero();
-  bool imu_fresh = false;         // a fresh, finite chest attitude
-  Vec3 imu_angle = Vec3::Zero();  // roll, pitch, yaw
+  bool lean_fresh = false;  // a fresh IMU and a finite tilt from the fall predictor
+  double lean_rad = 0.0;     // FallPredictor::tilt()
 };
 
 class FallTrigger {

@@ -27,6 +27,9 @@ struct PacingParams {
   double wait_start_m = 0.05;  // lag at which the prescription starts to slow
   double wait_full_m = 0.15;   // lag at which it stands still
   double max_rate_change_per_s = 2.0;
+  double caution_pace_scale = 0.6;         // CAUTION: the pace at most this
+  double caution_rate_change_per_s = 1.0;  // CAUTION: how fast the pace changes, both ways
+  double caution_lag_scale = 0.5;          // CAUTION: wait_start_m and wait_full_m scaled
   /// Empty when usable, else the first problem naming the field.
   std::string validate() const;
 };
@@ -39,14 +42,17 @@ class PacedReference final : public path::Path {
   /// A new reference on `base` (not owned; it must outlive this): τ = 0, ρ = 1.
   void start(const path::Path& base) noexcept;
   /// A cycle at the caller's time `now_s` (0 at the mode's first cycle) with the patient `lag_m`
-  /// behind the support point: τ advances by the last pace over the time since the last cycle,
-  /// then the pace for the next follows the lag. at(now_s) is the base path at that τ.
-  void advance(double now_s, double lag_m) noexcept;
+  /// behind the support point, in CAUTION or not: τ advances by the last pace over the time
+  /// since the last cycle, then the pace for the next follows the lag (and CAUTION's cap).
+  /// at(now_s) is the base path at that τ.
+  void advance(double now_s, double lag_m, bool caution = false) noexcept;
 
   path::PathSample at(double t_s) const noexcept override;
   double duration() const noexcept override;
 
   double rate() const noexcept { return rho_; }
+  /// The pace is still coming back from a CAUTION (at caution_rate_change_per_s).
+  bool recovering() const noexcept { return recovering_; }
   double pathTime() const noexcept { return tau_; }
   const PacingParams& params() const noexcept { return p_; }
 
@@ -56,6 +62,7 @@ class PacedReference final : public path::Path {
   double tau_ = 0.0;
   double rho_ = 1.0;
   double now_s_ = 0.0;
+  bool recovering_ = false;
 };
 
 }  // namespace walker::control

@@ -6,7 +6,8 @@
 //   2. UDP               → the patient's speed (IR), the robot's pose (camera), with their ages
 //   3. CAN               → drive feedback, status, faults
 //   4. PSR               → history of (IMU rate, patient velocity), prediction over the horizon
-//   5. supervisor        → mode and stop phase (control/supervisor.hpp)
+//   5. supervisor        → mode and stop phase (control/supervisor.hpp); the risk tier
+//                          (control/risk_tier.hpp): NONE, CAUTION or FALL_GUARD
 //   6. the mode's reference and controller → wheel-force limits
 //   7. (the loop writes the command to the bus)
 //   8. telemetry record
@@ -23,8 +24,9 @@
 //               now, then what `guard` says (PSR's prediction by default)
 //
 // TRACK and ACTIVE follow the prescription on a paced clock (control/paced_reference.hpp) that
-// waits for a patient who lags; FALL_GUARD is entered on any source of the fall trigger
-// (control/fall_trigger.hpp), the fall predictor's alarm among them.
+// waits for a patient who lags and eases while the risk tier is CAUTION; FALL_GUARD is entered on
+// any source of the fall trigger (control/fall_trigger.hpp), the fall predictor's alarm among
+// them.
 //   braking     the TRACK controller on a velocity horizon that ramps the walker's velocity
 //               down to zero at the stop deceleration, planned afresh every cycle; without a
 //               fresh velocity measurement the forces are released instead
@@ -43,6 +45,7 @@
 #include "walker/control/mpc_controller.hpp"
 #include "walker/control/paced_reference.hpp"
 #include "walker/control/reference_join.hpp"
+#include "walker/control/risk_tier.hpp"
 #include "walker/control/supervisor.hpp"
 #include "walker/control/tracking_controller.hpp"
 #include "walker/model/robot_model.hpp"
@@ -136,6 +139,7 @@ struct CycleSetup {
   control::JoinLimits join;
   control::PacingParams pacing;
   control::FallTriggerParams trigger;
+  control::CautionParams caution;
   GuardReference guard = GuardReference::kPsr;
   double guard_decel_mps2 = 0.1;  // FALL_GUARD: the envelope falls at this rate
   StopLimits stop;
@@ -166,6 +170,7 @@ class ControlCycle {
   const control::ReferenceJoin& join() const noexcept { return join_; }
   const control::PacedReference& pacing() const noexcept { return paced_; }
   const control::FallTrigger& trigger() const noexcept { return trigger_; }
+  const control::RiskTier& risk() const noexcept { return risk_; }
   const path::Path& prescription() const noexcept { return *prescription_; }
   const CycleOutput& output() const noexcept { return out_; }
   double periodS() const noexcept { return dt_; }
@@ -190,6 +195,8 @@ class ControlCycle {
   Ages agesOf(const CycleInput& in) const noexcept;
   void predictPatient(const CycleInput& in) noexcept;
   void watchPatient(const CycleInput& in, const Ages& ages, const Motion& motion) noexcept;
+  void gradeRisk(const ImuStage& imu, const Ages& ages,
+                 const control::SupervisorDecision& d) noexcept;
   Motion motionOf(const CycleInput& in, const Ages& ages) const noexcept;
   control::SupervisorInput health(const CycleInput& in, const ImuStage& imu, const Ages& ages,
                                   const Motion& motion) noexcept;
@@ -214,6 +221,7 @@ class ControlCycle {
   control::ReferenceJoin join_;
   control::PacedReference paced_;  // the join on the patient's pace: what TRACK/ACTIVE follow
   control::FallTrigger trigger_;
+  control::RiskTier risk_;
   GuardReference guard_;
   double guard_decel_mps2_;
   std::unique_ptr<control::MpcController> mpc_owner_;  // ~1.6 MB of QP storage: on the heap

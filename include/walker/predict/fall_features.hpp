@@ -18,7 +18,8 @@ class FallFeatures {
  public:
   static constexpr int kRaw = 6;
   static constexpr int kChannels = 10;
-  static constexpr int kFeatureSet = 1;      // what model-file format 2 names it
+  static constexpr int kFeatureSet = 1;      // what the model file names it (formats 2, 3)
+  static constexpr int kTiltChannel = 9;
   static constexpr double kTiltTauS = 0.25;  // s: slower than a step, faster than a fall
   using Raw = Eigen::Matrix<double, kRaw, 1>;
   using Channels = Eigen::Matrix<double, kChannels, 1>;
@@ -43,7 +44,7 @@ class FallFeatures {
     out_(6) = acc.norm();
     out_(7) = x.tail<3>().norm();
     out_(8) = (acc - previous_).norm() * rate_hz_;
-    out_(9) = std::atan2(gravity_.head<2>().norm(), gravity_(2));
+    out_(kTiltChannel) = std::atan2(gravity_.head<2>().norm(), gravity_(2));
     previous_ = acc;
     return out_;
   }

@@ -3,7 +3,8 @@
 //
 //   ImuSample (sensor axes) → mounting rotation into the body frame → validity check →
 //   resampling to the model rate → FallFeatures → normalisation → FallNetwork step(s) →
-//   FallAlarm
+//   two FallAlarms on the same P: FALL_PREDICTED (FALL_GUARD's operating point) and CAUTION's
+//   (a lower threshold, issue 21)
 //
 // push() is noexcept, allocation-free and bounded (at most 1 + max hold model steps). Bad input
 // is a value, not an exception: a NaN/Inf or physically impossible sample, or time running
@@ -12,6 +13,7 @@
 // max_gap_s returns kGapReset the same way. The probability is never NaN: it is 0 after a reset
 // until the first model step.
 #include <cstdint>
+#include <limits>
 #include <string>
 
 #include "walker/model/types.hpp"
@@ -42,6 +44,8 @@ struct FallUpdate {
   float probability = 0.0F;  // P(fall imminent) after the latest step
   bool alarm = false;        // FALL_PREDICTED
   bool onset = false;        // the alarm was raised on this sample
+  bool caution = false;        // P at CAUTION's operating point
+  bool caution_onset = false;  // it was raised on this sample
   std::int64_t t_ns = 0;     // the sample's time
 };
 
@@ -52,6 +56,7 @@ struct FallCounters {
   std::uint64_t gap_resets = 0;
   std::uint64_t held_steps = 0;  // model steps run on a held input across a short dropout
   std::uint64_t alarms = 0;
+  std::uint64_t caution_alarms = 0;
 };
 
 class FallPredictor {
@@ -67,8 +72,13 @@ class FallPredictor {
   const FallCounters& counters() const noexcept { return counters_; }
   float probability() const noexcept { return net_.probability(); }
   bool alarmActive() const noexcept { return alarm_.active(); }
+  bool cautionActive() const noexcept { return caution_.active(); }
+  /// The trunk's tilt from vertical (rad) as the model's tilt channel computes it (body frame,
+  /// after the mounting rotation; fall_features.hpp); NaN until the first step after a reset.
+  double tilt() const noexcept { return tilt_; }
   double rateHz() const noexcept { return rate_hz_; }
   const FallAlarm& alarm() const noexcept { return alarm_; }
+  const FallAlarm& caution() const noexcept { return caution_; }
 
   /// Largest |component| accepted: beyond ±50 g and ±100 rad/s no IMU of this class reports a
   /// reading, so such a sample is a decoding or device fault (WitMotion: ±16 g, ±2000 °/s).
@@ -76,10 +86,14 @@ class FallPredictor {
   static constexpr double kMaxRateRps = 100.0;
 
  private:
+  void restart() noexcept;  // reset() but the resampler (after a gap it restarts by itself)
+
   ShippedFallNetwork net_;
   ImuResampler resampler_;
   FallFeatures features_;
   FallAlarm alarm_;
+  FallAlarm caution_;
+  double tilt_ = std::numeric_limits<double>::quiet_NaN();
   Mat3 body_from_sensor_;
   FallFeatures::Channels mean_;
   FallFeatures::Channels std_;

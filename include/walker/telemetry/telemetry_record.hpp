@@ -33,7 +33,9 @@ struct TelemetryRecord {
   Vec3 imu_gyro_world = Vec3::Zero();  // angular rate rotated to the world frame (PSR input)
   std::uint8_t imu_samples = 0;        // IMU samples that arrived in the cycle
   double fall_probability = 0.0;       // fall predictor output
-  std::uint8_t fall_alarm = 0;         // FALL_PREDICTED
+  std::uint8_t fall_alarm = 0;         // the fall trigger's sources (control::FallSource bits)
+  std::uint8_t risk_tier = 0;          // control::Tier: 0 none, 1 caution, 2 fall_guard
+  std::uint8_t risk_sources = 0;       // the FallSource bits that hold the tier
   Vec3 psr_velocity = Vec3::Zero();    // the patient's velocity PSR predicts at the horizon's end
   // Ages of the newest sample of each input (s) at the cycle; +inf before the first one.
   double imu_age_s = 0.0;
@@ -80,6 +82,8 @@ void visitFields(const TelemetryRecord& r, Visitor&& v) {
   u8("imu_samples", r.imu_samples);
   v("fall_probability", r.fall_probability);
   u8("fall_alarm", r.fall_alarm);
+  u8("risk_tier", r.risk_tier);
+  u8("risk_sources", r.risk_sources);
   vec3("psr_vx", "psr_vy", "psr_vth", r.psr_velocity);
   v("imu_age_s", r.imu_age_s);
   v("speed_age_s", r.speed_age_s);

@@ -69,10 +69,8 @@ std::uint8_t FallTrigger::update(const FallTriggerInput& in) noexcept {
     gap_ += std::min(1.0, dt / p_.speed_gap_filter_s) * (falling_behind - gap_);
     lag_ = speed > kMovingMps ? std::max(0.0, -d_.dot(along)) : d_.norm();
   }
-  if (in.imu_fresh && in.imu_angle.allFinite()) {
-    // Tilt from vertical of a roll-pitch attitude: cos(tilt) = cos(roll) cos(pitch).
-    const double tilt =
-        std::acos(std::clamp(std::cos(in.imu_angle.x()) * std::cos(in.imu_angle.y()), -1.0, 1.0));
+  if (in.lean_fresh && std::isfinite(in.lean_rad)) {
+    const double tilt = in.lean_rad;
     lean_ = lean_valid_ ? lean_ + std::min(1.0, dt / p_.lean_filter_s) * (tilt - lean_) : tilt;
     lean_valid_ = true;
   }

@@ -81,6 +81,7 @@ ControlCycle::ControlCycle(CycleSetup s, int)
       join_(s.join),
       paced_(s.pacing),
       trigger_(s.trigger),
+      risk_(s.caution),
       guard_(s.guard),
       guard_decel_mps2_(s.guard_decel_mps2),
       mpc_owner_(std::make_unique<control::MpcController>(model_, s.mpc, s.limits)),
@@ -109,6 +110,7 @@ const CycleOutput& ControlCycle::step(const CycleInput& in) noexcept {
   const control::SupervisorDecision& d =
       supervisor_.step(health(in, imu, ages, motion), in.command);  // 5. supervisor
   if (d.entered) begin(in, d, motion);
+  gradeRisk(imu, ages, d);  // the risk tier the mode's reference acts on
   const control::ControllerOutput u = drive(in, d, motion);  // 6. reference, controller, limits
   out_.force_n = u.force_n;                                  // 7. (the loop writes the bus)
   out_.enable = d.phase != StopPhase::kReleased;
@@ -202,9 +204,26 @@ void ControlCycle::watchPatient(const CycleInput& in, const Ages& ages,
   t.walker_fresh = motion.fresh;
   t.walker_pose = motion.pose;
   t.walker_velocity = motion.velocity;
-  t.imu_fresh = ages.imu_s <= p.imu_timeout_s;
-  t.imu_angle = imu_angle_;
+  t.lean_fresh = fall_ && ages.imu_s <= p.imu_timeout_s;
+  t.lean_rad = fall_ ? fall_->tilt() : 0.0;
   trigger_.update(t);
+}
+
+void ControlCycle::gradeRisk(const ImuStage& imu, const Ages& ages,
+                             const control::SupervisorDecision& d) noexcept {
+  control::RiskInput r;
+  r.dt_s = dt_;
+  r.acting = d.phase == StopPhase::kNone && (d.mode == Mode::kTrack || d.mode == Mode::kActive);
+  r.leading = d.mode == Mode::kActive;
+  r.guard_mode = d.mode == Mode::kFallGuard;
+  r.guard_sources = trigger_.sources();
+  r.caution_alarm = fall_ && fall_->cautionActive();
+  r.imu_fresh = fall_ && !imu.non_finite && ages.imu_s <= supervisor_.params().imu_timeout_s;
+  r.lag_m = trigger_.lag();
+  r.speed_gap_mps = trigger_.speedGap();
+  r.lean_rad = trigger_.lean();
+  r.lean_valid = std::isfinite(r.lean_rad) && fall_ && std::isfinite(fall_->tilt());
+  risk_.update(r);
 }
 
 ControlCycle::Motion ControlCycle::motionOf(const CycleInput& in, const Ages& ages) const noexcept {
@@ -288,6 +307,7 @@ void ControlCycle::begin(const CycleInput& in, const control::SupervisorDecision
       join_.start(*prescription_, motion.pose, motion.velocity);
       paced_.start(join_);
       trigger_.reset();  // the session starts with the patient at the support point
+      risk_.reset();
       repetition_done_ = false;
       control::WheelController& c = controllerFor(d.mode);
       c.reset(force_);
@@ -373,12 +393,12 @@ control::ControllerOutput ControlCycle::drive(const CycleInput& in,
   control::ControllerOutput u{force_, control::ControlStatus::kOk};
   switch (d.mode) {
     case Mode::kTrack:
-      paced_.advance(ci.t_s, trigger_.lag());
+      paced_.advance(ci.t_s, trigger_.lag(), risk_.tier() == control::Tier::kCaution);
       ci.desired = paced_.at(ci.t_s);
       u = run(*track_, ci);
       break;
     case Mode::kActive: {
-      paced_.advance(ci.t_s, trigger_.lag());
+      paced_.advance(ci.t_s, trigger_.lag(), risk_.tier() == control::Tier::kCaution);
       ci.desired = paced_.at(ci.t_s);
       u = run(ilc_, ci);
       const auto samples = static_cast<double>(ilc_.params().samples);
@@ -440,6 +460,8 @@ void ControlCycle::record(const CycleInput& in, const ImuStage& imu, const Ages&
   r.imu_samples = static_cast<std::uint8_t>(std::min(imu.count, 255));
   r.fall_probability = fall_ ? static_cast<double>(fall_->probability()) : 0.0;
   r.fall_alarm = trigger_.sources();  // control::FallSource bits
+  r.risk_tier = static_cast<std::uint8_t>(risk_.tier());
+  r.risk_sources = risk_.sources();
   r.psr_velocity = psr_out_[static_cast<std::size_t>(np_ - 1)];
   r.imu_age_s = ages.imu_s;
   r.speed_age_s = ages.speed_s;

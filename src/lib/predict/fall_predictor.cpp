@@ -43,7 +43,8 @@ FallPredictor::FallPredictor(const FallModel& model, const FallPredictorConfig& 
       resampler_(std::llround(1e9 / model.rate_hz),
                  static_cast<int>(std::floor(config.max_gap_s * model.rate_hz))),
       features_(model.rate_hz),
-      alarm_(model.alarm, model.rate_hz),
+      alarm_(model.guard, model.rate_hz),
+      caution_(model.caution, model.rate_hz),
       body_from_sensor_(config.body_from_sensor),
       rate_hz_(model.rate_hz) {
   for (int i = 0; i < kFallInputs; ++i) {
@@ -53,10 +54,16 @@ FallPredictor::FallPredictor(const FallModel& model, const FallPredictorConfig& 
 }
 
 void FallPredictor::reset() noexcept {
-  net_.reset();
   resampler_.reset();
+  restart();
+}
+
+void FallPredictor::restart() noexcept {
+  net_.reset();
   features_.reset();
   alarm_.reset();
+  caution_.reset();
+  tilt_ = std::numeric_limits<double>::quiet_NaN();
 }
 
 FallUpdate FallPredictor::push(const msg::ImuSample& sample) noexcept {
@@ -79,6 +86,7 @@ FallUpdate FallPredictor::push(const msg::ImuSample& sample) noexcept {
     case ImuResampler::Status::kAbsorbed:
       u.probability = net_.probability();
       u.alarm = alarm_.active();
+      u.caution = caution_.active();
       return u;
     case ImuResampler::Status::kBackwards:
       ++counters_.invalid_samples;
@@ -87,9 +95,7 @@ FallUpdate FallPredictor::push(const msg::ImuSample& sample) noexcept {
       return u;
     case ImuResampler::Status::kGap:
       ++counters_.gap_resets;
-      net_.reset();
-      features_.reset();
-      alarm_.reset();
+      restart();
       u.status = FallStatus::kGapReset;
       return u;
     case ImuResampler::Status::kEmitted:
@@ -100,20 +106,25 @@ FallUpdate FallPredictor::push(const msg::ImuSample& sample) noexcept {
   for (int i = 0; i < u.steps; ++i) {
     // A held step is a step of its own for the features (no jerk, the tilt average moves on).
     // Normalised as in training (tools/train_fall.py: double arithmetic, then float32).
+    const FallFeatures::Channels& f = features_.step(resampler_.average());
+    tilt_ = f(FallFeatures::kTiltChannel);
     const ShippedFallNetwork::Input in =
-        ((features_.step(resampler_.average()) - mean_).array() / std_.array())
-            .cast<float>()
-            .matrix();
-    const FallAlarm::Event e = alarm_.update(net_.step(in));
-    if (e.onset) {
+        ((f - mean_).array() / std_.array()).cast<float>().matrix();
+    const float p = net_.step(in);
+    if (alarm_.update(p).onset) {
       u.onset = true;
       ++counters_.alarms;
+    }
+    if (caution_.update(p).onset) {
+      u.caution_onset = true;
+      ++counters_.caution_alarms;
     }
   }
   counters_.steps += static_cast<std::uint64_t>(u.steps);
   counters_.held_steps += static_cast<std::uint64_t>(u.steps - 1);
   u.probability = net_.probability();
   u.alarm = alarm_.active();
+  u.caution = caution_.active();
   return u;
 }
 

@@ -9,6 +9,7 @@
 
 #include "walker/control/fall_trigger.hpp"
 #include "walker/control/paced_reference.hpp"
+#include "walker/control/risk_tier.hpp"
 #include "walker/control/reference_join.hpp"
 
 namespace walker::app {
@@ -40,6 +41,8 @@ struct SupervisorConfig {
 
 /// [trigger]: what enters FALL_GUARD besides the fall predictor (control/fall_trigger.hpp).
 using TriggerConfig = control::FallTriggerParams;
+/// [caution]: the graded response's first tier (control/risk_tier.hpp).
+using CautionConfig = control::CautionParams;
 /// [pacing]: the prescription waits for a patient who lags (control/paced_reference.hpp).
 using PacingConfig = control::PacingParams;
 

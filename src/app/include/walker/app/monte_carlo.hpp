@@ -25,6 +25,14 @@ struct FallRun {
   double alarm_s = kNoTime;        // the first cycle the fall trigger was active (any mode)
   std::uint8_t alarm_sources = 0;  // control::FallSource bits at that cycle
   double guard_s = kNoTime;        // FALL_GUARD entered
+  double caution_s = kNoTime;      // the first cycle at CAUTION or higher (issue 21)
+  std::uint8_t caution_sources = 0;  // the risk tier's sources at that cycle
+  // The graded response while the walker tracks (TRACK or ACTIVE), from event_start_s on (a
+  // recorded case: its event trial, not the walking played before it; else the whole run).
+  double tracked_s = 0.0;        // time in TRACK or ACTIVE
+  double caution_time_s = 0.0;   // of which at CAUTION
+  int caution_entries = 0;       // CAUTION episodes begun
+  bool guard_after_start = false;  // FALL_GUARD entered after event_start_s
   bool fell = false;               // the simulator's ground truth: balance lost
   double onset_s = kNoTime;        // balance lost
   double impact_s = kNoTime;       // chest on the ground
@@ -52,6 +60,7 @@ struct FallRunOptions {
   std::string controller;  // psr-mpc | mpc | tracking
   double seconds = 60.0;
   double impact_s = kNoTime;   // recorded: where to read the displacement at impact
+  double event_start_s = 0.0;  // recorded: the event trial's start (the tiers' figures from it)
   std::string telemetry_file;  // "": none (else the daemon's telemetry and the truth beside it)
 };
 
@@ -89,6 +98,16 @@ struct FallSummary {
   double baseline_median_displacement_at_impact_m = kNoTime;
   int activity_runs = 0;   // recorded runs without a fall in the recording
   int activity_guard = 0;  // of which entered FALL_GUARD
+  int activity_caution = 0;  // of which reached CAUTION (or higher) in their event trial
+  // The tiers over every run (issue 21): runs with CAUTION or higher, those without an event;
+  // the tracked time from each run's event start, the CAUTION time and episodes in it, and the
+  // FALL_GUARD entries in it of runs without a fall in the recording (false ones).
+  int caution_alarms = 0;
+  int false_caution_alarms = 0;
+  double tracked_s = 0.0;
+  double caution_time_s = 0.0;
+  int caution_entries = 0;
+  int false_guard_after_start = 0;
   // Against a baseline controller on the same runs (empty when none was run):
   std::string baseline;
   int baseline_falls = 0;

@@ -79,6 +79,7 @@ struct WalkerConfig {
   SupervisorConfig supervisor;
   JoinConfig join;
   TriggerConfig trigger;
+  CautionConfig caution;
   PacingConfig pacing;
   StopConfig stop;
   DaemonConfig daemon;
