@@ -55,10 +55,13 @@ void LoopRunner::after(const cycle::CycleOutput& out, const app::ControlLoop& lo
   const app::LoopCounters& c = loop.counters();
   lateness_.record(c.last_lateness_ns);
   window_.record(c.last_lateness_ns);
+  compute_window_.record(c.last_compute_ns);
   if (cycles_ % kWindowCycles == 0) {
     last_window_ = summarize(window_);
+    last_compute_window_ = summarize(compute_window_);
     last_window_end_ = cycles_;
     window_.reset();
+    compute_window_.reset();
   }
   compute_.record(c.last_compute_ns);
   if (push_record) ch_.records.tryPush(out.record);  // a full queue counts it (refused())
@@ -67,6 +70,9 @@ void LoopRunner::after(const cycle::CycleOutput& out, const app::ControlLoop& lo
   app::SessionEvent e;
   e.t_s = out.record.t_s;
   if (d.transitioned) {
+    status_.recent.push({out.record.t_s, static_cast<std::uint8_t>(d.transition.from),
+                         static_cast<std::uint8_t>(d.transition.to),
+                         static_cast<std::uint8_t>(d.transition.cause)});
     e.kind = app::SessionEvent::Kind::kTransition;
     e.transition = d.transition;
     event(e);
@@ -95,6 +101,7 @@ void LoopRunner::after(const cycle::CycleOutput& out, const app::ControlLoop& lo
     snapshot(status_, out, loop, lateness_, compute_, ch_.records.refused(), events_dropped_);
     status_.lateness_window = last_window_;
     status_.lateness_window_end = last_window_end_;
+    status_.compute_window = last_compute_window_;
     ch_.status.store(status_);
   }
   ch_.cycles.store(cycles_, std::memory_order_relaxed);

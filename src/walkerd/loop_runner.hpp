@@ -55,7 +55,9 @@ class LoopRunner {
   // The lateness of the last completed window of kWindowCycles cycles: the cumulative figure
   // cannot show a change (a flood starting) once a run is long; a window can.
   util::LatencyHistogram window_;
+  util::LatencyHistogram compute_window_;  // the same cycles' compute times
   TimingSummary last_window_;
+  TimingSummary last_compute_window_;
   std::uint64_t last_window_end_ = 0;
   StatusSnapshot status_;
   std::uint64_t events_dropped_ = 0;

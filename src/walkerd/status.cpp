@@ -1,5 +1,6 @@
 #include "status.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <stdexcept>
 
@@ -75,6 +76,17 @@ void snapshot(StatusSnapshot& s, const cycle::CycleOutput& out, const app::Contr
     s.transitions[i] = sup.transitionsBy(static_cast<control::Cause>(i));
   s.lateness = summarize(lateness);
   s.compute = summarize(compute);
+  for (std::size_t i = 0; i < s.force_command_n.size(); ++i)
+    s.force_command_n[i] = r.force_command[static_cast<Eigen::Index>(i)];
+  s.force_limit_n = loop.cycle().limits().max_force_n;
+  s.drives_enabled = r.enable;
+  for (std::size_t i = 0; i < 3; ++i) {
+    s.walker_velocity[i] = r.measured_velocity[static_cast<Eigen::Index>(i)];
+    s.patient_velocity[i] = r.patient_velocity_measured[static_cast<Eigen::Index>(i)];
+  }
+  s.speed_updates = c.speed_updates;
+  s.pose_updates = c.pose_updates;
+  s.drive_feedback = d.drives.stats().feedback;
 }
 
 namespace {
@@ -103,6 +115,36 @@ nlohmann::ordered_json risk(const StatusSnapshot& s) {
           {"sources", sources},
           {"caution_entries", s.caution_entries},
           {"fall_guard_entries", entries}};
+}
+
+/// A finite number, or null: JSON has no NaN, and a screen must show that one is not a number.
+nlohmann::ordered_json number(double v) {
+  return std::isfinite(v) ? nlohmann::ordered_json(v) : nlohmann::ordered_json();
+}
+
+nlohmann::ordered_json velocity(const std::array<double, 3>& v) {
+  return {{"vx_mps", number(v[0])}, {"vy_mps", number(v[1])}, {"vth_rps", number(v[2])}};
+}
+
+nlohmann::ordered_json forces(const StatusSnapshot& s) {
+  nlohmann::ordered_json command = nlohmann::ordered_json::array();
+  for (const double f : s.force_command_n)
+    command.push_back(number(f));
+  return {{"command_n", command}, {"limit_n", s.force_limit_n}, {"enabled", s.drives_enabled != 0}};
+}
+
+/// The ring's entries, oldest first.
+nlohmann::ordered_json recentTransitions(const RecentTransitions& r) {
+  nlohmann::ordered_json list = nlohmann::ordered_json::array();
+  const std::uint64_t n = std::min<std::uint64_t>(r.total, RecentTransitions::kCapacity);
+  for (std::uint64_t k = r.total - n; k < r.total; ++k) {
+    const RecentTransitions::Entry& e = r.entries[k % RecentTransitions::kCapacity];
+    list.push_back({{"t_s", e.t_s},
+                    {"from", control::toString(static_cast<control::Mode>(e.from))},
+                    {"to", control::toString(static_cast<control::Mode>(e.to))},
+                    {"cause", control::toString(static_cast<control::Cause>(e.cause))}});
+  }
+  return list;
 }
 
 /// Every reason a datagram can be refused, zeros included: a monitor can count on the keys.
@@ -148,8 +190,8 @@ nlohmann::ordered_json statusJson(const StatusSnapshot& s) {
           {"checksum_errors", s.imu_checksum_errors},
           {"disconnects", s.imu_disconnects},
           {"resyncs", s.imu_resyncs}}},
-        {"patient_speed", {{"age_s", age(s.speed_age_s)}}},
-        {"robot_pose", {{"age_s", age(s.pose_age_s)}}},
+        {"patient_speed", {{"age_s", age(s.speed_age_s)}, {"updates", s.speed_updates}}},
+        {"robot_pose", {{"age_s", age(s.pose_age_s)}, {"updates", s.pose_updates}}},
         {"udp",
          {{"authentication", s.udp_authenticated != 0 ? kUdpAuthenticated : kUdpUnauthenticated},
           {"received", s.udp_received},
@@ -163,7 +205,8 @@ nlohmann::ordered_json statusJson(const StatusSnapshot& s) {
           {"tx_frames", s.can_tx},
           {"error_frames", s.can_error_frames},
           {"silent_events", s.can_silent_events},
-          {"fault_frames", s.drive_fault_frames}}}}},
+          {"fault_frames", s.drive_fault_frames},
+          {"feedback_frames", s.drive_feedback}}}}},
       {"loop",
        {{"cycles", s.cycles},
         {"overruns", s.overruns},
@@ -173,8 +216,15 @@ nlohmann::ordered_json statusJson(const StatusSnapshot& s) {
         {"lateness", timing(s.lateness)},
         {"lateness_window",
          {{"end_cycle", s.lateness_window_end}, {"timing", timing(s.lateness_window)}}},
-        {"compute", timing(s.compute)}}},
-      {"transitions", transitions}};
+        {"compute", timing(s.compute)},
+        {"compute_window",
+         {{"end_cycle", s.lateness_window_end}, {"timing", timing(s.compute_window)}}}}},
+      {"transitions", transitions},
+      {"motion",
+       {{"walker_velocity", velocity(s.walker_velocity)},
+        {"patient_velocity", velocity(s.patient_velocity)}}},
+      {"forces", forces(s)},
+      {"recent_transitions", recentTransitions(s.recent)}};
 }
 
 }  // namespace walker::daemon

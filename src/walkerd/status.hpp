@@ -26,6 +26,22 @@ inline constexpr char kUdpAuthenticated[] = "hmac-sha256";
 inline constexpr char kUdpUnauthenticated[] =
     "NONE - UNAUTHENTICATED: anyone who reaches hal.udp.bind can move the walker";
 
+/// The last transitions, with when they happened: a fixed ring the loop pushes on every
+/// transition (LoopRunner::after), the newest at (total - 1) % kCapacity.
+struct RecentTransitions {
+  static constexpr std::size_t kCapacity = 8;
+  struct Entry {
+    double t_s = 0.0;                          // the cycle's time on the loop clock
+    std::uint8_t from = 0, to = 0, cause = 0;  // control::Mode, control::Mode, control::Cause
+  };
+  std::array<Entry, kCapacity> entries{};
+  std::uint64_t total = 0;  // transitions ever pushed
+  void push(const Entry& e) noexcept {
+    entries[total % kCapacity] = e;
+    ++total;
+  }
+};
+
 struct StatusSnapshot {
   double t_s = 0.0;
   std::uint64_t cycles = 0;
@@ -58,6 +74,18 @@ struct StatusSnapshot {
   TimingSummary lateness, compute;
   TimingSummary lateness_window;          // the last completed window of LoopRunner::kWindowCycles
   std::uint64_t lateness_window_end = 0;  // the cycle that ended it; 0: none completed yet
+  TimingSummary compute_window;           // the same window's compute times
+  // What the operator's screen shows beside the above (walkerctl monitor): the forces commanded
+  // this cycle against their limit, the walker's (camera) and the patient's (IR) velocity, and
+  // the counters the inputs' rates come from (cycles that brought a newer speed, pose; drive
+  // feedback frames). A rate is a difference of two snapshots over their t_s.
+  std::array<double, 4> force_command_n{};
+  double force_limit_n = 0.0;
+  std::uint8_t drives_enabled = 0;
+  std::array<double, 3> walker_velocity{};   // vx, vy (m/s), vθ (rad/s)
+  std::array<double, 3> patient_velocity{};  // the same
+  std::uint64_t speed_updates = 0, pose_updates = 0, drive_feedback = 0;
+  RecentTransitions recent;  // pushed by the loop on every transition, not by snapshot()
 };
 
 /// The tiers' and the sources' names in the status and the metrics, by value and by bit.

@@ -167,6 +167,7 @@ class ControlCycle {
   const control::PacedReference& pacing() const noexcept { return paced_; }
   const control::FallTrigger& trigger() const noexcept { return trigger_; }
   const path::Path& prescription() const noexcept { return *prescription_; }
+  const control::ForceLimits& limits() const noexcept { return limits_; }
   const CycleOutput& output() const noexcept { return out_; }
   double periodS() const noexcept { return dt_; }
 
