@@ -29,6 +29,9 @@ packages=(
   libsystemd-dev
   # Issue 13: the libFuzzer targets of tests/fuzz (clang 14, its fuzzer and sanitizer runtimes).
   clang libclang-rt-14-dev libfuzzer-14-dev
+  # Issue 20: walkerctl monitor's screen is tested in a real terminal emulator (tests/cli/
+  # monitor_tmux.py: a detached 80x24 tmux session, send-keys, capture-pane).
+  tmux
 )
 if [[ " $* " == *" --with-training "* ]]; then
   packages+=(python3-torch)

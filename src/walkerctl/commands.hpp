@@ -13,6 +13,13 @@ inline constexpr int kExitOk = 0;
 inline constexpr int kExitFailure = 1;
 inline constexpr int kExitUsage = 2;
 
+/// --config, --socket, --timeout, --json: accepted before the command's name as after it, for
+/// the commands that take them (global_options.cpp). Add them first; apply them after parsing.
+void addGlobalOptions(CLI::App& app);
+/// Hands what was given before the command's name to the command's own option; throws
+/// CLI::ValidationError for one the command does not take or that was given on both sides.
+void applyGlobalOptions(CLI::App& app);
+
 void addScenarioCommand(CLI::App& app, Action& run);
 void addQpSolveCommand(CLI::App& app, Action& run);
 void addPsrCommand(CLI::App& app, Action& run);

@@ -1,26 +1,23 @@
 // walkerctl's daemon commands: clients of walkerd's control socket (docs/daemon.md, "Control
 // socket"). One request, one reply; the daemon decides what a reply contains, walkerctl renders
 // any JSON object as indented "key: value" lines (or prints it as is with --json).
-//   walkerctl [--socket PATH] status [--json]      walkerctl monitor [--interval S] [--count N]
+//   walkerctl status [--json]                      walkerctl monitor [--interval S] [--count N]
+//                                                  (monitor_command.cpp)
 //   walkerctl mode track|active|stop               walkerctl arm | disarm | reset-fault
 //   walkerctl ping                                 walkerctl request LINE   (any request line)
+// each with --socket, --config, --timeout, --json, before the command's name or after it
+// (global_options.cpp).
 // Exit codes: 0 ok; 1 no daemon, no reply, or an {"ok":false} reply; 2 bad usage, a
 // configuration that cannot be read, or a request the daemon refused as malformed.
-#include <unistd.h>
-
-#include <chrono>
 #include <ctime>
 #include <filesystem>
 #include <iostream>
 #include <memory>
 #include <sstream>
 #include <string>
-#include <thread>
-#include <vector>
-
-#include <nlohmann/json.hpp>
 
 #include "commands.hpp"
+#include "daemon_client.hpp"
 #include "walker/app/config_reader.hpp"
 #include "walker/app/control_client.hpp"
 #include "walker/app/control_protocol.hpp"
@@ -28,14 +25,6 @@
 namespace walker::ctl {
 
 namespace {
-
-struct DaemonOptions {
-  std::string socket;  // --socket (top level, or after the sub-command)
-  std::string config = "config/walkerd.toml";
-  bool config_given = false;
-  bool json = false;
-  int timeout_ms = 2000;
-};
 
 /// --socket; else daemon.control_socket of --config; else (no such key, or the default config
 /// file absent) the daemon's default. Only that key is read: a client does not judge the rest
@@ -51,9 +40,6 @@ std::string socketPath(const DaemonOptions& o) {
     throw app::ConfigError(o.config + ": daemon.control_socket: expected a non-empty string");
   return *path;
 }
-
-// ordered_json: a reply is rendered in the daemon's order, which is the order it chose to show.
-using Json = nlohmann::ordered_json;
 
 /// Runs `action` with the socket's path; a configuration that cannot be read is bad input.
 template <typename SocketAction>
@@ -97,6 +83,8 @@ void renderObject(std::ostream& out, const Json& object, int indent) {
   }
 }
 
+}  // namespace
+
 std::string renderText(const Json& reply) {
   std::ostringstream out;
   renderObject(out, reply, 0);
@@ -104,19 +92,11 @@ std::string renderText(const Json& reply) {
   return text.empty() ? "ok\n" : text;
 }
 
-struct Outcome {
-  int code = kExitOk;
-  std::string raw;      // the reply line, when there was one
-  std::string text;     // the rendering, when ok
-  std::string problem;  // the message for stderr, when not ok
-};
-
-/// One request: the reply judged and rendered.
 Outcome ask(const std::string& socket, const std::string& line, int timeout_ms) {
   Outcome o;
   std::string error;
   const auto reply = app::requestDaemon(socket, line, error, timeout_ms);
-  if (!reply) return {kExitFailure, {}, {}, error};
+  if (!reply) return {kExitFailure, {}, {}, error, {}};
   o.raw = *reply;
   const auto parsed = Json::parse(*reply, nullptr, false);
   if (parsed.is_discarded() || !parsed.is_object() || !parsed.contains("ok") ||
@@ -136,8 +116,11 @@ Outcome ask(const std::string& socket, const std::string& line, int timeout_ms) 
     return o;
   }
   o.text = renderText(parsed);
+  o.reply = parsed;
   return o;
 }
+
+namespace {
 
 int requestOnce(const DaemonOptions& o, const std::string& socket, const std::string& line) {
   const Outcome r = ask(socket, line, o.timeout_ms);
@@ -150,6 +133,8 @@ int requestOnce(const DaemonOptions& o, const std::string& socket, const std::st
   return r.code;
 }
 
+}  // namespace
+
 std::string clockTime() {
   const std::time_t now = std::time(nullptr);
   std::tm local{};
@@ -159,45 +144,9 @@ std::string clockTime() {
   return text;
 }
 
-/// Every line ends by clearing the rest of it, so a shorter redraw leaves nothing behind.
-std::string clearingLineEnds(const std::string& text) {
-  std::string out;
-  for (const char c : text)
-    out += c == '\n' ? std::string("\x1b[K\n") : std::string(1, c);
-  return out;
-}
+namespace {
 
-int monitor(const DaemonOptions& o, const std::string& socket, double interval_s, long count) {
-  // A terminal gets one view redrawn in place; a pipe or file gets plain successive reports.
-  const bool terminal = !o.json && ::isatty(STDOUT_FILENO) == 1;
-  if (terminal) std::cout << "\x1b[H\x1b[2J";
-  int last = kExitOk;
-  for (long i = 0; count == 0 || i < count; ++i) {
-    if (i > 0) std::this_thread::sleep_for(std::chrono::duration<double>(interval_s));
-    const Outcome r = ask(socket, "status", o.timeout_ms);
-    last = r.code;
-    if (o.json) {
-      if (!r.raw.empty()) std::cout << r.raw << "\n";
-      if (r.code != kExitOk) std::cerr << "walkerctl: " << r.problem << "\n";
-    } else if (terminal) {
-      std::ostringstream view;
-      view << "walkerd status at " << clockTime() << "  (" << socket << ", every " << interval_s
-           << " s; Ctrl-C quits)\n\n"
-           << (r.code == kExitOk ? r.text : r.problem + "\n");
-      std::cout << "\x1b[H" << clearingLineEnds(view.str()) << "\x1b[J";
-    } else {
-      std::cout << "--- " << clockTime() << "\n";
-      if (r.code == kExitOk)
-        std::cout << r.text;
-      else
-        std::cerr << "walkerctl: " << r.problem << "\n";
-    }
-    std::cout.flush();
-  }
-  return last;
-}
-
-/// The options every daemon command takes after its name.
+/// The options every daemon command takes (before its name too: global_options.cpp).
 void addCommonOptions(CLI::App* c, DaemonOptions& o) {
   c->add_option("--config", o.config,
                 "walkerd's configuration; its daemon.control_socket is the default socket")
@@ -212,9 +161,6 @@ void addCommonOptions(CLI::App* c, DaemonOptions& o) {
 
 void addDaemonCommands(CLI::App& app, Action& run) {
   auto o = std::make_shared<DaemonOptions>();
-  app.add_option("--socket", o->socket,
-                 "walkerd's control socket, for the daemon commands (status, monitor, ...)");
-  std::vector<CLI::App*> commands;
   const auto simple = [&](const char* name, const char* help, const char* request) {
     CLI::App* c = app.add_subcommand(name, help);
     addCommonOptions(c, *o);
@@ -224,7 +170,6 @@ void addDaemonCommands(CLI::App& app, Action& run) {
                           [&](const std::string& socket) { return requestOnce(*o, socket, line); });
       };
     });
-    commands.push_back(c);
   };
   simple("status", "walkerd's mode, health and timing (the daemon decides the content)", "status");
   simple("ping", "check that walkerd answers", "ping");
@@ -248,7 +193,6 @@ void addDaemonCommands(CLI::App& app, Action& run) {
       });
     };
   });
-  commands.push_back(mode);
 
   CLI::App* raw = app.add_subcommand("request", "send one request line as it is (diagnostics)");
   auto line = std::make_shared<std::string>();
@@ -265,14 +209,16 @@ void addDaemonCommands(CLI::App& app, Action& run) {
                         [&](const std::string& socket) { return requestOnce(*o, socket, *line); });
     };
   });
-  commands.push_back(raw);
 
-  CLI::App* mon = app.add_subcommand("monitor", "a live view of walkerd's status");
+  CLI::App* mon = app.add_subcommand(
+      "monitor",
+      "walkerd's status as one screen redrawn in place (q quits); not on a terminal: successive "
+      "plain reports (--json: one reply per line)");
   auto interval = std::make_shared<double>(1.0);
   auto count = std::make_shared<long>(0);
   mon->add_option("--interval", *interval, "seconds between refreshes")
       ->check(CLI::Range(0.01, 3600.0));
-  mon->add_option("--count", *count, "refreshes before exiting (0: until interrupted)")
+  mon->add_option("--count", *count, "refreshes before exiting (0: until q, Ctrl-C or a signal)")
       ->check(CLI::NonNegativeNumber);
   addCommonOptions(mon, *o);
   mon->callback([o, interval, count, &run] {
@@ -280,20 +226,6 @@ void addDaemonCommands(CLI::App& app, Action& run) {
       return withSocket(
           *o, [&](const std::string& socket) { return monitor(*o, socket, *interval, *count); });
     };
-  });
-  commands.push_back(mon);
-
-  // `walkerctl --socket P scenario ...` would silently ignore P: say so instead.
-  CLI::Option* top_socket = app.get_option("--socket");
-  app.parse_complete_callback([&app, top_socket, commands] {
-    if (top_socket->count() == 0) return;
-    for (const CLI::App* c : commands)
-      if (app.got_subcommand(c)) return;
-    if (app.got_subcommand("telemetry")) return;  // without a FILE it asks the daemon
-    throw CLI::ValidationError("--socket",
-                               "only the daemon commands (status, monitor, mode, "
-                               "arm, disarm, reset-fault, ping, request) and telemetry "
-                               "use it");
   });
 }
 

@@ -8,6 +8,7 @@ int main(int argc, char** argv) {
   CLI::App app{"walkerctl — diagnostics and tools for the walkerd walker controller"};
   app.require_subcommand(1);
   walker::ctl::Action run;
+  walker::ctl::addGlobalOptions(app);
   walker::ctl::addScenarioCommand(app, run);
   walker::ctl::addQpSolveCommand(app, run);
   walker::ctl::addPsrCommand(app, run);
@@ -20,6 +21,7 @@ int main(int argc, char** argv) {
   walker::ctl::addUdpKeyCommand(app, run);
   try {
     app.parse(argc, argv);
+    walker::ctl::applyGlobalOptions(app);
   } catch (const CLI::ParseError& e) {
     const int rc = app.exit(e);
     return rc == 0 ? walker::ctl::kExitOk : walker::ctl::kExitUsage;

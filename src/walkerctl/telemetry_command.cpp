@@ -120,13 +120,7 @@ void addTelemetryCommand(CLI::App& app, Action& run) {
   cmd->add_option("-o,--output", o->output, "Write the CSV here (default: stdout)");
   cmd->add_option("--socket", o->socket, "walkerd's control socket (without FILE)")
       ->capture_default_str();
-  CLI::Option* top_socket = app.get_option_no_throw("--socket");  // walkerctl --socket P telemetry
-  cmd->callback([o, &run, top_socket, cmd] {
-    if (top_socket != nullptr && top_socket->count() > 0 &&
-        cmd->get_option("--socket")->count() == 0)
-      o->socket = top_socket->as<std::string>();
-    run = [o] { return runCommand(*o); };
-  });
+  cmd->callback([o, &run] { run = [o] { return runCommand(*o); }; });
 }
 
 }  // namespace walker::ctl

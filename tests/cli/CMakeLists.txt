@@ -357,16 +357,73 @@ add_test(NAME cli.daemon_second_server_on_the_socket_names_the_holder
          COMMAND ${EXPECT} 1 "held.sock is held by control_test_se \\(pid [0-9]+\\)" -- ${CTLSRV}
                  ${SOCKDIR}/held.sock -- ${CTLSRV} ${SOCKDIR}/held.sock -- true)
 add_test(NAME cli.daemon_socket_option_with_another_command_exits_2
-         COMMAND ${EXPECT} 2 "--socket: only the daemon commands" -- ${CTL} --socket /tmp/x.sock
-                 can-frame encode WheelCommand 1 2 3 4)
+         COMMAND ${EXPECT} 2 "--socket: can-frame does not take it \\(status, ping, arm, disarm, reset-fault, mode, request, monitor, telemetry do\\)"
+                 -- ${CTL} --socket /tmp/x.sock can-frame encode WheelCommand 1 2 3 4)
+# Issue 20: the global options (--config, --socket, --timeout, --json) before the command's name
+# as after it — each in both places, reaching the command's own option (its checks too).
+set(GLOBAL_TOML "printf '[daemon]\\ncontrol_socket = \"%s\"\\n' ${SOCKDIR}/global_config.sock > global_config.toml")
+foreach(position before after)
+  if(position STREQUAL "before")
+    set(ARM "--config global_config.toml arm")
+    set(PING_SOCKET "--socket ${SOCKDIR}/global_socket_${position}.sock ping")
+    set(PING_JSON "--json ping --socket ${SOCKDIR}/global_json_${position}.sock")
+    set(PING_TIMEOUT "--timeout 0 ping")
+    set(SCENARIO "--config /nonexistent.toml scenario ellipse")
+  else()
+    set(ARM "arm --config global_config.toml")
+    set(PING_SOCKET "ping --socket ${SOCKDIR}/global_socket_${position}.sock")
+    set(PING_JSON "ping --socket ${SOCKDIR}/global_json_${position}.sock --json")
+    set(PING_TIMEOUT "ping --timeout 0")
+    set(SCENARIO "scenario ellipse --config /nonexistent.toml")
+  endif()
+  add_test(NAME cli.global_option_config_${position}_the_command
+           COMMAND sh -c "${GLOBAL_TOML} && ${EXPECT} 0 '^armed: true$' -- ${CTLSRV} \
+             ${SOCKDIR}/global_config.sock -- ${CTL} ${ARM}"
+           WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR})
+  add_test(NAME cli.global_option_config_${position}_a_scenario
+           COMMAND sh -c "${EXPECT} 2 '/nonexistent.toml: cannot open' -- ${CTL} ${SCENARIO}")
+  add_test(NAME cli.global_option_socket_${position}_the_command
+           COMMAND sh -c "${EXPECT} 0 '^pong: true$' -- ${CTLSRV} \
+             ${SOCKDIR}/global_socket_${position}.sock -- ${CTL} ${PING_SOCKET}")
+  add_test(NAME cli.global_option_json_${position}_the_command
+           COMMAND sh -c "${EXPECT} 0 '^\\{\"ok\":true,\"pong\":true\\}$' -- ${CTLSRV} \
+             ${SOCKDIR}/global_json_${position}.sock -- ${CTL} ${PING_JSON}")
+  add_test(NAME cli.global_option_timeout_${position}_the_command_is_checked
+           COMMAND sh -c "${EXPECT} 2 '--timeout: Value 0 not in range' -- ${CTL} ${PING_TIMEOUT}")
+endforeach()
+set_tests_properties(cli.global_option_config_before_the_command
+                     cli.global_option_config_after_the_command
+                     PROPERTIES RESOURCE_LOCK global_config_sock)
+add_test(NAME cli.global_option_timeout_before_the_command_waits_that_long
+         COMMAND ${EXPECT} 0 "^pong: true$" -- ${CTLSRV} ${SOCKDIR}/global_timeout.sock -- ${CTL}
+                 --timeout 5000 ping --socket ${SOCKDIR}/global_timeout.sock)
+add_test(NAME cli.global_option_a_command_does_not_take_is_refused_naming_who_does
+         COMMAND ${EXPECT} 2 "--json: udp-key does not take it \\(scenario, qp-solve, psr, eval-fall, hal-check, status, ping, arm, disarm, reset-fault, mode, request, monitor do\\)"
+                 -- ${CTL} --json udp-key global_refused.key)
+add_test(NAME cli.global_option_a_nested_command_does_not_take_is_refused
+         COMMAND ${EXPECT} 2 "--config: config check does not take it" -- ${CTL} --config ${CFG}
+                 config check ${CFG})
+add_test(NAME cli.global_option_given_before_and_after_is_refused
+         COMMAND ${EXPECT} 2 "--socket: given both before and after ping: give it once" -- ${CTL}
+                 --socket /tmp/a.sock ping --socket /tmp/b.sock)
 add_test(NAME cli.daemon_bad_mode_exits_2
          COMMAND ${EXPECT} 2 "fly not in \\{track,active,stop\\}" -- ${CTL} mode fly)
-# On a terminal (a pty from util-linux's script), monitor redraws one view in place.
-add_test(NAME cli.daemon_monitor_redraws_in_place_on_a_terminal
+# On a terminal (a pty from util-linux's script), monitor draws its screen in the alternate
+# screen, once per poll from the top-left corner, and leaves it at the end; what the canned
+# server's status lacks shows as "--" (the screen itself: cli.monitor_in_tmux, test_monitor_screen).
+add_test(NAME cli.daemon_monitor_draws_its_screen_on_a_terminal_and_gives_it_back
          COMMAND sh -c "out=$(${CTLSRV} ${SOCKDIR}/tty.sock -- script -qec '${CTL} monitor \
            --count 2 --interval 0.01 --socket ${SOCKDIR}/tty.sock' /dev/null) && \
-           printf '%s\\n' \"$out\" | grep -q 'walkerd status at' && \
+           printf '%s\\n' \"$out\" | grep -q 'walkerd  IDLE  disarmed  health: --' && \
+           test $(printf '%s' \"$out\" | grep -o \"$(printf '\\033')\\[?1049h\" | wc -l) -eq 1 && \
+           test $(printf '%s' \"$out\" | grep -o \"$(printf '\\033')\\[?1049l\" | wc -l) -eq 1 && \
            test $(printf '%s' \"$out\" | grep -o \"$(printf '\\033')\\[H\" | wc -l) -eq 3")
+# The screen in a real terminal emulator: walkerd --sim in real time, walkerctl monitor in a
+# detached 80x24 tmux session read back with capture-pane (tests/cli/monitor_tmux.py).
+add_test(NAME cli.monitor_in_tmux
+         COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/monitor_tmux.py ${BIN} ${CFG}
+                 ${CMAKE_CURRENT_BINARY_DIR}/monitor_tmux)
+set_tests_properties(cli.monitor_in_tmux PROPERTIES TIMEOUT 240)
 # A peer nobody here wrote: socat speaks the protocol (one line each way, then close).
 add_test(NAME cli.daemon_socat_speaks_the_protocol
          COMMAND ${EXPECT} 0 "^\\{\"ok\":true,\"pong\":true\\}$" -- ${CTLSRV} ${SOCKDIR}/socat.sock --
