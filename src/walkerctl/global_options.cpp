@@ -36,18 +36,26 @@ CLI::App* selectedCommand(CLI::App& app) {
   return c;
 }
 
+/// `config check` for check: the names from the outermost command in.
 std::string commandPath(const CLI::App* c) {
-  std::string path;
+  std::vector<std::string> names;
   for (; c != nullptr && c->get_parent() != nullptr; c = c->get_parent())
-    path = c->get_name() + (path.empty() ? "" : " " + path);
+    names.push_back(c->get_name());
+  std::string path;
+  for (auto it = names.rbegin(); it != names.rend(); ++it) {
+    if (!path.empty()) path += ' ';
+    path += *it;
+  }
   return path;
 }
 
 /// The commands (nested ones by their whole name) that take `option`.
 void takers(CLI::App& app, const std::string& option, std::string& out) {
   for (CLI::App* c : app.get_subcommands([](CLI::App*) { return true; })) {
-    if (c->get_option_no_throw(option) != nullptr)
-      out += (out.empty() ? "" : ", ") + commandPath(c);
+    if (c->get_option_no_throw(option) != nullptr) {
+      if (!out.empty()) out += ", ";
+      out += commandPath(c);
+    }
     takers(*c, option, out);
   }
 }
