@@ -14,6 +14,14 @@ header it includes, to its flags or to the checks changes its key, and it is che
 
 The include lists come from the build's own dependency records (`ninja -t deps`), so BUILD must
 have been built. A file the build does not know is always stale.
+
+A key must be the same in every clone of the same commit, wherever it lives, on whatever machine
+(CI's fresh clone must find the committed verdicts): nothing of the checkout's or the build's
+place goes into it — their paths in the flags and in the names of the headers are replaced by
+<root> and <build> (both as given and with symbolic links resolved), the build folder's name with
+them — nor anything of the machine's: `clang-tidy --version` names the host's CPU ("Host CPU:
+znver2", or "(unknown)" in a container), which changes nothing clang-tidy says, so that line is
+left out. File times never enter it: contents do.
 """
 import hashlib
 import json
@@ -21,7 +29,8 @@ import os
 import subprocess
 import sys
 
-ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+ROOT_GIVEN = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+ROOT = os.path.realpath(ROOT_GIVEN)
 CACHE = os.path.join(ROOT, "tools", "clang-tidy.cache")
 
 
@@ -57,13 +66,44 @@ def read(path):
         return f.read()
 
 
+def tidy_version():
+    """clang-tidy's version, without the line naming this machine's CPU (see above)."""
+    out = subprocess.run(["clang-tidy", "--version"], capture_output=True, text=True).stdout
+    return "\n".join(line for line in out.splitlines() if not line.strip().startswith("Host CPU:"))
+
+
+class Places:
+    """The checkout's and the build's paths, as replaced in a key by <root> and <build>."""
+
+    def __init__(self, build):
+        pairs = {os.path.realpath(build): "<build>", os.path.abspath(build): "<build>",
+                 ROOT: "<root>", ROOT_GIVEN: "<root>"}
+        # Longest first: the build folder usually lies inside the checkout.
+        self.pairs = sorted(pairs.items(), key=lambda p: -len(p[0]))
+        self.build = os.path.realpath(build)
+
+    def normal(self, text):
+        for path, name in self.pairs:
+            text = text.replace(path, name)
+        return text
+
+    def name(self, path):
+        """<build>/… or the path from the checkout's root; None for a file of neither (the
+        system's headers)."""
+        for folder, prefix in ((self.build, "<build>/"), (ROOT, "")):
+            if path.startswith(folder + os.sep):
+                return prefix + os.path.relpath(path, folder)
+        return None
+
+
 def keys(build, files):
     commands = {}
     with open(os.path.join(build, "compile_commands.json")) as f:
         for e in json.load(f):
             commands[os.path.realpath(os.path.join(e["directory"], e["file"]))] = e
     deps = ninja_deps(build)
-    version = subprocess.run(["clang-tidy", "--version"], capture_output=True, text=True).stdout
+    version = tidy_version()
+    places = Places(build)
     result = {}
     for rel in files:
         source = os.path.realpath(os.path.join(ROOT, rel))
@@ -84,19 +124,27 @@ def keys(build, files):
         if obj not in deps:
             continue
         # Where the checkout and the build live says nothing about the verdict either.
-        build_dir = os.path.realpath(build)
-        normal = " ".join(flags).replace(build_dir, "<build>").replace(ROOT, "<root>")
         h = hashlib.sha256()
         h.update(version.encode())
-        h.update(normal.encode())
+        h.update(places.normal(" ".join(flags)).encode())
         for cfg in tidy_configs(source):
             h.update(read(cfg))
         h.update(read(source))
-        project = sorted({os.path.realpath(os.path.join(build, d)) for d in deps[obj]})
-        for d in project:
-            if d.startswith(ROOT + os.sep) and d != source and os.path.exists(d):
-                h.update(os.path.relpath(d, ROOT).encode())
-                h.update(read(d))
+        # The project's headers (the checkout's, and any the build generates) by their place in
+        # it; a generated one's content with the paths written into it replaced too.
+        project = {}
+        for d in deps[obj]:
+            path = os.path.realpath(os.path.join(build, d))
+            name = places.name(path)
+            if name is not None and path != source and os.path.exists(path):
+                project[name] = path
+        for name in sorted(project):
+            content = read(project[name])
+            if name.startswith("<build>/"):
+                content = places.normal(content.decode(errors="surrogateescape")).encode(
+                    errors="surrogateescape")
+            h.update(name.encode())
+            h.update(content)
         result[rel] = h.hexdigest()
     return result
 
