@@ -115,12 +115,14 @@ def keys(build, files):
         # The output paths say nothing about the verdict; everything else of the command does.
         flags = [w for i, w in enumerate(words) if w not in ("-o", "-MF", "-MT") and
                  (i == 0 or words[i - 1] not in ("-o", "-MF", "-MT"))]
-        obj = os.path.relpath(os.path.join(entry["directory"], entry["output"]), build) \
-            if "output" in entry else None
-        if obj is None:
-            for i, w in enumerate(words):
-                if w == "-o":
-                    obj = os.path.relpath(os.path.join(entry["directory"], words[i + 1]), build)
+        # The object's name as ninja knows it: relative to the build folder, both resolved (the
+        # build may be named through a symbolic link, the compile commands through its target).
+        build_dir = os.path.realpath(build)
+        out = entry.get("output")
+        if out is None:
+            out = next((words[i + 1] for i, w in enumerate(words[:-1]) if w == "-o"), None)
+        obj = None if out is None else os.path.relpath(
+            os.path.realpath(os.path.join(entry["directory"], out)), build_dir)
         if obj not in deps:
             continue
         # Where the checkout and the build live says nothing about the verdict either.
