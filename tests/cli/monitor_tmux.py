@@ -97,7 +97,7 @@ def check_full_screen(s):
     wide = [r for r in s if len(r) > 80]
     if wide:
         fail(f"rows wider than 80 columns: {wide}", s)
-    expected = {1: r"^walkerd  TRACK  armed  drives on  health ok .* \d\d:\d\d:\d\d$",
+    expected = {1: r"^walkerd  TRACK  armed  health ok  drives on +\d\d:\d\d:\d\d$",
                 2: r"^t \d+\.\d s  cycle \d+  every 0\.2 s  q: quit  socket ",
                 4: r"^risk      (none|CAUTION|FALL_GUARD)",
                 5: r"^P\(fall\)   [01]\.\d{3}  .*  max [01]\.\d{3}",
@@ -122,11 +122,13 @@ def check_full_screen(s):
 
 
 def until_screen(tmux, target, predicate, what, timeout=30):
+    """The first screen that satisfies `predicate` and is whole: the same in a second capture
+    (a capture can fall between two parts of a frame being drawn)."""
     last = []
 
     def ready():
         last[:] = tmux.screen(target)
-        return predicate(last)
+        return predicate(last) and tmux.screen(target) == last
 
     if not poll(ready, timeout):
         fail(f"timed out waiting for {what}", last)
