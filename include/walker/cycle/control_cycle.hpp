@@ -172,6 +172,7 @@ class ControlCycle {
   const control::FallTrigger& trigger() const noexcept { return trigger_; }
   const control::RiskTier& risk() const noexcept { return risk_; }
   const path::Path& prescription() const noexcept { return *prescription_; }
+  const control::ForceLimits& limits() const noexcept { return limits_; }
   const CycleOutput& output() const noexcept { return out_; }
   double periodS() const noexcept { return dt_; }
 
