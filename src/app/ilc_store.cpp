@@ -1,8 +1,6 @@
 #include "walker/app/ilc_store.hpp"
 
-#include <fcntl.h>
 #include <sys/stat.h>
-#include <unistd.h>
 
 #include <array>
 #include <cerrno>
@@ -14,6 +12,7 @@
 #include <stdexcept>
 #include <vector>
 
+#include "walker/app/replace_file.hpp"
 #include "walker/protocol/crc32.hpp"
 
 namespace walker::app {
@@ -60,17 +59,6 @@ double getF64(const unsigned char* p) {
   return d;
 }
 
-[[noreturn]] void fail(const std::string& file, const std::string& step) {
-  throw std::runtime_error(file + ": cannot save the learning (" + step +
-                           "): " + std::strerror(errno));
-}
-
-std::string directoryOf(const std::string& file) {
-  const auto slash = file.find_last_of('/');
-  if (slash == std::string::npos) return ".";
-  return slash == 0 ? "/" : file.substr(0, slash);
-}
-
 }  // namespace
 
 LearningIdentity learningIdentity(const path::Path& path, std::size_t samples, double period_s) {
@@ -113,37 +101,11 @@ std::vector<unsigned char> encodeLearning(const control::ActiveLearning& learnin
 void saveLearning(const std::string& file, const control::ActiveLearning& learning,
                   const LearningIdentity& identity) {
   const std::vector<unsigned char> bytes = encodeLearning(learning, identity);
-  const std::string tmp = file + ".tmp";
-  const int fd = ::open(tmp.c_str(), O_WRONLY | O_CREAT | O_TRUNC | O_CLOEXEC, 0644);
-  if (fd < 0) fail(tmp, "create");
-  std::size_t done = 0;
-  while (done < bytes.size()) {
-    const ssize_t n = ::write(fd, bytes.data() + done, bytes.size() - done);
-    if (n < 0 && errno == EINTR) continue;
-    if (n <= 0) {
-      const int e = errno;
-      ::close(fd);
-      errno = e;
-      fail(tmp, "write");
-    }
-    done += static_cast<std::size_t>(n);
-  }
-  if (::fsync(fd) != 0) {
-    const int e = errno;
-    ::close(fd);
-    errno = e;
-    fail(tmp, "fsync");
-  }
-  if (::close(fd) != 0) fail(tmp, "close");
-  if (::rename(tmp.c_str(), file.c_str()) != 0) fail(file, "rename");
-  // The rename is durable only once the directory entry is on disk.
-  const int dir = ::open(directoryOf(file).c_str(), O_RDONLY | O_DIRECTORY | O_CLOEXEC);
-  if (dir < 0) fail(file, "open its directory");
-  const bool synced = ::fsync(dir) == 0;
-  const int e = errno;
-  ::close(dir);
-  errno = e;
-  if (!synced) fail(file, "fsync its directory");
+  const auto e = replaceFile(
+      file, std::string_view(reinterpret_cast<const char*>(bytes.data()), bytes.size()));
+  if (e)
+    throw std::runtime_error(e->file + ": cannot save the learning (" + e->step +
+                             "): " + std::strerror(e->error));
 }
 
 LoadedLearning parseLearning(std::span<const unsigned char> bytes,

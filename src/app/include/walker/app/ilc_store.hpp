@@ -2,9 +2,9 @@
 // Persistence of what active training has learned (η̂ over the repetition and the velocity
 // decision's Q-tables), so that killing the process between repetitions loses no learning.
 //
-// Written after every repetition, atomically: the whole file goes to FILE.tmp in the same
-// directory, is fsync'ed, renamed over FILE, and the directory is fsync'ed — a crash at any
-// instant leaves either the old file or the new one, never a mixture. Reloaded at start and
+// Written after every repetition, atomically (replace_file.hpp): the whole file goes to FILE.tmp
+// in the same directory, is fsync'ed, renamed over FILE, and the directory is fsync'ed — a crash
+// at any instant leaves either the old file or the new one, never a mixture. Reloaded at start and
 // never trusted blindly: a file that is truncated, fails its CRC-32, has another version, or
 // was learned on another repetition (number of samples, loop period, or path — a CRC of the
 // sampled path) is refused with a message that says which, and learning restarts from zero.
