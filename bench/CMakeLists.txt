@@ -4,7 +4,7 @@
 file(GLOB WALKER_BENCH_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cpp)
 add_executable(walker-bench ${WALKER_BENCH_SOURCES})
 target_link_libraries(walker-bench PRIVATE walker_app walker_controller_harness benchmark::benchmark
-                                           walker_cycle_replay)
+                                           walker_cycle_replay walker_daemon)
 target_compile_definitions(walker-bench PRIVATE WALKER_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 walker_target_defaults(walker-bench)
 

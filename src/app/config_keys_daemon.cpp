@@ -175,6 +175,19 @@ void processKeys(Builder& b) {
   r.key("cpu_affinity", &R::cpu_affinity)
       .closed(0, 1023)
       .doc("CPUs for the loop thread; empty = any");
+
+  using M = MetricsConfig;
+  b.section("daemon.metrics",
+            "Prometheus (docs/metrics.md): walkerd.prom in the text format, for node_exporter's "
+            "textfile collector; walkerd opens no port. The package makes the folder "
+            "(tmpfiles.d) and links the file into node_exporter's default textfile directory.");
+  auto m = b.keysOf([](auto& c) -> auto& { return c.daemon.metrics; });
+  m.key("textfile_dir", &M::textfile_dir)
+      .path()
+      .doc(
+          "folder of walkerd.prom (\"\" = none); missing or not writable: one warning, the "
+          "failed writes counted");
+  m.key("interval_s", &M::interval_s).closed(0.1, 3600.0).unit("s").doc("how often it is written");
 }
 
 }  // namespace

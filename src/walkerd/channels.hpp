@@ -47,6 +47,11 @@ struct Channels {
   // for `walkerctl status`: a failing file is shown while the walker runs, not only at exit.
   std::atomic<std::uint64_t> telemetry_written{0};
   std::atomic<std::uint64_t> telemetry_lost{0};
+  // The Prometheus textfile's writes and failed writes (metrics_exporter.hpp), from the
+  // housekeeping thread for `walkerctl status`; failing: the last write failed.
+  std::atomic<std::uint64_t> metrics_written{0};
+  std::atomic<std::uint64_t> metrics_failures{0};
+  std::atomic<bool> metrics_failing{false};
 };
 
 }  // namespace walker::daemon

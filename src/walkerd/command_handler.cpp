@@ -63,6 +63,11 @@ std::string CommandHandler::status() const {
   if (!info_.telemetry_file.empty())
     j["telemetry"] = {{"records_written", ch_.telemetry_written.load(std::memory_order_relaxed)},
                       {"records_lost", ch_.telemetry_lost.load(std::memory_order_relaxed)}};
+  if (!info_.metrics_file.empty())
+    j["metrics"] = {{"textfile", info_.metrics_file},
+                    {"written", ch_.metrics_written.load(std::memory_order_relaxed)},
+                    {"write_failures", ch_.metrics_failures.load(std::memory_order_relaxed)},
+                    {"failing", ch_.metrics_failing.load(std::memory_order_relaxed)}};
   if (!loaded || ch_.status.version() <= 1) {
     j["loop"] = "starting";
     return j.dump();

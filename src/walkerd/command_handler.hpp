@@ -17,6 +17,7 @@ struct DaemonInfo {
   bool sim = false;
   long pid = 0;
   std::vector<std::string> realtime_warnings;
+  std::string metrics_file;  // the Prometheus textfile; "" = none
 };
 
 class CommandHandler final : public app::ControlHandler {

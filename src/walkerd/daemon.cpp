@@ -128,6 +128,7 @@ struct Run {
   hal::ServiceNotifier notifier = hal::ServiceNotifier::fromEnvironment();
   std::unique_ptr<app::ControlServer> server;
   std::unique_ptr<CommandHandler> handler;
+  std::unique_ptr<MetricsExporter> metrics;
 };
 
 /// Creates `folder` (and its parents) when missing; an error names the key it comes from.
@@ -136,6 +137,23 @@ void makeFolder(const std::filesystem::path& folder, const char* key) {
   std::error_code ec;
   std::filesystem::create_directories(folder, ec);
   if (ec) throw StartError(std::string(key) + ": " + folder.string() + ": " + ec.message());
+}
+
+/// The Prometheus textfile's writer (daemon.metrics; docs/metrics.md), unless it is off.
+void makeMetricsExporter(Run& run, const DaemonSettings& s, const app::WalkerConfig& c,
+                         DaemonInfo& info) {
+  if (s.metrics_dir.empty()) return;
+  MetricsExporterOptions mo;
+  mo.dir = s.metrics_dir;
+  mo.interval_s = s.metrics_interval_s;
+  mo.version = WALKERD_VERSION;
+  const app::SupervisorConfig& sc = c.supervisor;
+  mo.input_timeout_s = {sc.imu_timeout_s, sc.speed_timeout_s, sc.pose_timeout_s,
+                        sc.drive_timeout_s};
+  run.metrics = std::make_unique<MetricsExporter>(
+      run.ch, mo, [](const std::string& m) { spdlog::warn("{}", m); },
+      [](const std::string& m) { spdlog::info("{}", m); });
+  info.metrics_file = run.metrics->file();
 }
 
 void startControlServer(Run& run, const DaemonSettings& s, const DaemonInfo& info) {
@@ -190,10 +208,11 @@ int runSimulated(const app::WalkerConfig& cfg, const DaemonOptions& o, const Dae
   so.telemetry_file = s.telemetry_file;
   app::SimSession session(cfg, o.config, so);
   DaemonInfo info{
-      WALKERD_VERSION, o.config, s.telemetry_file, true, static_cast<long>(getpid()), {}};
+      WALKERD_VERSION, o.config, s.telemetry_file, true, static_cast<long>(getpid()), {}, {}};
+  makeMetricsExporter(run, s, cfg, info);
   startControlServer(run, s, info);
-  Housekeeping house(run.ch,
-                     {nullptr, nullptr, &run.notifier, learningSaver(cfg, session.cycle())});
+  Housekeeping house(run.ch, {nullptr, nullptr, &run.notifier, learningSaver(cfg, session.cycle()),
+                              run.metrics.get()});
   house.start();
 
   LoopRunner runner(run.ch, session.cycle(), cfg.loop.rate_hz,
@@ -255,7 +274,8 @@ int runOnDevices(const app::WalkerConfig& cfg, const DaemonOptions& o, const Dae
                                   run.ch.psr);
   reestimator.start();
   DaemonInfo info{
-      WALKERD_VERSION, o.config, s.telemetry_file, false, static_cast<long>(getpid()), {}};
+      WALKERD_VERSION, o.config, s.telemetry_file, false, static_cast<long>(getpid()), {}, {}};
+  makeMetricsExporter(run, s, cfg, info);
 
   // The real-time thread: set up first (its warnings are logged from there, before the loop).
   LoopRunner runner(run.ch, *cycle, cfg.loop.rate_hz,
@@ -279,8 +299,8 @@ int runOnDevices(const app::WalkerConfig& cfg, const DaemonOptions& o, const Dae
     spdlog::warn("real-time set-up: {}", w);
   info.realtime_warnings = rt_warnings;
   startControlServer(run, s, info);
-  Housekeeping house(run.ch,
-                     {telemetry.get(), &reestimator, &run.notifier, learningSaver(cfg, *cycle)});
+  Housekeeping house(run.ch, {telemetry.get(), &reestimator, &run.notifier,
+                              learningSaver(cfg, *cycle), run.metrics.get()});
   house.start();
   // A reload compares with the configuration the daemon started with: what needs a restart is
   // named on every SIGHUP until walkerd is restarted.

@@ -25,6 +25,8 @@ DaemonSettings daemonSettings(const app::WalkerConfig& c, const DaemonOptions& o
   s.control_group = d.control_group;
   s.lock_dir = d.lock_dir;
   s.log_level = d.log_level;
+  s.metrics_dir = d.metrics.textfile_dir;
+  s.metrics_interval_s = d.metrics.interval_s;
   const app::RealtimeConfig& rt = d.realtime;
   s.realtime.lock_memory = rt.lock_memory;
   s.realtime.prefault_stack_kib = static_cast<std::size_t>(rt.prefault_stack_kib);

@@ -20,6 +20,8 @@ struct DaemonSettings {
   std::string control_group;
   std::string lock_dir;
   std::string log_level;
+  std::string metrics_dir;  // "" = no Prometheus textfile
+  double metrics_interval_s = 5.0;
   hal::RealtimeOptions realtime;
   double stop_limit_s = 5.0;  // a controlled stop lasts at most this long before the exit
 };

@@ -103,6 +103,7 @@ void Housekeeping::run() {
   while (!stopping_.load()) {
     const bool busy = pump();
     notify(false);
+    if (parts_.metrics != nullptr) parts_.metrics->poll(clock.nowNs());
     if (clock.nowNs() >= next_flush) {
       if (parts_.telemetry != nullptr) parts_.telemetry->flush();
       next_flush = clock.nowNs() + kStatusPeriodNs;
@@ -112,6 +113,7 @@ void Housekeeping::run() {
   while (pump()) {
   }
   notify(true);
+  if (parts_.metrics != nullptr) parts_.metrics->finish();
   if (parts_.telemetry != nullptr) parts_.telemetry->flush();
 }
 

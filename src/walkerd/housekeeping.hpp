@@ -1,9 +1,10 @@
 #pragma once
 // The daemon's non-real-time side on one thread: drains the loop's telemetry records into the
 // telemetry file and the PSR re-estimation, turns the loop's events into log lines (and keeps
-// them for the session summary), saves what active training learned, and tells systemd how the
+// them for the session summary), saves what active training learned, tells systemd how the
 // loop is: READY=1 after the first healthy cycle, WATCHDOG=1 while the loop is cycling, STATUS=
-// with the mode and the timing. It polls every few milliseconds; the loop never waits for it.
+// with the mode and the timing, and writes the Prometheus textfile (metrics_exporter.hpp). It
+// polls every few milliseconds; the loop never waits for it.
 #include <atomic>
 #include <functional>
 #include <mutex>
@@ -12,6 +13,7 @@
 #include <vector>
 
 #include "channels.hpp"
+#include "metrics_exporter.hpp"
 #include "walker/app/telemetry_file.hpp"
 #include "walker/hal/service_notifier.hpp"
 
@@ -27,6 +29,7 @@ struct HousekeepingParts {
   hal::ServiceNotifier* notifier = nullptr;
   /// Called on the housekeeping thread when a training repetition was learned.
   std::function<void()> on_learned;
+  MetricsExporter* metrics = nullptr;  // none: daemon.metrics.textfile_dir = ""
 };
 
 class Housekeeping {

@@ -14,6 +14,9 @@ TimingSummary summarize(const util::LatencyHistogram& h) noexcept {
   t.count = h.count();
   if (t.count == 0) return t;
   t.max_ns = h.max();
+  // mean() is the kept integer sum over the count: their product is that sum again, exactly
+  // while it stays below 2^53 ns (104 days of summed lateness).
+  t.sum_ns = std::llround(h.mean() * static_cast<double>(t.count));
   try {  // percentile() refuses only a p outside [0, 100], which these are not
     t.p50_ns = h.percentile(50.0);
     t.p99_ns = h.percentile(99.0);

@@ -18,6 +18,7 @@ namespace walker::daemon {
 struct TimingSummary {
   std::uint64_t count = 0;
   std::int64_t p50_ns = 0, p99_ns = 0, p999_ns = 0, max_ns = 0;
+  std::int64_t sum_ns = 0;  // of every recorded value (the metrics' summary _sum)
 };
 TimingSummary summarize(const util::LatencyHistogram& h) noexcept;
 

@@ -63,6 +63,14 @@ struct RealtimeConfig {
   std::vector<int> cpu_affinity;  // CPUs for the loop thread; empty = any
 };
 
+/// [daemon.metrics]: the Prometheus textfile (docs/metrics.md), written by the housekeeping thread.
+struct MetricsConfig {
+  // Where walkerd.prom goes ("" = no metrics): the folder the package's tmpfiles.d makes and
+  // links into node_exporter's textfile directory.
+  std::string textfile_dir = "/run/walkerd-metrics";
+  double interval_s = 5.0;  // written every this many seconds
+};
+
 struct DaemonConfig {
   std::string telemetry_file;  // "" = none; relative paths from the configuration's folder
   std::string control_socket = "/run/walkerd/control.sock";
@@ -70,6 +78,7 @@ struct DaemonConfig {
   std::string lock_dir = "/run/walkerd";  // instance locks of the devices (created if missing)
   std::string log_level = "info";         // trace | debug | info | warn | error
   RealtimeConfig realtime;
+  MetricsConfig metrics;
 };
 
 }  // namespace walker::app
