@@ -29,6 +29,10 @@ packages=(
   libsystemd-dev
   # Issue 13: the libFuzzer targets of tests/fuzz (clang 14, its fuzzer and sanitizer runtimes).
   clang libclang-rt-14-dev libfuzzer-14-dev
+  # Issue 20: promtool (from prometheus) checks walkerd's metrics and alert rules; the CLI test
+  # runs node_exporter and prometheus on loopback ports of its own (docs/metrics.md). Where
+  # systemd runs, apt also starts Debian's own two services (ports 9100 and 9090).
+  prometheus prometheus-node-exporter
 )
 if [[ " $* " == *" --with-training "* ]]; then
   packages+=(python3-torch)

@@ -624,3 +624,34 @@ set_tests_properties(cli.soak_fails_on_an_undetected_fault cli.soak_fails_on_a_s
                      PROPERTIES TIMEOUT 180)
 add_test(NAME cli.soak_bad_option_exits_2
          COMMAND ${EXPECT} 2 "--minutes" -- $<TARGET_FILE:walker-soak> --config ${CFG} --minutes -3)
+
+# --- Issue 20: Prometheus (docs/metrics.md) -----------------------------------------------------
+# Debian's promtool on the reviewed rendering (tests/data/metrics/walkerd.prom, which test_metrics
+# compares byte for byte) and on the alert rules; the rules' unit tests (every rule firing and
+# not); walkerd --sim's textfile on its own and through node_exporter and prometheus on loopback
+# ports (tools/prometheus_probe.py); a missing textfile folder. Skipped, saying why, without the
+# Debian packages prometheus and prometheus-node-exporter.
+set(PROMTOOL ${PROJECT_SOURCE_DIR}/tests/prometheus/promtool.sh)
+add_test(NAME prometheus.metrics_sample_passes_promtool_check_metrics
+         COMMAND ${PROMTOOL} check metrics ${PROJECT_SOURCE_DIR}/tests/data/metrics/walkerd.prom)
+add_test(NAME prometheus.alert_rules_pass_promtool_check_rules
+         COMMAND ${PROMTOOL} check rules ${PROJECT_SOURCE_DIR}/config/prometheus/walkerd.rules.yml)
+add_test(NAME prometheus.alert_rules_unit_tests
+         COMMAND ${PROMTOOL} test rules ${PROJECT_SOURCE_DIR}/tests/prometheus/walkerd_rules_test.yml)
+set(METRICS_CHECKS ${CMAKE_CURRENT_SOURCE_DIR}/metrics_checks.py)
+add_test(NAME cli.walkerd_metrics_reach_prometheus_and_pass_promtool
+         COMMAND /usr/bin/python3 ${METRICS_CHECKS} metrics ${BIN} ${CFG}
+                 ${CMAKE_CURRENT_BINARY_DIR}/walkerd_metrics)
+add_test(NAME cli.walkerd_metrics_missing_folder_one_warning_counted_loop_unaffected
+         COMMAND /usr/bin/python3 ${METRICS_CHECKS} badfolder ${BIN} ${CFG}
+                 ${CMAKE_CURRENT_BINARY_DIR}/walkerd_metrics_badfolder)
+set_tests_properties(prometheus.metrics_sample_passes_promtool_check_metrics
+                     prometheus.alert_rules_pass_promtool_check_rules
+                     prometheus.alert_rules_unit_tests
+                     cli.walkerd_metrics_reach_prometheus_and_pass_promtool
+                     PROPERTIES SKIP_RETURN_CODE 77)
+set_tests_properties(cli.walkerd_metrics_reach_prometheus_and_pass_promtool PROPERTIES TIMEOUT 180)
+# For `make tsan`: walkerd's housekeeping thread writing (and failing to write) the textfile while
+# the loop publishes its snapshots and the control socket's thread reads the counters.
+set_tests_properties(cli.walkerd_metrics_missing_folder_one_warning_counted_loop_unaffected
+                     PROPERTIES LABELS threaded)
