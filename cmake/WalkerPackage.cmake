@@ -17,6 +17,19 @@ install(FILES ${PROJECT_SOURCE_DIR}/systemd/walkerd.sysusers DESTINATION lib/sys
 install(FILES ${PROJECT_SOURCE_DIR}/config/walkerd.toml ${PROJECT_SOURCE_DIR}/config/fall_model.bin
         DESTINATION /etc/walkerd)
 install(FILES ${PROJECT_SOURCE_DIR}/config/walker.dbc DESTINATION share/walkerd)
+# Prometheus (docs/metrics.md): the folder walkerd writes walkerd.prom into (made at boot from
+# tmpfiles.d), a link to that file in node_exporter's default textfile directory, so that an
+# installed prometheus-node-exporter exports walkerd's metrics with no step of the clinic's, and
+# the alert rules for the clinic's Prometheus server.
+install(FILES ${PROJECT_SOURCE_DIR}/systemd/walkerd.tmpfiles DESTINATION lib/tmpfiles.d
+        RENAME walkerd.conf)
+file(MAKE_DIRECTORY ${CMAKE_BINARY_DIR}/packaging)
+file(CREATE_LINK /run/walkerd-metrics/walkerd.prom ${CMAKE_BINARY_DIR}/packaging/walkerd.prom
+     SYMBOLIC)
+install(FILES ${CMAKE_BINARY_DIR}/packaging/walkerd.prom
+        DESTINATION /var/lib/prometheus/node-exporter)
+install(FILES ${PROJECT_SOURCE_DIR}/config/prometheus/walkerd.rules.yml
+        DESTINATION share/walkerd/prometheus)
 file(GLOB WALKER_DOCS CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/docs/*.md)
 install(FILES ${PROJECT_SOURCE_DIR}/README.md ${WALKER_DOCS} DESTINATION share/doc/walkerd)
 

@@ -10,7 +10,8 @@
 #     and systemd-sysusers — and the host is never changed (the overlay's upper layer is a tmpfs
 #     that vanishes with the namespace);
 #  4. checks the installed tree: the programs run, the user and group exist, the conffiles and
-#     the fall model are where the configuration expects them, the unit verifies clean and its
+#     the fall model are where the configuration expects them, the metrics folder tmpfiles.d
+#     made is linked from node_exporter's textfile directory, the unit verifies clean and its
 #     exposure is <= 2.0 (check_unit.sh); then purges it;
 #  5. repeats the install where systemd-sysusers is missing (postinst falls back to adduser) and
 #     /run/systemd/system exists without a systemd answering (daemon-reload fails: no harm).
@@ -128,13 +129,39 @@ print(os.path.join("/etc/walkerd", c["fall"]["model_file"]))' "$root/etc/walkerd
     cmp "$root/usr/lib/sysusers.d/walkerd.conf" "$src/systemd/walkerd.sysusers"
     step "conffiles $conffiles; fall.model_file -> $model, loaded by the installed walkerctl"
 
+    # Prometheus (docs/metrics.md): postinst made the textfile folder from tmpfiles.d, walkerd's
+    # and readable by node_exporter (user prometheus), with an empty file in it, which the link
+    # in node_exporter's default textfile directory reaches; the unit may write the folder.
+    got=$(in_root stat -c '%a %U:%G' /run/walkerd-metrics) || fail "postinst made no /run/walkerd-metrics"
+    [[ $got == "755 walkerd:walkerd" ]] || fail "/run/walkerd-metrics is $got, not 755 walkerd:walkerd"
+    got=$(in_root stat -L -c '%a %U:%G %s' /var/lib/prometheus/node-exporter/walkerd.prom) ||
+      fail "the link in node_exporter's textfile directory reaches no file"
+    [[ $got == "644 walkerd:walkerd 0" ]] || fail "the textfile the link reaches is '$got'"
+    grep -qx 'ReadWritePaths=-/run/walkerd-metrics' "$root/lib/systemd/system/walkerd.service" ||
+      fail "the unit does not let walkerd write /run/walkerd-metrics"
+    cmp "$root/usr/share/walkerd/prometheus/walkerd.rules.yml" \
+      "$src/config/prometheus/walkerd.rules.yml"
+    cmp "$root/usr/lib/tmpfiles.d/walkerd.conf" "$src/systemd/walkerd.tmpfiles"
+    # The installed walkerd, as user walkerd with the installed configuration, writes its metrics
+    # there, and another user (nobody, as node_exporter's prometheus) reads them through the link.
+    in_root setpriv --reuid=walkerd --regid=walkerd --init-groups /usr/bin/walkerd \
+      --config /etc/walkerd/walkerd.toml --sim --fast --duration 1 --control-socket "" \
+      >"$work/metrics-run.log" 2>&1 || { cat "$work/metrics-run.log"; fail "walkerd --sim as walkerd failed"; }
+    got=$(in_root setpriv --reuid=65534 --regid=65534 --clear-groups \
+      cat /var/lib/prometheus/node-exporter/walkerd.prom) || fail "nobody cannot read the metrics"
+    grep -qx 'walkerd_running 0' <<<"$got" && grep -qx 'walkerd_mode{mode="idle"} 1' <<<"$got" ||
+      fail "the installed walkerd's last metrics file is not what it wrote: $got"
+    step "/run/walkerd-metrics: 755 walkerd:walkerd, written by the installed walkerd as walkerd," \
+      "read by nobody through node_exporter's textfile directory ($(wc -l <<<"$got") lines)"
+
     "$here/check_unit.sh" "$root"
   }
   check_purge() {
     in_root apt-get purge -y -q walkerd >"$work/purge.log" 2>&1 ||
       { cat "$work/purge.log"; fail "apt-get purge walkerd failed"; }
     for f in usr/bin/walkerd lib/systemd/system/walkerd.service etc/walkerd/walkerd.toml \
-      etc/walkerd/fall_model.bin etc/walkerd/udp.key; do
+      etc/walkerd/fall_model.bin etc/walkerd/udp.key run/walkerd-metrics \
+      var/lib/prometheus/node-exporter/walkerd.prom usr/share/walkerd/prometheus; do
       [[ ! -e $root/$f ]] || fail "/$f is still there after purge"
     done
     in_root getent passwd walkerd >/dev/null || fail "purge removed the user (it must stay)"
@@ -255,14 +282,18 @@ done
 # Exactly the expected files, with their modes and owner (dpkg -c is dpkg-deb -c).
 {
   for d in etc etc/walkerd lib lib/systemd lib/systemd/system usr usr/bin usr/lib \
-    usr/lib/sysusers.d usr/share usr/share/doc usr/share/doc/walkerd usr/share/walkerd; do
+    usr/lib/sysusers.d usr/lib/tmpfiles.d usr/share usr/share/doc usr/share/doc/walkerd \
+    usr/share/walkerd usr/share/walkerd/prometheus var var/lib var/lib/prometheus \
+    var/lib/prometheus/node-exporter; do
     echo "drwxr-xr-x root/root ./$d/"
   done
+  echo "lrwxrwxrwx root/root ./var/lib/prometheus/node-exporter/walkerd.prom"
   for f in usr/bin/walkerctl usr/bin/walkerd usr/bin/walkersim; do
     echo "-rwxr-xr-x root/root ./$f"
   done
   for f in etc/walkerd/walkerd.toml etc/walkerd/fall_model.bin \
     lib/systemd/system/walkerd.service usr/lib/sysusers.d/walkerd.conf \
+    usr/lib/tmpfiles.d/walkerd.conf usr/share/walkerd/prometheus/walkerd.rules.yml \
     usr/share/walkerd/walker.dbc usr/share/doc/walkerd/README.md; do
     echo "-rw-r--r-- root/root ./$f"
   done
@@ -276,6 +307,8 @@ diff -u "$work/expected.list" "$work/actual.list" ||
 step "dpkg -c: exactly the $(wc -l <"$work/expected.list") expected entries"
 cmp "$work/tree/etc/walkerd/fall_model.bin" "$src/config/fall_model.bin"
 cmp "$work/tree/etc/walkerd/walkerd.toml" "$src/config/walkerd.toml"
+link=$(readlink "$work/tree/var/lib/prometheus/node-exporter/walkerd.prom")
+[[ $link == /run/walkerd-metrics/walkerd.prom ]] || fail "node_exporter's walkerd.prom links to '$link'"
 
 # 3-5. Install, check, purge, in the scratch root.
 WALKER_PKG_NAMESPACE=1 unshare --mount --propagation private \
