@@ -65,12 +65,14 @@ demo: build
 	@mkdir -p $(DEMO_DIR)
 	$(BUILD)/bin/walkerd --config $(CONFIG) --sim $(DEMO_FLAGS) --duration 60 \
 	  --control-socket $(DEMO_DIR)/walkerd.sock --telemetry $(DEMO_DIR)/run.csv $(DEMO_SIM) \
-	  --set supervisor.auto_arm=true --set 'supervisor.start_mode="track"'
+	  --set supervisor.auto_arm=true --set 'supervisor.start_mode="track"' \
+	  --set 'daemon.metrics.textfile_dir="$(abspath $(DEMO_DIR))"'
 	$(PYTHON) tools/plot_run.py $(DEMO_DIR)/run.csv -o $(DEMO_DIR)/run.png
 	$(BUILD)/bin/walkerctl scenario incoordination --config $(CONFIG) --runs 1 --seed $(SEED) \
 	  --baseline tracking --plot $(DEMO_DIR)/fall
 	@echo "demo: telemetry $(DEMO_DIR)/run.csv (+ run.truth.csv, the simulator's truth), plot $(DEMO_DIR)/run.png;"
-	@echo "      paper 000 Fig. 11-12 and the displacement against tracking-only: $(DEMO_DIR)/fall/*.png"
+	@echo "      paper 000 Fig. 11-12 and the displacement against tracking-only: $(DEMO_DIR)/fall/*.png;"
+	@echo "      the Prometheus metrics walkerd wrote last: $(DEMO_DIR)/walkerd.prom (docs/metrics.md)"
 
 # Issue 12's figures (docs/fall_prevention_results.md): the triggers alone and combined, what
 # FALL_GUARD follows, and the acceptance runs (200 incoordination and 200 normal runs on fresh
