@@ -114,6 +114,7 @@ def probe(textfile_dir="/var/lib/prometheus/node-exporter", work=None, rules=Non
     own_work = work is None
     work = work or tempfile.mkdtemp(prefix="walkerd-prometheus-")
     os.makedirs(work, exist_ok=True)
+    shutil.rmtree(os.path.join(work, "tsdb"), ignore_errors=True)  # an earlier run's series
     procs = []
     deadline = time.monotonic() + timeout
     try:
@@ -142,8 +143,10 @@ def probe(textfile_dir="/var/lib/prometheus/node-exporter", work=None, rules=Non
                              f"--web.listen-address=127.0.0.1:{prom_port}"], work, procs)
         until("Prometheus to be ready", lambda: get(f"{prometheus}/-/ready"), deadline, procs)
 
+        ours = f'{{job="walker", instance="{target}"}}'
+
         def modes():
-            r = query(prometheus, "walkerd_mode")
+            r = query(prometheus, "walkerd_mode" + ours)
             return r if len(r) == MODES else None
         series = until("walkerd_mode in Prometheus", modes, deadline, procs)
         current = [s["metric"]["mode"] for s in series if float(s["value"][1]) == 1.0]
@@ -152,7 +155,8 @@ def probe(textfile_dir="/var/lib/prometheus/node-exporter", work=None, rules=Non
         if expect_mode is not None and current[0] != expect_mode:
             raise ProbeFailure(f'walkerd_mode{{mode="{current[0]}"}} is 1, not mode {expect_mode}')
         overruns = until("walkerd_loop_overruns_total in Prometheus",
-                         lambda: query(prometheus, "walkerd_loop_overruns_total"), deadline, procs)
+                         lambda: query(prometheus, "walkerd_loop_overruns_total" + ours), deadline,
+                         procs)
         if len(overruns) != 1:
             raise ProbeFailure(f"walkerd_loop_overruns_total: {len(overruns)} series: {overruns}")
         line = (f'walkerd_mode{{mode="{current[0]}"}} 1 ({len(series)} modes), '
