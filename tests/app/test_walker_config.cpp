@@ -139,14 +139,15 @@ TEST(WalkerConfig, EveryRelativePathKeyIsTakenFromTheConfigurationsFolder) {
     EXPECT_EQ(formatConfigValue(k, c), "\"/srv/walker/etc/rel/" + k.leaf() + "\"") << k.name;
   }
   // Every file, folder, device and socket of the table is a path key.
-  for (const char* name : {"fall.model_file", "hal.udp.hmac_key_file", "walkersim.hmac_key_file",
-                           "daemon.telemetry_file", "active.learning_file", "path.csv.file",
-                           "daemon.control_socket", "daemon.lock_dir", "hal.imu.device",
-                           "hal.can.device", "walkersim.imu_link", "walkersim.can_link"}) {
+  for (const char* name :
+       {"fall.model_file", "hal.udp.hmac_key_file", "walkersim.hmac_key_file",
+        "daemon.telemetry_file", "active.learning_file", "path.csv.file", "daemon.control_socket",
+        "daemon.lock_dir", "hal.imu.device", "hal.can.device", "walkersim.imu_link",
+        "walkersim.can_link", "daemon.metrics.textfile_dir"}) {
     ASSERT_NE(t.find(name), nullptr) << name;
     EXPECT_TRUE(t.find(name)->path) << name;
   }
-  EXPECT_EQ(paths, 12u);
+  EXPECT_EQ(paths, 13u);
   // Absolute paths are kept; so is "" (none).
   const WalkerConfig a =
       loadConfig(kShipped, {"hal.udp.hmac_key_file=\"/etc/k\"", "daemon.telemetry_file=\"\""});
