@@ -32,6 +32,10 @@ packages=(
   # Issue 20: walkerctl monitor's screen is tested in a real terminal emulator (tests/cli/
   # monitor_tmux.py: a detached 80x24 tmux session, send-keys, capture-pane).
   tmux
+  # Issue 20: promtool (from prometheus) checks walkerd's metrics and alert rules; the CLI test
+  # runs node_exporter and prometheus on loopback ports of its own (docs/metrics.md). Where
+  # systemd runs, apt also starts Debian's own two services (ports 9100 and 9090).
+  prometheus prometheus-node-exporter
 )
 if [[ " $* " == *" --with-training "* ]]; then
   packages+=(python3-torch)
