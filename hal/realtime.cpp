@@ -16,6 +16,8 @@
 #include <limits>
 #include <stdexcept>
 
+#include "walker/hal/io_result.hpp"
+
 namespace walker::hal {
 
 namespace {
@@ -31,7 +33,7 @@ std::size_t pageSize() noexcept {
 }
 
 std::string errorText(int error) {
-  return std::strerror(error);
+  return errnoText(error);  // names a system-call filter behind an EPERM
 }
 
 std::string limitText(int resource) {

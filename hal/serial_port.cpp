@@ -110,18 +110,32 @@ std::string SerialPort::open(std::int64_t now_ns) {
   std::string msg = describeErrno(settings_.path, error);
   if (error == EACCES) msg += " (is the user in the device's group, e.g. dialout?)";
   if (error == ENOTTY) msg += " (not a serial device)";
+  if (error == EBUSY)
+    msg +=
+        " (another program opened it exclusively, TIOCEXCL; or one that died left a "
+        "pseudo-terminal so, which only its owner can clear)";
   return msg;
 }
 
 void SerialPort::close() noexcept {
-  if (fd_ >= 0) ::close(fd_);
-  fd_ = -1;
+  closeDescriptor();
   state_ = DeviceState::kClosed;
 }
 
-void SerialPort::fail(int error) noexcept {
-  if (fd_ >= 0) ::close(fd_);
+void SerialPort::closeDescriptor() noexcept {
+  if (fd_ < 0) return;
+  // TIOCEXCL lives on the terminal, not on our descriptor: on a pseudo-terminal whose other side
+  // stays open (walkersim) it would outlast this close, and every later open by a user without
+  // CAP_SYS_ADMIN — walkerd restarted under its unit — would fail with EBUSY. Give it up first.
+  // (A USB adapter's terminal is freed at its last close; there the call changes nothing. After a
+  // hang-up it fails, harmlessly.)
+  ::ioctl(fd_, TIOCNXCL);
+  ::close(fd_);
   fd_ = -1;
+}
+
+void SerialPort::fail(int error) noexcept {
+  closeDescriptor();
   state_ = DeviceState::kBackoff;
   stats_.last_errno = error;
   backoff_.failed(last_now_ns_);

@@ -130,8 +130,12 @@ std::string UnixListener::listen(const std::string& path, unsigned mode, std::op
     error = path + ": the socket file vanished or was replaced right after bind";
   } else if (::chmod(path.c_str(), static_cast<mode_t>(mode)) != 0) {
     error = describeErrno(path + ": chmod", errno);
-  } else if (group && ::lchown(path.c_str(), static_cast<uid_t>(-1), *group) != 0) {
-    error = describeErrno(path + ": chown to gid " + std::to_string(*group), errno);
+  } else if (group && st.st_gid != *group &&
+             ::lchown(path.c_str(), static_cast<uid_t>(-1), *group) != 0) {
+    // Only when the file does not have the group already: it is made with our effective gid,
+    // which under walkerd.service is the control group (walkerd), and the unit's system-call
+    // filter refuses the @chown calls (issue 20: this lchown's EPERM ended walkerd's start).
+    error = describeErrno("lchown(" + path + ", gid " + std::to_string(*group) + ")", errno);
   } else if (::listen(fd, backlog) != 0) {
     error = describeErrno(path + ": listen", errno);
   }

@@ -78,6 +78,11 @@ void walkersimKeys(Builder& b) {
   w.key("hmac_key_file", &W::hmac_key_file)
       .path()
       .doc("sign the datagrams with this key; empty = hal.udp's (unsigned with \"none\")");
+  w.key("tty_group", &W::tty_group)
+      .doc(
+          "its pseudo-terminals' group, mode 0660, as a USB serial adapter's (root:dialout): "
+          "walkerd.service's SupplementaryGroups=dialout opens them; walkersim must be root or "
+          "in the group; empty = as devpts makes them (walkersim's user, group tty, 0620)");
   using D = sim::DeviceSimParams;
   auto d = b.keysOf([](auto& c) -> auto& { return c.walkersim.devices; });
   d.key("imu_clock_start_s", &D::imu_clock_start_s)

@@ -8,13 +8,13 @@
 #include <cerrno>
 #include <optional>
 #include <span>
-#include <system_error>
 #include <utility>
 #include <vector>
 
 #include "walker/hal/clock.hpp"
 #include "walker/hal/instance_lock.hpp"
 #include "walker/hal/process_info.hpp"
+#include "walker/hal/thread_start.hpp"
 #include "walker/hal/unix_socket.hpp"
 #include "walker/hal/wakeup_event.hpp"
 
@@ -451,9 +451,9 @@ std::string ControlServer::start() {
   auto loop = std::make_unique<Loop>(options_, handler_, log_, counters_);
   if (auto e = loop->open(); !e.empty()) return e;  // the Loop's destructor undoes open()
   try {
-    thread_ = std::thread([l = loop.get()] { l->run(); });
-  } catch (const std::system_error& e) {
-    return "control socket " + options_.path + ": cannot start its thread: " + e.what();
+    thread_ = hal::startThread("its thread", [l = loop.get()] { l->run(); });
+  } catch (const std::runtime_error& e) {
+    return "control socket " + options_.path + ": " + e.what();
   }
   loop_ = std::move(loop);
   return {};

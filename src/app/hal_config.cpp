@@ -3,6 +3,7 @@
 #include <cmath>
 
 #include "walker/app/config_table.hpp"
+#include "walker/hal/process_info.hpp"
 
 namespace walker::app {
 
@@ -103,6 +104,14 @@ std::unique_ptr<hal::HmacSha256> udpAuthenticator(const UdpConfig& c) {
 std::unique_ptr<hal::HmacSha256> walkersimSigner(const UdpConfig& udp, const WalkersimConfig& w) {
   if (!w.hmac_key_file.empty()) return loadKey("walkersim.hmac_key_file", w.hmac_key_file);
   return udpAuthenticator(udp);
+}
+
+std::optional<gid_t> walkersimTtyGroup(const WalkersimConfig& w) {
+  if (w.tty_group.empty()) return std::nullopt;
+  std::string error;
+  const auto gid = hal::lookupGroup(w.tty_group, error);
+  if (!gid) throw ConfigError("walkersim.tty_group: " + error);
+  return gid;
 }
 
 const hal::HmacSha256* simulatedUdpAuthenticator(const UdpConfig& c) {

@@ -16,7 +16,10 @@
 #include <memory>
 #include <mutex>
 #include <stdexcept>
+#include <system_error>
 #include <utility>
+
+#include "walker/hal/io_result.hpp"
 
 namespace walker::app {
 
@@ -166,7 +169,13 @@ LogDestination setUpLogging(const LogOptions& options) {
                                                          : LogDestination::kStderr;
   auto sink = std::make_shared<FlushCountingSink>(destinationSink(destination, options.identifier));
   // One worker thread: messages are written in the order they were queued.
-  auto pool = std::make_shared<spdlog::details::thread_pool>(options.queue_capacity, 1);
+  std::shared_ptr<spdlog::details::thread_pool> pool;
+  try {
+    pool = std::make_shared<spdlog::details::thread_pool>(options.queue_capacity, 1);
+  } catch (const std::system_error& e) {  // strerror alone would not say which call
+    throw std::runtime_error("cannot start the log's thread: " +
+                             hal::describeErrno("pthread_create", e.code().value()));
+  }
   auto logger = std::make_shared<spdlog::async_logger>(
       options.identifier, sink, pool, spdlog::async_overflow_policy::overrun_oldest);
   logger->set_level(spdlogLevel(options.level));

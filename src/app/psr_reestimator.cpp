@@ -4,6 +4,8 @@
 #include <cmath>
 #include <vector>
 
+#include "walker/hal/thread_start.hpp"
+
 namespace walker::app {
 
 PsrReestimatorOptions psrReestimatorOptions(const PsrConfig& c, double rate_hz) {
@@ -32,7 +34,7 @@ void PsrReestimator::start() {
   const std::lock_guard<std::mutex> lock(mutex_);
   if (thread_.joinable()) return;
   stopping_ = false;
-  thread_ = std::thread([this] { run(); });
+  thread_ = hal::startThread("the PSR re-estimation's thread", [this] { run(); });
 }
 
 void PsrReestimator::stop() {

@@ -27,6 +27,7 @@
 #include "walker/hal/process_info.hpp"
 #include "walker/hal/realtime.hpp"
 #include "walker/hal/service_notifier.hpp"
+#include "walker/hal/thread_start.hpp"
 
 #ifndef WALKERD_VERSION
 #define WALKERD_VERSION "unknown"
@@ -125,9 +126,50 @@ void printSummary(const std::vector<app::SessionEvent>& events, const LoopRunner
 /// What both kinds of run share once their loop exists.
 struct Run {
   Channels ch;
-  hal::ServiceNotifier notifier = hal::ServiceNotifier::fromEnvironment();
+  hal::ServiceNotifier notifier = hal::ServiceNotifier::fromEnvironment();  // housekeeping's
+  // The main thread's own, for RELOADING=1 / READY=1 around a SIGHUP: a notifier is one thread's
+  // (its message buffer and counters are not shared), and housekeeping's is busy with WATCHDOG=1.
+  hal::ServiceNotifier reload_notifier = hal::ServiceNotifier::fromEnvironment();
   std::unique_ptr<app::ControlServer> server;
   std::unique_ptr<CommandHandler> handler;
+};
+
+/// The loop's thread, joined however its run is left. A start error after the loop began (the
+/// control socket, a thread that cannot be made) unwinds through here: the loop is asked to stop,
+/// as on SIGTERM (it brings the walker to rest), and joined. A std::thread destroyed while still
+/// joinable calls std::terminate instead — which is how one refused system call ended every
+/// start under walkerd.service in "terminate called without an active exception" (issue 20).
+class LoopThread {
+ public:
+  template <class Body>
+  LoopThread(Channels& ch, Body body) : ch_(ch) {
+    thread_ = hal::startThread("the control loop's thread", [this, body = std::move(body)] {
+      try {
+        body();
+      } catch (const std::exception& e) {  // nothing in the loop throws; if it did, say what
+        error_ = e.what();
+      }
+      ch_.finished.store(true);
+    });
+  }
+  ~LoopThread() {
+    if (!thread_.joinable()) return;
+    ch_.stop.store(true);
+    thread_.join();
+  }
+  LoopThread(const LoopThread&) = delete;
+  LoopThread& operator=(const LoopThread&) = delete;
+
+  /// Waits for the loop to end; throws what escaped it, if anything did.
+  void join() {
+    if (thread_.joinable()) thread_.join();
+    if (!error_.empty()) throw StartError("the control loop stopped: " + error_);
+  }
+
+ private:
+  Channels& ch_;
+  std::thread thread_;
+  std::string error_;  // written by the thread before it ends, read after join()
 };
 
 /// Creates `folder` (and its parents) when missing; an error names the key it comes from.
@@ -135,7 +177,9 @@ void makeFolder(const std::filesystem::path& folder, const char* key) {
   if (folder.empty()) return;
   std::error_code ec;
   std::filesystem::create_directories(folder, ec);
-  if (ec) throw StartError(std::string(key) + ": " + folder.string() + ": " + ec.message());
+  if (ec)
+    throw StartError(std::string(key) + ": " +
+                     hal::describeErrno(folder.string() + ": mkdir", ec.value()));
 }
 
 void startControlServer(Run& run, const DaemonSettings& s, const DaemonInfo& info) {
@@ -200,7 +244,7 @@ int runSimulated(const app::WalkerConfig& cfg, const DaemonOptions& o, const Dae
                     static_cast<std::uint64_t>(std::llround(o.duration_s * cfg.loop.rate_hz)),
                     s.stop_limit_s);
   bool failed = false;
-  std::thread loop([&] {
+  LoopThread loop(run.ch, [&] {
     hal::MonotonicClock pace;
     const std::int64_t t0 = pace.nowNs();
     const auto period = std::llround(1e9 / cfg.loop.rate_hz);
@@ -213,7 +257,6 @@ int runSimulated(const app::WalkerConfig& cfg, const DaemonOptions& o, const Dae
       runner.after(session.output(), session.loop(), false);
       if (!o.fast) pace.sleepUntil(t0 + k * period);  // simulated time = real time
     }
-    run.ch.finished.store(true);
   });
   waitForTheLoop(run.ch, [] { spdlog::warn("SIGHUP: a simulated run does not reload"); });
   loop.join();
@@ -263,18 +306,23 @@ int runOnDevices(const app::WalkerConfig& cfg, const DaemonOptions& o, const Dae
                     s.stop_limit_s);
   std::vector<std::string> rt_warnings;
   std::atomic<bool> rt_ready{false};
-  std::thread rt([&] {
-    rt_warnings = hal::setUpRealtime(s.realtime).warnings;
+  LoopThread rt(run.ch, [&] {
+    try {
+      rt_warnings = hal::setUpRealtime(s.realtime).warnings;
+    } catch (...) {
+      rt_ready.store(true);  // however the set-up ends, the main thread stops waiting
+      throw;
+    }
     rt_ready.store(true);
     while (!runner.done()) {
       const control::OperatorCommand cmd = runner.before();
       const cycle::CycleOutput& out = loop.runCycle(cmd, runner.psrUpdate());
       runner.after(out, loop, true);
     }
-    run.ch.finished.store(true);
   });
   while (!rt_ready.load())
     std::this_thread::sleep_for(std::chrono::milliseconds(1));
+  if (run.ch.finished.load()) rt.join();  // the set-up failed: throws what it said
   for (const auto& w : rt_warnings)
     spdlog::warn("real-time set-up: {}", w);
   info.realtime_warnings = rt_warnings;
@@ -284,7 +332,14 @@ int runOnDevices(const app::WalkerConfig& cfg, const DaemonOptions& o, const Dae
   house.start();
   // A reload compares with the configuration the daemon started with: what needs a restart is
   // named on every SIGHUP until walkerd is restarted.
-  waitForTheLoop(run.ch, [&] { reloadConfig(o, cfg, run.ch); });
+  waitForTheLoop(run.ch, [&] {
+    // RELOADING=1 ... READY=1 (sd_notify(3)): `systemctl status` shows "reloading" meanwhile.
+    // Not before the first healthy cycle: that READY=1 is the housekeeping thread's to send.
+    const bool ready = run.ch.healthy_once.load();
+    if (ready) run.reload_notifier.reloading();
+    reloadConfig(o, cfg, run.ch);
+    if (ready) run.reload_notifier.ready();
+  });
   rt.join();
   house.stop();
   reestimator.stop();

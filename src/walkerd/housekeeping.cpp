@@ -7,6 +7,7 @@
 
 #include "walker/app/psr_reestimator.hpp"
 #include "walker/hal/clock.hpp"
+#include "walker/hal/thread_start.hpp"
 
 namespace walker::daemon {
 
@@ -34,7 +35,7 @@ Housekeeping::~Housekeeping() {
 }
 
 void Housekeeping::start() {
-  thread_ = std::thread([this] { run(); });
+  thread_ = hal::startThread("the housekeeping thread", [this] { run(); });
 }
 
 void Housekeeping::stop() {

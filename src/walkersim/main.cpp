@@ -4,6 +4,7 @@
 // camera pose sensors as UDP datagrams. walkerd (or `walkerctl hal-check`) runs unchanged
 // against it: point hal.imu.device and hal.can.device at the printed (or linked) names.
 #include <fcntl.h>
+#include <sys/stat.h>
 #include <unistd.h>
 
 #include <algorithm>
@@ -11,15 +12,18 @@
 #include <cstdio>
 #include <iostream>
 #include <memory>
+#include <optional>
 #include <string>
 #include <vector>
 
 #include <CLI/CLI.hpp>
 #include <nlohmann/json.hpp>
 
+#include "drive_record.hpp"
 #include "fault_schedule.hpp"
 #include "walker/app/walker_config.hpp"
 #include "walker/hal/clock.hpp"
+#include "walker/hal/process_info.hpp"
 #include "walker/hal/pseudo_terminal.hpp"
 #include "walker/hal/udp_socket.hpp"
 #include "walker/sim/device_simulator.hpp"
@@ -43,6 +47,7 @@ struct Options {
   bool json = false;
   std::vector<std::string> faults;  // KIND@T[+D][=V], T from the start
   bool fault_stdin = false;         // also read such lines from stdin, T from their arrival
+  std::string record;               // the drives' record: every WheelCommand received, as CSV
 };
 
 /// Fault lines from a non-blocking stdin, one complete line at a time.
@@ -110,6 +115,30 @@ nlohmann::json statsJson(const walker::sim::DeviceSimulator& d, double elapsed_s
             {"silenced_frames", s.can_silenced_frames}}}};
 }
 
+/// A device's pseudo-terminal as a client will find it: given to walkersim.tty_group (0660, as a
+/// USB adapter is) and linked where walkersim.*_link says. Returns "" or the error.
+std::string makeDevice(walker::hal::PseudoTerminal& pty, std::optional<gid_t> group,
+                       const std::string& link) {
+  if (auto err = pty.open(); !err.empty()) return err;
+  if (group)
+    if (auto err = pty.setAccess(*group, 0660); !err.empty())
+      return "walkersim.tty_group: " + err +
+             (::geteuid() != 0 ? " (walkersim runs as a user that is not in the group: run it "
+                                 "as root or as a member, or set walkersim.tty_group = \"\")"
+                               : "");
+  if (!link.empty()) return pty.link(link);
+  return {};
+}
+
+/// "root:dialout 0660" of the slave, for the start-up lines.
+std::string ownership(const walker::hal::PseudoTerminal& pty) {
+  struct stat st {};
+  if (::stat(pty.slavePath().c_str(), &st) != 0) return "?";
+  char mode[8];
+  std::snprintf(mode, sizeof mode, "%04o", static_cast<unsigned>(st.st_mode & 07777));
+  return walker::hal::userName(st.st_uid) + ":" + walker::hal::groupName(st.st_gid) + " " + mode;
+}
+
 int run(const Options& o) {
   using namespace walker;
   const app::WalkerConfig cfg = app::loadConfig(o.config, o.overrides);
@@ -125,12 +154,14 @@ int run(const Options& o) {
           : app::udpEndpoint(cfg.walkersim.udp_target, "walkersim.udp_target");
   auto devices = std::make_unique<sim::DeviceSimulator>(cfg.sim, cfg.walkersim.devices, auth.get());
 
+  const std::optional<gid_t> tty_group = app::walkersimTtyGroup(cfg.walkersim);
   // The IMU pty is held by pointer: an unplug fault closes it and makes a new one later.
   auto imu_pty = std::make_unique<hal::PseudoTerminal>();
   hal::PseudoTerminal can;
   hal::UdpSocket udp;
-  for (auto* e : {imu_pty.get(), &can})
-    if (auto err = e->open(); !err.empty()) {
+  for (const auto& [pty, link] :
+       {std::pair{imu_pty.get(), cfg.walkersim.imu_link}, std::pair{&can, cfg.walkersim.can_link}})
+    if (auto err = makeDevice(*pty, tty_group, link); !err.empty()) {
       std::cerr << "walkersim: " << err << "\n";
       return kExitFailure;
     }
@@ -138,22 +169,21 @@ int run(const Options& o) {
     std::cerr << "walkersim: " << err << "\n";
     return kExitFailure;
   }
-  for (const auto& [pty, link] :
-       {std::pair{imu_pty.get(), cfg.walkersim.imu_link}, std::pair{&can, cfg.walkersim.can_link}})
-    if (!link.empty())
-      if (auto err = pty->link(link); !err.empty()) {
-        std::cerr << "walkersim: " << err << "\n";
-        return kExitFailure;
-      }
 
-  std::printf("walkersim: imu %s (WitMotion, %.0f Hz)%s%s\n", imu_pty->slavePath().c_str(),
-              cfg.sim.sensors.imu.rate_hz, cfg.walkersim.imu_link.empty() ? "" : " linked as ",
-              cfg.walkersim.imu_link.c_str());
-  std::printf("walkersim: can %s (SLCAN)%s%s\n", can.slavePath().c_str(),
-              cfg.walkersim.can_link.empty() ? "" : " linked as ", cfg.walkersim.can_link.c_str());
+  std::printf("walkersim: imu %s (WitMotion, %.0f Hz; %s)%s%s\n", imu_pty->slavePath().c_str(),
+              cfg.sim.sensors.imu.rate_hz, ownership(*imu_pty).c_str(),
+              cfg.walkersim.imu_link.empty() ? "" : " linked as ", cfg.walkersim.imu_link.c_str());
+  std::printf("walkersim: can %s (SLCAN; %s)%s%s\n", can.slavePath().c_str(),
+              ownership(can).c_str(), cfg.walkersim.can_link.empty() ? "" : " linked as ",
+              cfg.walkersim.can_link.c_str());
   std::printf("walkersim: udp -> %s (IR speed %.0f Hz, camera pose %.0f Hz%s)\n",
               hal::toString(target).c_str(), cfg.sim.sensors.ir_rate_hz,
               cfg.sim.sensors.camera_rate_hz, auth ? ", HMAC-SHA256" : "");
+  walkersim::DriveRecord record;
+  if (auto err = record.open(o.record); !err.empty()) {
+    std::cerr << "walkersim: " << err << "\n";
+    return kExitFailure;
+  }
   std::printf("walkersim: running%s\n", o.seconds > 0 ? "" : " (Ctrl-C to stop)");
   std::fflush(stdout);
 
@@ -208,10 +238,7 @@ int run(const Options& o) {
         } else {
           imu_pty = std::make_unique<hal::PseudoTerminal>();
           devices->discardImu();  // what the unplugged device had queued is gone
-          std::string err = imu_pty->open();
-          if (err.empty() && !cfg.walkersim.imu_link.empty())
-            err = imu_pty->link(cfg.walkersim.imu_link);
-          if (!err.empty()) {
+          if (auto err = makeDevice(*imu_pty, tty_group, cfg.walkersim.imu_link); !err.empty()) {
             std::cerr << "walkersim: replugging the IMU: " << err << "\n";
             rc = kExitFailure;
             g_stop = 1;
@@ -224,11 +251,16 @@ int run(const Options& o) {
                   static_cast<long long>(clock.nowNs()));
       std::fflush(stdout);
     }
+    // A client gone (closed, crashed, killed) takes its exclusive flag with it, as on a USB
+    // adapter: the next walkerd, whatever its user, can open the device again.
+    if (imu_pty) imu_pty->clearAbandonedExclusive(now);
+    can.clearAbandonedExclusive(now);
     for (;;) {  // host → adapter
       const hal::IoResult r = can.read(from_host);
       if (!r.ok()) break;
       devices->writeCan(std::span<const std::uint8_t>(from_host).first(r.bytes));
     }
+    record.add(clock.nowNs(), *devices);
     if ((imu_pty && !imu_pump.pump(*imu_pty)) || !can_pump.pump(can)) {
       std::cerr << "walkersim: pseudo-terminal write failed\n";
       rc = kExitFailure;
@@ -242,7 +274,11 @@ int run(const Options& o) {
     }
   }
   const double elapsed = static_cast<double>(clock.nowNs() - start) * 1e-9;
-  const auto stats = statsJson(*devices, elapsed, udp_sent, udp_errors, overruns);
+  auto stats = statsJson(*devices, elapsed, udp_sent, udp_errors, overruns);
+  // Exclusive flags that clients left behind on the ptys and walkersim cleared (the IMU's since
+  // its last replug).
+  stats["imu"]["exclusive_releases"] = imu_pty ? imu_pty->exclusiveReleases() : 0;
+  stats["can"]["exclusive_releases"] = can.exclusiveReleases();
   if (o.json)
     std::printf("%s\n", stats.dump(2).c_str());
   else
@@ -263,6 +299,8 @@ int main(int argc, char** argv) {
   app.add_flag("--json", o.json, "print the final counters as JSON");
   app.add_option("--fault", o.faults,
                  "inject KIND@T[+D][=V] at T s after the start, for D s (docs/walkersim.md)");
+  app.add_option("--record", o.record,
+                 "write every WheelCommand the drives receive (time, forces, enable) to this CSV");
   app.add_flag("--fault-stdin", o.fault_stdin,
                "also read KIND@T[+D][=V] lines from stdin, T counted from each line's arrival");
   try {

@@ -476,6 +476,29 @@ endforeach()
 
 # --- Issue 11: walkerd from the outside (tests/cli/walkerd_checks.py) ---------------------------
 set(WALKERD_CHECKS ${CMAKE_CURRENT_SOURCE_DIR}/walkerd_checks.py)
+# A program under a seccomp filter that refuses the named calls with EPERM, as walkerd.service's
+# SystemCallFilter= does (issue 20).
+add_executable(refuse_syscalls refuse_syscalls.cpp)
+walker_target_defaults(refuse_syscalls)
+# walkerd as its unit runs it, without systemd (tests/cli/walkerd_unit_checks.py): a refused
+# system call is an exit 1 naming the call, never std::terminate; as user nobody with group
+# dialout against walkersim's root:dialout 0660 ptys, reconnecting after SIGKILL and SIGTERM.
+set(WALKERD_UNIT_CHECKS ${CMAKE_CURRENT_SOURCE_DIR}/walkerd_unit_checks.py)
+foreach(check refused nonroot)
+  add_test(NAME cli.walkerd_unit_${check}
+           COMMAND /usr/bin/python3 ${WALKERD_UNIT_CHECKS} ${check} ${BIN} ${CFG}
+                   ${CMAKE_CURRENT_BINARY_DIR}/walkerd_unit_${check})
+  set_tests_properties(cli.walkerd_unit_${check} PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 300
+                       REQUIRED_FILES $<TARGET_FILE:refuse_syscalls>)
+endforeach()
+add_test(NAME cli.walkersim_unknown_tty_group_exits_2_naming_the_key
+         COMMAND ${EXPECT} 2 "walkersim.tty_group: group \"walker-no-such-group\": no such group"
+                 -- $<TARGET_FILE:walkersim> --config ${CFG} --seconds 1
+                 --set "walkersim.tty_group=\"walker-no-such-group\""
+                 --set "hal.udp.authentication=\"none\"")
+add_test(NAME cli.walkersim_non_string_tty_group_exits_2_naming_the_key
+         COMMAND ${EXPECT} 2 "walkersim.tty_group" -- $<TARGET_FILE:walkersim> --config ${CFG}
+                 --seconds 1 --set walkersim.tty_group=20)
 foreach(check identical notify control second badinput threads keyfile unauthenticated)
   add_test(NAME cli.walkerd_${check}
            COMMAND /usr/bin/python3 ${WALKERD_CHECKS} ${check} ${BIN} ${CFG}

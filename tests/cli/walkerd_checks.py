@@ -53,11 +53,12 @@ def wait_for(predicate, what, timeout=30.0):
 class Daemon:
     """walkerd in the background, its stdout and stderr in files."""
 
-    def __init__(self, bin_dir, args, workdir, name="walkerd", env=None):
+    def __init__(self, bin_dir, args, workdir, name="walkerd", env=None, prefix=()):
+        """`prefix`: a command that runs walkerd (setpriv, to run it as another user)."""
         self.out = open(os.path.join(workdir, f"{name}.out"), "w+")
         self.err = open(os.path.join(workdir, f"{name}.err"), "w+")
-        self.proc = subprocess.Popen([os.path.join(bin_dir, "walkerd"), *args], stdout=self.out,
-                                     stderr=self.err, env=env)
+        self.proc = subprocess.Popen([*prefix, os.path.join(bin_dir, "walkerd"), *args],
+                                     stdout=self.out, stderr=self.err, env=env)
 
     def stop(self, sig=signal.SIGTERM, timeout=30.0):
         if self.proc.poll() is None:

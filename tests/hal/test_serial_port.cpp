@@ -5,6 +5,7 @@
 
 #include <fcntl.h>
 #include <gtest/gtest.h>
+#include <sys/ioctl.h>
 #include <sys/wait.h>
 #include <termios.h>
 #include <unistd.h>
@@ -155,6 +156,29 @@ TEST(SerialPort, HangUpIsReportedThenReopenedWithBackoffAndNoBusyLoop) {
   const std::vector<std::uint8_t> hello = {'o', 'k'};
   replugged.write(hello);
   EXPECT_EQ(drain(port, 2), hello);
+}
+
+TEST(SerialPort, GivesUpItsExclusiveFlagWhenItCloses) {
+  PseudoTerminal pty;
+  ASSERT_EQ(pty.open(), "");
+  SerialPort port({pty.slavePath(), 921600, {}});
+  ASSERT_EQ(port.open(), "");
+  // Exclusive while open: a second opener (not root) would get EBUSY.
+  const auto exclusive = [&] {
+    const int fd = ::open(pty.slavePath().c_str(), O_RDWR | O_NOCTTY | O_NONBLOCK | O_CLOEXEC);
+    if (fd < 0) return errno == EBUSY;  // not root: refused because it is exclusive
+    int flag = 0;
+    ::ioctl(fd, TIOCGEXCL, &flag);
+    ::close(fd);
+    return flag != 0;
+  };
+  EXPECT_TRUE(exclusive());
+  // Given up before the close: a pty's terminal outlives this descriptor (walkersim holds the
+  // other side), and a flag left on it would refuse the next walkerd that is not root.
+  port.close();
+  EXPECT_FALSE(exclusive());
+  ASSERT_EQ(port.open(), "");
+  EXPECT_TRUE(exclusive());
 }
 
 TEST(WitMotionImu, DeliversEverySampleInOrderOverAPtyWithoutAllocating) {

@@ -134,6 +134,10 @@ class DeviceSimulator {
   const DeviceSimStats& stats() const noexcept { return stats_; }
   bool canChannelOpen() const noexcept { return can_open_; }
   protocol::DriveState driveState() const noexcept { return drive_state_; }
+  /// The last WheelCommand's forces (stats().commands counts them) and the last Heartbeat's
+  /// Enable bit, as the drives received them: walkersim's record of what walkerd commanded.
+  const Vec4& commandedForces() const noexcept { return command_; }
+  bool heartbeatEnable() const noexcept { return enable_; }
 
  private:
   struct Datagram {

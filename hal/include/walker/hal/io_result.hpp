@@ -37,7 +37,15 @@ enum class DeviceState : std::uint8_t {
 };
 const char* toString(DeviceState s) noexcept;
 
-/// "path: strerror(error)" style text, for logs and start-up errors (allocates).
+/// "path: strerror(error)" style text, for logs and start-up errors (allocates). `what` names the
+/// call or the file it failed on.
 std::string describeErrno(const std::string& what, int error);
+/// strerror(error); for EPERM in a process under a seccomp filter (below) followed by
+/// " (refused by the service's system-call filter? ...)": walkerd.service answers a call its
+/// SystemCallFilter= refuses with EPERM.
+std::string errnoText(int error);
+/// Whether this process runs under a seccomp filter (/proc/self/status "Seccomp: 2"): a unit's
+/// SystemCallFilter=, a container's. Read once; off the real-time path.
+bool underSeccompFilter();
 
 }  // namespace walker::hal

@@ -1,7 +1,8 @@
 #pragma once
 // A serial port through POSIX termios (SPEC §9: no libserialport): raw 8N1, no flow control,
-// non-blocking, exclusive (TIOCEXCL), at a configured baud rate. Works the same on a USB
-// serial adapter, a UART and a pseudo-terminal (walkersim).
+// non-blocking, exclusive (TIOCEXCL) while open and released (TIOCNXCL) before it is closed, at a
+// configured baud rate. Works the same on a USB serial adapter, a UART and a pseudo-terminal
+// (walkersim).
 //
 // States (hal/io_result.hpp):
 //   kClosed  — before open(); no file descriptor.
@@ -64,6 +65,7 @@ class SerialPort final : public ByteStream {
   int openAndConfigure() noexcept;  // the fd, or −errno
   int attempt() noexcept;           // open now: 0, or the errno (then in kBackoff)
   void fail(int error) noexcept;
+  void closeDescriptor() noexcept;  // TIOCNXCL, close
 
   SerialSettings settings_;
   int fd_ = -1;

@@ -1,8 +1,11 @@
 #pragma once
 // [hal] (the devices walkerd talks to) and [walkersim] (the simulated walker behind the same
 // protocols) of config/walkerd.toml, and the factories that open the real devices from them.
+#include <sys/types.h>
+
 #include <cstdint>
 #include <memory>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -59,6 +62,7 @@ struct WalkersimConfig {
   std::string can_link;       // symbolic link to the SLCAN pty; empty = none
   std::string udp_target;     // where datagrams go; empty = hal.udp.bind
   std::string hmac_key_file;  // sign datagrams; empty = hal.udp's key (unsigned with "none")
+  std::string tty_group = "dialout";  // its ptys' group, mode 0660; empty = devpts' ownership
   sim::DeviceSimParams devices;
 };
 
@@ -82,6 +86,9 @@ std::unique_ptr<hal::HmacSha256> udpAuthenticator(const UdpConfig& c);
 /// What walkersim signs with: walkersim.hmac_key_file, else hal.udp's key; nullptr (unsigned)
 /// when neither applies.
 std::unique_ptr<hal::HmacSha256> walkersimSigner(const UdpConfig& udp, const WalkersimConfig& w);
+/// walkersim.tty_group's gid, nullopt when it is empty; throws ConfigError naming the key when
+/// the system has no such group.
+std::optional<gid_t> walkersimTtyGroup(const WalkersimConfig& w);
 /// The in-process simulated walker's datagram key when hal.udp.authentication = "hmac" (nullptr
 /// for "none"): one random key per process, shared by the simulated sensors and the receiver, so
 /// that the authenticated path runs as on the walker without a key file to provide.
