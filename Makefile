@@ -172,6 +172,16 @@ package: configure
 	cmake --build $(BUILD) -j $(JOBS) --target walkerd walkerctl walkersim
 	cd $(BUILD) && cpack -G DEB
 
+# The package booted under a real systemd (tests/pkg/system_test.py; docs/daemon.md, "The system
+# test"): a cached Debian 12 root (debootstrap, once) in systemd-nspawn, apt-get install of the
+# .deb, walkersim inside, every check of the unit named. `make test` runs it too (ctest), or says
+# SKIPPED and why. About 2 min cached; the first run builds the root (a few minutes more).
+.PHONY: system-test
+system-test: configure
+	@tools/install-deps.sh
+	cmake --build $(BUILD) -j $(JOBS) --target walkerd walkerctl walkersim
+	ctest --test-dir $(BUILD) -R '^pkg.system_test' --timeout 1500 -V
+
 # Regenerates config/walkerd.toml from the configuration table (src/app/config_keys_*.cpp);
 # test_config_table fails while the committed file differs from it.
 .PHONY: config-defaults

@@ -27,6 +27,9 @@ packages=(
   dpkg-dev systemd
   # Issue 11: walkerd's log lines to journald with their priorities (spdlog's systemd sink).
   libsystemd-dev
+  # Issue 20: the system test boots the package under systemd: a Debian root from debootstrap,
+  # booted with systemd-nspawn (systemd-container), walkerd's system calls traced with strace.
+  debootstrap systemd-container strace
   # Issue 13: the libFuzzer targets of tests/fuzz (clang 14, its fuzzer and sanitizer runtimes).
   clang libclang-rt-14-dev libfuzzer-14-dev
 )

@@ -281,6 +281,21 @@ add_test(NAME pkg.deb_installs_verifies_and_purges_in_a_scratch_root
 set_tests_properties(pkg.deb_installs_verifies_and_purges_in_a_scratch_root PROPERTIES
                      SKIP_RETURN_CODE 77 TIMEOUT 300
                      REQUIRED_FILES "$<TARGET_FILE:walkerd>;$<TARGET_FILE:walkerctl>;$<TARGET_FILE:walkersim>")
+# --- Issue 20: the package booted under a real systemd ------------------------------------------
+# tests/pkg/system_test.py: `make package`'s .deb installed with apt into a Debian 12 root booted
+# with systemd-nspawn (the root debootstrap'ed once, cached in /var/cache/walkerd-system-test),
+# walkersim inside as the HIL peer, the shipped unit driven as an operator would: start/READY,
+# walkerctl by group, reload, stop in TRACK, the system calls against SystemCallFilter=, SIGSEGV,
+# the watchdog, exit 2, journald priorities, systemd-analyze security. About 2 min with the root
+# cached; building the root adds a few minutes once. Skipped, saying why, without root,
+# systemd-nspawn, debootstrap (for a root not yet cached) or the Debian archive.
+add_test(NAME pkg.system_test_boots_the_package_under_systemd
+         COMMAND /usr/bin/python3 ${PROJECT_SOURCE_DIR}/tests/pkg/system_test.py
+                 ${PROJECT_BINARY_DIR} ${PROJECT_SOURCE_DIR} ${PROJECT_VERSION}
+                 ${CMAKE_CPACK_COMMAND})
+set_tests_properties(pkg.system_test_boots_the_package_under_systemd PROPERTIES
+                     SKIP_RETURN_CODE 77 TIMEOUT 1500 RUN_SERIAL TRUE
+                     REQUIRED_FILES "$<TARGET_FILE:walkerd>;$<TARGET_FILE:walkerctl>;$<TARGET_FILE:walkersim>")
 # --- Issue 11: walkerctl's daemon commands against the real ControlServer ---------------------
 # control_test_server runs a ControlServer with a canned handler on a socket, runs the command
 # given after "--", then prints the server's counters and exits with the command's status.
