@@ -25,6 +25,7 @@ ptys. Then the service is driven as an operator would, each check one named line
   prometheus  node_exporter + Prometheus inside, walkerd_mode and walkerd_loop_overruns_total
               through the HTTP API (reported, not judged, until WALKER_SYSTEM_TEST_PROMETHEUS=judged
               or the metrics land: see PROMETHEUS_JUDGED)
+  walkersim   stopped: it cleared the exclusive flags of the two walkerd killed above
 
 Exit 0 when every judged check passed, 1 otherwise, 77 (one `SKIPPED:` line saying why) without
 root, systemd-nspawn, debootstrap (for a root not cached yet) or the Debian archive. Waits poll
@@ -192,7 +193,7 @@ class SystemTest:
         log = self.journal(cur)
         ready = log.find(f"Got notification message from PID {pid} (READY=1")
         started = log.find("Started walkerd.service")
-        first_line = log.find("walkerd 0.1.0 starting")
+        first_line = log.find("starting (devices of [hal]")
         if ready < 0 or started < 0 or not first_line < ready < started:
             raise CheckFailed(f"the start did not go walkerd running -> READY=1 -> Started "
                               f"(offsets {first_line}, {ready}, {started}): {log[-3000:]}")
@@ -284,14 +285,16 @@ class SystemTest:
             raise CheckFailed(f"the last command the drives got is not zero: {last}")
         stopping = rows[max(at_stop - 1, 0):]
         at = max(abs(f) for f in stopping[0][2:6])
+        braking = max(abs(f) for r in stopping for f in r[2:6])
         released = next(i for i, r in enumerate(stopping) if all(f == 0.0 for f in r[2:6]))
         if any(f != 0.0 for r in stopping[released:] for f in r[2:6]):
             raise CheckFailed("a force came back after the release")
         return (f"exit 0 (Result=success) {took:.1f} s after systemctl stop (TimeoutStopSec "
                 f"{limit} s); walkersim's record: peak {peak:.2f} N (<= {max_force:.0f}), "
                 f"largest step {worst:.2f} N per command (<= {step_limit:.2f}); at the stop "
-                f"{at:.2f} N, all four 0 N {sum(r[1] for r in stopping[1:released + 1]):.0f} "
-                f"commands later, and so to the last")
+                f"{at:.2f} N, braking up to {braking:.2f} N, all four 0 N "
+                f"{sum(r[1] for r in stopping[1:released + 1]):.0f} commands later, and so to "
+                f"the last")
 
     def check_sigsegv(self):
         self.start()
@@ -385,6 +388,22 @@ class SystemTest:
         if float(m.group(1)) > 2.0:
             raise CheckFailed(f"exposure {m.group(1)} > 2.0")
         return f"the running unit (with its drop-in): overall exposure {m.group(1)} {m.group(2)}"
+
+    def check_walkersim(self, killed):
+        """walkersim's own count of the exclusive flags it cleared: one per walkerd killed."""
+        cur = self.cursor()
+        self.c.run("systemctl", "stop", "walkersim", timeout=60)
+        out = self.c.run("journalctl", "--no-pager", "-o", "cat", "-u", "walkersim",
+                         "--after-cursor", cur).stdout
+        text = out[out.index("{"):out.rindex("}") + 1]
+        stats = json.loads(text)
+        released = {d: stats[d]["exclusive_releases"] for d in ("imu", "can")}
+        if min(released.values()) < killed:
+            raise CheckFailed(f"walkersim cleared {released} exclusive flags, {killed} walkerd "
+                              f"were killed holding them")
+        return (f"walkersim cleared the exclusive flags of the {killed} walkerd killed holding "
+                f"its ptys: {released}; IMU samples {stats['imu']['samples']}, lost to nobody "
+                f"reading {stats['imu']['overflow_bytes']} bytes")
 
     def check_prometheus(self):
         """node_exporter's textfile collector + Prometheus inside the container, walkerd's
@@ -559,6 +578,7 @@ def main():
         t.result("journal", True, t.check_journal)
         t.result("security", True, t.check_security)
         t.result("prometheus", PROMETHEUS_JUDGED, t.check_prometheus)
+        t.result("walkersim", True, lambda: t.check_walkersim(killed=2))
     except CheckFailed as e:
         print(f"system-test: stopped: {e}")
         t.results.append(("set-up", "FAIL", True))
