@@ -117,16 +117,31 @@ class SystemTest:
 
     def connected(self, what):
         """walkerd answers with every input fresh: its IMU and drives over walkersim's ptys."""
-        s = poll(lambda: (s := self.status()) and s.get("health") == "none" and s,
+        s = poll(lambda: (s := self.status()) and s.get("health") == "none" and "mode" in s and s,
                  f"{what}: walkerd with every input fresh (walkersim's IMU, drives, datagrams)")
         return s
 
     def track(self):
-        for args in (("arm",), ("mode", "track")):
-            # Refused while an input is stale (a stall of this shared machine): asked again, as
-            # an operator would.
-            poll(lambda a=args: self.ctl(*a).returncode == 0, f"walkerctl {' '.join(args)}")
-        return poll(lambda: (s := self.status()) and s["mode"] == "TRACK" and s, "TRACK")
+        """Armed and in TRACK, as an operator gets there. On this shared machine a stall of
+        walkerd or walkersim longer than an input's timeout (the drives' is 0.1 s) stops the
+        walker safely, as it must, and latches SAFE_STOP: the operator resets the fault and
+        starts again; a command refused while an input is stale is asked again."""
+        def step():
+            s = self.status()
+            if s is None or "mode" not in s:  # not answering yet, or before the loop's first cycle
+                return None
+            if s["mode"] == "TRACK":
+                return s
+            if s["mode"] == "SAFE_STOP" or s.get("latched_fault"):
+                self.ctl("reset-fault")
+            elif not s.get("armed"):
+                self.ctl("arm")
+            else:
+                self.ctl("mode", "track")
+            return None
+
+        return poll(step, "armed and in TRACK (walkerctl reset-fault, arm, mode track)",
+                    timeout=120, every=0.3)
 
     def start(self):
         self.c.run("systemctl", "reset-failed", "walkerd", check=False)  # the start limit
@@ -253,8 +268,15 @@ class SystemTest:
         if not s or s["mode"] != "TRACK":
             self.track()
         base = len(self.record_rows())
-        poll(lambda: any(abs(f) > 0.5 for r in self.record_rows()[base:] for f in r[2:6]),
-             "walkersim's record of forces in TRACK", timeout=30)
+
+        def forces():  # in TRACK again if a stall of the machine stopped the walker meanwhile
+            if any(abs(f) > 0.5 for r in self.record_rows()[base:] for f in r[2:6]):
+                return True
+            if (self.status() or {}).get("mode") not in ("TRACK", None):
+                self.track()
+            return False
+
+        poll(forces, "walkersim's record of forces in TRACK", timeout=120)
         before_stop()
         at_stop = len(self.record_rows()) - base
         limit = int(self.props("TimeoutStopUSec")["TimeoutStopUSec"].rstrip("s") or 0)
@@ -301,13 +323,15 @@ class SystemTest:
         self.track()
         n0 = int(self.props("NRestarts")["NRestarts"])
         pid0 = self.running_pid()
+        before = self.status() or {}
         self.c.run("systemctl", "kill", "--kill-who=main", "--signal=SIGSEGV", "walkerd")
         poll(lambda: int(self.props("NRestarts")["NRestarts"]) > n0 and
              self.running_pid() not in (0, pid0), "the restart after SIGSEGV")
         s = self.connected("after SIGSEGV")
         if s["mode"] != "IDLE" or s["armed"]:
             raise CheckFailed(f"after the restart: mode {s['mode']}, armed {s['armed']}")
-        return (f"pid {pid0} killed in TRACK, restarted as pid {self.running_pid()}: "
+        return (f"pid {pid0} killed in {before.get('mode')} (armed {before.get('armed')}), "
+                f"restarted as pid {self.running_pid()}: "
                 f"{s['mode']}, armed {s['armed']}, reconnected (IMU samples "
                 f"{s['inputs']['imu']['samples']}, drives {s['inputs']['drives']['bus']})")
 
