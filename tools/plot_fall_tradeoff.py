@@ -1,13 +1,15 @@
 #!/usr/bin/python3
-"""The fall alarm's trade-off and calibration on the validation subjects, from the report that
-tools/train_fall.py writes (build/fall-train/report.json; issue 14, docs/fall_predictor.md):
+"""The two tiers' trade-off and the calibration on the validation subjects, from the report that
+tools/train_fall.py writes (build/fall-train/report.json; issues 14 and 21,
+docs/fall_predictor.md):
 
     /usr/bin/python3 tools/plot_fall_tradeoff.py build/fall-train/report.json -o docs/img/fall
 
-writes PREFIX_tradeoff.png (precision, sensitivity, specificity and the mean / 10th-percentile
-lead time over the threshold, one line per debounce), PREFIX_reliability.png (the reliability
-diagram before and after calibration) and prints the Markdown tables docs/fall_predictor.md
-carries (--markdown FILE writes them there instead).
+writes PREFIX_tradeoff.png (FALL_GUARD's alarm: precision, sensitivity, specificity and the mean
+/ 10th-percentile lead time over the threshold, one line per debounce; CAUTION's operating point
+and FALL_GUARD's marked), PREFIX_reliability.png (the reliability diagram before and after
+calibration) and prints the Markdown tables docs/fall_predictor.md carries (--markdown FILE
+writes them there instead).
 """
 from __future__ import annotations
 
@@ -33,7 +35,7 @@ def by_debounce(grid: list[dict]) -> dict[float, list[dict]]:
 
 def plot_tradeoff(report: dict, path: str) -> None:
     curves = by_debounce(report["tradeoff"])
-    chosen = report["alarm"]
+    guard, caution = report["guard"], report["caution"]
     fig, axes = plt.subplots(1, 2, figsize=(12, 4.5))
     styles = dict(zip(SHOWN_DEBOUNCES, ("-", "--", "-.", ":")))
     for d, style in styles.items():
@@ -48,22 +50,25 @@ def plot_tradeoff(report: dict, path: str) -> None:
                      color="C3", label=f"mean lead, debounce {d:.2f} s")
         axes[1].plot(th, [1000 * r["metrics"]["lead_time_s"]["p10"] for r in rows], style,
                      color="C4", label=f"10th-percentile lead, debounce {d:.2f} s")
-    for y in (98.0, 98.5):
+    for y in (95.0, 98.5, 99.0):  # issue 21's FALL_GUARD targets
         axes[0].axhline(y, color="grey", lw=0.6)
-    axes[1].axhline(450, color="grey", lw=0.6)
-    axes[1].axhline(200, color="grey", lw=0.6)
+    axes[1].axhline(400, color="grey", lw=0.6)
+    axes[1].axhline(600, color="grey", lw=0.6, ls="--")  # CAUTION's mean lead target
     for ax in axes:
-        ax.axvline(chosen["threshold"], color="k", lw=0.8)
+        ax.axvline(guard["threshold"], color="k", lw=0.8)
+        ax.axvline(caution["threshold"], color="k", lw=0.8, ls="--")
         ax.set_xlabel("alarm threshold on calibrated P(fall)")
         ax.grid(alpha=0.3)
     axes[0].set_ylabel("%")
-    axes[0].set_ylim(80, 100.5)
+    axes[0].set_ylim(60, 100.5)
     axes[1].set_ylabel("lead time before impact, ms (true positives)")
     axes[0].legend(fontsize=6, ncol=2, loc="lower right")
     axes[1].legend(fontsize=6, loc="upper right")
     subjects = ",".join(report["split"]["validation"])
-    fig.suptitle(f"fall alarm on the validation subjects ({subjects}); chosen: threshold "
-                 f"{chosen['threshold']:.2f}, debounce {chosen['debounce_s']:.2f} s")
+    fig.suptitle(f"FALL_GUARD's alarm on the validation subjects ({subjects}); FALL_GUARD "
+                 f"{guard['threshold']:.2f} / {guard['debounce_s']:.2f} s (solid), CAUTION "
+                 f"{caution['threshold']:.2f} / {caution['debounce_s']:.2f} s (dashed)",
+                 fontsize=9)
     fig.tight_layout()
     fig.savefig(path, dpi=110)
     plt.close(fig)
@@ -88,11 +93,10 @@ def plot_reliability(report: dict, path: str) -> None:
     plt.close(fig)
 
 
-def markdown(report: dict) -> str:
-    curves = by_debounce(report["tradeoff"])
+def table(grid: list[dict], chosen: dict) -> list[str]:
+    curves = by_debounce(grid)
     lines = ["| threshold | debounce s | precision % | sensitivity % | specificity % | "
              "mean lead ms | p10 lead ms |", "|---|---|---|---|---|---|---|"]
-    chosen = report["alarm"]
     for d in SHOWN_DEBOUNCES:
         for r in curves.get(round(d, 3), []):
             pick = abs(r["threshold"] - chosen["threshold"]) < 1e-6 and \
@@ -107,6 +111,13 @@ def markdown(report: dict) -> str:
             if pick:
                 cells = [f"**{c}**" for c in cells]
             lines.append("| " + " | ".join(cells) + " |")
+    return lines
+
+
+def markdown(report: dict) -> str:
+    lines = ["FALL_GUARD's alarm (FALL_PREDICTED):", ""] + table(report["tradeoff"], report["guard"])
+    lines += ["", "CAUTION or higher (below FALL_GUARD's threshold; a trial's onset the earlier of "
+              "the two alarms'):", ""] + table(report["caution_tradeoff"], report["caution"])
     cal = report["calibration"]
     lines += ["", "| P bin | steps | mean P | fraction in a pre-impact window |",
               "|---|---|---|---|"]

@@ -566,9 +566,9 @@ def parse_args(root: str):
     ap.add_argument("--cache", default=os.path.join(root, "build", "fall-train", "cache"))
     ap.add_argument("--epochs", type=int, default=50)
     ap.add_argument("--seed", type=int, default=1, help="the first member's seed")
-    ap.add_argument("--members", type=int, default=1,
+    ap.add_argument("--members", type=int, default=4,
                     help="ensemble members, seeds seed … seed + members − 1")
-    ap.add_argument("--jobs", type=int, default=1, help="members trained at once, one process "
+    ap.add_argument("--jobs", type=int, default=2, help="members trained at once, one process "
                                                         "(and one thread) each")
     ap.add_argument("--member-out", help=argparse.SUPPRESS)  # a member process: train, save, exit
     ap.add_argument("--members-from", help="comma-separated member files (.pt) to combine "

@@ -14,6 +14,7 @@
 #include "commands.hpp"
 #include "walker/app/fall_evaluation.hpp"
 #include "walker/app/fall_model_file.hpp"
+#include "walker/app/config_reader.hpp"
 #include "walker/app/walker_config.hpp"
 
 namespace walker::ctl {
@@ -22,9 +23,9 @@ namespace {
 
 struct Options {
   std::string data;
-  std::string config = "config/walkerd.toml";
+  std::string config;  // empty: the configuration table's defaults (= config/walkerd.toml's)
   std::vector<std::string> overrides;
-  std::string model;     // empty: the configuration's fall.model_file
+  std::string model = "config/fall_model.bin";  // with --config: that file's fall.model_file
   std::string subjects;  // comma-separated
   bool json = false;
   bool quiet = false;
@@ -137,13 +138,21 @@ void printText(const app::FallEvaluation& ev, const std::string& model_path,
     std::printf("  %zu notes (skipped files, malformed lines) on stderr\n", ev.notes.size());
 }
 
-int run(const Options& o) {
+int run(const Options& o, bool model_given) {
   predict::FallModel model;
   app::TierLogic logic;
   std::string model_path;
   try {
-    const app::WalkerConfig config = app::loadConfig(o.config, o.overrides);
-    model_path = o.model.empty() ? config.fall.model_file : o.model;
+    app::WalkerConfig config;
+    if (o.config.empty()) {
+      toml::table defaults;
+      for (const auto& assignment : o.overrides)
+        app::applyOverride(defaults, assignment);
+      config = app::readConfig(defaults, "(the configuration's defaults)");
+    } else {
+      config = app::loadConfig(o.config, o.overrides);
+    }
+    model_path = o.config.empty() || model_given ? o.model : config.fall.model_file;
     model = app::loadFallModel(model_path);
     app::applyFallThresholds(config.fall, model);
     logic.trigger = config.trigger;
@@ -201,14 +210,19 @@ void addEvalFallCommand(CLI::App& app, Action& run_action) {
       ->required();
   cmd->add_option("--config", opts->config,
                   "configuration: the tiers' logic ([trigger], [caution], fall.*_threshold) and "
-                  "the model file")
-      ->capture_default_str();
+                  "its fall.model_file (default: the configuration's defaults, those of "
+                  "config/walkerd.toml)");
   cmd->add_option("--set", opts->overrides, "Override a configuration key: key=value (TOML value)");
-  cmd->add_option("--model", opts->model, "fall-model file (default: the configuration's)");
+  CLI::Option* model = cmd->add_option("--model", opts->model,
+                                       "fall-model file (default: --config's fall.model_file, "
+                                       "else config/fall_model.bin)");
   cmd->add_option("--subjects", opts->subjects, "only these subjects, comma-separated (SA04,SE02)");
   cmd->add_flag("--json", opts->json, "print one JSON object instead of the table");
   cmd->add_flag("--quiet", opts->quiet, "no progress bar even on a terminal");
-  cmd->callback([opts, &run_action] { run_action = [opts] { return run(*opts); }; });
+  cmd->callback([opts, model, &run_action] {
+    const bool given = model->count() > 0;
+    run_action = [opts, given] { return run(*opts, given); };
+  });
 }
 
 }  // namespace walker::ctl
