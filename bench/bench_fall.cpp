@@ -1,5 +1,6 @@
 // The fall predictor's per-sample cost (issues 4 and 14: one step of both LSTM layers +
-// attention + output, median ≤ 3 µs and p99 ≤ 6 µs for 2×32 on the project machine). Besides Google
+// attention + output, median ≤ 3 µs and p99 ≤ 6 µs for 2×32 on the project machine; issue 21:
+// the shipped network — an ensemble — median ≤ 20 µs, p99 ≤ 40 µs). Besides Google
 // Benchmark's mean time per iteration, each benchmark times every step on its own and reports the
 // median and p99 of those times (counters p50_us, p99_us, max_us; call_times.hpp): a control loop
 // cares about the tail, not the mean.
@@ -10,6 +11,8 @@
 #include <vector>
 
 #include "call_times.hpp"
+#include "walker/predict/fall_ensemble.hpp"
+#include "walker/predict/fall_model.hpp"
 #include "walker/predict/fall_network.hpp"
 #include "walker/predict/fall_predictor.hpp"
 #include "walker/util/rng.hpp"
@@ -31,10 +34,12 @@ Weights randomWeights(std::uint64_t seed) {
 
 using StepTimes = walker::bench::CallTimes;
 
-template <int H>
-void BM_FallNetworkStep(benchmark::State& state) {
-  using Net = FallNetwork<walker::predict::kFallInputs, H, H, H, 25>;
-  auto net = std::make_unique<Net>(randomWeights<typename Net::Weights>(1));
+/// One step of a network: issue 14's sizes, the network this build ships (fall_model.hpp's
+/// sizes: members × one network), and the issue-21 candidates beside it (ensembles of the 2×32
+/// network, a convolutional front end).
+template <typename Net>
+void BM_Network(benchmark::State& state) {
+  auto net = std::make_unique<Net>(randomWeights<typename Net::Weights>(4));
   typename Net::Input x = Net::Input::Constant(0.1F);
   StepTimes times;
   float phase = 0.0F;
@@ -44,9 +49,19 @@ void BM_FallNetworkStep(benchmark::State& state) {
   }
   times.report(state);
 }
-BENCHMARK(BM_FallNetworkStep<32>)->Name("BM_FallNetworkStep/2x32");
-BENCHMARK(BM_FallNetworkStep<48>)->Name("BM_FallNetworkStep/2x48");
-BENCHMARK(BM_FallNetworkStep<64>)->Name("BM_FallNetworkStep/2x64");
+template <int H>
+using Plain = FallNetwork<walker::predict::kFallInputs, H, H, H, 25>;
+using Member32 = Plain<32>;
+BENCHMARK(BM_Network<Member32>)->Name("BM_FallNetworkStep/2x32");
+BENCHMARK(BM_Network<Plain<48>>)->Name("BM_FallNetworkStep/2x48");
+BENCHMARK(BM_Network<Plain<64>>)->Name("BM_FallNetworkStep/2x64");
+BENCHMARK(BM_Network<walker::predict::ShippedFallNetwork>)->Name("BM_FallNetworkStep/shipped");
+BENCHMARK(BM_Network<walker::predict::FallEnsemble<2, Member32>>)
+    ->Name("BM_FallNetworkStep/2x32x2members");
+BENCHMARK(BM_Network<walker::predict::FallEnsemble<4, Member32>>)
+    ->Name("BM_FallNetworkStep/2x32x4members");
+BENCHMARK(BM_Network<FallNetwork<walker::predict::kFallInputs, 48, 48, 48, 25, 32, 5>>)
+    ->Name("BM_FallNetworkStep/conv32k5+2x48");
 
 /// The two LSTM layers alone (the issue's reference point: 1.35 µs for 2×32 in plain Eigen).
 template <int H>

@@ -8,14 +8,21 @@
   guard-fresh  the same alternatives reported on fresh seeds
   accept     the shipped configuration on FRESH seeds: incoordination 200 runs against the
              tracking-only and the plain MPC baselines, normal 200 runs, and the recorded
-             SisFall trials of the validation and the test subjects, each split on its own
+             SisFall trials of the validation and the test subjects, each split on its own —
+             with both risk tiers (issue 21)
+  caution    what CAUTION buys on the recorded falls: the validation subjects with CAUTION's
+             easing off (caution.lstm = false) beside the shipped configuration
+  walking    false FALL_GUARD and CAUTION per hour of real walking: every walking and jogging
+             trial (D01-D04) of the validation and test subjects as the chest IMU
 
 Usage: /usr/bin/python3 tools/fall_prevention.py [--walkerctl build/bin/walkerctl]
        [--runs 200] [--tuning-runs 100] [--out docs/fall_prevention_results.md] [--data ../shared/data/sisfall]
        [--parts triggers,guard,accept]
 """
 import argparse
+import hashlib
 import json
+import struct
 import subprocess
 import sys
 import time
@@ -38,6 +45,29 @@ TRIGGERS = [
     ("lstm + lag + speed gap", ["trigger.speed_gap_mps=0.10"]),
 ]
 GUARDS = ["psr", "persistence", "blend", "decel"]
+
+
+def model_line(path):
+    """Which model every row used: the file's hash and what its metadata says of it."""
+    blob = open(path, "rb").read()
+    version = struct.unpack("<H", blob[8:10])[0]
+    what = f"format {version}"
+    if version == 3:
+        n_weights, n_meta = struct.unpack("<II", blob[152:160])
+        meta = json.loads(blob[256 + 4 * n_weights:256 + 4 * n_weights + n_meta])
+        members = meta.get("members", [])
+        what += (f", {len(members)} member(s) (seeds "
+                 f"{', '.join(str(m['seed']) for m in members)}, epochs "
+                 f"{', '.join(str(m['epoch']) for m in members)})")
+    return f"{path} ({what}; sha256 {hashlib.sha256(blob).hexdigest()[:16]})"
+
+
+def tiers(j):
+    t = j["tiers"]
+    return (f"CAUTION or higher in {j['caution_alarms']} runs ({j['false_caution_alarms']} "
+            f"without an event); tracked {t['tracked_hours']:.2f} h: CAUTION "
+            f"{100 * t['caution_time_fraction']:.2f} % of the time, {t['caution_entries']} "
+            f"episodes; FALL_GUARD without an event {t['false_fall_guard']}")
 
 
 def run(ctl, args):
@@ -113,8 +143,8 @@ def accept(ctl, runs, data):
             f"{fmt(j['velocity_rmse_after_alarm'], '.4f')} (IR) / "
             f"{fmt(j['walking_velocity_rmse_after_alarm'], '.4f')} (walking) / "
             f"{fmt(j['following_velocity_rmse'], '.4f')} (following) m/s; max |f| "
-            f"{j['max_force_n']:.1f} N, cycles beyond a force limit {j['force_violations']} | "
-            f"`{j['_cmd']}` |")
+            f"{j['max_force_n']:.1f} N, cycles beyond a force limit {j['force_violations']}; "
+            f"{tiers(j)} | `{j['_cmd']}` |")
     j = run(ctl, ["incoordination", "--runs", str(runs), "--seed",
                   str(FRESH_INCOORDINATION_SEED), "--baseline", "tracking", "--set",
                   "pacing.enabled=false"])
@@ -126,25 +156,59 @@ def accept(ctl, runs, data):
     for c in ("psr-mpc", "mpc", "tracking"):
         j = run(ctl, ["normal", "--runs", str(runs), "--seed", str(FRESH_NORMAL_SEED),
                       "--controller", c])
-        rows.append(f"| normal, {c} | alarms {j['alarms']} of {j['runs']} (false "
-                    f"{j['false_alarms']}); falls {j['falls']}; max displacement "
-                    f"{j['max_relative_displacement_m']:.3f} m; max |f| {j['max_force_n']:.1f} N; "
-                    f"cycles beyond a force limit {j['force_violations']} | `{j['_cmd']}` |")
+        rows.append(f"| normal, {c} | FALL_GUARD's alarms {j['alarms']} of {j['runs']} (false "
+                    f"{j['false_alarms']}); CAUTION or higher in {j['caution_alarms']}; falls "
+                    f"{j['falls']}; max displacement {j['max_relative_displacement_m']:.3f} m; "
+                    f"max |f| {j['max_force_n']:.1f} N; cycles beyond a force limit "
+                    f"{j['force_violations']} | `{j['_cmd']}` |")
     for split, subjects in (("validation", VALIDATION), ("test", TEST)):
-        j = run(ctl, ["recorded", "--data", data, "--subjects", subjects, "--baseline",
-                      "tracking"])
-        r = j["recorded"]
-        rows.append(
-            f"| recorded, {split} subjects ({subjects}) | falls: within the support radius at "
-            f"the recorded impact {r['within_support_radius_at_impact']} of {r['fall_trials']}, "
-            f"median {fmt(r['median_displacement_at_impact_m'])} m (tracking-only "
-            f"{fmt(r['baseline_median_displacement_at_impact_m'])} m); activities: FALL_GUARD "
-            f"in {r['activity_trials_fall_guard']} of {r['activity_trials']}; skipped "
-            f"{j['skipped']}; velocity RMSE in FALL_GUARD "
-            f"{fmt(j['velocity_rmse_after_alarm'], '.4f')} (IR) / "
-            f"{fmt(j['following_velocity_rmse'], '.4f')} (following) m/s; cycles beyond a force "
-            f"limit {j['force_violations']} | `{j['_cmd']}` |")
+        rows.append(recorded_row(ctl, data, split, subjects))
     return rows
+
+
+def recorded_row(ctl, data, split, subjects, extra=(), label=""):
+    j = run(ctl, ["recorded", "--data", data, "--subjects", subjects, "--baseline",
+                  "tracking"] + sets(extra))
+    r = j["recorded"]
+    ratio = (r["median_displacement_at_impact_m"] / r["baseline_median_displacement_at_impact_m"]
+             if r["median_displacement_at_impact_m"] is not None and
+             r["baseline_median_displacement_at_impact_m"] else None)
+    return (
+        f"| recorded, {split} subjects ({subjects}){label} | falls: within the support radius at "
+        f"the recorded impact {r['within_support_radius_at_impact']} of {r['fall_trials']}, "
+        f"median {fmt(r['median_displacement_at_impact_m'])} m (tracking-only "
+        f"{fmt(r['baseline_median_displacement_at_impact_m'])} m, ratio {fmt(ratio, '.2f')});"
+        f" activities: FALL_GUARD in {r['activity_trials_fall_guard']} of "
+        f"{r['activity_trials']}, CAUTION in {r['activity_trials_caution']}; skipped "
+        f"{j['skipped']}; velocity RMSE in FALL_GUARD "
+        f"{fmt(j['velocity_rmse_after_alarm'], '.4f')} (IR) / "
+        f"{fmt(j['following_velocity_rmse'], '.4f')} (following) m/s; cycles beyond a force "
+        f"limit {j['force_violations']} | `{j['_cmd']}` |")
+
+
+def caution(ctl, data):
+    rows = ["| run | figures | command |", "|---|---|---|"]
+    rows.append(recorded_row(ctl, data, "validation", VALIDATION, ["caution.lstm=false"],
+                             ", CAUTION off"))
+    rows.append(recorded_row(ctl, data, "validation", VALIDATION, (), ", shipped"))
+    return rows
+
+
+def walking(ctl, data):
+    j = run(ctl, ["recorded", "--data", data, "--subjects", VALIDATION + "," + TEST, "--trials",
+                  "D01,D02,D03,D04"])
+    t, r = j["tiers"], j["recorded"]
+    return ["| figure | value |", "|---|---|",
+            f"| walking and jogging trials (D01-D04) played | {r['activity_trials']} "
+            f"(skipped {j['skipped']}) |",
+            f"| real walking played in TRACK (the trials themselves, not the walking before) | "
+            f"{t['tracked_hours']:.3f} h |",
+            f"| false FALL_GUARD | {t['false_fall_guard']} ({t['false_fall_guard_per_hour']:.2f} "
+            f"per hour; trials {r['activity_trials_fall_guard']}) |",
+            f"| CAUTION | {t['caution_entries']} episodes ({t['caution_entries_per_hour']:.1f} per "
+            f"hour), {100 * t['caution_time_fraction']:.2f} % of the walking time; trials "
+            f"{r['activity_trials_caution']} |",
+            f"| command | `{j['_cmd']}` |"]
 
 
 def main():
@@ -154,13 +218,15 @@ def main():
     ap.add_argument("--tuning-runs", type=int, default=100, help="runs per trigger/guard variant")
     ap.add_argument("--out", default="docs/fall_prevention_results.md")
     ap.add_argument("--data", default="../shared/data/sisfall")
-    ap.add_argument("--parts", default="triggers,guard,guard-fresh,accept")
+    ap.add_argument("--parts", default="triggers,guard,guard-fresh,accept,caution,walking")
+    ap.add_argument("--model", default="config/fall_model.bin",
+                    help="the model file the configuration uses (named in the output)")
     a = ap.parse_args()
     parts = a.parts.split(",")
     out = ["# Fall prevention: measured (generated by tools/fall_prevention.py; `make fall-eval`)",
            "", "Machine: the project's 2-core Debian 12 KVM guest. Everything is simulated "
            "(the in-process simulated walker); `recorded` plays real SisFall IMU recordings as "
-           "the patient's chest IMU.", ""]
+           "the patient's chest IMU.", "", f"Model: {model_line(a.model)}.", ""]
     if "triggers" in parts:
         out += ["## Triggers, alone and combined (tuning seeds "
                 f"{TUNING_SEED}-{TUNING_SEED + a.tuning_runs - 1})", ""] + \
@@ -177,6 +243,12 @@ def main():
     if "accept" in parts:
         out += ["## Acceptance: the shipped configuration, fresh seeds and held-out subjects", ""] \
             + accept(a.walkerctl, a.runs, a.data) + [""]
+    if "caution" in parts:
+        out += ["## What CAUTION buys on the recorded falls (validation subjects)", ""] + \
+            caution(a.walkerctl, a.data) + [""]
+    if "walking" in parts:
+        out += ["## False FALL_GUARD and CAUTION per hour of real walking (validation and test "
+                "subjects, D01-D04)", ""] + walking(a.walkerctl, a.data) + [""]
     with open(a.out, "w") as f:
         f.write("\n".join(out))
     print(f"fall_prevention: wrote {a.out}", file=sys.stderr)

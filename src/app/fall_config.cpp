@@ -7,6 +7,15 @@
 
 namespace walker::app {
 
+namespace {
+/// As the configuration file would write it: 0.6, not 0.600000.
+std::string number(double v) {
+  std::ostringstream s;
+  s << v;
+  return s.str();
+}
+}  // namespace
+
 predict::FallPredictorConfig FallConfig::predictorConfig() const {
   predict::FallPredictorConfig p;
   p.body_from_sensor = predict::bodyFromSensor(axes, mount_rpy_rad);
@@ -34,8 +43,8 @@ void checkFallConfig(ConfigReader& r, FallConfig& c) {
   if (auto e = c.axes.parse(entries); !e.empty()) r.fail("fall.axis_map: " + e);
   if (c.guard_threshold > 0.0 && c.caution_threshold > 0.0 &&
       !(c.caution_threshold < c.guard_threshold))
-    r.fail("fall.caution_threshold (" + std::to_string(c.caution_threshold) +
-           ") must be below fall.guard_threshold (" + std::to_string(c.guard_threshold) +
+    r.fail("fall.caution_threshold (" + number(c.caution_threshold) +
+           ") must be below fall.guard_threshold (" + number(c.guard_threshold) +
            "): CAUTION comes before FALL_GUARD");
 }
 
@@ -53,7 +62,7 @@ void applyFallThresholds(const FallConfig& c, predict::FallModel& model) {
   setThreshold(model.caution, c.caution_threshold);
   if (!(model.caution.threshold < model.guard.threshold)) {
     auto named = [](const char* key, double configured, double value) {
-      return std::string(key) + " (" + std::to_string(value) +
+      return std::string(key) + " (" + number(value) +
              (configured > 0.0 ? "" : ", the model file's") + ")";
     };
     throw ConfigError(named("fall.caution_threshold", c.caution_threshold, model.caution.threshold) +

@@ -750,3 +750,21 @@ set_tests_properties(cli.walkerd_metrics_reach_prometheus_and_pass_promtool PROP
 # the loop publishes its snapshots and the control socket's thread reads the counters.
 set_tests_properties(cli.walkerd_metrics_missing_folder_one_warning_counted_loop_unaffected
                      PROPERTIES LABELS threaded)
+
+# --- Issue 21: the tiers' thresholds in the configuration --------------------------------------
+# Outside [0, 1]: refused naming the key. CAUTION's at or above FALL_GUARD's: exit 2 naming both,
+# whether both are set or one is set against the model file's other.
+add_test(NAME cli.fall_threshold_outside_0_1_exits_2_naming_the_key
+         COMMAND ${EXPECT} 2 "fall.guard_threshold: must be >= 0 and <= 1, got 1.5" --
+                 $<TARGET_FILE:walkerd> --config ${CFG} --sim --fast --duration 1
+                 --set fall.guard_threshold=1.5)
+add_test(NAME cli.fall_caution_threshold_above_the_guards_exits_2_naming_both
+         COMMAND ${EXPECT} 2
+                 "fall.caution_threshold \\(0.6\\) must be below fall.guard_threshold \\(0.5\\)" --
+                 $<TARGET_FILE:walkerd> --config ${CFG} --sim --fast --duration 1
+                 --set fall.guard_threshold=0.5 --set fall.caution_threshold=0.6)
+add_test(NAME cli.fall_caution_threshold_above_the_models_guard_exits_2_naming_both
+         COMMAND ${EXPECT} 2
+                 "fall.caution_threshold \\(0.999\\) must be below fall.guard_threshold \\([0-9.]+, the model file's\\)" --
+                 $<TARGET_FILE:walkerd> --config ${CFG} --sim --fast --duration 1
+                 --set fall.caution_threshold=0.999)

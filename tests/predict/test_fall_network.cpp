@@ -125,6 +125,16 @@ ShippedFallNetwork::Input asInput(const std::vector<double>& x) {
   return in;
 }
 
+/// The largest |P − reference| over a sequence streamed through `net`.
+template <typename Net>
+double worstAgainst(Net& net, const std::vector<std::vector<double>>& xs,
+                    const std::vector<double>& ref) {
+  double worst = 0.0;
+  for (std::size_t t = 0; t < xs.size(); ++t)
+    worst = std::max(worst, std::abs(net.step(asInput(xs[t])) - ref[t]));
+  return worst;
+}
+
 TEST(FallNetwork, AConvolutionalFrontEndEqualsTheDoubleReference) {
   const auto flat = randomWeights(ConvNet::Weights::kCount, 21);
   ConvNet::Weights w;
@@ -133,10 +143,7 @@ TEST(FallNetwork, AConvolutionalFrontEndEqualsTheDoubleReference) {
   auto net = std::make_unique<ConvNet>(w);
   const auto xs = normalisedInputs(40, 22);
   const auto ref = testing::referenceEnsemble(flat, kConvShape, 1, xs);
-  double worst = 0.0;
-  for (std::size_t t = 0; t < xs.size(); ++t)
-    worst = std::max(worst, std::abs(net->step(asInput(xs[t])) - ref[t]));
-  EXPECT_LT(worst, 1e-5);
+  EXPECT_LT(worstAgainst(*net, xs, ref), 1e-5);
   net->reset();  // the ring is zero again: the same sequence gives the same outputs
   for (std::size_t t = 0; t < 5; ++t)
     EXPECT_NEAR(net->step(asInput(xs[t])), ref[t], 1e-5);
@@ -150,10 +157,7 @@ TEST(FallEnsemble, ThreeMembersSumTheirLogOddsInTheDoubleReference) {
   auto e = std::make_unique<Ensemble>(w);
   const auto xs = normalisedInputs(30, 24);
   const auto ref = testing::referenceEnsemble(flat, kConvShape, 3, xs);
-  double worst = 0.0;
-  for (std::size_t t = 0; t < xs.size(); ++t)
-    worst = std::max(worst, std::abs(e->step(asInput(xs[t])) - ref[t]));
-  EXPECT_LT(worst, 1e-5);
+  EXPECT_LT(worstAgainst(*e, xs, ref), 1e-5);
   walker::test::AllocationCounter counter;
   for (int i = 0; i < 100; ++i)
     e->step(asInput(xs[static_cast<std::size_t>(i) % xs.size()]));
