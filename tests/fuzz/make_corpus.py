@@ -93,8 +93,8 @@ def fall_model():
     # The shipped model's header and metadata with every weight 0.0 (finite: a valid model that
     # compresses to nothing in git), and the real file cut after its header (a truncated one).
     real = (ROOT / "config" / "fall_model.bin").read_bytes()
-    header = struct.unpack_from("<H", real, 10)[0]  # format 2: 192 bytes, counts at 132
-    n_weights, n_meta = struct.unpack_from("<II", real, 132)
+    header = struct.unpack_from("<H", real, 10)[0]  # format 3: 256 bytes, counts at 152
+    n_weights, n_meta = struct.unpack_from("<II", real, 152)
     meta = real[header + 4 * n_weights:header + 4 * n_weights + n_meta]
     body = real[:header] + bytes(4 * n_weights) + meta
     return {
