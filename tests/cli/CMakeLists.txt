@@ -173,6 +173,12 @@ if(EXISTS ${WALKER_SISFALL_DIR}/SE02.tar.xz AND EXISTS ${WALKER_SISFALL_DIR}/SA0
                    "^\\{\"trials\":48,\"falls\":0,\"adls\":48,\"tp\":0,\"fp\":[0-9]+,\"fn\":0,\"tn\":[0-9]+,\"precision\":[0-9.e-]+,\"sensitivity\":0\\.0,\"specificity\":[0-9.e-]+,\"f1\":[0-9.e-]+,\"lead_time_s\":\\{\"mean\":[0-9.e-]+,\"median\":[0-9.e-]+,\"min\":[0-9.e-]+,\"p10\":[0-9.e-]+,\"p25\":[0-9.e-]+,\"p75\":[0-9.e-]+,\"p90\":[0-9.e-]+\\},\"per_activity\":\\{\"D01\":\\{.*\"name\":\"walking slowly\"\\}.*\"per_trial\":\\[\\{\"file\":\"D01_SE02_R01.txt\",\"alarm_onsets_s\":\\["
                    -- ${CTL} eval-fall --data ${WALKER_SISFALL_DIR} --subjects SE02 --json
                    --model ${PROJECT_SOURCE_DIR}/config/fall_model.bin)
+  # Issue 21: the CAUTION tier beside FALL_GUARD's, with its own per-trial onsets.
+  add_test(NAME cli.eval_fall_json_has_both_tiers
+           COMMAND ${EXPECT} 0
+                   "\"caution\":\\{\"trials\":48,\"falls\":0,\"adls\":48,.*\"per_activity\":\\{\"D01\".*\"alarm_onsets_s\":\\[[^]]*\\],\"caution_onsets_s\":\\["
+                   -- ${CTL} eval-fall --data ${WALKER_SISFALL_DIR} --subjects SE02 --json
+                   --model ${PROJECT_SOURCE_DIR}/config/fall_model.bin)
   # A subject folder of plain .txt trials, one with a malformed line: reported with file and
   # line, and the evaluation goes on to the totals.
   set(SISFALL_SUBSET "rm -rf subset && mkdir -p subset && \
