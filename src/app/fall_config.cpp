@@ -65,10 +65,11 @@ void applyFallThresholds(const FallConfig& c, predict::FallModel& model) {
       return std::string(key) + " (" + number(value) +
              (configured > 0.0 ? "" : ", the model file's") + ")";
     };
-    throw ConfigError(named("fall.caution_threshold", c.caution_threshold, model.caution.threshold) +
-                      " must be below " +
-                      named("fall.guard_threshold", c.guard_threshold, model.guard.threshold) +
-                      ": CAUTION comes before FALL_GUARD");
+    throw ConfigError(
+        named("fall.caution_threshold", c.caution_threshold, model.caution.threshold) +
+        " must be below " +
+        named("fall.guard_threshold", c.guard_threshold, model.guard.threshold) +
+        ": CAUTION comes before FALL_GUARD");
   }
 }
 

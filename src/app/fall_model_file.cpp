@@ -77,7 +77,7 @@ predict::FallModel parseFallModel(std::span<const unsigned char> bytes, const st
   if (crc != stored_crc) r.fail("CRC mismatch: the file is corrupt");
 
   predict::FallModel m;
-  int* const shape[] = {&m.inputs, &m.hidden1,  &m.hidden2,    &m.attention,
+  int* const shape[] = {&m.inputs, &m.hidden1, &m.hidden2,    &m.attention,
                         &m.window, &m.classes, &m.feature_set};
   for (std::size_t i = 0; i < std::size(shape); ++i)
     *shape[i] = r.at<std::uint16_t>(kShape + 2 * i);

@@ -12,9 +12,9 @@
 #include <nlohmann/json.hpp>
 
 #include "commands.hpp"
+#include "walker/app/config_reader.hpp"
 #include "walker/app/fall_evaluation.hpp"
 #include "walker/app/fall_model_file.hpp"
-#include "walker/app/config_reader.hpp"
 #include "walker/app/walker_config.hpp"
 
 namespace walker::ctl {
@@ -26,7 +26,7 @@ struct Options {
   std::string config;  // empty: the configuration table's defaults (= config/walkerd.toml's)
   std::vector<std::string> overrides;
   std::string model = "config/fall_model.bin";  // with --config: that file's fall.model_file
-  std::string subjects;  // comma-separated
+  std::string subjects;                         // comma-separated
   bool json = false;
   bool quiet = false;
 };

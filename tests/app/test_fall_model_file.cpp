@@ -23,8 +23,8 @@ void put(std::vector<unsigned char>& b, std::size_t at, T v) {
 
 // Format 3's offsets (docs/fall_predictor.md, "Model file"), written out here on purpose: the
 // test checks the reader against the documented layout, not against the reader's constants.
-constexpr std::size_t kMembers = 30, kRate = 32, kGuard = 36, kCaution = 52, kMean = 68,
-                      kStd = 108, kTau = 148, kWeightCount = 152, kMetaBytes = 156, kWeights = 256;
+constexpr std::size_t kMembers = 30, kRate = 32, kGuard = 36, kCaution = 52, kMean = 68, kStd = 108,
+                      kTau = 148, kWeightCount = 152, kMetaBytes = 156, kWeights = 256;
 
 /// A valid file written independently of tools/fall/modelfile.py, from the documented layout.
 std::vector<unsigned char> validFile(std::uint16_t hidden1 = predict::kFallHidden1,
@@ -35,8 +35,15 @@ std::vector<unsigned char> validFile(std::uint16_t hidden1 = predict::kFallHidde
   std::memcpy(b.data(), kFallModelMagic, 8);
   put<std::uint16_t>(b, 8, 3);
   put<std::uint16_t>(b, 10, 256);
-  const std::uint16_t shape[10] = {10,          hidden1, 32, 32, 25, 2, feature_set,
-                                   predict::kFallConvChannels, predict::kFallConvKernel,
+  const std::uint16_t shape[10] = {10,
+                                   hidden1,
+                                   32,
+                                   32,
+                                   25,
+                                   2,
+                                   feature_set,
+                                   predict::kFallConvChannels,
+                                   predict::kFallConvKernel,
                                    predict::kFallMembers};
   for (int i = 0; i < 10; ++i)
     put<std::uint16_t>(b, 12 + 2 * static_cast<std::size_t>(i), shape[i]);
@@ -187,10 +194,10 @@ TEST(FallModelFile, AnotherEnsembleSizeIsAMismatchNamingTheShape) {
   auto b = validFile();
   put<std::uint16_t>(b, kMembers, predict::kFallMembers + 1);
   reseal(b);
-  EXPECT_NE(errorOf(b).find("ensemble members is " + std::to_string(predict::kFallMembers + 1) +
-                            ", this build is compiled for " +
-                            std::to_string(predict::kFallMembers)),
-            std::string::npos)
+  EXPECT_NE(
+      errorOf(b).find("ensemble members is " + std::to_string(predict::kFallMembers + 1) +
+                      ", this build is compiled for " + std::to_string(predict::kFallMembers)),
+      std::string::npos)
       << errorOf(b);
 }
 

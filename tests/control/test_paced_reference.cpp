@@ -140,7 +140,7 @@ TEST(PacedReference, CautionTightensTheLagPacing) {
     plain.step(0.06);
     careful.step(0.06, true);
   }
-  EXPECT_NEAR(plain.ref.rate(), 0.9, 1e-9);  // (0.15 − 0.06) / 0.10
+  EXPECT_NEAR(plain.ref.rate(), 0.9, 1e-9);    // (0.15 − 0.06) / 0.10
   EXPECT_NEAR(careful.ref.rate(), 0.3, 1e-9);  // (0.075 − 0.06) / (0.075 − 0.025)
 }
 

@@ -120,10 +120,10 @@ TEST(RiskTier, EachContextSourceRaisesCautionAtItsOwnThreshold) {
     double lag, gap, lean;
     std::uint8_t want;
   };
-  for (const Case c : {Case{0.04, 0.0, 0.1, 0}, Case{0.06, 0.0, 0.1, kSourceDisplacement},
-                       Case{0.0, 0.09, 0.1, kSourceSpeedGap}, Case{0.0, 0.0, 0.41, kSourceLean},
-                       Case{0.06, 0.09, 0.41,
-                            kSourceDisplacement | kSourceSpeedGap | kSourceLean}}) {
+  for (const Case c :
+       {Case{0.04, 0.0, 0.1, 0}, Case{0.06, 0.0, 0.1, kSourceDisplacement},
+        Case{0.0, 0.09, 0.1, kSourceSpeedGap}, Case{0.0, 0.0, 0.41, kSourceLean},
+        Case{0.06, 0.09, 0.41, kSourceDisplacement | kSourceSpeedGap | kSourceLean}}) {
     RiskTier r(p);
     RiskInput in = tracking();
     in.caution_alarm = true;  // disabled: not a source

@@ -81,8 +81,8 @@ struct NetShape {
 };
 
 inline NetShape shippedShape() {
-  return {kFallInputs,     kFallHidden1,      kFallHidden2,     kFallAttention,
-          kFallWindow,     kFallConvChannels, kFallConvKernel};
+  return {kFallInputs, kFallHidden1,      kFallHidden2,   kFallAttention,
+          kFallWindow, kFallConvChannels, kFallConvKernel};
 }
 
 /// One network of SPEC §4 (with issue 21's optional causal convolution) written out in double,
@@ -116,9 +116,9 @@ inline std::vector<double> referenceLogOdds(Flat& f, const NetShape& n,
     cb = f.take(n.conv);
   }
   const std::size_t l1_in = n.conv ? n.conv : n.in;
-  Lstm l1{f.take(4 * n.h1 * l1_in),  f.take(4 * n.h1 * n.h1),  f.take(4 * n.h1),
+  Lstm l1{f.take(4 * n.h1 * l1_in),  f.take(4 * n.h1 * n.h1),   f.take(4 * n.h1),
           std::vector<double>(n.h1), std::vector<double>(n.h1), n.h1};
-  Lstm l2{f.take(4 * n.h2 * n.h1),   f.take(4 * n.h2 * n.h2),  f.take(4 * n.h2),
+  Lstm l2{f.take(4 * n.h2 * n.h1),   f.take(4 * n.h2 * n.h2),   f.take(4 * n.h2),
           std::vector<double>(n.h2), std::vector<double>(n.h2), n.h2};
   const std::size_t d = n.d;
   const auto wq = f.take(d * n.h2), wk = f.take(d * n.h2), wv = f.take(d * n.h2);

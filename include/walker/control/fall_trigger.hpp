@@ -63,7 +63,7 @@ struct FallTriggerInput {
   Vec3 walker_pose = Vec3::Zero();
   Vec3 walker_velocity = Vec3::Zero();
   bool lean_fresh = false;  // a fresh IMU and a finite tilt from the fall predictor
-  double lean_rad = 0.0;     // FallPredictor::tilt()
+  double lean_rad = 0.0;    // FallPredictor::tilt()
 };
 
 class FallTrigger {

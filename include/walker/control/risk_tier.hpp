@@ -49,13 +49,13 @@ struct CautionParams {
 
 struct RiskInput {
   double dt_s = 0.01;
-  bool acting = false;          // TRACK or ACTIVE: a tier can act
-  bool leading = false;         // ACTIVE: the patient leads, the lag and the speed gap are no sign
-  bool guard_mode = false;      // the supervisor is in FALL_GUARD
+  bool acting = false;      // TRACK or ACTIVE: a tier can act
+  bool leading = false;     // ACTIVE: the patient leads, the lag and the speed gap are no sign
+  bool guard_mode = false;  // the supervisor is in FALL_GUARD
   std::uint8_t guard_sources = 0;  // the fall trigger's sources this cycle (FallSource bits)
-  bool caution_alarm = false;   // the fall predictor's CAUTION alarm
-  bool imu_fresh = false;       // a fresh, finite IMU sample within its timeout
-  double lag_m = 0.0;           // FallTrigger::lag(), speedGap(), lean()
+  bool caution_alarm = false;      // the fall predictor's CAUTION alarm
+  bool imu_fresh = false;          // a fresh, finite IMU sample within its timeout
+  double lag_m = 0.0;              // FallTrigger::lag(), speedGap(), lean()
   double speed_gap_mps = 0.0;
   double lean_rad = 0.0;
   bool lean_valid = false;

@@ -18,7 +18,7 @@ class FallFeatures {
  public:
   static constexpr int kRaw = 6;
   static constexpr int kChannels = 10;
-  static constexpr int kFeatureSet = 1;      // what the model file names it (formats 2, 3)
+  static constexpr int kFeatureSet = 1;  // what the model file names it (formats 2, 3)
   static constexpr int kTiltChannel = 9;
   static constexpr double kTiltTauS = 0.25;  // s: slower than a step, faster than a fall
   using Raw = Eigen::Matrix<double, kRaw, 1>;

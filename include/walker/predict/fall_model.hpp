@@ -17,7 +17,7 @@ namespace walker::predict {
 // 50 Hz model rate; issue 21: an optional convolutional front end and an ensemble of members).
 // Changing them means retraining with the same sizes (tools/train_fall.py's defaults).
 inline constexpr int kFallInputs = FallFeatures::kChannels;  // fall_features.hpp
-inline constexpr int kFallConvChannels = 0;                   // 0: no convolutional front end
+inline constexpr int kFallConvChannels = 0;                  // 0: no convolutional front end
 inline constexpr int kFallConvKernel = 0;
 inline constexpr int kFallHidden1 = 32;
 inline constexpr int kFallHidden2 = 32;
@@ -52,10 +52,10 @@ struct FallModel {
   int members = kFallMembers;
   int feature_set = FallFeatures::kFeatureSet;
   double tilt_tau_s = FallFeatures::kTiltTauS;
-  double rate_hz = 50.0;  // model steps per second
-  FallAlarmParams guard;  // FALL_GUARD's operating point: FALL_PREDICTED
+  double rate_hz = 50.0;                           // model steps per second
+  FallAlarmParams guard;                           // FALL_GUARD's operating point: FALL_PREDICTED
   FallAlarmParams caution{0.25, 0.0, 0.125, 1.0};  // CAUTION's: a lower threshold
-  std::array<double, kFallInputs> mean{};  // per-channel normalisation: (x − mean) / std
+  std::array<double, kFallInputs> mean{};          // per-channel normalisation: (x − mean) / std
   std::array<double, kFallInputs> std = [] {
     std::array<double, kFallInputs> ones{};
     ones.fill(1.0);

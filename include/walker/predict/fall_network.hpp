@@ -116,7 +116,8 @@ class FallNetwork {
         return lstm1_.step(conv_.step(x));
       else
         return lstm1_.step(x);
-    }();
+    }
+    ();
     const auto& h2 = lstm2_.step(h1);
     const auto& context = attention_.step(h2);
     logits_.noalias() = fc_w_ * context;

@@ -40,13 +40,13 @@ const char* toString(FallStatus s) noexcept;
 
 struct FallUpdate {
   FallStatus status = FallStatus::kAbsorbed;
-  int steps = 0;             // model steps run on this sample
-  float probability = 0.0F;  // P(fall imminent) after the latest step
-  bool alarm = false;        // FALL_PREDICTED
-  bool onset = false;        // the alarm was raised on this sample
+  int steps = 0;               // model steps run on this sample
+  float probability = 0.0F;    // P(fall imminent) after the latest step
+  bool alarm = false;          // FALL_PREDICTED
+  bool onset = false;          // the alarm was raised on this sample
   bool caution = false;        // P at CAUTION's operating point
   bool caution_onset = false;  // it was raised on this sample
-  std::int64_t t_ns = 0;     // the sample's time
+  std::int64_t t_ns = 0;       // the sample's time
 };
 
 struct FallCounters {

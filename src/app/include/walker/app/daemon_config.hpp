@@ -9,8 +9,8 @@
 
 #include "walker/control/fall_trigger.hpp"
 #include "walker/control/paced_reference.hpp"
-#include "walker/control/risk_tier.hpp"
 #include "walker/control/reference_join.hpp"
+#include "walker/control/risk_tier.hpp"
 
 namespace walker::app {
 

@@ -24,7 +24,7 @@ struct FallTrialResult {
   std::string file;
   bool fall = false;
   double duration_s = 0.0;
-  double impact_s = 0.0;               // fall trials
+  double impact_s = 0.0;                 // fall trials
   std::vector<double> alarm_onsets_s;    // FALL_GUARD tier: one per episode, from the file's start
   std::vector<double> caution_onsets_s;  // CAUTION or higher: one per episode
   predict::TrialScore score;             // by the FALL_GUARD tier's first onset
@@ -50,9 +50,9 @@ FallTrialResult evaluateTrial(predict::FallPredictor& predictor, const SisFallTr
 
 struct FallEvaluation {
   std::vector<FallTrialResult> trials;
-  predict::FallMetrics totals;  // the FALL_GUARD tier
+  predict::FallMetrics totals;                               // the FALL_GUARD tier
   std::map<std::string, predict::FallMetrics> per_activity;  // "F01" → its trials' metrics
-  predict::FallMetrics caution_totals;                        // CAUTION or higher
+  predict::FallMetrics caution_totals;                       // CAUTION or higher
   std::map<std::string, predict::FallMetrics> caution_per_activity;
   std::vector<std::string> notes;  // skipped files, malformed lines
 };

@@ -28,17 +28,17 @@ inline constexpr std::size_t kFallModelHeaderBytes = 256;
 
 /// Format 3's header offsets (docs/fall_predictor.md, "Model file"; tools/fall/modelfile.py).
 namespace fall_file {
-inline constexpr std::size_t kShape = 12;        // u16 × 7: inputs … classes, feature set
+inline constexpr std::size_t kShape = 12;         // u16 × 7: inputs … classes, feature set
 inline constexpr std::size_t kConvChannels = 26;  // u16
 inline constexpr std::size_t kConvKernel = 28;    // u16
 inline constexpr std::size_t kMembers = 30;       // u16
 inline constexpr std::size_t kRate = 32;          // f32
-inline constexpr std::size_t kGuard = 36;    // f32 × 4: threshold, debounce, release thr., s
-inline constexpr std::size_t kCaution = 52;  // f32 × 4, the same for CAUTION
-inline constexpr std::size_t kMean = 68;     // f32 × 10
-inline constexpr std::size_t kStd = 108;     // f32 × 10
-inline constexpr std::size_t kTiltTau = 148;       // f32
-inline constexpr std::size_t kWeightCount = 152;   // u32
+inline constexpr std::size_t kGuard = 36;         // f32 × 4: threshold, debounce, release thr., s
+inline constexpr std::size_t kCaution = 52;       // f32 × 4, the same for CAUTION
+inline constexpr std::size_t kMean = 68;          // f32 × 10
+inline constexpr std::size_t kStd = 108;          // f32 × 10
+inline constexpr std::size_t kTiltTau = 148;      // f32
+inline constexpr std::size_t kWeightCount = 152;  // u32
 inline constexpr std::size_t kMetadataBytes = 156;  // u32
 }  // namespace fall_file
 

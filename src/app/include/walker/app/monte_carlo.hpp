@@ -20,22 +20,22 @@ inline constexpr double kNoTime = std::numeric_limits<double>::quiet_NaN();
 
 struct FallRun {
   std::uint64_t seed = 0;
-  std::string event = "none";      // the incoordination's kind (none, fatigue, stumble, recorded)
-  double event_s = kNoTime;        // its onset
-  double alarm_s = kNoTime;        // the first cycle the fall trigger was active (any mode)
-  std::uint8_t alarm_sources = 0;  // control::FallSource bits at that cycle
-  double guard_s = kNoTime;        // FALL_GUARD entered
-  double caution_s = kNoTime;      // the first cycle at CAUTION or higher (issue 21)
+  std::string event = "none";        // the incoordination's kind (none, fatigue, stumble, recorded)
+  double event_s = kNoTime;          // its onset
+  double alarm_s = kNoTime;          // the first cycle the fall trigger was active (any mode)
+  std::uint8_t alarm_sources = 0;    // control::FallSource bits at that cycle
+  double guard_s = kNoTime;          // FALL_GUARD entered
+  double caution_s = kNoTime;        // the first cycle at CAUTION or higher (issue 21)
   std::uint8_t caution_sources = 0;  // the risk tier's sources at that cycle
   // The graded response while the walker tracks (TRACK or ACTIVE), from event_start_s on (a
   // recorded case: its event trial, not the walking played before it; else the whole run).
-  double tracked_s = 0.0;        // time in TRACK or ACTIVE
-  double caution_time_s = 0.0;   // of which at CAUTION
-  int caution_entries = 0;       // CAUTION episodes begun
-  bool guard_after_start = false;  // FALL_GUARD entered after event_start_s
-  bool fell = false;               // the simulator's ground truth: balance lost
-  double onset_s = kNoTime;        // balance lost
-  double impact_s = kNoTime;       // chest on the ground
+  double tracked_s = 0.0;                     // time in TRACK or ACTIVE
+  double caution_time_s = 0.0;                // of which at CAUTION
+  int caution_entries = 0;                    // CAUTION episodes begun
+  bool guard_after_start = false;             // FALL_GUARD entered after event_start_s
+  bool fell = false;                          // the simulator's ground truth: balance lost
+  double onset_s = kNoTime;                   // balance lost
+  double impact_s = kNoTime;                  // chest on the ground
   double max_relative_displacement_m = 0.0;   // |patient − support point|, the whole run
   double displacement_at_impact_m = kNoTime;  // recorded: at the recording's impact
   double max_force_n = 0.0;
@@ -96,8 +96,8 @@ struct FallSummary {
   int within_radius = 0;  // displacement at impact within the support radius
   double median_displacement_at_impact_m = kNoTime;
   double baseline_median_displacement_at_impact_m = kNoTime;
-  int activity_runs = 0;   // recorded runs without a fall in the recording
-  int activity_guard = 0;  // of which entered FALL_GUARD
+  int activity_runs = 0;     // recorded runs without a fall in the recording
+  int activity_guard = 0;    // of which entered FALL_GUARD
   int activity_caution = 0;  // of which reached CAUTION (or higher) in their event trial
   // The tiers over every run (issue 21): runs with CAUTION or higher, those without an event;
   // the tracked time from each run's event start, the CAUTION time and episodes in it, and the
