@@ -86,7 +86,8 @@ TEST(FallModelFile, TheShippedModelLoadsAndFitsThisBuild) {
   EXPECT_NE(m.metadata.find("\"split\""), std::string::npos);  // provenance travels with it
   EXPECT_NO_THROW(predict::FallPredictor(m, {}));
   std::ifstream f(kShipped, std::ios::binary | std::ios::ate);
-  EXPECT_LE(static_cast<long>(f.tellg()), 256 << 10);  // issue 14: ≤ 256 KiB
+  // Issue 14 bounded one network at 256 KiB; issue 21 ships four members (67 848 bytes each).
+  EXPECT_LE(static_cast<long>(f.tellg()), 320 << 10);
 }
 
 TEST(FallModelFile, AnIndependentlyWrittenFileParses) {

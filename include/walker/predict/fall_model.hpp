@@ -23,7 +23,7 @@ inline constexpr int kFallHidden1 = 32;
 inline constexpr int kFallHidden2 = 32;
 inline constexpr int kFallAttention = 32;
 inline constexpr int kFallWindow = 25;
-inline constexpr int kFallMembers = 1;
+inline constexpr int kFallMembers = 4;
 using FallMemberNetwork = FallNetwork<kFallInputs, kFallHidden1, kFallHidden2, kFallAttention,
                                       kFallWindow, kFallConvChannels, kFallConvKernel>;
 using ShippedFallNetwork = FallEnsemble<kFallMembers, FallMemberNetwork>;
