@@ -30,6 +30,7 @@ set(WALKER_FUZZ_SOURCES
     src/lib/protocol/witmotion.cpp
     hal/hmac_sha256.cpp
     hal/io_result.cpp
+    hal/process_info.cpp
     hal/serial_port.cpp
     hal/udp_socket.cpp
     src/lib/model/robot_model.cpp
@@ -40,6 +41,7 @@ set(WALKER_FUZZ_SOURCES
     src/lib/control/force_limits.cpp
     src/lib/control/mpc_controller.cpp
     src/lib/control/paced_reference.cpp
+    src/lib/control/risk_tier.cpp
     src/lib/control/tracking_controller.cpp
     src/lib/predict/embedding.cpp
     src/lib/predict/fall_model.cpp
@@ -72,6 +74,7 @@ set(WALKER_FUZZ_SOURCES
     src/app/psr_config.cpp
     src/app/fall_model_file.cpp
     src/app/ilc_store.cpp
+    src/app/replace_file.cpp
     src/app/qp_json.cpp)
 list(TRANSFORM WALKER_FUZZ_SOURCES PREPEND ${PROJECT_SOURCE_DIR}/)
 add_library(walker_fuzz_code STATIC ${WALKER_FUZZ_SOURCES})
