@@ -27,6 +27,7 @@
 #include <nlohmann/json.hpp>
 
 #include "child_process.hpp"
+#include "other_user.hpp"
 #include "walker/app/control_client.hpp"
 #include "walker/hal/unix_socket.hpp"
 
@@ -494,12 +495,12 @@ std::vector<std::string> askAs(uid_t uid, gid_t gid, const std::vector<gid_t>& g
 }
 
 /// walkerctl's own client (requestDaemon) as `uid`: a forked child sets its credentials and
-/// execs `walkerctl --socket PATH REQUEST` — exec, not the client in the child itself, for the
-/// reason askRaw() gives. Returns walkerctl's first line of output (stdout and stderr; in a
-/// sanitizer build LeakSanitizer adds lines of its own: it cannot run with the effective uid
-/// changed).
-std::string walkerctlAs(uid_t uid, gid_t gid, const std::string& path, const std::string& request) {
-  const std::string exe = std::string(WALKER_BINARY_DIR) + "/bin/walkerctl";
+/// execs `EXE --socket PATH REQUEST` (EXE: a ReachableCopy of walkerctl) — exec, not the client
+/// in the child itself, for the reason askRaw() gives. Returns walkerctl's first line of output
+/// (stdout and stderr; in a sanitizer build LeakSanitizer adds lines of its own: it cannot run
+/// with the effective uid changed).
+std::string walkerctlAs(const std::string& exe, uid_t uid, gid_t gid, const std::string& path,
+                        const std::string& request) {
   std::vector<std::string> args = {exe, "--socket", path, request};
   std::vector<char*> argv;
   for (auto& a : args)
@@ -641,13 +642,16 @@ TEST_F(PeerCredentialTest, TheDaemonsOwnUserMayMoveAnotherUserMayNot) {
 TEST_F(PeerCredentialTest, TheClientExplainsAPermissionDeniedConnect) {
   options.group.clear();
   options.mode = 0660;  // root:root 0660: uid 65534 may not even connect
+  // uid 65534 execs a copy: the build tree may be closed to it (a checkout under /root).
+  const test::ReachableCopy walkerctl(std::string(WALKER_BINARY_DIR) + "/bin/walkerctl");
+  if (walkerctl.path().empty()) GTEST_SKIP() << walkerctl.error();
   start();
-  EXPECT_EQ(walkerctlAs(kNobody, kNogroup, options.path, "status"),
+  EXPECT_EQ(walkerctlAs(walkerctl.path(), kNobody, kNogroup, options.path, "status"),
             "walkerctl: permission denied on the control socket " + options.path +
                 " (owner root, group root, mode 0660): run as root or as a member of group "
                 "root\n");
   ASSERT_EQ(::chmod(dir.c_str(), 0700), 0);
-  EXPECT_EQ(walkerctlAs(kNobody, kNogroup, options.path, "status"),
+  EXPECT_EQ(walkerctlAs(walkerctl.path(), kNobody, kNogroup, options.path, "status"),
             "walkerctl: permission denied on the control socket " + options.path +
                 " (its directory is closed to this user: run as root or as walkerd's group)\n");
   EXPECT_EQ(server->stats().accepted, 0u);

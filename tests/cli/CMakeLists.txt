@@ -569,6 +569,14 @@ foreach(check refused nonroot)
   set_tests_properties(cli.walkerd_unit_${check} PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 300
                        REQUIRED_FILES $<TARGET_FILE:refuse_syscalls>)
 endforeach()
+# Issue 24: those tests and the other privilege-dropping ones (a child as uid 65534) once more
+# with the checkout and the build tree under a root-only 0700 folder, as a clone under /root is
+# (tests/cli/under_private_folder.sh: a private mount namespace, the same paths).
+add_test(NAME cli.privilege_tests_pass_under_a_private_folder
+         COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/under_private_folder.sh ${PROJECT_SOURCE_DIR}
+                 ${PROJECT_BINARY_DIR})
+set_tests_properties(cli.privilege_tests_pass_under_a_private_folder PROPERTIES
+                     SKIP_RETURN_CODE 77 TIMEOUT 300)
 add_test(NAME cli.walkersim_unknown_tty_group_exits_2_naming_the_key
          COMMAND ${EXPECT} 2 "walkersim.tty_group: group \"walker-no-such-group\": no such group"
                  -- $<TARGET_FILE:walkersim> --config ${CFG} --seconds 1

@@ -12,7 +12,9 @@ under a system-call filter. One check per invocation, each a ctest test:
                          SupplementaryGroups=) opens them; killed with SIGKILL (its exclusive
                          flags left on the ptys) it is started again and reconnects, and after a
                          clean stop too; walkersim as a user outside the group exits 1 naming
-                         walkersim.tty_group. Skipped (77) without root.
+                         walkersim.tty_group. Skipped (77) without root. The programs and the
+                         configuration are run from copies in a world-searchable temporary
+                         folder, so that nobody reaches them wherever the checkout is.
 
 BIN is the folder of walkerd, walkerctl, walkersim and refuse_syscalls.
 """
@@ -27,6 +29,7 @@ import stat
 import struct
 import subprocess
 import sys
+import tempfile
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "..", "tools"))
@@ -105,9 +108,33 @@ def check_nonroot(bin_dir, cfg, work):
         nobody = pwd.getpwnam("nobody")
     except KeyError as e:
         skip(f"no {e} on this system")
-    for path in (bin_dir + "/walkerd", cfg, work + "/x"):
-        if not reachable_by(path, nobody.pw_uid, nobody.pw_gid):
-            skip(f"user nobody cannot reach {path} (a folder above it is not searchable)")
+    stage = staged(bin_dir, cfg, nobody)
+    try:
+        run_nonroot(os.path.join(stage, "bin"), os.path.join(stage, "config", os.path.basename(cfg)),
+                    os.path.join(stage, "work"), dialout, nobody)
+    finally:
+        shutil.rmtree(stage, ignore_errors=True)
+
+
+def staged(bin_dir, cfg, user):
+    """A world-searchable temporary folder with copies of the programs and of the configuration's
+    folder (the model file is found beside it), and a work folder: what `user` must exec and read,
+    reachable from any checkout location — a build tree under /root or a 0700 home is closed to
+    every other user (issue 24). Skipped when the temporary folder itself is closed to `user`."""
+    stage = tempfile.mkdtemp(prefix="walkerd-nonroot-")
+    os.chmod(stage, 0o755)
+    os.makedirs(os.path.join(stage, "bin"))
+    for program in ("walkerd", "walkerctl", "walkersim"):
+        shutil.copy2(os.path.join(bin_dir, program), os.path.join(stage, "bin", program))
+    shutil.copytree(os.path.dirname(os.path.abspath(cfg)), os.path.join(stage, "config"))
+    os.makedirs(os.path.join(stage, "work"))
+    if not reachable_by(os.path.join(stage, "work", "x"), user.pw_uid, user.pw_gid):
+        shutil.rmtree(stage, ignore_errors=True)
+        skip(f"user {user.pw_name} cannot reach the temporary folder {stage} (TMPDIR is closed)")
+    return stage
+
+
+def run_nonroot(bin_dir, cfg, work, dialout, nobody):
     # nobody's own folder: its lock files, control socket and a copy of the key it may read.
     home = os.path.join(work, "nobody")
     os.makedirs(home, exist_ok=True)
