@@ -71,15 +71,8 @@ def held_out(kind: str, z: np.ndarray, y: np.ndarray, subjects: np.ndarray) -> n
 def main() -> int:
     root = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
     args = train_fall.parse_args(root)
-    if not args.members_from:
-        sys.exit("fall_calibrations: --members-from FILE[,FILE…] (member files of make train)")
-    data = train_fall.prepare(args)
-    val = data["split"]["validation"]
-    members = [m for path in args.members_from.split(",")
-               for m in train_fall.load_members(path, args)]
-    nets = [train_fall.member_net(m) for m in members]
-    z, y, subjects = labelled_steps(
-        val, train_fall.ensemble_logits(nets, val, data["mean"], data["std"], args), args)
+    val, z = train_fall.validation_logits(args, "fall_calibrations")
+    z, y, subjects = labelled_steps(val, z, args)
     print("| calibration | ECE, leave one subject out | middle bins, mean P → fraction positive |")
     print("|---|---|---|")
     for kind in ("platt", "temperature", "isotonic"):

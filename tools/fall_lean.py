@@ -29,14 +29,7 @@ from fall.report import fmt, labelled_steps, platt_fit  # noqa: E402
 def main() -> int:
     root = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
     args = train_fall.parse_args(root)
-    if not args.members_from:
-        sys.exit("fall_lean: --members-from FILE[,FILE…] (member files of make train)")
-    data = train_fall.prepare(args)
-    val = data["split"]["validation"]
-    members = [m for path in args.members_from.split(",")
-               for m in train_fall.load_members(path, args)]
-    nets = [train_fall.member_net(m) for m in members]
-    z = train_fall.ensemble_logits(nets, val, data["mean"], data["std"], args)
+    val, z = train_fall.validation_logits(args, "fall_lean")
     fit = platt_fit(*labelled_steps(val, z, args)[:2])
     probs = train_fall.probabilities(z, fit["scale"], fit["offset"])
     tilts = [features.features(t["x"][None], 50)[0][:, features.CHANNELS - 1] for t in val]

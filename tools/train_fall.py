@@ -165,6 +165,18 @@ def ensemble_logits(nets: list[FallNet], trials, mean, std, args) -> list[np.nda
     return [np.mean([p[i] for p in per], axis=0) for i in range(len(trials))]
 
 
+def validation_logits(args, tool: str):
+    """The validation trials and the ensemble's mean log-odds on them, from the member files of
+    --members-from: what the analysis tools (fall_lean.py, fall_calibrations.py) start from."""
+    if not args.members_from:
+        sys.exit(f"{tool}: --members-from FILE[,FILE…] (member files of make train)")
+    data = prepare(args)
+    val = data["split"]["validation"]
+    members = [m for path in args.members_from.split(",") for m in load_members(path, args)]
+    nets = [member_net(m) for m in members]
+    return val, ensemble_logits(nets, val, data["mean"], data["std"], args)
+
+
 def combine(args, data: dict, members: list[dict]) -> int:
     """The ensemble: calibrated on the validation subjects (Platt on the members' mean
     log-odds, folded into every member), both tiers' points chosen by the product rule on what
