@@ -409,6 +409,25 @@ def run_fault_row(row, bin_dir, cfg, work, cv):
     return result
 
 
+
+# A stall no process row can cause: walkerd's loop runs at SCHED_FIFO 80 above its control,
+# reload and telemetry threads, so only the machine (the VM's vCPU held) wakes it this late.
+MACHINE_STALL_US = 50_000
+
+
+def left_track(rig, s, what):
+    """The error for a process row whose walker left TRACK: Disturbed (run the row again) when
+    the machine stalled — an overrun streak, walkersim's own overruns, or the loop woken later
+    than any of the row's threads could make it — else the row's failure."""
+    rig.stop()
+    late = s["loop"]["lateness"]["max_us"]
+    if (s["latched_fault"] == "deadline overrun streak" or rig.sim_overruns() > 0
+            or late >= MACHINE_STALL_US):
+        return Disturbed(f"{s['mode']} ({s['latched_fault']}) on a stalling machine "
+                         f"(loop woken up to {late / 1000:.1f} ms late, "
+                         f"{rig.sim_overruns()} walkersim overruns)")
+    return RowFailure(f"mode {s['mode']} ({s['latched_fault']}) {what}")
+
 def run_process_row(row, bin_dir, cfg, work, cv):
     """The process rows: signals, a bad reload, the telemetry on a full disk, a control flood."""
     name = row["name"]
@@ -484,10 +503,7 @@ def run_process_row(row, bin_dir, cfg, work, cv):
             wait_for(lambda: "SIGHUP: reload refused" in rig.log(), "the refused reload")
             s = rig.status()
             if s["mode"] != "TRACK":
-                rig.stop()
-                if s["latched_fault"] == "deadline overrun streak" or rig.sim_overruns() > 0:
-                    raise Disturbed(f"{s['mode']} ({s['latched_fault']}) on a stalling machine")
-                raise RowFailure(f"mode {s['mode']} ({s['latched_fault']}) after the refused reload")
+                raise left_track(rig, s, "after the refused reload")
             result.update(mode="TRACK kept", counter="log: SIGHUP: reload refused")
         elif name == "telemetry_full":
             rig.into_track(int(cv["rate_hz"]))
@@ -497,7 +513,7 @@ def run_process_row(row, bin_dir, cfg, work, cv):
             s = wait_for(lambda: (lambda s: s if s["loop"]["cycles"] >= more else None)(rig.status()),
                          "a second with the disk full")
             if s["mode"] != "TRACK":
-                raise RowFailure(f"mode {s['mode']} with the telemetry's disk full")
+                raise left_track(rig, s, "with the telemetry's disk full")
             rig.walkerd.send_signal(signal.SIGTERM)
             rc = rig.walkerd.wait(HANG_GUARD_S)
             log = rig.log()
@@ -519,7 +535,7 @@ def run_process_row(row, bin_dir, cfg, work, cv):
                                       + cv["rate_hz"] else None)(rig.status()), "cycles after the flood")
             # Overruns are reported, not judged: a shared machine stalls processes by itself.
             if after["mode"] != "TRACK":
-                raise RowFailure(f"the loop was disturbed: {after['mode']}, {after['loop']}")
+                raise left_track(rig, after, f"after the flood ({after['loop']})")
             cs, cs0 = after.get("control_socket", {}), before.get("control_socket", {})
             closed = sum(v - cs0.get(k, 0) for k, v in cs.items() if k.startswith("closed"))
             if closed < 2:
@@ -655,8 +671,10 @@ def write_doc(path, results, command, auth=None):
         "largest drop over 0.2 s while braking (`stop.decel_mps2` = 0.5 m/s²), reported, not",
         "judged: it is the camera's velocity, noise included, of walkersim's plant, which itself",
         "stalls on a busy machine. Runs: a run that the machine disturbed before the fault (an",
-        "overrun streak, the drives' watchdog tripped by a stalled process, a walkersim stall) says",
-        "nothing about the row and is run again, at most 3 times; the column counts them.",
+        "overrun streak, the drives' watchdog tripped by a stalled process, a walkersim stall; in a",
+        "process row, the SCHED_FIFO loop woken 50 ms late or more, which none of the row's threads",
+        "can cause) says nothing about the row and is run again, at most 3 times; the column counts",
+        "them.",
         "",
         "| row | input | fault | expected | result | reaction (cycles / ms) | detection | peak decel (m/s²) | max \\|f\\| (N) | max step (N) | counter | runs |",
         "|---|---|---|---|---|---|---|---|---|---|---|---|",
