@@ -10,8 +10,9 @@
 # covered by an empty tmpfs of mode 0700, root's, and the tree itself is bound back at the same
 # path through it — every path stays what the binaries have compiled in, and uid 65534 can no
 # longer pass. Checked first: nobody cannot reach BUILD/bin/walkerctl there. Then each test
-# program's privilege-dropping tests, which must pass and not skip. Skipped (77) without root or
-# without the means (unshare, setpriv, a mount namespace).
+# program's privilege-dropping tests, which must pass and not skip (but for a skip a sanitizer
+# build makes on purpose). Skipped (77) without root or without the means (unshare, setpriv, a
+# mount namespace).
 set -euo pipefail
 
 src=$(realpath "$1")
@@ -41,6 +42,8 @@ above=$(dirname "$top")
 stage_base=/run
 [[ $above == /run || $above == /run/* ]] && stage_base=/dev/shm
 stage=$(mktemp -d "$stage_base/walker-private-XXXXXX")
+# The staging folder is the host's (only the mounts are private): gone when this ends.
+trap 'umount "$stage" 2>/dev/null; rmdir "$stage" 2>/dev/null' EXIT
 mount --bind "$top" "$stage"
 mount -t tmpfs -o mode=0700,uid=0,gid=0,size=1m walker-private "$above"
 mkdir -p "$top"
@@ -73,8 +76,8 @@ for check in "${checks[@]}"; do
     cat "$log"
     echo "under_private_folder: FAIL: $program --gtest_filter=$filter" >&2
     failed=1
-  elif grep -q '^\[  SKIPPED \]' "$log"; then
-    grep '^\[  SKIPPED \]\|Skipped' "$log" || true
+  elif grep -q '^\[  SKIPPED \]' "$log" && ! grep -qi 'sanitizer' "$log"; then
+    grep -A1 'Skipped$' "$log" || true
     echo "under_private_folder: FAIL: $program skipped a test here (it must run)" >&2
     failed=1
   else
