@@ -5,13 +5,14 @@
 #include <filesystem>
 #include <system_error>
 
-#include "child_process.hpp"
-
 namespace walker::test {
 
 namespace fs = std::filesystem;
 
-bool reachableBy(const std::string& path, uid_t uid, gid_t gid) {
+namespace {
+
+/// Whether every folder above `path` lets uid:gid through (others' x, its group's x, or owned).
+bool reachableBy(const fs::path& path, uid_t uid, gid_t gid) {
   for (fs::path d = fs::absolute(path).parent_path();; d = d.parent_path()) {
     struct stat st {};
     if (::stat(d.c_str(), &st) != 0) return false;
@@ -22,33 +23,26 @@ bool reachableBy(const std::string& path, uid_t uid, gid_t gid) {
   }
 }
 
+}  // namespace
+
 ReachableCopy::ReachableCopy(const std::string& file) {
-  folder_ = makeTempDir("reachable");
-  if (folder_.empty()) {
-    error_ = "cannot make a temporary folder";
-    return;
-  }
-  const std::string copy = folder_ + "/" + fs::path(file).filename().string();
+  const fs::path copy = folder_.path() / fs::path(file).filename();
   std::error_code ec;
   fs::copy_file(file, copy, ec);
   if (ec) {
     error_ = "cannot copy " + file + ": " + ec.message();
     return;
   }
-  if (::chmod(folder_.c_str(), 0755) != 0 || ::chmod(copy.c_str(), 0755) != 0) {
-    error_ = "cannot open " + folder_ + " to other users";
+  if (::chmod(folder_.path().c_str(), 0755) != 0 || ::chmod(copy.c_str(), 0755) != 0) {
+    error_ = "cannot open " + folder_.path().string() + " to other users";
     return;
   }
   if (!reachableBy(copy, 65534, 65534)) {
-    error_ = "the temporary folder " + folder_ + " is closed to other users (TMPDIR)";
+    error_ =
+        "the temporary folder " + folder_.path().string() + " is closed to other users (TMPDIR)";
     return;
   }
-  path_ = copy;
-}
-
-ReachableCopy::~ReachableCopy() {
-  std::error_code ignored;
-  if (!folder_.empty()) fs::remove_all(folder_, ignored);
+  path_ = copy.string();
 }
 
 }  // namespace walker::test
