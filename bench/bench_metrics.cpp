@@ -22,7 +22,8 @@ daemon::StatusSnapshot snapshot() {
   s.mode = 1;
   s.imu_age_s = 0.0025;
   s.drive_age_s = 0.004;
-  s.udp_received = s.udp_accepted = 61728;
+  s.udp_roles[0].received = s.udp_roles[0].accepted = 30864;
+  s.udp_roles[1].received = s.udp_roles[1].accepted = 30864;
   s.lateness = {123456, 12288, 50176, 120832, 250000, 2000000000};
   s.compute = {123456, 46080, 79872, 155736, 155736, 6000000000};
   return s;

@@ -5,6 +5,7 @@
 #include <sys/socket.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <cerrno>
 
 namespace walker::hal {
@@ -69,6 +70,44 @@ std::string UdpSocket::bind(const Endpoint& local) {
     return describeErrno(toString(local), e);
   }
   return {};
+}
+
+std::string UdpSocket::bind(const Endpoint& local, const UdpReceiveOptions& o) {
+  if (auto e = create(); !e.empty()) return e;
+  const int one = 1;
+  auto fail = [&](const std::string& what) {
+    const int e = errno;
+    ::close(fd_);
+    fd_ = -1;
+    return describeErrno(what, e);
+  };
+  if (o.share_port && ::setsockopt(fd_, SOL_SOCKET, SO_REUSEADDR, &one, sizeof one) != 0)
+    return fail("setsockopt(SO_REUSEADDR)");
+  if (o.count_drops && ::setsockopt(fd_, SOL_SOCKET, SO_RXQ_OVFL, &one, sizeof one) != 0)
+    return fail("setsockopt(SO_RXQ_OVFL)");
+  if (o.buffer_bytes > 0) {
+    // FORCE passes net.core.rmem_max with CAP_NET_ADMIN; without it the plain call is clamped
+    // there (the caller compares receiveBufferBytes() with what it asked for).
+    const int want = static_cast<int>(std::min<std::size_t>(o.buffer_bytes, 1U << 30));
+    if (::setsockopt(fd_, SOL_SOCKET, SO_RCVBUFFORCE, &want, sizeof want) != 0 &&
+        ::setsockopt(fd_, SOL_SOCKET, SO_RCVBUF, &want, sizeof want) != 0)
+      return fail("setsockopt(SO_RCVBUF)");
+  }
+  const sockaddr_in a = toSockaddr(local);
+  if (::bind(fd_, reinterpret_cast<const sockaddr*>(&a), sizeof a) != 0) return fail(toString(local));
+  if (o.connect_to) {
+    const sockaddr_in peer = toSockaddr(*o.connect_to);
+    if (::connect(fd_, reinterpret_cast<const sockaddr*>(&peer), sizeof peer) != 0)
+      return fail("connect(" + toString(*o.connect_to) + ")");
+  }
+  return {};
+}
+
+std::size_t UdpSocket::receiveBufferBytes() const noexcept {
+  int got = 0;
+  socklen_t len = sizeof got;
+  if (fd_ < 0 || ::getsockopt(fd_, SOL_SOCKET, SO_RCVBUF, &got, &len) != 0 || got < 0) return 0;
+  return static_cast<std::size_t>(got) / 2;
 }
 
 std::string UdpSocket::openForSending() {

@@ -44,6 +44,22 @@ void halKeys(Builder& b) {
       .closed(0.01, 3600.0)
       .unit("s")
       .doc("a sender silent this long may restart its sequence numbers");
+  u.key("camera", &U::camera)
+      .doc(
+          "the camera's IPv4 address (or address:port): its datagrams get their own socket, "
+          "connected to it; \"\" = one socket for every sender");
+  u.key("ir", &U::ir).doc("the IR speed sensor's address, as camera");
+  u.key("receive_buffer_kib", &U::receive_buffer_kib)
+      .closed(64, 65536)
+      .unit("KiB")
+      .doc(
+          "each socket's receive buffer: what arrives while the receiver thread waits for a CPU "
+          "(net.core.rmem_max caps it without CAP_NET_ADMIN: one warning with the size obtained)");
+  u.key("receiver_priority", &U::receiver_priority)
+      .closed(0, 98)
+      .doc(
+          "SCHED_FIFO priority of the receiver thread, below daemon.realtime.fifo_priority "
+          "(0 = normal scheduling)");
 
   using C = CanConfig;
   b.section("hal.can", {}, "wheel drives, frames in config/walker.dbc");

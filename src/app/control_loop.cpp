@@ -50,7 +50,8 @@ const cycle::CycleOutput& ControlLoop::runCycle(control::OperatorCommand command
       ++counters_.imu_out_of_order;
     last_imu_ns_ = imu_[i].t_ns;
   }
-  // 2. UDP: the newest patient speed and robot pose (older ones stay as they were).
+  // 2. UDP: the newest patient speed and robot pose (older ones stay as they were). On devices
+  // the receiver thread has already checked them: this is one wait-free copy.
   const hal::SpeedUpdate u = d_.speed.read(speed_, pose_);
   counters_.speed_updates += u.patient_speed ? 1 : 0;
   counters_.pose_updates += u.robot_pose ? 1 : 0;
@@ -63,11 +64,10 @@ const cycle::CycleOutput& ControlLoop::runCycle(control::OperatorCommand command
   in_.speed = speed_;
   in_.pose = pose_;
   in_.drives = driveInput(d_.drives);
-  const auto& udp = d_.speed.stats();
   in_.link_errors.imu_checksum = d_.imu.decoder().checksum_errors;
-  in_.link_errors.udp_corrupt =
-      udp.rejected[static_cast<std::size_t>(protocol::DatagramError::kBadCrc)] +
-      udp.rejected[static_cast<std::size_t>(protocol::DatagramError::kBadHmac)];
+  // The sensors' own CRC errors only: forged and unauthenticated datagrams are an attack
+  // counter, never the storm that stops the walker (hal/speed_datagram_filter.hpp).
+  in_.link_errors.udp_corrupt = d_.speed.stats().sensor_checksum_errors;
   in_.link_errors.can_error_frames = d_.drives.bus().stats().error_frames;
   in_.command = command;
   in_.overrun = overrun_;

@@ -5,7 +5,7 @@
 #include "walker/hal/drive_link.hpp"
 #include "walker/hal/slcan_bus.hpp"
 #include "walker/hal/socketcan_bus.hpp"
-#include "walker/hal/udp_speed_source.hpp"
+#include "walker/hal/udp_receiver.hpp"
 #include "walker/hal/witmotion_imu.hpp"
 
 namespace walker::app {
@@ -23,10 +23,13 @@ std::unique_ptr<hal::SerialPort> openSerial(const hal::SerialSettings& settings,
   return port;
 }
 
-std::unique_ptr<hal::UdpSocket> openUdp(const std::string& bind) {
-  auto socket = std::make_unique<hal::UdpSocket>();
-  require(socket->bind(udpEndpoint(bind, "hal.udp.bind")), "hal.udp.bind");
-  return socket;
+/// The receiver thread with its sockets, running (hal/udp_receiver.hpp).
+std::unique_ptr<hal::UdpReceiver> startUdp(const UdpConfig& udp, hal::Clock& clock,
+                                           const protocol::MessageAuthenticator* auth) {
+  auto r = std::make_unique<hal::UdpReceiver>(clock, udpReceiverOptions(udp, auth));
+  require(r->open(), "hal.udp.bind");
+  if (auto e = r->start(); !e.empty()) throw DeviceError("hal.udp: " + e);
+  return r;
 }
 
 /// SLCAN over `port` (when the transport is slcan), else SocketCAN.
@@ -56,11 +59,9 @@ Devices::Devices(const WalkerConfig& cfg)
       can_port_(cfg.hal.can.transport == "slcan"
                     ? openSerial(canSerialSettings(cfg.hal.can), clock_, "hal.can.device")
                     : nullptr),
-      socket_(openUdp(cfg.hal.udp.bind)),
       bus_(openBus(cfg.hal.can, cfg.supervisor.drive_timeout_s, can_port_.get(), clock_)),
       imu_(std::make_unique<hal::WitMotionImu>(*imu_port_, clock_, witMotionConfig(cfg.hal.imu))),
-      speed_(std::make_unique<hal::UdpSpeedSource>(*socket_, clock_,
-                                                   udpOptions(cfg.hal.udp, auth_.get()))),
+      speed_(startUdp(cfg.hal.udp, clock_, auth_.get())),
       drives_(std::make_unique<hal::DriveLink>(*bus_, clock_)) {}
 
 Devices::~Devices() = default;

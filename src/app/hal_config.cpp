@@ -42,6 +42,10 @@ void checkHalConfig(ConfigReader& r, const HalConfig& h) {
            "\"");
   for (const auto& a : u.allow)
     if (!hal::parseIpv4(a)) r.fail("hal.udp.allow: \"" + a + "\" is not an IPv4 address");
+  for (const auto& [key, text] : {std::pair{"hal.udp.camera", &u.camera}, {"hal.udp.ir", &u.ir}})
+    if (!text->empty() && !parseSender(*text))
+      r.fail(std::string(key) + ": must be the sensor's IPv4 address (\"192.168.1.20\") or "
+             "address:port, got \"" + *text + "\"");
   if (u.authentication == "hmac" && u.hmac_key_file.empty())
     r.fail(
         "hal.udp.hmac_key_file: required when hal.udp.authentication = \"hmac\" (to accept "
@@ -124,6 +128,30 @@ hal::Endpoint udpEndpoint(const std::string& text, const std::string& key) {
   const auto e = hal::parseEndpoint(text);
   if (!e) throw ConfigError(key + ": \"" + text + "\" is not an IPv4 address and port");
   return *e;
+}
+
+std::optional<hal::Endpoint> parseSender(const std::string& text) {
+  if (auto e = hal::parseEndpoint(text)) return e;
+  if (auto a = hal::parseIpv4(text)) return hal::Endpoint{*a, 0};
+  return std::nullopt;
+}
+
+hal::UdpReceiverOptions udpReceiverOptions(const UdpConfig& c,
+                                           const protocol::MessageAuthenticator* auth) {
+  hal::UdpReceiverOptions o;
+  o.bind = udpEndpoint(c.bind, "hal.udp.bind");
+  auto sender = [](const std::string& text, const char* key) -> std::optional<hal::Endpoint> {
+    if (text.empty()) return std::nullopt;
+    auto e = parseSender(text);
+    if (!e) throw ConfigError(std::string(key) + ": \"" + text + "\" is not an IPv4 address");
+    return e;
+  };
+  o.camera = sender(c.camera, "hal.udp.camera");
+  o.ir = sender(c.ir, "hal.udp.ir");
+  o.buffer_bytes = static_cast<std::size_t>(c.receive_buffer_kib) * 1024;
+  o.fifo_priority = c.receiver_priority;
+  o.filter = udpOptions(c, auth);
+  return o;
 }
 
 hal::UdpSpeedOptions udpOptions(const UdpConfig& c, const protocol::MessageAuthenticator* auth) {

@@ -66,6 +66,12 @@ WalkerConfig readConfig(const toml::table& root, const std::string& source) {
   r.crossCheck("caution.", c.caution.validate());
   r.crossCheck("pacing.", c.pacing.validate());
   checkHalConfig(r, c.hal);
+  // The receiver must never preempt the loop it feeds (docs/daemon.md).
+  if (c.hal.udp.receiver_priority > 0 && c.daemon.realtime.fifo_priority > 0 &&
+      c.hal.udp.receiver_priority >= c.daemon.realtime.fifo_priority)
+    r.fail("hal.udp.receiver_priority: " + std::to_string(c.hal.udp.receiver_priority) +
+           " must be below daemon.realtime.fifo_priority (" +
+           std::to_string(c.daemon.realtime.fifo_priority) + ")");
   checkWalkersimConfig(r, c.walkersim);
   r.finish();
   return c;

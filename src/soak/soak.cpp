@@ -73,7 +73,7 @@ constexpr std::array<const char*, kCounterCount> kCounterNames = {
     "drives fault_frames"};
 
 std::array<std::uint64_t, kCounterCount> countersOf(const daemon::StatusSnapshot& s) {
-  return {s.imu_checksum_errors, s.imu_lost, s.udp_rejected, s.can_error_frames,
+  return {s.imu_checksum_errors, s.imu_lost, s.udpTotal().rejectedTotal(), s.can_error_frames,
           s.drive_fault_frames};
 }
 

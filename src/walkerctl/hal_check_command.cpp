@@ -24,7 +24,6 @@
 #include "walker/hal/slcan_bus.hpp"
 #include "walker/hal/socketcan_bus.hpp"
 #include "walker/hal/udp_socket.hpp"
-#include "walker/hal/udp_speed_source.hpp"
 #include "walker/hal/witmotion_imu.hpp"
 
 namespace walker::ctl {
@@ -69,16 +68,19 @@ struct ImuLossMeter {
 };
 
 nlohmann::json report(const app::LoopCounters& s, const hal::WitMotionImu& imu,
-                      const ImuLossMeter& meter, const hal::UdpSpeedSource& udp,
+                      const ImuLossMeter& meter, const hal::SpeedSource& udp,
                       const hal::DriveLink& drives, double seconds) {
   const auto& d = imu.decoder();
+  const hal::UdpRoleStats u = udp.stats().total();
   nlohmann::json rejected;
   for (std::size_t i = 1; i < protocol::kDatagramErrorCount; ++i)
-    rejected[protocol::toString(static_cast<protocol::DatagramError>(i))] = udp.stats().rejected[i];
-  rejected["not_allowed"] = udp.stats().not_allowed;
-  rejected["oversize"] = udp.stats().oversize;
-  rejected["replayed"] = udp.stats().replayed;
-  rejected["out_of_order"] = udp.stats().out_of_order;
+    rejected[protocol::toString(static_cast<protocol::DatagramError>(i))] = u.rejected[i];
+  rejected["not_allowed"] = u.not_allowed;
+  rejected["unknown_sender"] = u.unknown_sender;
+  rejected["wrong_role"] = u.wrong_role;
+  rejected["oversize"] = u.oversize;
+  rejected["replayed"] = u.replayed;
+  rejected["out_of_order"] = u.out_of_order;
   const auto& bus = drives.bus().stats();
   const auto& ds = drives.stats();
   return {{"seconds", seconds},
@@ -106,8 +108,8 @@ nlohmann::json report(const app::LoopCounters& s, const hal::WitMotionImu& imu,
             {"out_of_order", s.imu_out_of_order},
             {"disconnects", imu.link().disconnects}}},
           {"udp",
-           {{"received", udp.stats().received},
-            {"accepted", udp.stats().accepted},
+           {{"received", u.received},
+            {"accepted", u.accepted},
             {"speed_updates", s.speed_updates},
             {"pose_updates", s.pose_updates},
             {"rejected", rejected}}},
@@ -131,7 +133,7 @@ nlohmann::json report(const app::LoopCounters& s, const hal::WitMotionImu& imu,
 int check(const Options& o, app::ControlLoop& loop, double rate_hz, double imu_rate_hz) {
   const app::LoopDevices& devices = loop.devices();
   const hal::WitMotionImu& imu = devices.imu;
-  const hal::UdpSpeedSource& udp = devices.speed;
+  const hal::SpeedSource& udp = devices.speed;
   const hal::DriveLink& drives = devices.drives;
   const hal::WheelBus* bus = &drives.bus();
   ImuLossMeter meter{imu, imu_rate_hz};
@@ -153,10 +155,11 @@ int check(const Options& o, app::ControlLoop& loop, double rate_hz, double imu_r
                 j["imu"]["rate_hz"].get<double>(), lost.c_str(),
                 static_cast<unsigned long long>(imu.decoder().checksum_errors),
                 static_cast<unsigned long long>(imu.decoder().resyncs));
+    const hal::UdpRoleStats u = udp.stats().total();
     std::printf("udp:  %llu received, %llu accepted, %llu rejected\n",
-                static_cast<unsigned long long>(udp.stats().received),
-                static_cast<unsigned long long>(udp.stats().accepted),
-                static_cast<unsigned long long>(udp.stats().rejectedTotal()));
+                static_cast<unsigned long long>(u.received),
+                static_cast<unsigned long long>(u.accepted),
+                static_cast<unsigned long long>(u.rejectedTotal()));
     std::printf("can:  %s, %llu frames in, %llu out, %llu error frames\n",
                 hal::toString(bus->busState()),
                 static_cast<unsigned long long>(bus->stats().rx_frames),

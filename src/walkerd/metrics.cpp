@@ -42,8 +42,30 @@ class Exposition {
   template <class V>
   void sample(std::string_view name, std::string_view label, std::string_view label_value,
               V value) {
-    out_.append(name).append("{").append(label).append("=\"");
-    for (const char ch : label_value) {  // the text format's three escapes
+    out_.append(name).append("{");
+    labelValue(label, label_value);
+    out_.append("} ");
+    number(value);
+    out_.append("\n");
+  }
+  /// A sample with two labels.
+  template <class V>
+  void sample(std::string_view name, std::string_view label1, std::string_view value1,
+              std::string_view label2, std::string_view value2, V value) {
+    out_.append(name).append("{");
+    labelValue(label1, value1);
+    out_.append(",");
+    labelValue(label2, value2);
+    out_.append("} ");
+    number(value);
+    out_.append("\n");
+  }
+  std::string take() { return std::move(out_); }
+
+ private:
+  void labelValue(std::string_view label, std::string_view value) {
+    out_.append(label).append("=\"");
+    for (const char ch : value) {  // the text format's three escapes
       if (ch == '\\' || ch == '"') out_ += '\\';
       if (ch == '\n') {
         out_.append("\\n");
@@ -51,13 +73,8 @@ class Exposition {
       }
       out_ += ch;
     }
-    out_.append("\"} ");
-    number(value);
-    out_.append("\n");
+    out_.append("\"");
   }
-  std::string take() { return std::move(out_); }
-
- private:
   void number(std::uint64_t v) {
     char text[24];
     out_.append(text, std::to_chars(std::begin(text), std::end(text), v).ptr);
@@ -99,6 +116,52 @@ void stateSet(Exposition& e, std::string_view name, std::string_view help, std::
 void counter(Exposition& e, std::string_view name, std::string_view help, std::uint64_t v) {
   e.family(name, "counter", help);
   e.sample(name, v);
+}
+
+/// The speed and pose datagrams by sender role (hal::UdpRole) and reason: the reasons of a role
+/// add up to its refusals; attacks and the kernel's drops are their own families.
+void udpMetrics(Exposition& e, const StatusSnapshot& s) {
+  const auto each_role = [&](auto&& f) {
+    for (std::size_t i = 0; i < hal::kUdpRoleCount; ++i)
+      f(hal::toString(static_cast<hal::UdpRole>(i)), s.udp_roles[i]);
+  };
+  const auto by_role = [&](const char* name, const char* type, const char* help, auto field) {
+    e.family(name, type, help);
+    each_role([&](const char* role, const hal::UdpRoleStats& r) {
+      e.sample(name, "role", role, field(r));
+    });
+  };
+  by_role("walkerd_udp_datagrams_received_total", "counter",
+          "Speed and pose datagrams received, by sender role (camera, ir, unknown).",
+          [](const hal::UdpRoleStats& r) { return r.received; });
+  by_role("walkerd_udp_datagrams_accepted_total", "counter", "Datagrams that passed every check.",
+          [](const hal::UdpRoleStats& r) { return r.accepted; });
+  e.family("walkerd_udp_datagrams_rejected_total", "counter",
+           "Datagrams refused, by sender role and reason (a role's reasons add up to its "
+           "refusals).");
+  each_role([&](const char* role, const hal::UdpRoleStats& r) {
+    const auto rejected = [&](const char* reason, std::uint64_t n) {
+      e.sample("walkerd_udp_datagrams_rejected_total", "role", role, "reason", reason, n);
+    };
+    for (std::size_t i = 1; i < protocol::kDatagramErrorCount; ++i)
+      rejected(protocol::toString(static_cast<protocol::DatagramError>(i)), r.rejected[i]);
+    rejected("replayed", r.replayed);
+    rejected("out_of_order", r.out_of_order);
+    rejected("not_allowed", r.not_allowed);
+    rejected("unknown_sender", r.unknown_sender);
+    rejected("wrong_role", r.wrong_role);
+    rejected("oversize", r.oversize);
+  });
+  by_role("walkerd_udp_attacks_total", "counter",
+          "Refused datagrams that are not a sensor's own (forged, unauthenticated, replayed, "
+          "unknown sender): never a fault of the walker.",
+          [](const hal::UdpRoleStats& r) { return r.attacks; });
+  by_role("walkerd_udp_kernel_dropped_total", "counter",
+          "Datagrams the kernel dropped because the socket's receive buffer was full.",
+          [](const hal::UdpRoleStats& r) { return r.kernel_dropped; });
+  counter(e, "walkerd_udp_sensor_checksum_errors_total",
+          "The sensors' own datagrams with a bad CRC (what the checksum storm counts).",
+          s.udp_sensor_checksum_errors);
 }
 
 void gauge(Exposition& e, std::string_view name, std::string_view help, double v) {
@@ -184,26 +247,7 @@ void inputs(Exposition& e, const StatusSnapshot& s, const MetricsContext& c) {
         "1 when the speed and pose datagrams must carry a valid HMAC; 0: anyone who reaches the "
         "port can move the walker.",
         static_cast<double>(s.udp_authenticated != 0));
-  counter(e, "walkerd_udp_datagrams_received_total", "Speed and pose datagrams received.",
-          s.udp_received);
-  counter(e, "walkerd_udp_datagrams_accepted_total", "Datagrams that passed every check.",
-          s.udp_accepted);
-  e.family("walkerd_udp_datagrams_rejected_total", "counter",
-           "Datagrams refused, by the reason (the reasons add up to every refusal).");
-  std::uint64_t named = 0;
-  const auto rejected = [&](const char* reason, std::uint64_t n) {
-    e.sample("walkerd_udp_datagrams_rejected_total", "reason", reason, n);
-    named += n;
-  };
-  for (std::size_t i = 1; i < protocol::kDatagramErrorCount; ++i)
-    rejected(protocol::toString(static_cast<protocol::DatagramError>(i)), s.udp_rejected_by[i]);
-  rejected("replayed", s.udp_replayed);
-  rejected("out_of_order", s.udp_out_of_order);
-  rejected("not_allowed", s.udp_not_allowed);
-  // The snapshot's total also holds the oversize datagrams (UdpSpeedStats::rejectedTotal),
-  // which it has no field of their own for.
-  e.sample("walkerd_udp_datagrams_rejected_total", "reason", "oversize",
-           s.udp_rejected > named ? s.udp_rejected - named : 0);
+  udpMetrics(e, s);
 
   stateSet(e, "walkerd_can_bus_state", "The wheel bus' state: 1 for the current one.", "state",
            kBusStates, s.bus_state,

@@ -5,7 +5,7 @@
 #include <stdexcept>
 
 #include "walker/hal/drive_link.hpp"
-#include "walker/hal/udp_speed_source.hpp"
+#include "walker/hal/speed_source.hpp"
 #include "walker/hal/witmotion_imu.hpp"
 
 namespace walker::daemon {
@@ -63,14 +63,11 @@ void snapshot(StatusSnapshot& s, const cycle::CycleOutput& out, const app::Contr
   s.imu_lost = d.imu.decoder().gaps;
   s.imu_disconnects = d.imu.link().disconnects;
   s.imu_resyncs = d.imu.decoder().resyncs;
-  s.udp_received = d.speed.stats().received;
-  s.udp_accepted = d.speed.stats().accepted;
-  s.udp_rejected = d.speed.stats().rejectedTotal();
+  const hal::UdpSpeedStats& udp = d.speed.stats();
   s.udp_authenticated = d.speed.authenticated() ? 1 : 0;
-  s.udp_rejected_by = d.speed.stats().rejected;
-  s.udp_replayed = d.speed.stats().replayed;
-  s.udp_out_of_order = d.speed.stats().out_of_order;
-  s.udp_not_allowed = d.speed.stats().not_allowed;
+  s.udp_roles = udp.by_role;
+  s.udp_sensor_checksum_errors = udp.sensor_checksum_errors;
+  s.udp_channel_errors = udp.channel_errors;
   const hal::WheelBusStats& bus = d.drives.bus().stats();
   s.can_rx = bus.rx_frames;
   s.can_tx = bus.tx_frames;
@@ -156,13 +153,39 @@ nlohmann::ordered_json recentTransitions(const RecentTransitions& r) {
 }
 
 /// Every reason a datagram can be refused, zeros included: a monitor can count on the keys.
-nlohmann::ordered_json rejectedBy(const StatusSnapshot& s) {
+nlohmann::ordered_json rejectedBy(const hal::UdpRoleStats& r) {
   nlohmann::ordered_json j = nlohmann::ordered_json::object();
   for (std::size_t i = 1; i < protocol::kDatagramErrorCount; ++i)
-    j[protocol::toString(static_cast<protocol::DatagramError>(i))] = s.udp_rejected_by[i];
-  j["replayed"] = s.udp_replayed;
-  j["out_of_order"] = s.udp_out_of_order;
-  j["not_allowed"] = s.udp_not_allowed;
+    j[protocol::toString(static_cast<protocol::DatagramError>(i))] = r.rejected[i];
+  j["replayed"] = r.replayed;
+  j["out_of_order"] = r.out_of_order;
+  j["not_allowed"] = r.not_allowed;
+  j["unknown_sender"] = r.unknown_sender;
+  j["wrong_role"] = r.wrong_role;
+  j["oversize"] = r.oversize;
+  return j;
+}
+
+nlohmann::ordered_json udpCounts(const hal::UdpRoleStats& r) {
+  return {{"received", r.received},
+          {"accepted", r.accepted},
+          {"rejected", r.rejectedTotal()},
+          {"rejected_by", rejectedBy(r)},
+          {"attacks", r.attacks},
+          {"kernel_dropped", r.kernel_dropped}};
+}
+
+/// inputs.udp: the totals (as before issue 22), then by sender role.
+nlohmann::ordered_json udpJson(const StatusSnapshot& s) {
+  nlohmann::ordered_json roles = nlohmann::ordered_json::object();
+  for (std::size_t i = 0; i < hal::kUdpRoleCount; ++i)
+    roles[hal::toString(static_cast<hal::UdpRole>(i))] = udpCounts(s.udp_roles[i]);
+  nlohmann::ordered_json j = {
+      {"authentication", s.udp_authenticated != 0 ? kUdpAuthenticated : kUdpUnauthenticated}};
+  j.update(udpCounts(s.udpTotal()));
+  j["sensor_checksum_errors"] = s.udp_sensor_checksum_errors;
+  j["channel_errors"] = s.udp_channel_errors;
+  j["by_role"] = roles;
   return j;
 }
 
@@ -200,12 +223,7 @@ nlohmann::ordered_json statusJson(const StatusSnapshot& s) {
           {"resyncs", s.imu_resyncs}}},
         {"patient_speed", {{"age_s", age(s.speed_age_s)}, {"updates", s.speed_updates}}},
         {"robot_pose", {{"age_s", age(s.pose_age_s)}, {"updates", s.pose_updates}}},
-        {"udp",
-         {{"authentication", s.udp_authenticated != 0 ? kUdpAuthenticated : kUdpUnauthenticated},
-          {"received", s.udp_received},
-          {"accepted", s.udp_accepted},
-          {"rejected", s.udp_rejected},
-          {"rejected_by", rejectedBy(s)}}},
+        {"udp", udpJson(s)},
         {"drives",
          {{"age_s", age(s.drive_age_s)},
           {"bus", hal::toString(static_cast<hal::BusState>(s.bus_state))},

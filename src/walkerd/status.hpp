@@ -10,6 +10,7 @@
 
 #include "walker/app/control_loop.hpp"
 #include "walker/control/supervisor.hpp"
+#include "walker/hal/speed_datagram_filter.hpp"
 #include "walker/protocol/speed_datagram.hpp"
 #include "walker/util/histogram.hpp"
 
@@ -54,11 +55,17 @@ struct StatusSnapshot {
   std::uint64_t overruns = 0, skipped_deadlines = 0;
   std::uint64_t imu_samples = 0, imu_checksum_errors = 0, imu_lost = 0, imu_disconnects = 0;
   std::uint64_t imu_resyncs = 0;
-  std::uint64_t udp_received = 0, udp_accepted = 0, udp_rejected = 0;
   std::uint8_t udp_authenticated = 1;  // 0: hal.udp.authentication = "none"
-  // Why datagrams were rejected: by DatagramError (index 0 unused), and the replay window.
-  std::array<std::uint64_t, protocol::kDatagramErrorCount> udp_rejected_by{};
-  std::uint64_t udp_replayed = 0, udp_out_of_order = 0, udp_not_allowed = 0;
+  // The datagrams by sender role (hal::UdpRole: camera, ir, unknown), every reason counted;
+  // the totals of `walkerctl status` are their sums.
+  std::array<hal::UdpRoleStats, hal::kUdpRoleCount> udp_roles{};
+  std::uint64_t udp_sensor_checksum_errors = 0, udp_channel_errors = 0;
+  hal::UdpRoleStats udpTotal() const noexcept {
+    hal::UdpRoleStats t;
+    for (const auto& r : udp_roles)
+      t += r;
+    return t;
+  }
   std::uint64_t can_rx = 0, can_tx = 0, can_error_frames = 0, drive_fault_frames = 0;
   std::uint64_t can_silent_events = 0;
   std::uint8_t bus_state = 0;

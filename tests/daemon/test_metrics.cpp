@@ -46,13 +46,16 @@ StatusSnapshot safeStopped() {
   s.imu_checksum_errors = 2;
   s.imu_lost = 1;
   s.imu_resyncs = 2;
-  s.udp_received = 1300;
-  s.udp_accepted = 1250;
-  s.udp_rejected_by[static_cast<std::size_t>(protocol::DatagramError::kBadHmac)] = 40;
-  s.udp_rejected_by[static_cast<std::size_t>(protocol::DatagramError::kBadCrc)] = 3;
-  s.udp_replayed = 5;
-  s.udp_out_of_order = 1;
-  s.udp_rejected = 40 + 3 + 5 + 1 + 1;  // and one oversize datagram, which has no field
+  hal::UdpRoleStats& camera = s.udp_roles[static_cast<std::size_t>(hal::UdpRole::kCamera)];
+  camera.received = 1300;
+  camera.accepted = 1250;
+  camera.rejected[static_cast<std::size_t>(protocol::DatagramError::kBadHmac)] = 40;
+  camera.rejected[static_cast<std::size_t>(protocol::DatagramError::kBadCrc)] = 3;
+  camera.replayed = 5;
+  camera.out_of_order = 1;
+  camera.oversize = 1;
+  camera.attacks = 45;
+  s.udp_roles[static_cast<std::size_t>(hal::UdpRole::kUnknown)].unknown_sender = 9;
   s.can_rx = 1249;
   s.can_tx = 1250;
   s.can_silent_events = 1;
@@ -162,20 +165,24 @@ TEST(Metrics, AnInputNeverReceivedIsInfinitelyOldAndAnUnknownAgeToo) {
   EXPECT_EQ(m["walkerd_input_timeout_seconds{input=\"patient_speed\"}"], "0.2");
 }
 
-TEST(Metrics, TheRejectionReasonsAddUpToTheSnapshotsTotal) {
+TEST(Metrics, TheRejectionReasonsOfEachRoleAddUpToItsRefusals) {
   StatusSnapshot s = safeStopped();
-  for (const std::uint64_t oversize : {0, 1, 17}) {
-    s.udp_rejected = 40 + 3 + 5 + 1 + oversize;
-    std::uint64_t sum = 0;
-    for (const auto& [series, value] : samples(renderMetrics(s, context())))
-      if (series.rfind("walkerd_udp_datagrams_rejected_total{", 0) == 0) sum += std::stoull(value);
-    EXPECT_EQ(sum, s.udp_rejected);
+  for (const std::uint64_t wrong_role : {0, 1, 17}) {
+    s.udp_roles[static_cast<std::size_t>(hal::UdpRole::kIr)].wrong_role = wrong_role;
+    for (std::size_t i = 0; i < hal::kUdpRoleCount; ++i) {
+      const std::string role = hal::toString(static_cast<hal::UdpRole>(i));
+      const std::string prefix = "walkerd_udp_datagrams_rejected_total{role=\"" + role + "\",";
+      std::uint64_t sum = 0;
+      for (const auto& [series, value] : samples(renderMetrics(s, context())))
+        if (series.rfind(prefix, 0) == 0) sum += std::stoull(value);
+      EXPECT_EQ(sum, s.udp_roles[i].rejectedTotal()) << role;
+    }
   }
-  // A total below the named reasons (never, by UdpSpeedStats::rejectedTotal) is no negative.
-  s.udp_rejected = 0;
-  EXPECT_EQ(samples(renderMetrics(
-                s, context()))["walkerd_udp_datagrams_rejected_total{reason=\"oversize\"}"],
-            "0");
+  auto m = samples(renderMetrics(s, context()));
+  EXPECT_EQ(m["walkerd_udp_datagrams_rejected_total{role=\"unknown\",reason=\"unknown_sender\"}"],
+            "9");
+  EXPECT_EQ(m["walkerd_udp_attacks_total{role=\"camera\"}"], "45");
+  EXPECT_EQ(m["walkerd_udp_kernel_dropped_total{role=\"camera\"}"], "0");
 }
 
 TEST(Metrics, EveryFamilyHasHelpAndTypeBeforeItsSamplesAndCountersEndInTotal) {

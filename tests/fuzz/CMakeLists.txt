@@ -32,6 +32,7 @@ set(WALKER_FUZZ_SOURCES
     hal/io_result.cpp
     hal/process_info.cpp
     hal/serial_port.cpp
+    hal/speed_datagram_filter.cpp
     hal/udp_socket.cpp
     src/lib/model/robot_model.cpp
     src/lib/model/robot_params.cpp

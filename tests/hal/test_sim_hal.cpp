@@ -84,7 +84,7 @@ TEST(SimHal, EverySensorSampleArrivesThroughTheProtocolsWithoutFaults) {
   EXPECT_EQ(s.imu_out_of_order, 0u);
   EXPECT_GE(s.speed_updates, 999u);
   EXPECT_GE(s.pose_updates, 999u);
-  EXPECT_EQ(r.speed.stats().rejectedTotal(), 0u);
+  EXPECT_EQ(r.speed.stats().total().rejectedTotal(), 0u);
   // Drives: 100 Hz feedback + 10 Hz status; our command + heartbeat each cycle, all acked.
   EXPECT_GE(r.drives.stats().feedback, 999u);
   EXPECT_GE(r.drives.stats().status, 99u);
@@ -166,7 +166,7 @@ TEST(SimHal, UdpLossDuplicationAndReorderingAreCountedNotUsed) {
   Rig r(d);
   r.run(10.0);
   const auto& dev = r.hal.devices().stats();
-  const auto& st = r.speed.stats();
+  const auto st = r.speed.stats().total();
   EXPECT_GT(dev.udp_lost, 50u);
   EXPECT_EQ(st.replayed, dev.udp_duplicated);
   EXPECT_GT(st.out_of_order, 0u);
@@ -179,11 +179,11 @@ TEST(SimHal, SignedDatagramsVerifyAndAWrongKeyIsRefused) {
   const HmacSha256 wrong(std::vector<std::uint8_t>(32, 6));
   Rig good({}, &key, &key);
   good.run(1.0);
-  EXPECT_GE(good.speed.stats().accepted, 198u);
+  EXPECT_GE(good.speed.stats().total().accepted, 198u);
   Rig bad({}, &key, &wrong);
   bad.run(1.0);
-  EXPECT_EQ(bad.speed.stats().accepted, 0u);
-  EXPECT_GE(bad.speed.stats().rejected[static_cast<int>(protocol::DatagramError::kBadHmac)], 198u);
+  EXPECT_EQ(bad.speed.stats().total().accepted, 0u);
+  EXPECT_GE(bad.speed.stats().total().rejected[static_cast<int>(protocol::DatagramError::kBadHmac)], 198u);
 }
 
 TEST(SimHal, CanErrorRepliesAreCountedByTheSlcanBus) {
@@ -231,7 +231,7 @@ TEST(SimHal, EachInjectedFaultMovesItsCounterByExactlyWhatWasInjected) {
     EXPECT_FALSE(r.hal.faults().busy(r.hal.clock().nowNs())) << toString(f);
   };
   const auto& dec = r.imu.decoder();
-  const auto& udp = r.speed.stats().rejected;
+  const auto udp = [&] { return r.speed.stats().total().rejected; };
   const auto bad_crc = static_cast<std::size_t>(protocol::DatagramError::kBadCrc);
   const auto non_finite = static_cast<std::size_t>(protocol::DatagramError::kNonFinite);
   inject(F::kImuChecksumBurst);
@@ -239,9 +239,9 @@ TEST(SimHal, EachInjectedFaultMovesItsCounterByExactlyWhatWasInjected) {
   inject(F::kImuChecksumStorm);
   EXPECT_EQ(dec.checksum_errors, static_cast<std::uint64_t>(small + storm));
   inject(F::kUdpBadCrc);
-  EXPECT_EQ(udp[bad_crc], static_cast<std::uint64_t>(small));
+  EXPECT_EQ(udp()[bad_crc], static_cast<std::uint64_t>(small));
   inject(F::kUdpNonFinite);
-  EXPECT_EQ(udp[non_finite], 1u);
+  EXPECT_EQ(udp()[non_finite], 1u);
   inject(F::kCanErrorBurst);
   EXPECT_EQ(r.bus.stats().error_frames, static_cast<std::uint64_t>(small));
   inject(F::kCanErrorStorm);
@@ -249,7 +249,7 @@ TEST(SimHal, EachInjectedFaultMovesItsCounterByExactlyWhatWasInjected) {
   inject(F::kDriveFaultFrame);
   EXPECT_EQ(r.drives.stats().faults, 1u);
   // Nothing else was touched: the other links stayed clean, every line whole.
-  EXPECT_EQ(r.speed.stats().rejectedTotal(), static_cast<std::uint64_t>(small + 1));
+  EXPECT_EQ(r.speed.stats().total().rejectedTotal(), static_cast<std::uint64_t>(small + 1));
   EXPECT_EQ(r.bus.stats().malformed, 0u);
   EXPECT_EQ(r.hal.faults().started()[static_cast<std::size_t>(F::kDriveFaultFrame)], 1u);
 }
@@ -293,7 +293,7 @@ TEST(SimHal, InjectedStallsWithholdDropoutsLoseAndBothEnd) {
   EXPECT_GE(r.bus.stats().rx_frames - can, 100u);  // the adapter speaks again
   EXPECT_EQ(r.bus.stats().malformed, 0u);
   EXPECT_EQ(r.bus.stats().error_frames, 0u);
-  EXPECT_EQ(r.speed.stats().rejectedTotal(), 0u);
+  EXPECT_EQ(r.speed.stats().total().rejectedTotal(), 0u);
 }
 
 TEST(SimHal, TheDeviceHalfOfACycleAllocatesNothing) {

@@ -46,12 +46,12 @@ TEST_F(SenderTool, ItsDatagramsDecodeBitForBitAndVerify) {
   ASSERT_EQ(send({"--key-file", dir + "/key", "--count", "30", "speed", "0.3", "-0.05", "0.2"}), 0);
   msg::PatientSpeedSample sp;
   msg::RobotPoseSample pose;
-  for (int i = 0; i < 5000 && src.stats().received < 50; ++i) {
+  for (int i = 0; i < 5000 && src.stats().total().received < 50; ++i) {
     src.read(sp, pose);
     ::usleep(200);
   }
-  EXPECT_EQ(src.stats().accepted, 50u);  // sequences count up per type
-  EXPECT_EQ(src.stats().rejectedTotal(), 0u);
+  EXPECT_EQ(src.stats().total().accepted, 50u);  // sequences count up per type
+  EXPECT_EQ(src.stats().total().rejectedTotal(), 0u);
   EXPECT_EQ(pose.pose, Vec3(20.125, -0.5, 0.7853981633974483));
   EXPECT_EQ(pose.velocity, Vec3(0.1, 0.25, -0.01));
   EXPECT_EQ(sp.velocity, Vec3(0.3, -0.05, 0.2));
@@ -64,13 +64,13 @@ TEST_F(SenderTool, AnotherKeyOrNoKeyIsRefusedByAReceiverThatRequiresOne) {
   ASSERT_EQ(send({"--count", "2", "speed", "0", "0", "0"}), 0);
   msg::PatientSpeedSample sp;
   msg::RobotPoseSample pose;
-  for (int i = 0; i < 1000 && src.stats().received < 5; ++i) {
+  for (int i = 0; i < 1000 && src.stats().total().received < 5; ++i) {
     src.read(sp, pose);
     ::usleep(1000);
   }
-  EXPECT_EQ(src.stats().accepted, 0u);
-  EXPECT_EQ(src.stats().rejected[static_cast<int>(protocol::DatagramError::kBadHmac)], 3u);
-  EXPECT_EQ(src.stats().rejected[static_cast<int>(protocol::DatagramError::kMissingHmac)], 2u);
+  EXPECT_EQ(src.stats().total().accepted, 0u);
+  EXPECT_EQ(src.stats().total().rejected[static_cast<int>(protocol::DatagramError::kBadHmac)], 3u);
+  EXPECT_EQ(src.stats().total().rejected[static_cast<int>(protocol::DatagramError::kMissingHmac)], 2u);
 }
 
 TEST_F(SenderTool, BadInputIsRefusedWithExitCode2) {

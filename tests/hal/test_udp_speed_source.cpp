@@ -90,7 +90,7 @@ TEST_F(UdpFixture, TheNewestOfEachTypeWinsAndEachRefusalHasItsCounter) {
   EXPECT_DOUBLE_EQ(sp.velocity.x(), 0.3);
   EXPECT_EQ(pose.pose, Vec3(1, 2, 3));
   EXPECT_GT(sp.t_ns, 0);
-  const UdpSpeedStats& s = src.stats();
+  const UdpRoleStats s = src.stats().total();
   EXPECT_EQ(s.received, 10u);
   EXPECT_EQ(s.accepted, 3u);
   EXPECT_EQ(s.out_of_order, 1u);
@@ -107,7 +107,7 @@ TEST_F(UdpFixture, SendersOffTheAllowlistAreCountedAndIgnored) {
   UdpSpeedSource only_other(rx, clock, {{0x0A000001}, nullptr, 2'000'000'000});
   send(encode(speed(1, 0.1)));
   EXPECT_FALSE(only_other.read(sp, pose).patient_speed);
-  EXPECT_EQ(only_other.stats().not_allowed, 1u);
+  EXPECT_EQ(only_other.stats().total().not_allowed, 1u);
   UdpSpeedSource loopback(rx, clock, {{0x0A000001, 0x7F000001}, nullptr, 2'000'000'000});
   send(encode(speed(1, 0.1)));
   EXPECT_TRUE(loopback.read(sp, pose).patient_speed);
@@ -122,8 +122,8 @@ TEST_F(UdpFixture, WithAKeyOnlyAuthenticDatagramsAreUsed) {
   send(encode(speed(3, 0.3), &key));
   EXPECT_TRUE(src.read(sp, pose).patient_speed);
   EXPECT_DOUBLE_EQ(sp.velocity.x(), 0.3);
-  EXPECT_EQ(src.stats().rejected[static_cast<int>(DatagramError::kMissingHmac)], 1u);
-  EXPECT_EQ(src.stats().rejected[static_cast<int>(DatagramError::kBadHmac)], 1u);
+  EXPECT_EQ(src.stats().total().rejected[static_cast<int>(DatagramError::kMissingHmac)], 1u);
+  EXPECT_EQ(src.stats().total().rejected[static_cast<int>(DatagramError::kBadHmac)], 1u);
 }
 
 TEST_F(UdpFixture, AFloodIsDrainedInBoundedChunksWithoutAllocating) {
@@ -133,10 +133,10 @@ TEST_F(UdpFixture, AFloodIsDrainedInBoundedChunksWithoutAllocating) {
   test::AllocationCounter c;
   src.read(sp, pose);
   EXPECT_EQ(c.count(), 0u);
-  EXPECT_EQ(src.stats().received, static_cast<std::uint64_t>(UdpSpeedSource::kMaxPerCall));
+  EXPECT_EQ(src.stats().total().received, static_cast<std::uint64_t>(UdpSpeedSource::kMaxPerCall));
   while (src.read(sp, pose).patient_speed) {
   }
-  EXPECT_EQ(src.stats().received, 200u);
+  EXPECT_EQ(src.stats().total().received, 200u);
   EXPECT_DOUBLE_EQ(sp.velocity.x(), 200.0);
 }
 

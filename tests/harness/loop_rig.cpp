@@ -35,7 +35,7 @@ LoopRig::LoopRig(const app::WalkerConfig& config, const std::string& config_path
 LinkTally tallyOf(LoopRig& rig) {
   const protocol::WitMotionCounters& imu = rig.imu().decoder();
   const hal::ImuLinkStats& imu_link = rig.imu().link();
-  const hal::UdpSpeedStats& udp = rig.speed().stats();
+  const hal::UdpRoleStats udp = rig.speed().stats().total();
   const hal::DriveLinkStats& drives = rig.drives().stats();
   const hal::WheelBusStats& bus = rig.bus().stats();
   const hal::SlcanReplyStats& replies = rig.bus().replies();

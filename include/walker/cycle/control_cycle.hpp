@@ -76,7 +76,7 @@ struct DriveInput {
 /// Cumulative error counters of the links; the cycle counts what is new.
 struct LinkErrorCounts {
   std::uint64_t imu_checksum = 0;  // WitMotion packets that failed their checksum
-  std::uint64_t udp_corrupt = 0;   // datagrams with a bad CRC or HMAC
+  std::uint64_t udp_corrupt = 0;   // the sensors' own datagrams with a bad CRC (not forged ones)
   std::uint64_t can_error_frames = 0;
 };
 

@@ -3,7 +3,8 @@
 // timing; the cycle (cycle/control_cycle.hpp) owns every decision. One runCycle():
 //
 //   sleep until the deadline (absolute: the period never drifts by the time a cycle took) →
-//   1. drain the IMU   2. drain the speed/pose datagrams   3. drain the drives' frames →
+//   1. drain the IMU   2. the newest speed/pose (the receiver thread's, or drained in-process)
+//   3. drain the drives' frames →
 //   the cycle's step (4.–6., 8.) → 7. write the force command + heartbeat, service the bus
 //
 // Overrun policy: a cycle that starts more than one period late, or computes for longer than
@@ -18,7 +19,7 @@
 #include "walker/cycle/control_cycle.hpp"
 #include "walker/hal/clock.hpp"
 #include "walker/hal/drive_link.hpp"
-#include "walker/hal/udp_speed_source.hpp"
+#include "walker/hal/speed_source.hpp"
 #include "walker/hal/witmotion_imu.hpp"
 
 namespace walker::app {
@@ -26,7 +27,7 @@ namespace walker::app {
 struct LoopDevices {
   hal::Clock& clock;  // the loop's time base: monotonic, or the simulation's virtual clock
   hal::WitMotionImu& imu;
-  hal::UdpSpeedSource& speed;
+  hal::SpeedSource& speed;
   hal::DriveLink& drives;
 };
 

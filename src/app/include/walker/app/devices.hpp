@@ -1,8 +1,8 @@
 #pragma once
 // The walker's devices as [hal] of the configuration names them (SPEC §9, docs/protocols.md):
-// the chest IMU on a serial port (WitMotion), the IR speed and camera pose datagrams on a UDP
-// socket, the wheel drives on SocketCAN or an SLCAN adapter — opened, each behind the adapter the
-// control loop drains (WitMotionImu, UdpSpeedSource, DriveLink). walkerd and `walkerctl
+// the chest IMU on a serial port (WitMotion), the IR speed and camera pose datagrams on UDP
+// sockets read by their own receiver thread, the wheel drives on SocketCAN or an SLCAN adapter —
+// opened, each behind the adapter the control loop reads (WitMotionImu, UdpReceiver, DriveLink). walkerd and `walkerctl
 // hal-check` open them here; walkersim, or any device that speaks the protocols, is on the
 // other side. The simulated walker's in-process wires are app::SimSession's instead.
 #include <memory>
@@ -14,7 +14,7 @@
 #include "walker/hal/clock.hpp"
 #include "walker/hal/hmac_sha256.hpp"
 #include "walker/hal/serial_port.hpp"
-#include "walker/hal/udp_socket.hpp"
+#include "walker/hal/udp_receiver.hpp"
 #include "walker/hal/wheel_bus.hpp"
 
 namespace walker::app {
@@ -27,7 +27,8 @@ class DeviceError : public std::runtime_error {
 
 class Devices {
  public:
-  /// Opens every device of `cfg.hal`; throws DeviceError (ConfigError for a bad key file).
+  /// Opens every device of `cfg.hal` and starts the UDP receiver thread; throws DeviceError
+  /// (ConfigError for a bad key file). Warnings of the receiver: speed().warnings().
   explicit Devices(const WalkerConfig& cfg);
   ~Devices();
   Devices(const Devices&) = delete;
@@ -36,7 +37,7 @@ class Devices {
   LoopDevices loopDevices() noexcept { return {clock_, *imu_, *speed_, *drives_}; }
   hal::MonotonicClock& clock() noexcept { return clock_; }
   const hal::WitMotionImu& imu() const noexcept { return *imu_; }
-  const hal::UdpSpeedSource& speed() const noexcept { return *speed_; }
+  const hal::UdpReceiver& speed() const noexcept { return *speed_; }
   const hal::DriveLink& drives() const noexcept { return *drives_; }
 
  private:
@@ -44,10 +45,9 @@ class Devices {
   std::unique_ptr<hal::HmacSha256> auth_;
   std::unique_ptr<hal::SerialPort> imu_port_;
   std::unique_ptr<hal::SerialPort> can_port_;
-  std::unique_ptr<hal::UdpSocket> socket_;
   std::unique_ptr<hal::WheelBus> bus_;
   std::unique_ptr<hal::WitMotionImu> imu_;
-  std::unique_ptr<hal::UdpSpeedSource> speed_;
+  std::unique_ptr<hal::UdpReceiver> speed_;  // its thread runs from construction on
   std::unique_ptr<hal::DriveLink> drives_;
 };
 

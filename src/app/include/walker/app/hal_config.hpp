@@ -14,6 +14,7 @@
 #include "walker/hal/hmac_sha256.hpp"
 #include "walker/hal/serial_port.hpp"
 #include "walker/hal/udp_socket.hpp"
+#include "walker/hal/udp_receiver.hpp"
 #include "walker/hal/udp_speed_source.hpp"
 #include "walker/hal/wheel_bus.hpp"
 #include "walker/protocol/witmotion.hpp"
@@ -38,6 +39,12 @@ struct UdpConfig {
   std::string authentication = "hmac";
   std::string hmac_key_file = "udp.key";
   double restart_after_s = 2.0;  // a sender silent this long may restart its sequence
+  // The sensors' addresses ("a.b.c.d" or "a.b.c.d:port"); empty = not named (one socket for
+  // every sender). Named, each gets a socket connected to it (hal/udp_receiver.hpp).
+  std::string camera;
+  std::string ir;
+  int receive_buffer_kib = 1024;  // each socket's receive buffer
+  int receiver_priority = 70;     // SCHED_FIFO of the receiver thread; below the loop's; 0 = none
 };
 
 struct CanConfig {
@@ -97,5 +104,10 @@ const hal::HmacSha256* simulatedUdpAuthenticator(const UdpConfig& c);
 /// hal.udp as receiver options (addresses parsed); throws ConfigError for a bad address.
 hal::UdpSpeedOptions udpOptions(const UdpConfig& c, const protocol::MessageAuthenticator* auth);
 hal::Endpoint udpEndpoint(const std::string& text, const std::string& key);
+/// A sensor's address, "a.b.c.d" (any port: port 0) or "a.b.c.d:port"; nullopt when neither.
+std::optional<hal::Endpoint> parseSender(const std::string& text);
+/// hal.udp as the receiver thread's options (addresses parsed; throws ConfigError for a bad one).
+hal::UdpReceiverOptions udpReceiverOptions(const UdpConfig& c,
+                                           const protocol::MessageAuthenticator* auth);
 
 }  // namespace walker::app
