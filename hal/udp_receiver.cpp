@@ -110,6 +110,16 @@ std::string UdpReceiver::start() {
   } catch (const std::runtime_error& e) {
     return e.what();
   }
+  if (!options_.cpus.empty()) {
+    cpu_set_t set;
+    CPU_ZERO(&set);
+    for (const int c : options_.cpus)
+      CPU_SET(c, &set);
+    if (const int e = pthread_setaffinity_np(thread_.native_handle(), sizeof set, &set); e != 0)
+      warnings_.push_back("hal.udp.receiver_cpus: " +
+                          describeErrno("pthread_setaffinity_np", e) +
+                          ": the receiver runs on any CPU");
+  }
   if (options_.fifo_priority > 0) {
     // Set from here, so the result is known before start() returns (one warning, as the loop's
     // own real-time set-up degrades: hal/realtime.hpp).

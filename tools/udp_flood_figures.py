@@ -13,7 +13,7 @@ unflooded phase's, and every flood datagram counted: sent == read and refused un
 (unknown_sender / bad_hmac) + dropped by the kernel (a full receive buffer) of that role.
 
   udp_flood_figures.py --bin build/bin --config config/walkerd.toml [--seconds 60]
-      [--rates 50000,200000] [--json out.json] [--fifo 80]
+      [--rates 50000,200000] [--json out.json] [--fifo 80] [--pin]
 Exit 0 when every phase kept TRACK with no timeout, counted every datagram and stayed within
 1.5x the unflooded p99; 1 otherwise.
 """
@@ -60,7 +60,7 @@ class ModeWatch(threading.Thread):
     def run(self):
         while self.running:
             try:
-                self.seen.add(status(self.bin, self.sock)["mode"])
+                self.seen.add(status(self.bin, self.sock)["mode"].lower())
             except (RowFailure, subprocess.TimeoutExpired):
                 self.seen.add("no answer")
             time.sleep(0.25)
@@ -79,7 +79,8 @@ def phase(a, sock, port, name, rate, source, kind, role, reason):
     start_cycle = before["loop"]["cycles"]
     flood = None
     if rate > 0:
-        p = subprocess.run([os.path.join(a.bin, "udp-flood"), "--to", f"127.0.0.1:{port}",
+        pin = ["taskset", "-c", "0"] if a.pin else []
+        p = subprocess.run([*pin, os.path.join(a.bin, "udp-flood"), "--to", f"127.0.0.1:{port}",
                             "--from", source, "--rate", str(rate), "--seconds", str(a.seconds),
                             "--kind", kind], capture_output=True, text=True,
                            timeout=a.seconds + HANG_GUARD_S)
@@ -134,6 +135,9 @@ def run(a):
     work = tempfile.mkdtemp(prefix="walker_flood_")
     port = free_udp_port()
     sim, _ = start_walkersim(a.bin, a.config, work, port, 0, HANG_GUARD_S)
+    if a.pin:  # the devices and the network's interrupts on CPU 0, as on a walker set up so
+        subprocess.run(["taskset", "-p", "-c", "0", str(sim.pid)], check=True,
+                       capture_output=True)
     sock = os.path.join(work, "walkerd.sock")
     model = os.path.join(os.path.dirname(os.path.abspath(a.config)), "fall_model.bin")
     d = subprocess.Popen(
@@ -141,10 +145,13 @@ def run(a):
          "--set", f'fall.model_file="{model}"', *device_args(work, port),
          "--set", 'hal.udp.camera="127.0.0.1"', "--set", 'hal.udp.ir="127.0.0.1"',
          "--set", f"daemon.realtime.fifo_priority={a.fifo}",
-         "--set", f"hal.udp.receiver_priority={max(0, a.fifo - 10)}"],
+         "--set", f"hal.udp.receiver_priority={max(0, a.fifo - 10)}",
+         *(["--set", "daemon.realtime.cpu_affinity=[1]", "--set", "hal.udp.receiver_cpus=[0]"]
+           if a.pin else [])],
         stdout=open(os.path.join(work, "walkerd.out"), "w"),
         stderr=open(os.path.join(work, "walkerd.err"), "w"))
     out = {"machine": "the project's 2-core Debian 12 KVM guest", "seconds": a.seconds,
+           "pinned": a.pin,
            "phases": []}
     windows, stop = {}, threading.Event()
     sampler = threading.Thread(target=sample_windows, args=(a, sock, stop, windows), daemon=True)
@@ -153,7 +160,7 @@ def run(a):
         wait_for(lambda: status(a.bin, sock).get("health") == "none", "fresh signed inputs")
         ctl(a.bin, sock, "arm")
         ctl(a.bin, sock, "mode", "track")
-        wait_for(lambda: status(a.bin, sock)["mode"] == "track", "TRACK")
+        wait_for(lambda: status(a.bin, sock)["mode"].lower() == "track", "TRACK")
         sampler.start()
         plan = [("unflooded", 0, "127.0.0.1", "bad-hmac", "camera", "bad_hmac")]
         for rate in a.rates:
@@ -206,6 +213,8 @@ def main():
     ap.add_argument("--seconds", type=float, default=60.0)
     ap.add_argument("--rates", default="50000,200000")
     ap.add_argument("--fifo", type=int, default=80, help="daemon.realtime.fifo_priority")
+    ap.add_argument("--pin", action="store_true",
+                    help="the loop on CPU 1; the receiver, walkersim and the flood on CPU 0")
     ap.add_argument("--json", help="write the figures here")
     a = ap.parse_args()
     a.rates = [float(r) for r in a.rates.split(",") if r]

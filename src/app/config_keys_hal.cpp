@@ -60,6 +60,9 @@ void halKeys(Builder& b) {
       .doc(
           "SCHED_FIFO priority of the receiver thread, below daemon.realtime.fifo_priority "
           "(0 = normal scheduling)");
+  u.key("receiver_cpus", &U::receiver_cpus)
+      .closed(0, 1023)
+      .doc("CPUs for the receiver thread, best not the loop's; empty = any");
 
   using C = CanConfig;
   b.section("hal.can", {}, "wheel drives, frames in config/walker.dbc");

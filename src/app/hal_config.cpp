@@ -150,6 +150,7 @@ hal::UdpReceiverOptions udpReceiverOptions(const UdpConfig& c,
   o.ir = sender(c.ir, "hal.udp.ir");
   o.buffer_bytes = static_cast<std::size_t>(c.receive_buffer_kib) * 1024;
   o.fifo_priority = c.receiver_priority;
+  o.cpus = c.receiver_cpus;
   o.filter = udpOptions(c, auth);
   return o;
 }

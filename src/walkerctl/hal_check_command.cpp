@@ -186,6 +186,8 @@ int runCheck(const Options& o) {
     return check(o, session.loop(), cfg.loop.rate_hz, cfg.hal.imu.rate_hz);
   }
   app::Devices devices(cfg);
+  for (const auto& w : devices.speed().warnings())
+    std::fprintf(stderr, "walkerctl: warning: %s\n", w.c_str());
   cycle::ControlCycle cycle(app::makeCycleSetup(cfg, o.config, co));
   hal::MonotonicClock timer;
   app::ControlLoop loop(devices.loopDevices(), cycle, timer, app::LoopOptions{cfg.loop.rate_hz});

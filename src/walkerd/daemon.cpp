@@ -303,6 +303,8 @@ int runOnDevices(const app::WalkerConfig& cfg, const DaemonOptions& o, const Dae
   }
   Run run;
   app::Devices devices(cfg);
+  for (const auto& w : devices.speed().warnings())
+    spdlog::warn("{}", w);
   if (cfg.hal.udp.authentication == "none")
     spdlog::warn(
         "hal.udp.authentication = \"none\": the speed and pose datagrams are NOT authenticated; "

@@ -39,6 +39,7 @@ struct UdpReceiverOptions {
   std::optional<Endpoint> ir;      // the IR sensor's address
   std::size_t buffer_bytes = std::size_t{1} << 20;  // each socket's receive buffer
   int fifo_priority = 0;           // the thread's SCHED_FIFO priority; 0 = normal scheduling
+  std::vector<int> cpus;           // the thread's CPUs; empty = the process's
   UdpSpeedOptions filter;
 };
 

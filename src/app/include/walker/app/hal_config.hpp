@@ -45,6 +45,7 @@ struct UdpConfig {
   std::string ir;
   int receive_buffer_kib = 1024;  // each socket's receive buffer
   int receiver_priority = 70;     // SCHED_FIFO of the receiver thread; below the loop's; 0 = none
+  std::vector<int> receiver_cpus;  // its CPUs (keep it off the loop's); empty = any
 };
 
 struct CanConfig {
