@@ -184,6 +184,16 @@ void processKeys(Builder& b) {
   b.section("daemon");
   auto d = b.keysOf([](auto& c) -> auto& { return c.daemon; });
   d.key("telemetry_file", &D::telemetry_file).path().doc("per-cycle telemetry (\"\" = none)");
+  d.key("flight_recorder", &D::flight_recorder)
+      .path()
+      .doc(
+          "the last flight_recorder_s of records in a file-backed mapping that survives a crash "
+          "of walkerd (walkerctl telemetry FILE reads it; \"\" = none; the unit's "
+          "StateDirectory)");
+  d.key("flight_recorder_s", &D::flight_recorder_s)
+      .closed(1.0, 600.0)
+      .unit("s")
+      .doc("how much the flight recorder keeps");
   d.key("control_socket", &D::control_socket)
       .path()
       .nonEmpty()

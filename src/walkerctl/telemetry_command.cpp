@@ -1,5 +1,5 @@
-// walkerctl telemetry [FILE] [-o OUT.csv] [--socket PATH]: a binary telemetry file
-// (docs/telemetry.md) as the CSV that `--telemetry run.csv` would have written, on stdout or in
+// walkerctl telemetry [FILE] [-o OUT.csv] [--socket PATH]: a binary telemetry file or the
+// flight recorder's ring (docs/telemetry.md) as the CSV that `--telemetry run.csv` would have written, on stdout or in
 // OUT; without FILE, the file the running walkerd writes (asked over its control socket; a CSV
 // file is copied as it is). What was read and anything
 // the reader had to skip go to stderr, naming the file. Exit codes: 0 converted (an unfinished
@@ -17,6 +17,8 @@
 
 #include "walker/app/binary_telemetry.hpp"
 #include "walker/app/control_client.hpp"
+#include "walker/app/csv_telemetry.hpp"
+#include "walker/app/flight_recorder.hpp"
 
 namespace walker::ctl {
 
@@ -51,6 +53,39 @@ bool sameFile(const std::string& a, const std::string& b) {
   return std::filesystem::equivalent(a, b, ec);
 }
 
+/// The flight recorder's ring (daemon.flight_recorder) as CSV, oldest record first.
+int convertFlightRecorder(const Options& o) {
+  app::FlightRecording rec;
+  try {
+    rec = app::readFlightRecorder(o.file);
+  } catch (const std::runtime_error& e) {
+    std::cerr << "walkerctl telemetry: " << e.what() << "\n";
+    return kExitUsage;
+  }
+  std::string text = app::csvHeaderOf(rec.names) + "\n";
+  const std::size_t fields = rec.names.size();
+  for (std::size_t r = 0; r < rec.records; ++r) {
+    app::appendCsvRow(text, std::span<const double>(rec.values).subspan(r * fields, fields));
+    text += '\n';
+  }
+  std::ofstream file;
+  if (!o.output.empty()) file.open(o.output, std::ios::binary | std::ios::trunc);
+  std::ostream& out = o.output.empty() ? std::cout : file;
+  out << text;
+  out.flush();
+  if (!out) {
+    std::cerr << "walkerctl telemetry: " << (o.output.empty() ? "stdout" : o.output)
+              << ": write failed\n";
+    return kExitFailure;
+  }
+  std::cerr << o.file << ": flight recorder, " << rec.records << " records";
+  if (rec.records > 0)
+    std::cerr << " (cycles " << rec.first_sequence << " to " << rec.last_sequence << ")";
+  std::cerr << ", " << rec.empty_slots << " empty slots, " << rec.torn_slots
+            << " torn (skipped)\n";
+  return rec.torn_slots > 0 ? kExitFailure : kExitOk;
+}
+
 int runCommand(Options o) {
   if (o.file.empty()) {
     std::string error;
@@ -72,6 +107,7 @@ int runCommand(Options o) {
     }
     return kExitOk;
   }
+  if (app::isFlightRecorderFile(o.file)) return convertFlightRecorder(o);
   std::unique_ptr<app::BinaryTelemetryReader> reader;
   try {
     reader = std::make_unique<app::BinaryTelemetryReader>(o.file);
@@ -113,7 +149,9 @@ int runCommand(Options o) {
 void addTelemetryCommand(CLI::App& app, Action& run) {
   auto o = std::make_shared<Options>();
   CLI::App* cmd = app.add_subcommand(
-      "telemetry", "Convert a binary telemetry file (.wtl) to CSV, reporting any damage");
+      "telemetry",
+      "Convert a binary telemetry file (.wtl) or the flight recorder (.wfr) to CSV, reporting "
+      "any damage");
   cmd->add_option("file", o->file,
                   "Telemetry file written by walkerd or --telemetry (default: ask the running "
                   "walkerd for its file)");

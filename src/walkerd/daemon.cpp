@@ -292,6 +292,23 @@ int runSimulated(const app::WalkerConfig& cfg, const DaemonOptions& o, const Dae
   return kExitOk;
 }
 
+/// daemon.flight_recorder's ring, or none (one warning) when its file cannot be made: the
+/// walker runs without the crash record rather than not at all.
+std::unique_ptr<app::FlightRecorder> openFlightRecorder(const app::WalkerConfig& cfg) {
+  if (cfg.daemon.flight_recorder.empty()) return nullptr;
+  const auto slots =
+      static_cast<std::size_t>(std::llround(cfg.daemon.flight_recorder_s * cfg.loop.rate_hz));
+  try {
+    auto r = std::make_unique<app::FlightRecorder>(cfg.daemon.flight_recorder, slots);
+    spdlog::info("flight recorder {}: the last {} records ({} s)", r->path(), r->slots(),
+                 cfg.daemon.flight_recorder_s);
+    return r;
+  } catch (const std::exception& e) {
+    spdlog::warn("daemon.flight_recorder: {}; running without the crash record", e.what());
+    return nullptr;
+  }
+}
+
 int runOnDevices(const app::WalkerConfig& cfg, const DaemonOptions& o, const DaemonSettings& s) {
   // A second walkerd must not touch these devices at all: lock before opening.
   makeFolder(s.lock_dir, "daemon.lock_dir");
@@ -315,6 +332,7 @@ int runOnDevices(const app::WalkerConfig& cfg, const DaemonOptions& o, const Dae
   app::ControlLoop loop(devices.loopDevices(), *cycle, timer, app::LoopOptions{cfg.loop.rate_hz});
   std::unique_ptr<app::TelemetryFileWriter> telemetry;
   if (!s.telemetry_file.empty()) telemetry = app::openTelemetryFile(s.telemetry_file);
+  std::unique_ptr<app::FlightRecorder> recorder = openFlightRecorder(cfg);
   app::PsrReestimator reestimator(app::psrReestimatorOptions(cfg.psr, cfg.loop.rate_hz),
                                   run.ch.psr);
   reestimator.start();
@@ -326,6 +344,7 @@ int runOnDevices(const app::WalkerConfig& cfg, const DaemonOptions& o, const Dae
   LoopRunner runner(run.ch, *cycle, cfg.loop.rate_hz,
                     static_cast<std::uint64_t>(std::llround(o.duration_s * cfg.loop.rate_hz)),
                     s.stop_limit_s);
+  runner.setFlightRecorder(recorder.get());
   std::vector<std::string> rt_warnings;
   std::atomic<bool> rt_ready{false};
   LoopThread rt(run.ch, [&] {
@@ -350,7 +369,7 @@ int runOnDevices(const app::WalkerConfig& cfg, const DaemonOptions& o, const Dae
   info.realtime_warnings = rt_warnings;
   startControlServer(run, s, info);
   Housekeeping house(run.ch, {telemetry.get(), &reestimator, &run.notifier,
-                              learningSaver(cfg, *cycle), run.metrics.get()});
+                              learningSaver(cfg, *cycle), run.metrics.get(), recorder.get()});
   house.start();
   // A reload compares with the configuration the daemon started with: what needs a restart is
   // named on every SIGHUP until walkerd is restarted.

@@ -98,6 +98,12 @@ void Housekeeping::notify(bool force_status) {
   }
 }
 
+void Housekeeping::syncRecorder() {
+  const std::string e = parts_.recorder->sync();
+  if (!e.empty() && !recorder_failing_) spdlog::warn("flight recorder: {} (not logged again)", e);
+  recorder_failing_ = !e.empty();
+}
+
 void Housekeeping::run() {
   std::int64_t next_flush = 0;
   hal::MonotonicClock clock;
@@ -107,6 +113,7 @@ void Housekeeping::run() {
     if (parts_.metrics != nullptr) parts_.metrics->poll(clock.nowNs());
     if (clock.nowNs() >= next_flush) {
       if (parts_.telemetry != nullptr) parts_.telemetry->flush();
+      if (parts_.recorder != nullptr) syncRecorder();
       next_flush = clock.nowNs() + kStatusPeriodNs;
     }
     if (!busy) std::this_thread::sleep_for(kPoll);
@@ -116,6 +123,7 @@ void Housekeeping::run() {
   notify(true);
   if (parts_.metrics != nullptr) parts_.metrics->finish();
   if (parts_.telemetry != nullptr) parts_.telemetry->flush();
+  if (parts_.recorder != nullptr) syncRecorder();
 }
 
 }  // namespace walker::daemon

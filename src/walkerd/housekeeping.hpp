@@ -14,6 +14,7 @@
 
 #include "channels.hpp"
 #include "metrics_exporter.hpp"
+#include "walker/app/flight_recorder.hpp"
 #include "walker/app/telemetry_file.hpp"
 #include "walker/hal/service_notifier.hpp"
 
@@ -30,6 +31,7 @@ struct HousekeepingParts {
   /// Called on the housekeeping thread when a training repetition was learned.
   std::function<void()> on_learned;
   MetricsExporter* metrics = nullptr;  // none: daemon.metrics.textfile_dir = ""
+  app::FlightRecorder* recorder = nullptr;  // msync()ed every second (power-cut loss ≤ ~1 s)
 };
 
 class Housekeeping {
@@ -50,9 +52,11 @@ class Housekeeping {
   void run();
   bool pump();  // one pass over the queues; true when something was done
   void notify(bool force_status);
+  void syncRecorder();
 
   Channels& ch_;
   HousekeepingParts parts_;
+  bool recorder_failing_ = false;
   std::thread thread_;
   std::atomic<bool> stopping_{false};
   std::vector<app::SessionEvent> events_;

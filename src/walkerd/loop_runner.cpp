@@ -65,6 +65,7 @@ void LoopRunner::after(const cycle::CycleOutput& out, const app::ControlLoop& lo
   }
   compute_.record(c.last_compute_ns);
   if (push_record) ch_.records.tryPush(out.record);  // a full queue counts it (refused())
+  if (recorder_ != nullptr) recorder_->record(out.record);  // memory stores, nothing else
 
   const control::SupervisorDecision& d = out.decision;
   app::SessionEvent e;

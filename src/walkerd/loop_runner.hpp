@@ -9,6 +9,7 @@
 
 #include "channels.hpp"
 #include "walker/app/control_loop.hpp"
+#include "walker/app/flight_recorder.hpp"
 #include "walker/util/histogram.hpp"
 
 namespace walker::daemon {
@@ -27,6 +28,8 @@ class LoopRunner {
   /// After a cycle: timing, record (when `push_record`), events, reply, status.
   void after(const cycle::CycleOutput& out, const app::ControlLoop& loop,
              bool push_record) noexcept;
+  /// Each cycle's record also goes to `r` (the crash-proof ring); before the loop starts.
+  void setFlightRecorder(app::FlightRecorder* r) noexcept { recorder_ = r; }
   /// The walker has been stopped after a shutdown (or the stop took too long): leave the loop.
   bool done() const noexcept { return done_; }
 
@@ -39,6 +42,7 @@ class LoopRunner {
 
   Channels& ch_;
   cycle::ControlCycle& cycle_;
+  app::FlightRecorder* recorder_ = nullptr;
   std::uint64_t max_cycles_;
   std::uint64_t stop_limit_cycles_;
   std::uint64_t cycles_ = 0;

@@ -76,6 +76,9 @@ struct MetricsConfig {
 
 struct DaemonConfig {
   std::string telemetry_file;  // "" = none; relative paths from the configuration's folder
+  // The crash-proof ring of the last records (app/flight_recorder.hpp); "" = none.
+  std::string flight_recorder = "/var/lib/walkerd/flight.wfr";
+  double flight_recorder_s = 30.0;
   std::string control_socket = "/run/walkerd/control.sock";
   std::string control_group = "walkerd";  // this group (and root) may send moving commands
   std::string lock_dir = "/run/walkerd";  // instance locks of the devices (created if missing)

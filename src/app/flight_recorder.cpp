@@ -1,0 +1,197 @@
+#include "walker/app/flight_recorder.hpp"
+
+#include <fcntl.h>
+#include <sys/mman.h>
+#include <sys/stat.h>
+#include <unistd.h>
+
+#include <algorithm>
+#include <atomic>
+#include <cerrno>
+#include <cstring>
+#include <stdexcept>
+
+#include "walker/app/csv_telemetry.hpp"
+#include "walker/hal/io_result.hpp"
+#include "walker/protocol/crc32.hpp"
+
+namespace walker::app {
+
+namespace {
+
+constexpr std::size_t kFixed = 32;  // signature, version, fields, slots, slot bytes, reserved
+constexpr std::size_t kSeqBytes = 8;
+constexpr std::size_t kCrcBytes = 4;
+
+std::size_t slotBytes(std::size_t fields) { return kSeqBytes + fields * 8 + kCrcBytes + 4; }
+
+void putU32(std::uint8_t* p, std::uint32_t v) { std::memcpy(p, &v, 4); }
+std::uint32_t getU32(const std::uint8_t* p) {
+  std::uint32_t v = 0;
+  std::memcpy(&v, p, 4);
+  return v;
+}
+
+std::runtime_error failure(const std::string& path, const std::string& what, int e) {
+  return std::runtime_error(path + ": " + hal::describeErrno(what, e));
+}
+
+std::uint32_t slotCrc(const std::uint8_t* slot, std::size_t fields) {
+  return protocol::crc32(std::span<const std::uint8_t>(slot, kSeqBytes + fields * 8));
+}
+
+}  // namespace
+
+FlightRecorder::FlightRecorder(const std::string& path, std::size_t slots) : path_(path) {
+  if (slots == 0) throw std::invalid_argument(path + ": a flight recorder needs at least 1 slot");
+  const std::vector<std::string> names = telemetryFieldNames();
+  fields_ = names.size();
+  slot_bytes_ = slotBytes(fields_);
+  slots_ = slots;
+  map_bytes_ = wfr::kHeaderBytes + slots_ * slot_bytes_;
+  const int fd = ::open(path.c_str(), O_RDWR | O_CREAT | O_CLOEXEC | O_NOFOLLOW, 0640);
+  if (fd < 0) throw failure(path, "open", errno);
+  // A fresh file each start: the old run's ring would read as this one's (the previous crash's
+  // records are the operator's to copy first; docs/telemetry.md).
+  if (::ftruncate(fd, 0) != 0 || ::ftruncate(fd, static_cast<off_t>(map_bytes_)) != 0) {
+    const int e = errno;
+    ::close(fd);
+    throw failure(path, "ftruncate", e);
+  }
+  // posix_fallocate: the blocks exist now, so a full disk is an error here, not a SIGBUS in
+  // the loop later.
+  if (const int e = ::posix_fallocate(fd, 0, static_cast<off_t>(map_bytes_)); e != 0) {
+    ::close(fd);
+    throw failure(path, "posix_fallocate", e);
+  }
+  void* m = ::mmap(nullptr, map_bytes_, PROT_READ | PROT_WRITE, MAP_SHARED | MAP_POPULATE, fd, 0);
+  const int e = errno;
+  ::close(fd);  // the mapping keeps the file
+  if (m == MAP_FAILED) throw failure(path, "mmap", e);
+  map_ = static_cast<std::uint8_t*>(m);
+  std::memset(map_, 0, map_bytes_);
+  std::memcpy(map_, wfr::kSignature, 8);
+  putU32(map_ + 8, wfr::kVersion);
+  putU32(map_ + 12, static_cast<std::uint32_t>(fields_));
+  putU32(map_ + 16, static_cast<std::uint32_t>(slots_));
+  putU32(map_ + 20, static_cast<std::uint32_t>(slot_bytes_));
+  std::size_t at = kFixed;
+  for (const auto& n : names) {
+    if (at + n.size() + 1 > wfr::kHeaderBytes) {
+      ::munmap(map_, map_bytes_);
+      throw std::runtime_error(path + ": the field names do not fit the header");
+    }
+    std::memcpy(map_ + at, n.data(), n.size());
+    at += n.size() + 1;  // NUL
+  }
+  putU32(map_ + 24, static_cast<std::uint32_t>(at - kFixed));  // names' bytes
+}
+
+FlightRecorder::~FlightRecorder() {
+  if (map_ == nullptr) return;
+  ::msync(map_, map_bytes_, MS_SYNC);
+  ::munmap(map_, map_bytes_);
+}
+
+void FlightRecorder::record(const telemetry::TelemetryRecord& r) noexcept {
+  std::uint8_t* slot = map_ + wfr::kHeaderBytes + ((next_ - 1) % slots_) * slot_bytes_;
+  // Sequence 0 first: a slot caught between here and the end is "being written", not the old
+  // record with half the new values.
+  const std::uint64_t zero = 0;
+  std::memcpy(slot, &zero, kSeqBytes);
+  std::atomic_signal_fence(std::memory_order_seq_cst);
+  std::size_t at = kSeqBytes;
+  telemetry::visitFields(r, [&](const char*, double v) {
+    std::memcpy(slot + at, &v, 8);
+    at += 8;
+  });
+  std::atomic_signal_fence(std::memory_order_seq_cst);
+  std::memcpy(slot, &next_, kSeqBytes);
+  putU32(slot + kSeqBytes + fields_ * 8, slotCrc(slot, fields_));
+  ++next_;
+}
+
+std::string FlightRecorder::sync() noexcept {
+  if (::msync(map_, map_bytes_, MS_SYNC) != 0) return path_ + ": " + hal::describeErrno("msync", errno);
+  return {};
+}
+
+bool isFlightRecorderFile(const std::string& path) {
+  const int fd = ::open(path.c_str(), O_RDONLY | O_CLOEXEC);
+  if (fd < 0) return false;
+  std::uint8_t sig[8] = {};
+  const bool ok = ::read(fd, sig, 8) == 8 && std::memcmp(sig, wfr::kSignature, 8) == 0;
+  ::close(fd);
+  return ok;
+}
+
+FlightRecording readFlightRecorder(const std::string& path) {
+  const int fd = ::open(path.c_str(), O_RDONLY | O_CLOEXEC);
+  if (fd < 0) throw failure(path, "open", errno);
+  struct stat st {};
+  if (::fstat(fd, &st) != 0) {
+    const int e = errno;
+    ::close(fd);
+    throw failure(path, "fstat", e);
+  }
+  std::vector<std::uint8_t> b(static_cast<std::size_t>(st.st_size));
+  std::size_t got = 0;
+  while (got < b.size()) {
+    const ssize_t n = ::read(fd, b.data() + got, b.size() - got);
+    if (n <= 0) break;
+    got += static_cast<std::size_t>(n);
+  }
+  ::close(fd);
+  auto bad = [&](const std::string& why) { return std::runtime_error(path + ": " + why); };
+  if (got < wfr::kHeaderBytes || std::memcmp(b.data(), wfr::kSignature, 8) != 0)
+    throw bad("not a flight-recorder file (no WFR signature)");
+  if (getU32(&b[8]) != wfr::kVersion)
+    throw bad("flight-recorder format version " + std::to_string(getU32(&b[8])) +
+              " (this reader knows " + std::to_string(wfr::kVersion) + ")");
+  FlightRecording rec;
+  const std::size_t fields = getU32(&b[12]);
+  const std::size_t slots = getU32(&b[16]);
+  const std::size_t slot_bytes = getU32(&b[20]);
+  const std::size_t name_bytes = getU32(&b[24]);
+  if (fields == 0 || slot_bytes != slotBytes(fields) || kFixed + name_bytes > wfr::kHeaderBytes)
+    throw bad("damaged header (fields " + std::to_string(fields) + ", slot bytes " +
+              std::to_string(slot_bytes) + ")");
+  if (got < wfr::kHeaderBytes + slots * slot_bytes)
+    throw bad("short file: " + std::to_string(got) + " bytes for " + std::to_string(slots) +
+              " slots");
+  for (std::size_t at = kFixed; at < kFixed + name_bytes;) {
+    const char* s = reinterpret_cast<const char*>(&b[at]);
+    const std::size_t n = ::strnlen(s, kFixed + name_bytes - at);
+    rec.names.emplace_back(s, n);
+    at += n + 1;
+  }
+  if (rec.names.size() != fields) throw bad("damaged header (field names)");
+  std::vector<std::pair<std::uint64_t, std::size_t>> order;  // sequence, slot
+  for (std::size_t i = 0; i < slots; ++i) {
+    const std::uint8_t* slot = &b[wfr::kHeaderBytes + i * slot_bytes];
+    std::uint64_t seq = 0;
+    std::memcpy(&seq, slot, 8);
+    if (seq == 0) {
+      ++rec.empty_slots;
+      continue;
+    }
+    if (getU32(slot + kSeqBytes + fields * 8) != slotCrc(slot, fields)) {
+      ++rec.torn_slots;
+      continue;
+    }
+    order.emplace_back(seq, i);
+  }
+  std::sort(order.begin(), order.end());
+  rec.values.resize(order.size() * fields);
+  for (std::size_t k = 0; k < order.size(); ++k)
+    std::memcpy(&rec.values[k * fields], &b[wfr::kHeaderBytes + order[k].second * slot_bytes + 8],
+                fields * 8);
+  rec.records = order.size();
+  if (!order.empty()) {
+    rec.first_sequence = order.front().first;
+    rec.last_sequence = order.back().first;
+  }
+  return rec;
+}
+
+}  // namespace walker::app

@@ -1,0 +1,80 @@
+#pragma once
+// The flight recorder (issue 22, docs/telemetry.md "Flight recorder"): the last seconds of
+// telemetry kept where a crash cannot take them. The loop itself writes each cycle's record
+// into a ring in a file-backed shared mapping (MAP_SHARED): the bytes are in the kernel's page
+// cache the moment the store retires, so a SIGKILL, an abort or a std::terminate of walkerd
+// loses nothing it had written — the kernel writes the pages to the file whatever becomes of
+// the process. What a power cut loses: the pages not yet written back; the housekeeping thread
+// msync()s the mapping every daemon.flight_recorder.sync_s (1 s) to bound that, and each slot
+// carries a CRC-32, so a slot torn by a cut is recognised and skipped, never misread.
+//
+// The file ("WFR1"): a header (signature, version, field count, slot count, slot bytes, then the
+// field names as visitFields() lists them, NUL-separated), then the slots. A slot: u64 sequence
+// number (0: never written, or being written), the record's values as float64 in visitFields()
+// order, a CRC-32 over sequence and values. The loop zeroes the sequence, writes the values,
+// then the sequence and the CRC: a slot caught mid-write is either old-and-intact or rejected.
+//
+// The loop's record() is a memcpy-sized store into memory that mlockall has made resident: no
+// system call, no allocation, no lock. (A page the kernel has just written back is write-
+// protected for dirty tracking; the first store after that is a minor fault, no I/O.)
+#include <cstddef>
+#include <cstdint>
+#include <span>
+#include <string>
+#include <vector>
+
+#include "walker/telemetry/telemetry_record.hpp"
+
+namespace walker::app {
+
+namespace wfr {
+inline constexpr std::uint8_t kSignature[8] = {0x89, 'W', 'F', 'R', '\r', '\n', 0x1A, '\n'};
+inline constexpr std::uint32_t kVersion = 1;
+inline constexpr std::size_t kHeaderBytes = 4096;  // fixed part + names, padded to a page
+}  // namespace wfr
+
+class FlightRecorder {
+ public:
+  /// Creates (or reuses and clears) `path` for `slots` records and maps it. Throws
+  /// std::runtime_error naming the path and the call that failed.
+  FlightRecorder(const std::string& path, std::size_t slots);
+  ~FlightRecorder();
+  FlightRecorder(const FlightRecorder&) = delete;
+  FlightRecorder& operator=(const FlightRecorder&) = delete;
+
+  /// The loop: the next slot gets `r` (see above). Wait-free, allocation-free.
+  void record(const telemetry::TelemetryRecord& r) noexcept;
+  /// Housekeeping: msync(MS_SYNC) — what a power cut after this returns cannot take. "" or why.
+  std::string sync() noexcept;
+
+  const std::string& path() const noexcept { return path_; }
+  std::size_t slots() const noexcept { return slots_; }
+  std::uint64_t recorded() const noexcept { return next_ - 1; }
+
+ private:
+  std::string path_;
+  std::size_t slots_ = 0;
+  std::size_t fields_ = 0;
+  std::size_t slot_bytes_ = 0;
+  std::size_t map_bytes_ = 0;
+  std::uint8_t* map_ = nullptr;
+  std::uint64_t next_ = 1;  // the loop's own
+};
+
+/// What a flight-recorder file held: the intact records oldest first, and what was skipped.
+struct FlightRecording {
+  std::vector<std::string> names;
+  std::vector<double> values;  // records × names.size(), row-major, by sequence number
+  std::size_t records = 0;
+  std::size_t empty_slots = 0;  // never written (a recorder that ran shorter than its ring)
+  std::size_t torn_slots = 0;   // CRC mismatch: being written when the process died, or a cut
+  std::uint64_t first_sequence = 0, last_sequence = 0;
+};
+
+/// True when `path` starts with the flight recorder's signature.
+bool isFlightRecorderFile(const std::string& path);
+/// Reads the file. Throws std::runtime_error naming the file and what is wrong (not a flight
+/// recorder, a version from the future, a header that does not add up, a short file).
+FlightRecording readFlightRecorder(const std::string& path);
+
+}  // namespace walker::app
