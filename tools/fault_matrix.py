@@ -164,6 +164,7 @@ class Rig:
         self.walkerd = subprocess.Popen(
             [os.path.join(self.bin, "walkerd"), "--config", self.cfg, "--control-socket", self.sock,
              "--telemetry", telemetry or self.telemetry, "--set", f'fall.model_file="{self.model}"',
+             "--set", f'daemon.flight_recorder="{os.path.join(self.work, "flight.wfr")}"',
              *device_args(self.work, self.port), *sum((["--set", s] for s in sets), [])],
             stdout=self.d_out, stderr=self.d_err, preexec_fn=limit if file_size_limit else None)
         wait_for(lambda: os.path.exists(self.sock) or self.walkerd.poll() is not None,
@@ -478,12 +479,28 @@ def run_process_row(row, bin_dir, cfg, work, cv):
         elif name == "sigkill_restart":
             rig.into_track(int(cv["rate_hz"]))
             cycles = rig.status()["loop"]["cycles"]
+            killed_at = time.monotonic()  # CLOCK_MONOTONIC: the clock of the records' t_s
             rig.walkerd.send_signal(signal.SIGKILL)
             rig.walkerd.wait(HANG_GUARD_S)
             first = read_csv(rig.telemetry)  # every record written before the kill is readable
             if not first:
                 raise RowFailure("the killed daemon's telemetry is empty")
             check_records(first, cv, name)
+            # The flight recorder: the loop's own ring in a shared file mapping, read back after
+            # the kill — every cycle up to the kill, none missing.
+            flight_csv = os.path.join(work, "flight.csv")
+            r = subprocess.run([os.path.join(bin_dir, "walkerctl"), "telemetry",
+                                os.path.join(work, "flight.wfr"), "-o", flight_csv],
+                               capture_output=True, text=True, timeout=60)
+            if r.returncode != 0:
+                raise RowFailure(f"walkerctl telemetry flight.wfr: {r.stderr.strip()}")
+            flight = read_csv(flight_csv)
+            period = 1.0 / cv["rate_hz"]
+            gaps = sum(1 for a, b in zip(flight, flight[1:]) if b["t_s"] - a["t_s"] > 1.5 * period)
+            last_gap_ms = (killed_at - flight[-1]["t_s"]) * 1e3
+            if gaps or last_gap_ms > 10.0 + period * 1e3:
+                raise RowFailure(f"flight recorder: {gaps} gaps, last record {last_gap_ms:.1f} ms "
+                                 "before the kill")
             # As systemd's Restart= does: the same command line, the same devices and socket.
             rig.start_walkerd(telemetry=os.path.join(work, "telemetry2.csv"))
             wait_for(lambda: (rig.status() or {}).get("health") == "none", "fresh inputs again")
@@ -491,8 +508,9 @@ def run_process_row(row, bin_dir, cfg, work, cv):
             if s["mode"] != "IDLE" or s["armed"]:
                 raise RowFailure(f"restarted in {s['mode']}, armed {s['armed']}")
             result.update(mode="restarted IDLE, disarmed",
-                          counter=f"first run: {len(first)} complete records readable "
-                                  f"(≥ {cycles} cycles run; the rest were still in memory)",
+                          counter=f"flight recorder: {len(flight)} records, none missing, the "
+                                  f"last {last_gap_ms:.1f} ms before the kill (telemetry file: "
+                                  f"{len(first)} of ≥ {cycles})",
                           max_force=max(abs(r[f"f{i}_cmd"]) for r in first for i in range(1, 5)),
                           max_step=None)
         elif name == "sighup_bad_config":
