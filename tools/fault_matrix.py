@@ -647,20 +647,16 @@ def auth_section(auth):
               f"| during the flood | {fw} | {auth['flood_p99_us']:.0f} |", "",
               f"Ratio {auth['ratio']:.2f} (acceptance: ≤ 1.5); overruns {auth['overruns']} in the "
               "whole run.", "",
-              "The flood is of unauthenticated datagrams, sent first, while the walker tracks "
-              f"(a bad tag would trip the checksum-error storm at once). Mode after it: "
-              f"**{auth['mode_after_flood']}**, latched: {auth['latched']}. walkerd reads at most "
-              "64 datagrams per cycle (`UdpSpeedSource::kMaxPerCall`, 6 400/s) and the socket's "
-              "receive buffer (the kernel's default, a few hundred datagrams) overflows between "
-              "two cycles at 500 arrivals per cycle: the kernel drops the camera's and the IR "
-              "sensor's datagrams with the flood's, and an input that misses its timeout stops "
-              "the walker (the fail-safe; never a wrong command). The lateness windows during "
-              "the flood are therefore mostly in SAFE_STOP. Keeping the inputs alive under a "
-              "flood needs the flood kept out of their socket — a kernel filter on "
-              "`hal.udp.allow` (SO_ATTACH_FILTER), or a port per sender — not done here.", "",
-              "Spoofed datagrams (a bad tag) count toward the checksum-error storm "
-              "(`supervisor.crc_storm_errors` within `crc_storm_window_s`): an attacker who can "
-              "reach the port can stop the walker safely, never move it. The replays were "
+              "The flood is of unauthenticated datagrams from the relay's own address (so they "
+              "share the sensors' socket: this rig names no hal.udp.camera / hal.udp.ir). Mode "
+              f"after it: **{auth['mode_after_flood']}**, latched: {auth['latched']}. Since issue "
+              "22 the datagrams are read by walkerd's receiver thread, not the loop "
+              "(docs/daemon.md, \"The network off the loop\"), and a refused datagram that is "
+              "not the sensor's own is an attack counter, never the checksum-error storm: the "
+              "spoofed ones (a bad tag) no longer stop the walker. The figures of a flood from "
+              "another address and from the camera's own, 50 000 and 200 000/s with the sensors "
+              "named: docs/results.md, \"Issue 22\" (tools/udp_flood_figures.py).", "",
+              "The replays were "
               "captured datagrams older than the anti-replay window, hence `out_of_order` (too "
               "old); a replay within the window is `replayed` (row pose_replayed).",
               ""]

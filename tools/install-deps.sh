@@ -39,6 +39,8 @@ packages=(
   # runs node_exporter and prometheus on loopback ports of its own (docs/metrics.md). Where
   # systemd runs, apt also starts Debian's own two services (ports 9100 and 9090).
   prometheus prometheus-node-exporter
+  # Issue 22: every core busy and memory pressure for the loop's load figures (make load).
+  stress-ng
 )
 if [[ " $* " == *" --with-training "* ]]; then
   packages+=(python3-torch)

@@ -9,7 +9,8 @@ replay), receives
   2. 10 000 unauthenticated datagrams (well-formed, no HMAC),
   3. 10 000 replayed datagrams (walkersim's own, already delivered once),
   4. 10 000 spoofed datagrams (well-formed, HMAC flag set, a tag made with the wrong key) —
-     last, because they are a checksum-error storm that stops the walker (SAFE_STOP);
+     last (until issue 22 they were a checksum-error storm that stopped the walker; now an
+     attack counter, docs/daemon.md "The network off the loop");
 
 each of 2–4 paced at --rate and never more than 100 datagrams ahead of what walkerd has
 counted, so that the kernel's socket buffer drops none even when the machine stalls walkerd,
@@ -97,9 +98,8 @@ def paced(sock, to, datagrams, rate, counted):
 
 def flood_child(port, rate, seconds):
     """The flood sender, a process of its own: bursts every millisecond at `rate`, of
-    unauthenticated datagrams (a bad tag would count toward the checksum-error storm and stop
-    the walker within 20 datagrams — the fail-safe — so the loop would no longer be in TRACK
-    for the comparison)."""
+    unauthenticated datagrams (issue 13's figure; issue 22's floods, bad tags included, are
+    tools/udp_flood_figures.py's)."""
     d = encode("pose", 1, [0, 0, 0, 0, 0, 0])
     s = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
     to = ("127.0.0.1", port)
@@ -167,8 +167,7 @@ def run(a):
             "unauthenticated": ([encode("pose", seq0 + i, [0, 0, 0, 0, 0, 0]) for i in range(a.count)],
                                 ["missing_hmac"]),
         }
-        # The flood first, while the walker tracks; the spoofed datagrams last: 20 of them within
-        # supervisor.crc_storm_window_s are a checksum-error storm, which stops the walker.
+        # The flood first, while the walker tracks; the spoofed datagrams last.
         flood_start = status(a.bin, sock)["loop"]["cycles"]
         seconds = a.windows * WINDOW / 100.0 + 3.0
         child = subprocess.Popen([sys.executable, os.path.abspath(__file__), "--flood-child",

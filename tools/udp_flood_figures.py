@@ -6,10 +6,11 @@ connected socket), while build/bin/udp-flood sends for --seconds at each --rates
   other:  well-formed unauthenticated pose datagrams from 127.0.0.2 (an address no role names),
   camera: pose datagrams with a wrong HMAC from 127.0.0.1 — the camera's own address,
 
-after a phase of the same length without a flood. Per phase: the mode sampled every 0.25 s
-(TRACK throughout?), the transitions (pose / speed timeouts, SAFE_STOPs), the loop's wake-up
-lateness p99 (the worst `loop.lateness_window` of the phase: windows of 1000 cycles) against the
-unflooded phase's, and every flood datagram counted: sent == read and refused under the reason
+after a phase of the same length without a flood. Each phase on a walkerd (and walkersim) of its
+own, so that walkerd's cumulative lateness histogram is that phase's. Per phase: the mode sampled
+every 0.25 s (TRACK throughout?), the transitions (pose / speed timeouts, SAFE_STOPs), the loop's
+wake-up lateness p50 / p99 / p99.9 / max over every cycle of the phase (`loop.lateness`) against
+the unflooded phase's p99, and every flood datagram counted: sent == read and refused under the reason
 (unknown_sender / bad_hmac) + dropped by the kernel (a full receive buffer) of that role.
 
   udp_flood_figures.py --bin build/bin --config config/walkerd.toml [--seconds 60]
@@ -34,7 +35,6 @@ from fault_matrix import HANG_GUARD_S, RowFailure, wait_for  # noqa: E402
 from walker_rig import device_args, free_udp_port, start_walkersim  # noqa: E402
 from walker_udp_send import encode  # noqa: E402
 
-WINDOW = 1000  # walkerd's LoopRunner::kWindowCycles
 STOPS = ("robot pose (camera) timeout", "patient speed (IR) timeout")
 
 
@@ -109,7 +109,7 @@ def phase(a, sock, port, name, rate, source, kind, role, reason):
            "transitions": {k: v - before["transitions"].get(k, 0)
                            for k, v in after["transitions"].items()
                            if v != before["transitions"].get(k, 0)},
-           "latched": after["latched_fault"], "windows_p99_us": []}
+           "latched": after["latched_fault"]}
     if flood:
         b, c = role_counts(before, role, reason), role_counts(after, role, reason)
         d = {k: c[k] - b[k] for k in b}
@@ -120,19 +120,9 @@ def phase(a, sock, port, name, rate, source, kind, role, reason):
     return out
 
 
-def sample_windows(a, sock, stop, into):
-    """Every lateness window walkerd closes (one per 1000 cycles), by its end cycle."""
-    while not stop.is_set():
-        try:
-            w = status(a.bin, sock)["loop"]["lateness_window"]
-            into[w["end_cycle"]] = w["timing"]["p99_us"]
-        except (RowFailure, subprocess.TimeoutExpired, KeyError):
-            pass
-        time.sleep(0.5)
-
-
-def run(a):
-    work = tempfile.mkdtemp(prefix="walker_flood_")
+def start_rig(a, work):
+    """walkersim and walkerd (the camera and IR named) in TRACK; (walkerd, walkersim, socket,
+    port)."""
     port = free_udp_port()
     sim, _ = start_walkersim(a.bin, a.config, work, port, 0, HANG_GUARD_S)
     if a.pin:  # the devices and the network's interrupts on CPU 0, as on a walker set up so
@@ -146,61 +136,63 @@ def run(a):
          "--set", 'hal.udp.camera="127.0.0.1"', "--set", 'hal.udp.ir="127.0.0.1"',
          "--set", f"daemon.realtime.fifo_priority={a.fifo}",
          "--set", f"hal.udp.receiver_priority={max(0, a.fifo - 10)}",
+         "--set", f'daemon.flight_recorder=""',
          *(["--set", "daemon.realtime.cpu_affinity=[1]", "--set", "hal.udp.receiver_cpus=[0]"]
            if a.pin else [])],
         stdout=open(os.path.join(work, "walkerd.out"), "w"),
         stderr=open(os.path.join(work, "walkerd.err"), "w"))
+    wait_for(lambda: os.path.exists(sock), "the control socket")
+    wait_for(lambda: status(a.bin, sock).get("health") == "none", "fresh signed inputs")
+    ctl(a.bin, sock, "arm")
+    ctl(a.bin, sock, "mode", "track")
+    wait_for(lambda: status(a.bin, sock)["mode"].lower() == "track", "TRACK")
+    return d, sim, sock, port
+
+
+def run(a):
+    """Each phase on a walkerd of its own, so that its lateness histogram (status
+    loop.lateness, cumulative since the start) is the phase's: p99 over every cycle of it."""
     out = {"machine": "the project's 2-core Debian 12 KVM guest", "seconds": a.seconds,
-           "pinned": a.pin,
-           "phases": []}
-    windows, stop = {}, threading.Event()
-    sampler = threading.Thread(target=sample_windows, args=(a, sock, stop, windows), daemon=True)
-    try:
-        wait_for(lambda: os.path.exists(sock), "the control socket")
-        wait_for(lambda: status(a.bin, sock).get("health") == "none", "fresh signed inputs")
-        ctl(a.bin, sock, "arm")
-        ctl(a.bin, sock, "mode", "track")
-        wait_for(lambda: status(a.bin, sock)["mode"].lower() == "track", "TRACK")
-        sampler.start()
-        plan = [("unflooded", 0, "127.0.0.1", "bad-hmac", "camera", "bad_hmac")]
-        for rate in a.rates:
-            plan.append((f"other address {rate:.0f}/s", rate, "127.0.0.2", "unauthenticated",
-                         "unknown", "unknown_sender"))
-            plan.append((f"camera's address, bad HMAC {rate:.0f}/s", rate, "127.0.0.1",
-                         "bad-hmac", "camera", "bad_hmac"))
-        for name, rate, source, kind, role, reason in plan:
-            c0 = status(a.bin, sock)["loop"]["cycles"]
+           "pinned": a.pin, "phases": []}
+    plan = [("unflooded", 0, "127.0.0.1", "bad-hmac", "camera", "bad_hmac")]
+    for rate in a.rates:
+        plan.append((f"other address {rate:.0f}/s", rate, "127.0.0.2", "unauthenticated",
+                     "unknown", "unknown_sender"))
+        plan.append((f"camera's address, bad HMAC {rate:.0f}/s", rate, "127.0.0.1",
+                     "bad-hmac", "camera", "bad_hmac"))
+    for name, rate, source, kind, role, reason in plan:
+        work = tempfile.mkdtemp(prefix="walker_flood_")
+        d, sim, sock, port = start_rig(a, work)
+        try:
             p = phase(a, sock, port, name, rate, source, kind, role, reason)
-            c1 = c0 + p["cycles"]
-            time.sleep(0.6)  # the sampler sees the last window
-            p["windows_p99_us"] = [v for end, v in sorted(windows.items())
-                                   if end - WINDOW >= c0 and end <= c1]
-            print(json.dumps(p), flush=True)
-            out["phases"].append(p)
-        s = status(a.bin, sock)
-        out["udp_final"] = s["inputs"]["udp"]
-    finally:
-        stop.set()
-        if d.poll() is None:
-            d.send_signal(signal.SIGTERM)
-            d.wait(HANG_GUARD_S)
-        sim.send_signal(signal.SIGTERM)
-        sim.wait(HANG_GUARD_S)
-    out["walkerd_exit"] = d.returncode
-    with open(os.path.join(work, "walkerd.err")) as f:
-        out["walkerd_warnings"] = [ln.strip() for ln in f if "warn" in ln.lower()][:10]
+            s = status(a.bin, sock)
+            lat = s["loop"]["lateness"]
+            p["lateness_us"] = {k: lat.get(k) for k in ("p50_us", "p99_us", "p999_us", "max_us")}
+            p["lateness_cycles"] = lat.get("count")
+            p["udp"] = s["inputs"]["udp"]
+        finally:
+            if d.poll() is None:
+                d.send_signal(signal.SIGTERM)
+                d.wait(HANG_GUARD_S)
+            sim.send_signal(signal.SIGTERM)
+            sim.wait(HANG_GUARD_S)
+        p["walkerd_exit"] = d.returncode
+        with open(os.path.join(work, "walkerd.err")) as f:
+            p["walkerd_warnings"] = [ln.strip() for ln in f if "warn" in ln.lower()][:10]
+        print(json.dumps({k: v for k, v in p.items() if k != "udp"}), flush=True)
+        out["phases"].append(p)
     return out
 
 
 def judge(out):
-    base = max(out["phases"][0]["windows_p99_us"] or [0])
+    base = out["phases"][0]["lateness_us"]["p99_us"]
     ok = True
     for p in out["phases"]:
-        p["worst_p99_us"] = max(p["windows_p99_us"] or [0])
+        p["worst_p99_us"] = p["lateness_us"]["p99_us"]
         p["ratio"] = p["worst_p99_us"] / base if base else None
         good = (p["modes"] == ["track"] and sum(p["stops"].values()) == 0 and
                 not p["transitions"] and p["latched"] is None and (p["ratio"] or 0) <= 1.5 and
-                p.get("all_counted", True))
+                p.get("all_counted", True) and p["walkerd_exit"] == 0)
         p["ok"] = good
         ok = ok and good
     return ok
