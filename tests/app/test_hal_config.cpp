@@ -16,6 +16,27 @@ std::string errorOf(const std::string& toml_text) {
   return test::configErrorOf(toml_text);
 }
 
+TEST(HalConfig, TheSensorsAddressesAndTheReceiverAreCheckedNamingTheKeys) {
+  EXPECT_NE(errorOf("[hal.udp]\ncamera = \"camera.local\"\n")
+                .find("hal.udp.camera: must be the sensor's IPv4 address"),
+            std::string::npos);
+  EXPECT_NE(errorOf("[hal.udp]\nir = \"10.0.0.5:70000\"\n").find("hal.udp.ir: must be"),
+            std::string::npos);
+  EXPECT_EQ(errorOf("[hal.udp]\ncamera = \"10.0.0.5\"\nir = \"10.0.0.6:5000\"\n"), "accepted");
+  EXPECT_NE(errorOf("[hal.udp]\nreceiver_priority = 80\n[daemon.realtime]\nfifo_priority = 80\n")
+                .find("hal.udp.receiver_priority: 80 must be below daemon.realtime.fifo_priority "
+                      "(80)"),
+            std::string::npos);
+  EXPECT_EQ(errorOf("[hal.udp]\nreceiver_priority = 0\n[daemon.realtime]\nfifo_priority = 80\n"),
+            "accepted");
+  EXPECT_NE(errorOf("[hal.udp]\nreceive_buffer_kib = 8\n").find("hal.udp.receive_buffer_kib"),
+            std::string::npos);
+  const auto sender = parseSender("10.0.0.5");
+  ASSERT_TRUE(sender);
+  EXPECT_EQ(sender->port, 0);  // any of its ports
+  EXPECT_EQ(parseSender("10.0.0.5:5000")->port, 5000);
+}
+
 TEST(HalConfig, BadValuesAreRefusedNamingTheKey) {
   EXPECT_NE(errorOf("[hal.imu]\nbaud = 12345\n").find("hal.imu.baud: 12345 is not a baud rate"),
             std::string::npos);

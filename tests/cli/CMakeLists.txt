@@ -305,6 +305,11 @@ set_tests_properties(pkg.system_test_boots_the_package_under_systemd PROPERTIES
 # --- Issue 11: walkerctl's daemon commands against the real ControlServer ---------------------
 # control_test_server runs a ControlServer with a canned handler on a socket, runs the command
 # given after "--", then prints the server's counters and exits with the command's status.
+# Issue 22: a sensor address that does not parse stops walkerd before anything opens.
+add_test(NAME cli.walkerd_bad_sensor_address_exits_2
+         COMMAND ${EXPECT} 2 "hal.udp.camera: must be the sensor's IPv4 address" --
+                 $<TARGET_FILE:walkerd> --config ${CFG} --set "hal.udp.camera=\"cam\"")
+
 # udp-flood: the paced flood of tools/udp_flood_figures.py (issue 22); a test tool, not installed.
 add_executable(udp-flood udp_flood.cpp)
 target_link_libraries(udp-flood PRIVATE walker_hal CLI11::CLI11)
