@@ -118,8 +118,8 @@ bool SpeedDatagramFilter::accept(std::span<const std::uint8_t> b, std::size_t si
     st.attacks += options_.auth != nullptr ? 1 : 0;
     return false;
   }
-  const bool typed = b.size() > kTypeByte && protocol::payloadSize(static_cast<protocol::DatagramType>(
-                                                 b[kTypeByte])) != 0;
+  const bool typed = b.size() > kTypeByte &&
+                     protocol::payloadSize(static_cast<protocol::DatagramType>(b[kTypeByte])) != 0;
   if (typed && !carries(roles, static_cast<protocol::DatagramType>(b[kTypeByte]))) {
     ++st.wrong_role;
     ++st.attacks;

@@ -25,7 +25,9 @@ void toArray(const Vec3& v, std::array<double, 3>& a) noexcept {
     a[static_cast<std::size_t>(i)] = v[i];
 }
 
-Vec3 toVec(const std::array<double, 3>& a) noexcept { return {a[0], a[1], a[2]}; }
+Vec3 toVec(const std::array<double, 3>& a) noexcept {
+  return {a[0], a[1], a[2]};
+}
 
 }  // namespace
 
@@ -59,7 +61,9 @@ UdpReceiver::UdpReceiver(Clock& clock, UdpReceiverOptions options)
       filter_(options_.filter),
       batch_(std::make_unique<Batch>()) {}
 
-UdpReceiver::~UdpReceiver() { stop(); }
+UdpReceiver::~UdpReceiver() {
+  stop();
+}
 
 std::string UdpReceiver::open() {
   const bool roles = options_.camera || options_.ir;
@@ -85,8 +89,8 @@ std::string UdpReceiver::open() {
     return {};
   };
   // The catch-all first: it fixes the port (hal.udp.bind may name port 0 in a test).
-  if (auto e = add(std::nullopt, roles ? SocketRoles::none() : SocketRoles::any(),
-                   UdpRole::kUnknown);
+  if (auto e =
+          add(std::nullopt, roles ? SocketRoles::none() : SocketRoles::any(), UdpRole::kUnknown);
       !e.empty())
     return e;
   if (options_.camera && options_.ir && *options_.camera == *options_.ir)
@@ -116,8 +120,7 @@ std::string UdpReceiver::start() {
     for (const int c : options_.cpus)
       CPU_SET(c, &set);
     if (const int e = pthread_setaffinity_np(thread_.native_handle(), sizeof set, &set); e != 0)
-      warnings_.push_back("hal.udp.receiver_cpus: " +
-                          describeErrno("pthread_setaffinity_np", e) +
+      warnings_.push_back("hal.udp.receiver_cpus: " + describeErrno("pthread_setaffinity_np", e) +
                           ": the receiver runs on any CPU");
   }
   if (options_.fifo_priority > 0) {
@@ -146,7 +149,8 @@ std::size_t UdpReceiver::drain(Socket& s, Batch& b) noexcept {
   bool stored = false;
   while (taken < kMaxPerPass) {
     b.arm();
-    const int n = ::recvmmsg(s.socket.fd(), b.msgs.data(), kBatch, MSG_DONTWAIT | MSG_TRUNC, nullptr);
+    const int n =
+        ::recvmmsg(s.socket.fd(), b.msgs.data(), kBatch, MSG_DONTWAIT | MSG_TRUNC, nullptr);
     if (n < 0) {
       if (errno != EAGAIN && errno != EINTR) filter_.channelError();
       break;

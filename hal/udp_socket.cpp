@@ -94,7 +94,8 @@ std::string UdpSocket::bind(const Endpoint& local, const UdpReceiveOptions& o) {
       return fail("setsockopt(SO_RCVBUF)");
   }
   const sockaddr_in a = toSockaddr(local);
-  if (::bind(fd_, reinterpret_cast<const sockaddr*>(&a), sizeof a) != 0) return fail(toString(local));
+  if (::bind(fd_, reinterpret_cast<const sockaddr*>(&a), sizeof a) != 0)
+    return fail(toString(local));
   if (o.connect_to) {
     const sockaddr_in peer = toSockaddr(*o.connect_to);
     if (::connect(fd_, reinterpret_cast<const sockaddr*>(&peer), sizeof peer) != 0)

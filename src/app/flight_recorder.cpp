@@ -23,9 +23,13 @@ constexpr std::size_t kFixed = 32;  // signature, version, fields, slots, slot b
 constexpr std::size_t kSeqBytes = 8;
 constexpr std::size_t kCrcBytes = 4;
 
-std::size_t slotBytes(std::size_t fields) { return kSeqBytes + fields * 8 + kCrcBytes + 4; }
+std::size_t slotBytes(std::size_t fields) {
+  return kSeqBytes + fields * 8 + kCrcBytes + 4;
+}
 
-void putU32(std::uint8_t* p, std::uint32_t v) { std::memcpy(p, &v, 4); }
+void putU32(std::uint8_t* p, std::uint32_t v) {
+  std::memcpy(p, &v, 4);
+}
 std::uint32_t getU32(const std::uint8_t* p) {
   std::uint32_t v = 0;
   std::memcpy(&v, p, 4);
@@ -112,7 +116,8 @@ void FlightRecorder::record(const telemetry::TelemetryRecord& r) noexcept {
 }
 
 std::string FlightRecorder::sync() noexcept {
-  if (::msync(map_, map_bytes_, MS_SYNC) != 0) return path_ + ": " + hal::describeErrno("msync", errno);
+  if (::msync(map_, map_bytes_, MS_SYNC) != 0)
+    return path_ + ": " + hal::describeErrno("msync", errno);
   return {};
 }
 

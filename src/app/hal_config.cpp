@@ -44,8 +44,10 @@ void checkHalConfig(ConfigReader& r, const HalConfig& h) {
     if (!hal::parseIpv4(a)) r.fail("hal.udp.allow: \"" + a + "\" is not an IPv4 address");
   for (const auto& [key, text] : {std::pair{"hal.udp.camera", &u.camera}, {"hal.udp.ir", &u.ir}})
     if (!text->empty() && !parseSender(*text))
-      r.fail(std::string(key) + ": must be the sensor's IPv4 address (\"192.168.1.20\") or "
-             "address:port, got \"" + *text + "\"");
+      r.fail(std::string(key) +
+             ": must be the sensor's IPv4 address (\"192.168.1.20\") or "
+             "address:port, got \"" +
+             *text + "\"");
   if (u.authentication == "hmac" && u.hmac_key_file.empty())
     r.fail(
         "hal.udp.hmac_key_file: required when hal.udp.authentication = \"hmac\" (to accept "

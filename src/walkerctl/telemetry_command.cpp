@@ -1,11 +1,11 @@
 // walkerctl telemetry [FILE] [-o OUT.csv] [--socket PATH]: a binary telemetry file or the
-// flight recorder's ring (docs/telemetry.md) as the CSV that `--telemetry run.csv` would have written, on stdout or in
-// OUT; without FILE, the file the running walkerd writes (asked over its control socket; a CSV
-// file is copied as it is). What was read and anything
-// the reader had to skip go to stderr, naming the file. Exit codes: 0 converted (an unfinished
-// last block — the writer was killed — is ignored and said so); 1 damaged blocks were skipped
-// (the CSV holds every intact record) or the output could not be written; 2 not a telemetry
-// file this reader can read (signature, version, header), unreadable, or bad usage.
+// flight recorder's ring (docs/telemetry.md) as the CSV that `--telemetry run.csv` would have
+// written, on stdout or in OUT; without FILE, the file the running walkerd writes (asked over its
+// control socket; a CSV file is copied as it is). What was read and anything the reader had to skip
+// go to stderr, naming the file. Exit codes: 0 converted (an unfinished last block — the writer was
+// killed — is ignored and said so); 1 damaged blocks were skipped (the CSV holds every intact
+// record) or the output could not be written; 2 not a telemetry file this reader can read
+// (signature, version, header), unreadable, or bad usage.
 #include <filesystem>
 #include <fstream>
 #include <iostream>
@@ -81,8 +81,7 @@ int convertFlightRecorder(const Options& o) {
   std::cerr << o.file << ": flight recorder, " << rec.records << " records";
   if (rec.records > 0)
     std::cerr << " (cycles " << rec.first_sequence << " to " << rec.last_sequence << ")";
-  std::cerr << ", " << rec.empty_slots << " empty slots, " << rec.torn_slots
-            << " torn (skipped)\n";
+  std::cerr << ", " << rec.empty_slots << " empty slots, " << rec.torn_slots << " torn (skipped)\n";
   return rec.torn_slots > 0 ? kExitFailure : kExitOk;
 }
 

@@ -30,7 +30,7 @@ struct HousekeepingParts {
   hal::ServiceNotifier* notifier = nullptr;
   /// Called on the housekeeping thread when a training repetition was learned.
   std::function<void()> on_learned;
-  MetricsExporter* metrics = nullptr;  // none: daemon.metrics.textfile_dir = ""
+  MetricsExporter* metrics = nullptr;       // none: daemon.metrics.textfile_dir = ""
   app::FlightRecorder* recorder = nullptr;  // msync()ed every second (power-cut loss ≤ ~1 s)
 };
 

@@ -64,7 +64,7 @@ void LoopRunner::after(const cycle::CycleOutput& out, const app::ControlLoop& lo
     compute_window_.reset();
   }
   compute_.record(c.last_compute_ns);
-  if (push_record) ch_.records.tryPush(out.record);  // a full queue counts it (refused())
+  if (push_record) ch_.records.tryPush(out.record);         // a full queue counts it (refused())
   if (recorder_ != nullptr) recorder_->record(out.record);  // memory stores, nothing else
 
   const control::SupervisorDecision& d = out.decision;

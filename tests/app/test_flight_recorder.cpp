@@ -117,7 +117,8 @@ TEST(FlightRecorder, AFileThatIsNoRecorderIsRefusedNamingIt) {
   } catch (const std::runtime_error& e) {
     EXPECT_NE(std::string(e.what()).find(path + ": not a flight-recorder file"), std::string::npos);
   }
-  EXPECT_THROW(FlightRecorder(dir.path().string() + "/no/such/folder/f.wfr", 10), std::runtime_error);
+  EXPECT_THROW(FlightRecorder(dir.path().string() + "/no/such/folder/f.wfr", 10),
+               std::runtime_error);
 }
 
 }  // namespace

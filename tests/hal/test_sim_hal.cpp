@@ -183,7 +183,8 @@ TEST(SimHal, SignedDatagramsVerifyAndAWrongKeyIsRefused) {
   Rig bad({}, &key, &wrong);
   bad.run(1.0);
   EXPECT_EQ(bad.speed.stats().total().accepted, 0u);
-  EXPECT_GE(bad.speed.stats().total().rejected[static_cast<int>(protocol::DatagramError::kBadHmac)], 198u);
+  EXPECT_GE(bad.speed.stats().total().rejected[static_cast<int>(protocol::DatagramError::kBadHmac)],
+            198u);
 }
 
 TEST(SimHal, CanErrorRepliesAreCountedByTheSlcanBus) {

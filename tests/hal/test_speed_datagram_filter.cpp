@@ -144,8 +144,9 @@ TEST(SpeedDatagramFilter, OneSocketForBothRolesCountsEachByItsType) {
   EXPECT_FALSE(f.take({0x00, 0x01}, SocketRoles::any()));
   EXPECT_EQ(f.camera().accepted, 1u);
   EXPECT_EQ(f.f.stats().role(UdpRole::kIr).accepted, 1u);
-  EXPECT_EQ(f.f.stats().role(UdpRole::kUnknown).rejected[static_cast<std::size_t>(
-                DatagramError::kTruncated)],
+  EXPECT_EQ(f.f.stats()
+                .role(UdpRole::kUnknown)
+                .rejected[static_cast<std::size_t>(DatagramError::kTruncated)],
             1u);
   EXPECT_EQ(f.f.stats().total().received, 3u);
 }

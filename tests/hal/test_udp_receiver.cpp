@@ -22,7 +22,7 @@ namespace {
 using protocol::DatagramType;
 using protocol::SpeedDatagram;
 
-constexpr std::uint32_t kLoopback = 0x7F000001;  // the sensors
+constexpr std::uint32_t kLoopback = 0x7F000001;   // the sensors
 constexpr std::uint32_t kElsewhere = 0x7F000002;  // 127.0.0.2: another sender on loopback
 
 std::vector<std::uint8_t> encode(DatagramType type, std::uint32_t seq, double vx,
@@ -100,9 +100,8 @@ TEST_F(UdpReceiverTest, AStrangersDatagramsAreCountedUnderTheirSenderAndNeverDec
   for (std::uint32_t i = 1; i <= 50; ++i)
     send(stranger, encode(DatagramType::kRobotPose, i, 0.9, &key), r);
   send(sensor, encode(DatagramType::kRobotPose, 1, 0.1, &key), r);
-  ASSERT_TRUE(readUntil(r, [&] {
-    return pose_updates > 0 && r.stats().role(UdpRole::kUnknown).received == 50;
-  }));
+  ASSERT_TRUE(readUntil(
+      r, [&] { return pose_updates > 0 && r.stats().role(UdpRole::kUnknown).received == 50; }));
   EXPECT_DOUBLE_EQ(pose.velocity.x(), 0.1);
   const UdpRoleStats& u = r.stats().role(UdpRole::kUnknown);
   EXPECT_EQ(u.unknown_sender, 50u);
@@ -144,10 +143,12 @@ TEST_F(UdpReceiverTest, EveryDatagramOfABurstIsCountedReadOrDroppedByTheKernel) 
   }));
   send(stranger, bad, r);
   ++sent;
-  ASSERT_TRUE(readUntil(r, [&] {
-    const UdpRoleStats& u = r.stats().role(UdpRole::kUnknown);
-    return u.received + u.kernel_dropped == static_cast<std::uint64_t>(sent);
-  })) << "received " << r.stats().role(UdpRole::kUnknown).received << ", dropped "
+  ASSERT_TRUE(readUntil(r,
+                        [&] {
+                          const UdpRoleStats& u = r.stats().role(UdpRole::kUnknown);
+                          return u.received + u.kernel_dropped == static_cast<std::uint64_t>(sent);
+                        }))
+      << "received " << r.stats().role(UdpRole::kUnknown).received << ", dropped "
       << r.stats().role(UdpRole::kUnknown).kernel_dropped << " of " << sent;
   EXPECT_GT(r.stats().role(UdpRole::kUnknown).kernel_dropped, 0u);
   EXPECT_EQ(r.stats().role(UdpRole::kCamera).received, 0u);

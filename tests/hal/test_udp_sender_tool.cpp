@@ -70,7 +70,8 @@ TEST_F(SenderTool, AnotherKeyOrNoKeyIsRefusedByAReceiverThatRequiresOne) {
   }
   EXPECT_EQ(src.stats().total().accepted, 0u);
   EXPECT_EQ(src.stats().total().rejected[static_cast<int>(protocol::DatagramError::kBadHmac)], 3u);
-  EXPECT_EQ(src.stats().total().rejected[static_cast<int>(protocol::DatagramError::kMissingHmac)], 2u);
+  EXPECT_EQ(src.stats().total().rejected[static_cast<int>(protocol::DatagramError::kMissingHmac)],
+            2u);
 }
 
 TEST_F(SenderTool, BadInputIsRefusedWithExitCode2) {

@@ -38,16 +38,16 @@ struct UdpReceiverOptions {
   std::optional<Endpoint> camera;  // the camera's address (port 0: any of its ports)
   std::optional<Endpoint> ir;      // the IR sensor's address
   std::size_t buffer_bytes = std::size_t{1} << 20;  // each socket's receive buffer
-  int fifo_priority = 0;           // the thread's SCHED_FIFO priority; 0 = normal scheduling
-  std::vector<int> cpus;           // the thread's CPUs; empty = the process's
+  int fifo_priority = 0;  // the thread's SCHED_FIFO priority; 0 = normal scheduling
+  std::vector<int> cpus;  // the thread's CPUs; empty = the process's
   UdpSpeedOptions filter;
 };
 
 class UdpReceiver final : public SpeedSource {
  public:
-  static constexpr std::size_t kBatch = 32;         // datagrams per recvmmsg()
-  static constexpr std::size_t kMaxPerPass = 256;   // per socket, before the next socket
-  static constexpr std::size_t kMaxSockets = 3;     // camera, IR, catch-all
+  static constexpr std::size_t kBatch = 32;        // datagrams per recvmmsg()
+  static constexpr std::size_t kMaxPerPass = 256;  // per socket, before the next socket
+  static constexpr std::size_t kMaxSockets = 3;    // camera, IR, catch-all
 
   UdpReceiver(Clock& clock, UdpReceiverOptions options);
   ~UdpReceiver() override;

@@ -2,9 +2,10 @@
 // The walker's devices as [hal] of the configuration names them (SPEC §9, docs/protocols.md):
 // the chest IMU on a serial port (WitMotion), the IR speed and camera pose datagrams on UDP
 // sockets read by their own receiver thread, the wheel drives on SocketCAN or an SLCAN adapter —
-// opened, each behind the adapter the control loop reads (WitMotionImu, UdpReceiver, DriveLink). walkerd and `walkerctl
-// hal-check` open them here; walkersim, or any device that speaks the protocols, is on the
-// other side. The simulated walker's in-process wires are app::SimSession's instead.
+// opened, each behind the adapter the control loop reads (WitMotionImu, UdpReceiver, DriveLink).
+// walkerd and `walkerctl hal-check` open them here; walkersim, or any device that speaks the
+// protocols, is on the other side. The simulated walker's in-process wires are app::SimSession's
+// instead.
 #include <memory>
 #include <stdexcept>
 #include <string>

@@ -13,8 +13,8 @@
 #include "walker/hal/clock.hpp"
 #include "walker/hal/hmac_sha256.hpp"
 #include "walker/hal/serial_port.hpp"
-#include "walker/hal/udp_socket.hpp"
 #include "walker/hal/udp_receiver.hpp"
+#include "walker/hal/udp_socket.hpp"
 #include "walker/hal/udp_speed_source.hpp"
 #include "walker/hal/wheel_bus.hpp"
 #include "walker/protocol/witmotion.hpp"
@@ -43,8 +43,8 @@ struct UdpConfig {
   // every sender). Named, each gets a socket connected to it (hal/udp_receiver.hpp).
   std::string camera;
   std::string ir;
-  int receive_buffer_kib = 1024;  // each socket's receive buffer
-  int receiver_priority = 70;     // SCHED_FIFO of the receiver thread; below the loop's; 0 = none
+  int receive_buffer_kib = 1024;   // each socket's receive buffer
+  int receiver_priority = 70;      // SCHED_FIFO of the receiver thread; below the loop's; 0 = none
   std::vector<int> receiver_cpus;  // its CPUs (keep it off the loop's); empty = any
 };
 
