@@ -230,6 +230,10 @@ void processKeys(Builder& b) {
 
 void addDaemonKeys(Builder& b) {
   supervisorKeys(b);
+  d.key("fault_injection", &D::fault_injection)
+      .doc(
+          "accept `walkerctl inject qp-failure|overrun N` (testing only: an injected fault "
+          "stops the walker; docs/daemon.md, \"Fault injection\")");
   fallPreventionKeys(b);
   motionKeys(b);
   processKeys(b);

@@ -30,6 +30,15 @@ ControlLoop::ControlLoop(const LoopDevices& devices, cycle::ControlCycle& cycle,
     throw std::invalid_argument("loop.rate_hz must be > 0");
 }
 
+void ControlLoop::spinPastThePeriod(std::int64_t work_start) noexcept {
+  // A tenth of a period beyond it: the overrun is unambiguous, the next deadline is skipped.
+  const std::int64_t until = work_start + period_ns_ + period_ns_ / 10;
+  while (timer_.nowNs() < until) {
+  }
+  --overruns_pending_;
+  ++counters_.injected_overruns;
+}
+
 const cycle::CycleOutput& ControlLoop::runCycle(control::OperatorCommand command,
                                                 const predict::PsrParameters* psr) noexcept {
   if (!started_) {
@@ -79,6 +88,8 @@ const cycle::CycleOutput& ControlLoop::runCycle(control::OperatorCommand command
       hal::IoStatus::kOk)
     ++counters_.write_failures;
   d_.drives.bus().service(d_.clock.nowNs());
+
+  if (overruns_pending_ > 0) spinPastThePeriod(work_start);
 
   // Timing and the overrun policy.
   const std::int64_t compute = timer_.nowNs() - work_start;

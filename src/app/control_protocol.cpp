@@ -26,10 +26,14 @@ constexpr std::array<CommandEntry, kControlCommandCount> kCommands = {{
     {ControlCommand::kResetFault, "reset-fault", true},
     {ControlCommand::kTelemetry, "telemetry", false},
     {ControlCommand::kPing, "ping", false},
+    // Injected faults stop the walker (docs/daemon.md, "Fault injection"): the control group's.
+    {ControlCommand::kInjectQpFailure, "inject qp-failure", true},
+    {ControlCommand::kInjectOverrun, "inject overrun", true},
 }};
 
 constexpr const char* kExpected =
-    "(expected status, mode track|active|stop, arm, disarm, reset-fault, telemetry or ping)";
+    "(expected status, mode track|active|stop, arm, disarm, reset-fault, telemetry, ping or "
+    "inject qp-failure|overrun N)";
 
 bool isBlank(char c) noexcept {
   return c == ' ' || c == '\t';
@@ -68,6 +72,41 @@ std::string quoted(std::string_view word) {
   return out;
 }
 
+/// "inject KIND N" with N in 1 … kMaxInjectedCycles, or why not.
+std::optional<ControlRequest> parseInjection(const std::vector<std::string_view>& words,
+                                             std::string& error) {
+  if (words.size() == 1) {
+    error = "\"inject\" needs qp-failure N or overrun N";
+    return std::nullopt;
+  }
+  const std::string kind = "inject " + lowerCase(words[1]);
+  const CommandEntry* entry = nullptr;
+  for (const auto& e : kCommands)
+    if (takesCycles(e.command) && kind == e.text) entry = &e;
+  if (entry == nullptr) {
+    error = "unknown injection " + quoted(words[1]) + " (expected qp-failure or overrun)";
+    return std::nullopt;
+  }
+  if (words.size() != 3) {
+    error = quoted(entry->text) + " takes one number of cycles, got " +
+            std::to_string(words.size() - 2) + " arguments";
+    return std::nullopt;
+  }
+  std::uint32_t n = 0;
+  const std::string_view digits = words[2];
+  bool ok = !digits.empty() && digits.size() <= 4;
+  for (const char c : digits) {
+    ok = ok && c >= '0' && c <= '9';
+    if (ok) n = n * 10 + static_cast<std::uint32_t>(c - '0');
+  }
+  if (!ok || n < 1 || n > kMaxInjectedCycles) {
+    error = quoted(entry->text) + ": the cycles must be a whole number from 1 to " +
+            std::to_string(kMaxInjectedCycles) + ", got " + quoted(words[2]);
+    return std::nullopt;
+  }
+  return ControlRequest{entry->command, n};
+}
+
 /// Why `words` (not a request) is wrong: the mode's argument, an extra argument, or the word.
 std::string explainUnknown(const std::vector<std::string_view>& words) {
   const std::string first = lowerCase(words[0]);
@@ -78,7 +117,7 @@ std::string explainUnknown(const std::vector<std::string_view>& words) {
     return "\"mode\" takes one argument, got " + std::to_string(words.size() - 1);
   }
   for (const auto& entry : kCommands)
-    if (std::string_view(entry.text) == first)
+    if (!takesCycles(entry.command) && std::string_view(entry.text) == first)
       return quoted(entry.text) + " takes no argument, got " + quoted(words[1]);
   return "unknown request " + quoted(words[0]) + " " + kExpected;
 }
@@ -108,15 +147,27 @@ std::optional<ControlRequest> parseControlRequest(std::string_view line, std::st
     error = std::string("empty request ") + kExpected;
     return std::nullopt;
   }
+  if (lowerCase(words[0]) == "inject") return parseInjection(words, error);
   std::string normalized = lowerCase(words[0]);
   for (std::size_t i = 1; i < words.size(); ++i) {
     normalized += ' ';
     normalized += lowerCase(words[i]);
   }
   for (const auto& entry : kCommands)
-    if (std::string_view(entry.text) == normalized) return ControlRequest{entry.command};
+    if (!takesCycles(entry.command) && std::string_view(entry.text) == normalized)
+      return ControlRequest{entry.command};
   error = explainUnknown(words);
   return std::nullopt;
+}
+
+bool takesCycles(ControlCommand c) noexcept {
+  return c == ControlCommand::kInjectQpFailure || c == ControlCommand::kInjectOverrun;
+}
+
+std::string requestLine(const ControlRequest& r) {
+  std::string line = toString(r.command);
+  if (takesCycles(r.command)) line += ' ' + std::to_string(r.cycles);
+  return line;
 }
 
 bool movesTheRobot(ControlCommand c) noexcept {

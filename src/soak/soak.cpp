@@ -154,7 +154,7 @@ class Driver {
     while (!runner_.done()) {
       const double t = static_cast<double>(session_.loop().counters().cycles) * dt_;
       if (session_.loop().counters().cycles < total_cycles_) operate(t);
-      const OperatorCommand cmd = runner_.before();
+      const OperatorCommand cmd = runner_.before(session_.loop());
       if (!session_.step(cmd)) {
         fail(t, "the simulation stopped: " + session_.walker().error());
         break;

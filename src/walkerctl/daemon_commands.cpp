@@ -5,6 +5,7 @@
 //                                                  (monitor_command.cpp)
 //   walkerctl mode track|active|stop               walkerctl arm | disarm | reset-fault
 //   walkerctl ping                                 walkerctl request LINE   (any request line)
+//   walkerctl inject qp-failure|overrun N          (daemon.fault_injection only; docs/daemon.md)
 // each with --socket, --config, --timeout, --json, before the command's name or after it
 // (global_options.cpp).
 // Exit codes: 0 ok; 1 no daemon, no reply, or an {"ok":false} reply; 2 bad usage, a
@@ -190,6 +191,27 @@ void addDaemonCommands(CLI::App& app, Action& run) {
     run = [o, mode_name] {
       return withSocket(*o, [&](const std::string& socket) {
         return requestOnce(*o, socket, "mode " + *mode_name);
+      });
+    };
+  });
+
+  CLI::App* inject = app.add_subcommand(
+      "inject",
+      "fault injection for tests: qp-failure N (the next N QP solves fail) or overrun N (N "
+      "cycles compute past their period); only with daemon.fault_injection = true");
+  auto kind = std::make_shared<std::string>();
+  auto cycles = std::make_shared<int>(0);
+  inject->add_option("kind", *kind, "qp-failure or overrun")
+      ->required()
+      ->check(CLI::IsMember({"qp-failure", "overrun"}));
+  inject->add_option("cycles", *cycles, "how many")
+      ->required()
+      ->check(CLI::Range(1, static_cast<int>(app::kMaxInjectedCycles)));
+  addCommonOptions(inject, *o);
+  inject->callback([o, kind, cycles, &run] {
+    run = [o, kind, cycles] {
+      return withSocket(*o, [&](const std::string& socket) {
+        return requestOnce(*o, socket, "inject " + *kind + " " + std::to_string(*cycles));
       });
     };
   });

@@ -16,18 +16,35 @@
 
 namespace walker::daemon {
 
-/// An operator command with the number its reply will carry.
-struct CommandRequest {
-  std::uint64_t seq = 0;
-  control::OperatorCommand command = control::OperatorCommand::kNone;
+/// A fault injected for a test (docs/daemon.md, "Fault injection"; daemon.fault_injection):
+/// handed to the loop on the command queue, applied before the cycle it arrives in.
+struct Injection {
+  enum class Kind : std::uint8_t {
+    kNone,
+    kQpFailure,  // the next `cycles` MPC solves fail (MpcController::failNextSolves)
+    kOverrun,    // the next `cycles` cycles compute past their period (ControlLoop::overrunFor)
+  };
+  Kind kind = Kind::kNone;
+  std::uint32_t cycles = 0;
 };
 
-/// What the loop made of command `seq` (the supervisor's answer).
+/// An operator command (or an injection) with the number its reply will carry.
+struct CommandRequest {
+  CommandRequest() = default;
+  CommandRequest(std::uint64_t s, control::OperatorCommand c, Injection i = {}) noexcept
+      : seq(s), command(c), injection(i) {}
+  std::uint64_t seq = 0;
+  control::OperatorCommand command = control::OperatorCommand::kNone;
+  Injection injection;
+};
+
+/// What the loop made of command `seq` (the supervisor's answer; an injection is accepted).
 struct CommandReply {
   std::uint64_t seq = 0;
   control::CommandResult result = control::CommandResult::kNone;
   control::Cause refused_by = control::Cause::kNone;
   control::Mode mode = control::Mode::kIdle;
+  double t_s = 0.0;  // the cycle that took it (its telemetry t_s)
 };
 
 struct Channels {

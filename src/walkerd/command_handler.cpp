@@ -75,12 +75,41 @@ std::string CommandHandler::status() const {
   const nlohmann::ordered_json body = statusJson(s);
   for (auto it = body.begin(); it != body.end(); ++it)
     j[it.key()] = it.value();
+  j["fault_injection"]["enabled"] = info_.fault_injection;
   return j.dump();
 }
 
 std::string CommandHandler::command(control::OperatorCommand c, const char* name) {
+  CommandRequest r;
+  r.command = c;
+  return ask(r, name);
+}
+
+std::string CommandHandler::inject(const app::ControlRequest& request) {
+  const char* name = app::toString(request.command);
+  if (!info_.fault_injection)
+    return app::controlErrorReply(std::string(name) +
+                                  " refused: fault injection is off (daemon.fault_injection = "
+                                  "false; a walker with a patient never has it on)");
+  CommandRequest r;
+  r.injection.cycles = request.cycles;
+  if (request.command == app::ControlCommand::kInjectQpFailure) {
+    r.injection.kind = Injection::Kind::kQpFailure;
+  } else {
+    // The simulated walker's virtual clock never overruns (LoopOptions::compute_overruns).
+    if (info_.sim)
+      return app::controlErrorReply(std::string(name) +
+                                    " refused: a simulated walker's virtual clock has no "
+                                    "deadlines to miss");
+    r.injection.kind = Injection::Kind::kOverrun;
+  }
+  return ask(r, name);
+}
+
+std::string CommandHandler::ask(CommandRequest request, const char* name) {
   const std::uint64_t seq = ch_.next_seq.fetch_add(1);
-  if (!ch_.commands.tryPush({seq, c}))
+  request.seq = seq;
+  if (!ch_.commands.tryPush(request))
     return app::controlErrorReply(std::string(name) + ": the loop's command queue is full");
   const auto deadline =
       std::chrono::steady_clock::now() + std::chrono::milliseconds(reply_timeout_ms_);
@@ -92,6 +121,10 @@ std::string CommandHandler::command(control::OperatorCommand c, const char* name
         j["ok"] = true;
         j["command"] = name;
         j["mode"] = control::toString(r.mode);
+        if (request.injection.kind != Injection::Kind::kNone) {
+          j["cycles"] = request.injection.cycles;
+          j["t_s"] = r.t_s;  // the first cycle it acts on, on the telemetry's clock
+        }
         return j.dump();
       }
       std::string why = std::string(name) + " refused: " + control::toString(r.result);
@@ -118,6 +151,9 @@ std::string CommandHandler::handle(const app::ControlRequest& request,
       j["file"] = info_.telemetry_file;
       return j.dump();
     }
+    case app::ControlCommand::kInjectQpFailure:
+    case app::ControlCommand::kInjectOverrun:
+      return inject(request);
     default:
       return command(operatorCommand(request.command), app::toString(request.command));
   }

@@ -1,7 +1,8 @@
 #pragma once
 // walkerd's answers on its control socket (docs/daemon.md, "Control socket"): status from the
 // loop's last snapshot, the telemetry file's path, and the operator's commands — queued to the
-// loop, which answers each at its next cycle with what the supervisor made of it. Runs on the
+// loop, which answers each at its next cycle with what the supervisor made of it — and, with
+// daemon.fault_injection, the injected faults (queued the same way, lock-free). Runs on the
 // control server's thread; it never touches the loop's state, only Channels.
 #include <string>
 
@@ -18,6 +19,7 @@ struct DaemonInfo {
   long pid = 0;
   std::vector<std::string> realtime_warnings;
   std::string metrics_file;  // the Prometheus textfile; "" = none
+  bool fault_injection = false;  // daemon.fault_injection: `inject` is accepted
 };
 
 class CommandHandler final : public app::ControlHandler {
@@ -31,6 +33,9 @@ class CommandHandler final : public app::ControlHandler {
  private:
   std::string status() const;
   std::string command(control::OperatorCommand c, const char* name);
+  std::string inject(const app::ControlRequest& request);
+  /// Queues `r` to the loop and waits for its answer: the reply, or an error reply.
+  std::string ask(CommandRequest r, const char* name);
 
   Channels& ch_;
   DaemonInfo info_;

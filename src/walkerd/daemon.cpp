@@ -9,6 +9,7 @@
 #include <iostream>
 #include <memory>
 #include <thread>
+#include <utility>
 
 #include <spdlog/spdlog.h>
 
@@ -200,12 +201,16 @@ void makeMetricsExporter(Run& run, const DaemonSettings& s, const app::WalkerCon
   info.metrics_file = run.metrics->file();
 }
 
-void startControlServer(Run& run, const DaemonSettings& s, const DaemonInfo& info) {
+void startControlServer(Run& run, const DaemonSettings& s, DaemonInfo info) {
   if (s.control_socket.empty()) return;
+  info.fault_injection = s.fault_injection;
+  if (s.fault_injection)
+    spdlog::warn("daemon.fault_injection = true: walkerctl inject may fail the QP or overrun the "
+                 "loop (testing only)");
   // Under systemd the unit's RuntimeDirectory makes the default folder (/run/walkerd); started by
   // hand, walkerd makes it itself, as it does daemon.lock_dir.
   makeFolder(std::filesystem::path(s.control_socket).parent_path(), "daemon.control_socket");
-  run.handler = std::make_unique<CommandHandler>(run.ch, info);
+  run.handler = std::make_unique<CommandHandler>(run.ch, std::move(info));
   app::ControlServerOptions so;
   so.path = s.control_socket;
   so.group = s.control_group;
@@ -268,7 +273,7 @@ int runSimulated(const app::WalkerConfig& cfg, const DaemonOptions& o, const Dae
     const std::int64_t t0 = pace.nowNs();
     const auto period = std::llround(1e9 / cfg.loop.rate_hz);
     for (std::int64_t k = 1; !runner.done(); ++k) {
-      const control::OperatorCommand cmd = runner.before();
+      const control::OperatorCommand cmd = runner.before(session.loop());
       if (!session.step(cmd)) {
         failed = true;
         break;
@@ -335,7 +340,7 @@ int runOnDevices(const app::WalkerConfig& cfg, const DaemonOptions& o, const Dae
     }
     rt_ready.store(true);
     while (!runner.done()) {
-      const control::OperatorCommand cmd = runner.before();
+      const control::OperatorCommand cmd = runner.before(loop);
       const cycle::CycleOutput& out = loop.runCycle(cmd, runner.psrUpdate());
       runner.after(out, loop, true);
     }

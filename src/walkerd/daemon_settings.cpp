@@ -25,6 +25,7 @@ DaemonSettings daemonSettings(const app::WalkerConfig& c, const DaemonOptions& o
   s.control_group = d.control_group;
   s.lock_dir = d.lock_dir;
   s.log_level = d.log_level;
+  s.fault_injection = d.fault_injection;
   s.metrics_dir = d.metrics.textfile_dir;
   s.metrics_interval_s = d.metrics.interval_s;
   const app::RealtimeConfig& rt = d.realtime;

@@ -24,6 +24,7 @@ struct DaemonSettings {
   double metrics_interval_s = 5.0;
   hal::RealtimeOptions realtime;
   double stop_limit_s = 5.0;  // a controlled stop lasts at most this long before the exit
+  bool fault_injection = false;  // daemon.fault_injection
 };
 
 /// Throws app::ConfigError for settings that cannot run: auto_arm without --sim (a real walker

@@ -13,8 +13,26 @@ LoopRunner::LoopRunner(Channels& channels, cycle::ControlCycle& cycle, double ra
       supervisor_version_(channels.supervisor.version()),
       psr_version_(channels.psr.version()) {}
 
-control::OperatorCommand LoopRunner::before() noexcept {
+namespace {
+
+void apply(const Injection& i, app::ControlLoop& loop, cycle::ControlCycle& cycle) noexcept {
+  switch (i.kind) {
+    case Injection::Kind::kQpFailure:
+      cycle.mpc().failNextSolves(i.cycles);
+      break;
+    case Injection::Kind::kOverrun:
+      loop.overrunFor(i.cycles);
+      break;
+    case Injection::Kind::kNone:
+      break;
+  }
+}
+
+}  // namespace
+
+control::OperatorCommand LoopRunner::before(app::ControlLoop& loop) noexcept {
   pending_seq_ = 0;
+  pending_injection_ = false;
   pending_ = control::OperatorCommand::kNone;
   control::SupervisorParams p;
   std::uint64_t version = 0;
@@ -33,6 +51,8 @@ control::OperatorCommand LoopRunner::before() noexcept {
   if (ch_.commands.tryPop(r)) {
     pending_seq_ = r.seq;
     pending_ = r.command;
+    pending_injection_ = r.injection.kind != Injection::Kind::kNone;
+    apply(r.injection, loop, cycle_);
   }
   return pending_;
 }
@@ -93,7 +113,10 @@ void LoopRunner::after(const cycle::CycleOutput& out, const app::ControlLoop& lo
     e.refused_by = d.refused_by;
     event(e);
   }
-  if (pending_seq_ != 0) ch_.reply.store({pending_seq_, d.command, d.refused_by, d.mode});
+  if (pending_seq_ != 0)
+    ch_.reply.store({pending_seq_,
+                     pending_injection_ ? control::CommandResult::kAccepted : d.command,
+                     d.refused_by, d.mode, out.record.t_s});
 
   if (cycle_.supervisor().health() == control::Cause::kNone)
     ch_.healthy_once.store(true, std::memory_order_relaxed);

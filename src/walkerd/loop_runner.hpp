@@ -20,8 +20,9 @@ class LoopRunner {
   LoopRunner(Channels& channels, cycle::ControlCycle& cycle, double rate_hz,
              std::uint64_t max_cycles, double stop_limit_s) noexcept;
 
-  /// Before a cycle: the command to hand the cycle (kNone most of the time).
-  control::OperatorCommand before() noexcept;
+  /// Before a cycle: the command to hand the cycle (kNone most of the time). An injection
+  /// queued instead is applied to `loop` (and its cycle) here, for this cycle on.
+  control::OperatorCommand before(app::ControlLoop& loop) noexcept;
   /// New τ, k since the last cycle, or nullptr.
   const predict::PsrParameters* psrUpdate() noexcept;
   /// After a cycle: timing, record (when `push_record`), events, reply, status.
@@ -46,6 +47,7 @@ class LoopRunner {
   std::uint64_t shutdown_at_ = 0;
   bool done_ = false;
   std::uint64_t pending_seq_ = 0;  // the command handed to this cycle, 0 = none
+  bool pending_injection_ = false;  // ... was an injection (accepted as it was applied)
   control::OperatorCommand pending_ = control::OperatorCommand::kNone;
   std::uint64_t supervisor_version_;
   std::uint64_t psr_version_;

@@ -59,13 +59,47 @@ TEST(ControlProtocol, EveryCommandParsesAndSaysWhetherItMovesTheWalker) {
       {"reset-fault", ControlCommand::kResetFault, true},
       {"telemetry", ControlCommand::kTelemetry, false},
       {"ping", ControlCommand::kPing, false},
+      {"inject qp-failure 3", ControlCommand::kInjectQpFailure, true},
+      {"inject overrun 5", ControlCommand::kInjectOverrun, true},
   };
   static_assert(std::size(all) == kControlCommandCount);
   for (const auto& s : all) {
-    EXPECT_EQ(commandOf(s.line), s.command) << s.line;
-    EXPECT_STREQ(toString(s.command), s.line);
+    std::string error;
+    const auto r = parseControlRequest(s.line, error);
+    ASSERT_TRUE(r.has_value()) << s.line << ": " << error;
+    EXPECT_EQ(r->command, s.command) << s.line;
+    EXPECT_EQ(requestLine(*r), s.line);
     EXPECT_EQ(movesTheRobot(s.command), s.moves) << s.line;
   }
+}
+
+TEST(ControlProtocol, AnInjectionCarriesItsCyclesFromOneToTheMaximum) {
+  std::string error;
+  const auto one = parseControlRequest("Inject QP-Failure 1", error);
+  ASSERT_TRUE(one.has_value()) << error;
+  EXPECT_EQ(one->command, ControlCommand::kInjectQpFailure);
+  EXPECT_EQ(one->cycles, 1u);
+  const auto most = parseControlRequest("inject overrun\t1000\r", error);
+  ASSERT_TRUE(most.has_value()) << error;
+  EXPECT_EQ(most->command, ControlCommand::kInjectOverrun);
+  EXPECT_EQ(most->cycles, kMaxInjectedCycles);
+  EXPECT_EQ(parseControlRequest("status", error)->cycles, 0u);
+}
+
+TEST(ControlProtocol, AnInjectionNeedsAKnownKindAndOneNumberInRange) {
+  EXPECT_EQ(errorOf("inject"), "\"inject\" needs qp-failure N or overrun N");
+  EXPECT_EQ(errorOf("inject brakes 3"),
+            "unknown injection \"brakes\" (expected qp-failure or overrun)");
+  EXPECT_EQ(errorOf("inject overrun"), "\"inject overrun\" takes one number of cycles, got 0 "
+                                       "arguments");
+  EXPECT_EQ(errorOf("inject overrun 3 4"),
+            "\"inject overrun\" takes one number of cycles, got 2 arguments");
+  const char* out_of_range = "\"inject qp-failure\": the cycles must be a whole number from 1 to 1000";
+  EXPECT_EQ(errorOf("inject qp-failure 0").rfind(out_of_range, 0), 0u);
+  EXPECT_EQ(errorOf("inject qp-failure 1001").rfind(out_of_range, 0), 0u);
+  EXPECT_EQ(errorOf("inject qp-failure -1").rfind(out_of_range, 0), 0u);
+  EXPECT_EQ(errorOf("inject qp-failure 2.5").rfind(out_of_range, 0), 0u);
+  EXPECT_EQ(errorOf("inject qp-failure 99999999999").rfind(out_of_range, 0), 0u);
 }
 
 TEST(ControlProtocol, CaseAndBlanksAroundAndBetweenWordsDoNotMatter) {
@@ -90,7 +124,7 @@ TEST(ControlProtocol, AnEmptyOrBlankLineIsRefused) {
 TEST(ControlProtocol, AnUnknownWordIsNamedWithWhatIsExpected) {
   EXPECT_EQ(errorOf("jump"),
             "unknown request \"jump\" (expected status, mode track|active|stop, arm, disarm, "
-            "reset-fault, telemetry or ping)");
+            "reset-fault, telemetry, ping or inject qp-failure|overrun N)");
   EXPECT_EQ(errorOf("reset fault").substr(0, 25), "unknown request \"reset\" (");
   EXPECT_EQ(errorOf("statu").substr(0, 23), "unknown request \"statu\"");
 }
@@ -160,12 +194,13 @@ TEST(ControlProtocol, RandomLinesEitherParseToACommandOrExplainWhyNot) {
       c = alphabet[pick(rng)];
     if (i % 7 == 0) line = "mode " + line.substr(0, 6);                // reach the argument checks
     if (i % 11 == 0) line = "  Mode\t StoP " + line.substr(0, i % 3);  // and the accepted
+    if (i % 13 == 0) line = "inject overrun " + std::to_string(i % 1200) + line.substr(0, i % 2);
     std::string error;
     const auto request = parseControlRequest(line, error);
     if (request) {
       ++parsed;
       EXPECT_LT(line.size(), kMaxControlLineBytes);
-      EXPECT_EQ(normalized(line), toString(request->command)) << "\"" << line << "\"";
+      EXPECT_EQ(normalized(line), requestLine(*request)) << "\"" << line << "\"";
     } else {
       EXPECT_FALSE(error.empty()) << "no reason for refusing \"" << line << "\"";
     }

@@ -63,6 +63,9 @@ class CannedWalkerd final : public walker::app::ControlHandler {
       case ControlCommand::kPing:
         reply["pong"] = true;
         break;
+      case ControlCommand::kInjectQpFailure:
+      case ControlCommand::kInjectOverrun:
+        return walker::app::controlErrorReply("fault injection is off");
     }
     return reply.dump();
   }

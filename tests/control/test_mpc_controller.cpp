@@ -195,6 +195,31 @@ TEST(MpcController, SolverFailureHoldsTheLastInputAndFlagsTheCycle) {
   EXPECT_EQ(mpc.diagnostics().qp.status, qp::QpStatus::kMaxIterations);
 }
 
+TEST(MpcController, AnInjectedFailureIsHandledAsARealOneForExactlyItsSolves) {
+  MpcController mpc(kModel, {}, {});
+  mpc.setPath(&kEllipse);
+  const Vec4 applied(3.0, -2.0, 1.0, 0.5);
+  mpc.reset(applied);
+  ControllerInput in;
+  in.desired = kEllipse.at(0.0);
+  in.pose = in.desired.pose;
+  in.velocity = in.desired.velocity;
+  mpc.failNextSolves(2);
+  for (int k = 0; k < 2; ++k) {
+    const ControllerOutput out = mpc.update(in);
+    EXPECT_EQ(out.status, ControlStatus::kSolverFailed) << k;
+    EXPECT_EQ(out.force_n, applied) << k;  // u(k-1) held, as for a real failure
+    EXPECT_EQ(mpc.diagnostics().qp.status, qp::QpStatus::kMaxIterations);
+  }
+  EXPECT_EQ(mpc.update(in).status, ControlStatus::kOk);  // the third solve is the solver's own
+  EXPECT_EQ(mpc.injectedFailures(), 2u);
+  mpc.failNextSolves(5);
+  mpc.failNextSolves(1);  // replaces what was pending
+  EXPECT_EQ(mpc.update(in).status, ControlStatus::kSolverFailed);
+  EXPECT_EQ(mpc.update(in).status, ControlStatus::kOk);
+  EXPECT_EQ(mpc.injectedFailures(), 3u);
+}
+
 TEST(MpcController, NonFiniteInputRampsTheForcesTowardsZero) {
   MpcController mpc(kModel, {}, {});
   mpc.reset(Vec4::Constant(30.0));

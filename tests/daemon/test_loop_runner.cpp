@@ -27,7 +27,7 @@ struct Rig {
   }
   /// One cycle as the daemon's loop thread runs it.
   void cycle() {
-    const control::OperatorCommand c = runner.before();
+    const control::OperatorCommand c = runner.before(session.loop());
     session.step(c);
     runner.after(session.output(), session.loop(), true);
   }
@@ -87,6 +87,32 @@ TEST(LoopRunner, TheStopFlagBringsTheWalkerToRestAndEndsTheLoop) {
   EXPECT_LT(cycles, 200);  // 0.25 m/s at 0.5 m/s², then the forces to zero at 600 N/s
 }
 
+TEST(LoopRunner, AnInjectionIsAppliedBeforeTheCycleItArrivesInAndAccepted) {
+  auto r = std::make_unique<Rig>();
+  r->ch.commands.tryPush({1, control::OperatorCommand::kArm});
+  r->cycle();
+  r->cycle();
+  r->ch.commands.tryPush({2, control::OperatorCommand::kTrack});
+  for (int i = 0; i < 100; ++i)
+    r->cycle();
+  ASSERT_EQ(r->session.output().decision.mode, control::Mode::kTrack);
+  ASSERT_TRUE(r->ch.commands.tryPush(
+      {3, control::OperatorCommand::kNone, {Injection::Kind::kQpFailure, 2}}));
+  r->cycle();
+  CommandReply reply;
+  ASSERT_TRUE(r->ch.reply.tryLoad(reply));
+  EXPECT_EQ(reply.seq, 3u);
+  EXPECT_EQ(reply.result, control::CommandResult::kAccepted);
+  EXPECT_EQ(reply.t_s, r->session.output().record.t_s);  // the cycle that took it ...
+  EXPECT_EQ(r->session.output().record.control_status, 2);  // ... failed its solve
+  r->cycle();
+  EXPECT_EQ(r->session.output().record.control_status, 2);
+  r->cycle();
+  EXPECT_EQ(r->session.output().record.control_status, 0);
+  EXPECT_EQ(r->session.cycle().mpc().injectedFailures(), 2u);
+  EXPECT_EQ(r->session.output().decision.mode, control::Mode::kTrack);  // 2 < the streak of 3
+}
+
 TEST(LoopRunner, TheDaemonsRealTimeSideAllocatesNothing) {
   // before(), the cycle, after(): everything the loop thread does, with commands, snapshots,
   // events and records flowing; the other threads' queues drained as they would be.
@@ -103,7 +129,7 @@ TEST(LoopRunner, TheDaemonsRealTimeSideAllocatesNothing) {
     if (k % 2000 < 3) r->ch.commands.tryPush({static_cast<std::uint64_t>(k), script[k % 2000]});
     const control::OperatorCommand c = [&] {
       test::AllocationCounter count;
-      const control::OperatorCommand cmd = r->runner.before();
+      const control::OperatorCommand cmd = r->runner.before(r->session.loop());
       allocations += count.count();
       return cmd;
     }();
@@ -144,7 +170,7 @@ TEST(LoopRunner, TheDaemonsLoopThreadMakesNoSystemCallAndTakesNoLock) {
     test::beginRtProbe();
     for (int k = 0; k < 10000; ++k) {
       if (k % 2000 < 3) r->ch.commands.tryPush({static_cast<std::uint64_t>(k), script[k % 2000]});
-      const control::OperatorCommand c = r->runner.before();
+      const control::OperatorCommand c = r->runner.before(r->session.loop());
       const cycle::CycleOutput& out = r->session.loop().runCycle(c, r->runner.psrUpdate());
       r->runner.after(out, r->session.loop(), true);
       while (r->ch.records.tryPop(record)) {

@@ -30,7 +30,7 @@ struct Rig {
     return o;
   }
   void cycle() {
-    const control::OperatorCommand c = runner.before();
+    const control::OperatorCommand c = runner.before(session.loop());
     session.step(c);
     runner.after(session.output(), session.loop(), true);
     telemetry::TelemetryRecord r;

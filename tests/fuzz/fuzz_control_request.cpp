@@ -1,7 +1,7 @@
 // The control socket's request parser (src/app/control_protocol.cpp, parseControlRequest) on
 // arbitrary lines, and the error reply built from what it says.
 // Checked: a line is a request or an error with a non-empty message; a request is a known
-// command whose own text parses back to it (and with a trailing CR, in upper case, with extra
+// command (an injection with its cycles in range) whose own text parses back to it (and with a trailing CR, in upper case, with extra
 // blanks); a line with a byte outside printable ASCII and tab, or too long, is never a request;
 // the error reply is one line of JSON, {"ok":false,"error":<the message>,"malformed":true}.
 #include <cstddef>
@@ -25,10 +25,10 @@ bool printable(std::string_view line) {
   return true;
 }
 
-void parsesTo(const std::string& line, ControlCommand command) {
+void parsesTo(const std::string& line, const ControlRequest& request) {
   std::string error;
   const auto r = parseControlRequest(line, error);
-  FUZZ_CHECK(r.has_value() && r->command == command);
+  FUZZ_CHECK(r.has_value() && r->command == request.command && r->cycles == request.cycles);
 }
 
 }  // namespace
@@ -41,14 +41,16 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
     FUZZ_CHECK(size < kMaxControlLineBytes && printable(line));
     const ControlCommand c = request->command;
     FUZZ_CHECK(static_cast<std::size_t>(c) < kControlCommandCount);
-    const std::string text = toString(c);
-    FUZZ_CHECK(text != "unknown");
-    parsesTo(text, c);
-    parsesTo(" \t" + text + "\r", c);
+    FUZZ_CHECK(std::string(toString(c)) != "unknown");
+    FUZZ_CHECK(takesCycles(c) ? request->cycles >= 1 && request->cycles <= kMaxInjectedCycles
+                              : request->cycles == 0);
+    const std::string text = requestLine(*request);
+    parsesTo(text, *request);
+    parsesTo(" \t" + text + "\r", *request);
     std::string upper = text;
     for (char& ch : upper)
       if (ch >= 'a' && ch <= 'z') ch = static_cast<char>(ch - 'a' + 'A');
-    parsesTo(upper, c);
+    parsesTo(upper, *request);
     (void)movesTheRobot(c);
     return 0;
   }

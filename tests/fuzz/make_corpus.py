@@ -131,7 +131,8 @@ def config():
 
 def control_request():
     lines = ["status", "telemetry", "ping", "mode stop", "disarm", "mode track", "mode active",
-             "arm", "reset-fault", "MODE  Track\r", "mode", "mode fly", "status now", "\tping "]
+             "arm", "reset-fault", "MODE  Track\r", "mode", "mode fly", "status now", "\tping ",
+             "inject qp-failure 3", "inject overrun 1000", "inject overrun 0", "inject"]
     # File names from the words; blanks and control bytes as "_", the index keeps them apart.
     return {f"{i:02d}_" + re.sub(r"[^A-Za-z0-9-]+", "_", w).strip("_"): w
             for i, w in enumerate(lines)}
@@ -185,7 +186,8 @@ def main():
                            "null", "true", "false", "[", "]", "{", "}", ":", ",", "-1", "1e999",
                            "-0", "4294967296", "2147483648", "18446744073709551616", "0.5e-320"})
     write_dict("control_request", {"status", "telemetry", "ping", "mode", "stop", "track", "active",
-                                   "arm", "disarm", "reset-fault", " ", "\t", "\r"})
+                                   "arm", "disarm", "reset-fault", " ", "\t", "\r", "inject",
+                                   "qp-failure", "overrun", "1000"})
     total = sum(f.stat().st_size for f in CORPUS.rglob("*") if f.is_file())
     print(f"make_corpus: {CORPUS.relative_to(ROOT)}: {total} bytes")
 

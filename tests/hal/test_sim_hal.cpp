@@ -39,7 +39,8 @@ app::CycleOptions heldIdle() {
 struct Rig {
   explicit Rig(const sim::DeviceSimParams& d = {},
                const protocol::MessageAuthenticator* sign = nullptr,
-               const protocol::MessageAuthenticator* verify = nullptr)
+               const protocol::MessageAuthenticator* verify = nullptr,
+               bool compute_overruns = false)
       : hal(config().sim, d, sign),
         imu(hal.imu(), hal.clock()),
         speed(hal.udp(), hal.clock(), UdpSpeedOptions{{}, verify, 2'000'000'000}),
@@ -47,7 +48,8 @@ struct Rig {
         drives(bus, hal.clock()),
         cycle(std::make_unique<cycle::ControlCycle>(
             app::makeCycleSetup(config(), kConfig, heldIdle()))),
-        loop({hal.clock(), imu, speed, drives}, *cycle, timer, app::LoopOptions{100.0, false}) {
+        loop({hal.clock(), imu, speed, drives}, *cycle, timer,
+             app::LoopOptions{100.0, compute_overruns}) {
     open_error = bus.open(hal.clock());
   }
   SimHal hal;
@@ -127,6 +129,21 @@ TEST(SimHal, AStalledDaemonTripsTheDrivesTimeoutAndTheSupervisorStopsTheWalker) 
   EXPECT_EQ(session.output().decision.mode, control::Mode::kSafeStop);
   EXPECT_EQ(session.output().decision.latched, control::Cause::kDriveFault);
   EXPECT_GE(session.loop().counters().skipped_deadlines, 29u);  // the 0.3 s never made up
+}
+
+TEST(SimHal, AnInjectedOverrunIsFoundByTheLoopsOwnOverrunPolicy) {
+  Rig rig({}, nullptr, nullptr, true);  // compute time counts, as on a real walker
+  ASSERT_EQ(rig.open_error, "");
+  rig.run(0.5);
+  const std::uint64_t before = rig.loop.counters().overruns;
+  rig.loop.overrunFor(5);  // loop.overrun_streak = 5
+  rig.run(0.05);
+  EXPECT_EQ(rig.loop.counters().injected_overruns, 5u);
+  // At least the five (a busy machine may add its own), each computing past the period.
+  EXPECT_GE(rig.loop.counters().overruns - before, 5u);
+  EXPECT_GT(rig.loop.counters().max_compute_ns, rig.loop.periodNs());
+  rig.run(0.01);  // the supervisor hears of the fifth at the next cycle
+  EXPECT_EQ(rig.cycle->supervisor().health(), control::Cause::kOverruns);
 }
 
 TEST(SimHal, InjectedGarbageLosesNoGoodPacketAndIsCounted) {

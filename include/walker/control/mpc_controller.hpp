@@ -28,6 +28,7 @@
 // ControlStatus::kSolverFailed; non-finite inputs ramp the forces towards zero
 // (kInvalidInput), as every controller does. update() allocates nothing.
 #include <array>
+#include <cstdint>
 #include <memory>
 #include <span>
 #include <string>
@@ -105,6 +106,13 @@ class MpcController final : public WheelController {
   int variables() const noexcept { return nv_; }
   int constraints() const noexcept { return nc_rows_; }
   void setQpObserver(MpcQpObserver* observer) noexcept { observer_ = observer; }
+  /// Fault injection (`walkerctl inject qp-failure N`, docs/daemon.md): the next `solves`
+  /// solves are treated as failed (status kMaxIterations, as if the iteration cap was hit), so
+  /// that everything after the solver — the held force, the supervisor's failure streak — is
+  /// the real handling. Replaces what was still pending. Allocation-free.
+  void failNextSolves(std::uint32_t solves) noexcept { failures_pending_ = solves; }
+  /// Solves failed by injection so far.
+  std::uint64_t injectedFailures() const noexcept { return failures_injected_; }
   /// The solver, its QP of the last update() and the (shifted) warm start it began from.
   const qp::WalkerQp& solver() const noexcept { return *solver_; }
   qp::QpView lastQp() const noexcept { return problem_->view(); }
@@ -139,6 +147,8 @@ class MpcController final : public WheelController {
   Vec4 last_ = Vec4::Zero();
   MpcDiagnostics diag_;
   MpcQpObserver* observer_ = nullptr;
+  std::uint32_t failures_pending_ = 0;
+  std::uint64_t failures_injected_ = 0;
 };
 
 }  // namespace walker::control

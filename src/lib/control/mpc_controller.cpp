@@ -266,6 +266,11 @@ ControllerOutput MpcController::update(const ControllerInput& in) noexcept {
   const qp::QpView view = problem_->view();
   diag_.qp = solver_->solve(view, options);
   diag_.solved = true;
+  if (failures_pending_ > 0) {  // an injected failure: from here on, exactly a real one
+    --failures_pending_;
+    ++failures_injected_;
+    diag_.qp.status = qp::QpStatus::kMaxIterations;
+  }
   if (observer_ != nullptr) observer_->onQp(view, lastWarmStart(), diag_.qp, solver_->x());
   if (diag_.qp.status != qp::QpStatus::kOptimal) {
     diag_.slack = 0.0;

@@ -52,6 +52,7 @@ struct LoopCounters {
   std::uint64_t max_compute_cycle = 0;  // which cycle it was (0 = the first)
   std::int64_t last_lateness_ns = 0;
   std::int64_t last_compute_ns = 0;
+  std::uint64_t injected_overruns = 0;  // cycles made to compute past their period (overrunFor)
 };
 
 class ControlLoop {
@@ -66,6 +67,11 @@ class ControlLoop {
   const cycle::CycleOutput& runCycle(control::OperatorCommand command,
                                      const predict::PsrParameters* psr = nullptr) noexcept;
 
+  /// Fault injection (`walkerctl inject overrun N`, docs/daemon.md): the next `cycles` cycles
+  /// spin on the timer, after their work, until they have computed for longer than a period,
+  /// so that the overrun policy above detects them as it would a slow cycle. Real time only
+  /// (with compute_overruns); replaces what was still pending. Allocation-free.
+  void overrunFor(std::uint32_t cycles) noexcept { overruns_pending_ = cycles; }
   const LoopCounters& counters() const noexcept { return counters_; }
   std::int64_t periodNs() const noexcept { return period_ns_; }
   /// The deadline of the next cycle.
@@ -74,6 +80,8 @@ class ControlLoop {
   const LoopDevices& devices() const noexcept { return d_; }
 
  private:
+  void spinPastThePeriod(std::int64_t work_start) noexcept;
+
   LoopDevices d_;
   cycle::ControlCycle& cycle_;
   hal::Clock& timer_;
@@ -82,6 +90,7 @@ class ControlLoop {
   std::int64_t deadline_ = 0;
   bool started_ = false;
   bool overrun_ = false;  // the previous cycle overran: the supervisor hears of it now
+  std::uint32_t overruns_pending_ = 0;
   cycle::CycleInput in_;
   msg::PatientSpeedSample speed_{cycle::kNeverNs, Vec3::Zero()};
   msg::RobotPoseSample pose_{cycle::kNeverNs, Vec3::Zero(), Vec3::Zero()};

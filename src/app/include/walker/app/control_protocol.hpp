@@ -12,6 +12,11 @@
 //                                                  connect may send them
 //   mode track | mode active | arm | reset-fault   move the walker: root, walkerd's user or
 //                                                  the control group only (movesTheRobot)
+//   inject qp-failure N | inject overrun N         fault injection (docs/daemon.md, "Fault
+//                                                  injection"): the next N MPC solves fail, or
+//                                                  the loop computes past its period for N
+//                                                  cycles; the control group only, and refused
+//                                                  by the daemon unless daemon.fault_injection
 #include <cstddef>
 #include <cstdint>
 #include <optional>
@@ -33,12 +38,22 @@ enum class ControlCommand : std::uint8_t {
   kResetFault,
   kTelemetry,  // the daemon answers with its telemetry file's path
   kPing,
+  kInjectQpFailure,  // inject qp-failure N
+  kInjectOverrun,    // inject overrun N
 };
-inline constexpr std::size_t kControlCommandCount = 9;
+inline constexpr std::size_t kControlCommandCount = 11;
+
+/// The most cycles one injection may last (10 s at 100 Hz): a typo must not fail the loop for
+/// hours.
+inline constexpr std::uint32_t kMaxInjectedCycles = 1000;
 
 struct ControlRequest {
   ControlCommand command;
+  std::uint32_t cycles = 0;  // inject: 1 … kMaxInjectedCycles; 0 for every other command
 };
+
+/// True for the commands that take a number of cycles (inject …).
+bool takesCycles(ControlCommand c) noexcept;
 
 /// Parses one line (without its '\n'); on failure returns nullopt and sets `error` to a message
 /// naming what was wrong (the byte and its offset, the unknown word, the missing argument).
@@ -48,8 +63,11 @@ std::optional<ControlRequest> parseControlRequest(std::string_view line, std::st
 /// reset-fault.
 bool movesTheRobot(ControlCommand c) noexcept;
 
-/// The request word(s): "status", "mode track", "reset-fault", ...
+/// The request word(s): "status", "mode track", "reset-fault", "inject overrun", ...
 const char* toString(ControlCommand c) noexcept;
+
+/// The request as a line that parses back to it: the words, then the cycles where it takes them.
+std::string requestLine(const ControlRequest& r);
 
 /// {"ok":true}
 std::string controlOkReply();

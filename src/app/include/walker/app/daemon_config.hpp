@@ -84,4 +84,7 @@ struct DaemonConfig {
   MetricsConfig metrics;
 };
 
+  // `walkerctl inject` may fail the QP or overrun the loop (docs/daemon.md, "Fault injection");
+  // off on a walker with a patient, as PX4's SYS_FAILURE_EN.
+  bool fault_injection = false;
 }  // namespace walker::app
