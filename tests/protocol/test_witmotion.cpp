@@ -163,6 +163,48 @@ TEST(WitMotionDecoder, TimePacketsRevealMissingCycles) {
   EXPECT_EQ(d.counters().gaps, 2u);
 }
 
+/// The decoder's counters after cycles stamped with these device times (ms of the day).
+WitMotionCounters afterDeviceTimes(std::initializer_list<std::int64_t> times_ms) {
+  WitMotionDecoder d(WitMotionConfig{400.0, true});
+  std::array<std::uint8_t, kWitCycleMaxSize> out{};
+  Bytes stream;
+  for (const std::int64_t ms : times_ms) {
+    const std::size_t n = encodeWitMotionCycle(msg::ImuSample{}, ms, out);
+    stream.insert(stream.end(), out.begin(), out.begin() + static_cast<long>(n));
+  }
+  EXPECT_EQ(feedAll(d, stream).size(), times_ms.size());
+  return d.counters();
+}
+
+TEST(WitMotionDecoder, AClockSetBackIsCountedAsSuchAndLosesNoSamples) {
+  // 5 s back at 12:00: once, as a step back; not the 34 million samples of a day's wrap.
+  const WitMotionCounters back = afterDeviceTimes({43200000, 43200002, 43195005, 43195007});
+  EXPECT_EQ(back.time_backwards, 1u);
+  EXPECT_EQ(back.gaps, 0u);
+  // One millisecond back is still back; a repeated time is neither back nor a gap.
+  const WitMotionCounters one = afterDeviceTimes({1000, 1002, 1001, 1001});
+  EXPECT_EQ(one.time_backwards, 1u);
+  EXPECT_EQ(one.gaps, 0u);
+  // Back across midnight (00:00:03 → 23:59:58) is back too.
+  const WitMotionCounters midnight = afterDeviceTimes({3000, 3002, 86398000, 86398002});
+  EXPECT_EQ(midnight.time_backwards, 1u);
+  EXPECT_EQ(midnight.gaps, 0u);
+}
+
+TEST(WitMotionDecoder, MidnightAndForwardJumpsStillCountTheirGaps) {
+  // 23:59:59.995 → 00:00:00.002: forward across midnight, two cycles (2.5 ms each) missing.
+  const WitMotionCounters midnight = afterDeviceTimes({86399992, 86399995, 2});
+  EXPECT_EQ(midnight.time_backwards, 0u);
+  EXPECT_EQ(midnight.gaps, 2u);
+  // +5 s is 2000 periods: 1999 missing (walkersim's imu_time_jump row counts them).
+  const WitMotionCounters jump = afterDeviceTimes({1000, 6000});
+  EXPECT_EQ(jump.time_backwards, 0u);
+  EXPECT_EQ(jump.gaps, 1999u);
+  // Just under half a day forward is forward (gaps); beyond half a day reads as a step back.
+  EXPECT_EQ(afterDeviceTimes({0, 43199999}).time_backwards, 0u);
+  EXPECT_EQ(afterDeviceTimes({0, 43200001}).time_backwards, 1u);
+}
+
 TEST(WitMotionDecoder, EncodeDecodeRoundTripIsWithinHalfAStepAndSaturates) {
   util::Rng rng(3);
   WitMotionDecoder d;

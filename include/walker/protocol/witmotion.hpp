@@ -48,6 +48,9 @@ struct WitMotionCounters {
   std::uint64_t samples = 0;             // complete samples delivered
   std::uint64_t incomplete_samples = 0;  // a cycle ended without one of its required packets
   std::uint64_t gaps = 0;  // samples missing between two cycles, by the device's time packets
+  // Time packets earlier than the one before (the sensor's clock set back): no gap is counted
+  // for them, and samples keep their receipt times, so nothing downstream sees the step.
+  std::uint64_t time_backwards = 0;
 };
 
 struct WitMotionConfig {

@@ -144,10 +144,18 @@ bool WitMotionDecoder::handlePacket(std::int64_t t_ns) noexcept {
   ++counters_.samples;
   sample_time_ms_ = cycle_has_time_ ? cycle_time_ms_ : -1;
   if (cycle_has_time_) {
-    if (have_prev_time_ && config_.rate_hz > 0.0) {
-      const std::int64_t d = ((cycle_time_ms_ - prev_time_ms_) % kMsPerDay + kMsPerDay) % kMsPerDay;
-      const double periods = static_cast<double>(d) * config_.rate_hz / 1000.0;
-      if (periods > 1.5) counters_.gaps += static_cast<std::uint64_t>(std::lround(periods) - 1);
+    if (have_prev_time_) {
+      // The step on the day's clock, in (−12 h, +12 h]: across midnight a forward step wraps
+      // (23:59:59.998 → 00:00:00.000 is +2 ms); a step back is the sensor's clock set back,
+      // not a day of lost samples.
+      std::int64_t d = ((cycle_time_ms_ - prev_time_ms_) % kMsPerDay + kMsPerDay) % kMsPerDay;
+      if (d > kMsPerDay / 2) d -= kMsPerDay;
+      if (d < 0) {
+        ++counters_.time_backwards;
+      } else if (config_.rate_hz > 0.0) {
+        const double periods = static_cast<double>(d) * config_.rate_hz / 1000.0;
+        if (periods > 1.5) counters_.gaps += static_cast<std::uint64_t>(std::lround(periods) - 1);
+      }
     }
     have_prev_time_ = true;
     prev_time_ms_ = cycle_time_ms_;
