@@ -70,6 +70,38 @@ void supervisorKeys(Builder& b) {
           "this rate (and decel's deceleration)");
 }
 
+void plausibilityKeys(Builder& b) {
+  using P = PlausibilityConfig;
+  b.section("plausibility",
+            "Inputs the walker cannot produce (docs/supervisor.md, \"Implausible inputs\"). A "
+            "camera pose farther from the last accepted one than pose_max_speed_mps * dt + "
+            "pose_margin_m (or turned more than pose_max_rate_rps * dt + pose_margin_rad) is "
+            "refused and counted; one that persists ends in the pose timeout. Drive feedback "
+            "that disagrees with the camera's velocity for too long is a fault.");
+  auto p = b.keysOf([](auto& c) -> auto& { return c.plausibility; });
+  p.key("pose_max_speed_mps", &P::pose_max_speed_mps)
+      .leftOpen(0.0, 10.0)
+      .unit("m/s")
+      .doc("the fastest the walker can move (>= mpc.max_velocity; default: it plus max_slack)");
+  p.key("pose_max_rate_rps", &P::pose_max_rate_rps)
+      .leftOpen(0.0, 10.0)
+      .unit("rad/s")
+      .doc("the fastest it can turn (>= mpc.max_velocity's rate)");
+  p.key("pose_margin_m", &P::pose_margin_m)
+      .closed(0.0, 1.0)
+      .unit("m")
+      .doc("the camera's noise and the receipt times' jitter");
+  p.key("pose_margin_rad", &P::pose_margin_rad).closed(0.0, 1.0).unit("rad");
+  p.key("drive_tolerance_mps", &P::drive_tolerance_mps)
+      .leftOpen(0.0, 5.0)
+      .unit("m/s")
+      .doc("largest |reported - implied| rim speed of any wheel that is agreement");
+  p.key("drive_disagreement_s", &P::drive_disagreement_s)
+      .leftOpen(0.0, 10.0)
+      .unit("s")
+      .doc("a disagreement lasting longer stops the walker (SAFE_STOP)");
+}
+
 void fallPreventionKeys(Builder& b) {
   using T = TriggerConfig;
   b.section("trigger",
@@ -198,6 +230,10 @@ void processKeys(Builder& b) {
           "instance locks of the devices; created if missing (walkerd's own: "
           "the unit's RuntimeDirectory)");
   d.key("log_level", &D::log_level).oneOf({"trace", "debug", "info", "warn", "error"}).reloadable();
+  d.key("fault_injection", &D::fault_injection)
+      .doc(
+          "accept `walkerctl inject qp-failure|overrun N` (testing only: an injected fault "
+          "stops the walker; docs/daemon.md, \"Fault injection\")");
 
   using R = RealtimeConfig;
   b.section("daemon.realtime", {}, "when permitted; else a warning and normal scheduling");
@@ -230,10 +266,7 @@ void processKeys(Builder& b) {
 
 void addDaemonKeys(Builder& b) {
   supervisorKeys(b);
-  d.key("fault_injection", &D::fault_injection)
-      .doc(
-          "accept `walkerctl inject qp-failure|overrun N` (testing only: an injected fault "
-          "stops the walker; docs/daemon.md, \"Fault injection\")");
+  plausibilityKeys(b);
   fallPreventionKeys(b);
   motionKeys(b);
   processKeys(b);

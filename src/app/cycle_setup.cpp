@@ -54,6 +54,7 @@ cycle::CycleSetup makeCycleSetup(const WalkerConfig& c, const std::string& confi
   s.pacing = c.pacing;
   s.trigger = c.trigger;
   s.caution = c.caution;
+  s.plausibility = c.plausibility;
   if (!cycle::parseGuardReference(sc.fall_guard_reference, s.guard))
     throw ConfigError("supervisor.fall_guard_reference: unknown \"" + sc.fall_guard_reference +
                       "\"");

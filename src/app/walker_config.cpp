@@ -1,5 +1,6 @@
 #include "walker/app/walker_config.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <fstream>
 #include <sstream>
@@ -47,6 +48,20 @@ void checkSim(ConfigReader& r, WalkerConfig& c) {
   }
 }
 
+/// The pose bound must let the walker make its own fastest motion (mpc.max_velocity).
+void checkPlausibility(ConfigReader& r, const WalkerConfig& c) {
+  const PlausibilityConfig& p = c.plausibility;
+  const Vec3& v = c.mpc.max_velocity;
+  if (p.pose_max_speed_mps < std::max(v.x(), v.y()))
+    r.fail("plausibility.pose_max_speed_mps: " + std::to_string(p.pose_max_speed_mps) +
+           " m/s is below mpc.max_velocity (" + std::to_string(std::max(v.x(), v.y())) +
+           " m/s): the walker's own motion would be refused as a jump");
+  if (p.pose_max_rate_rps < v.z())
+    r.fail("plausibility.pose_max_rate_rps: " + std::to_string(p.pose_max_rate_rps) +
+           " rad/s is below mpc.max_velocity's rate (" + std::to_string(v.z()) +
+           " rad/s): the walker's own turning would be refused as a jump");
+}
+
 }  // namespace
 
 WalkerConfig readConfig(const toml::table& root, const std::string& source) {
@@ -65,6 +80,7 @@ WalkerConfig readConfig(const toml::table& root, const std::string& source) {
   r.crossCheck("trigger.", c.trigger.validate());
   r.crossCheck("caution.", c.caution.validate());
   r.crossCheck("pacing.", c.pacing.validate());
+  checkPlausibility(r, c);
   checkHalConfig(r, c.hal);
   checkWalkersimConfig(r, c.walkersim);
   r.finish();

@@ -18,7 +18,8 @@ using control::Cause;
 /// Label values of the causes that stop the walker (Cause::kImuTimeout onwards: SAFE_STOP's).
 constexpr const char* kFaultLabels[] = {"imu_timeout",   "speed_timeout", "pose_timeout",
                                         "drive_timeout", "non_finite",    "solver_failures",
-                                        "overruns",      "drive_fault",   "crc_storm"};
+                                        "overruns",      "drive_fault",   "crc_storm",
+                                        "drive_disagreement"};
 constexpr auto kFirstFault = static_cast<std::size_t>(Cause::kImuTimeout);
 static_assert(kFirstFault + std::size(kFaultLabels) == control::kCauseCount,
               "every fault cause has its label value");
@@ -179,6 +180,12 @@ void inputs(Exposition& e, const StatusSnapshot& s, const MetricsContext& c) {
           s.imu_disconnects);
   counter(e, "walkerd_imu_resyncs_total", "Times the IMU decoder searched for the next packet.",
           s.imu_resyncs);
+  counter(e, "walkerd_imu_time_backwards_total",
+          "IMU time packets earlier than the one before (the sensor's clock set back).",
+          s.imu_time_backwards);
+  counter(e, "walkerd_pose_implausible_total",
+          "Camera poses refused: farther from the last one than the walker can move.",
+          s.pose_implausible);
 
   gauge(e, "walkerd_udp_authenticated",
         "1 when the speed and pose datagrams must carry a valid HMAC; 0: anyone who reaches the "

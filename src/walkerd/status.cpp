@@ -63,6 +63,12 @@ void snapshot(StatusSnapshot& s, const cycle::CycleOutput& out, const app::Contr
   s.imu_lost = d.imu.decoder().gaps;
   s.imu_disconnects = d.imu.link().disconnects;
   s.imu_resyncs = d.imu.decoder().resyncs;
+  s.imu_time_backwards = d.imu.decoder().time_backwards;
+  s.pose_implausible = loop.cycle().posesRefused();
+  s.drive_disagreement_mps = loop.cycle().driveDisagreementMps();
+  s.solver_failures = loop.cycle().solverFailures();
+  s.injected_qp_failures = loop.cycle().mpc().injectedFailures();
+  s.injected_overruns = c.injected_overruns;
   s.udp_received = d.speed.stats().received;
   s.udp_accepted = d.speed.stats().accepted;
   s.udp_rejected = d.speed.stats().rejectedTotal();
@@ -197,7 +203,8 @@ nlohmann::ordered_json statusJson(const StatusSnapshot& s) {
           {"lost", s.imu_lost},
           {"checksum_errors", s.imu_checksum_errors},
           {"disconnects", s.imu_disconnects},
-          {"resyncs", s.imu_resyncs}}},
+          {"resyncs", s.imu_resyncs},
+          {"time_backwards", s.imu_time_backwards}}},
         {"patient_speed", {{"age_s", age(s.speed_age_s)}, {"updates", s.speed_updates}}},
         {"robot_pose", {{"age_s", age(s.pose_age_s)}, {"updates", s.pose_updates}}},
         {"udp",
@@ -205,7 +212,8 @@ nlohmann::ordered_json statusJson(const StatusSnapshot& s) {
           {"received", s.udp_received},
           {"accepted", s.udp_accepted},
           {"rejected", s.udp_rejected},
-          {"rejected_by", rejectedBy(s)}}},
+          {"rejected_by", rejectedBy(s)},
+          {"pose_implausible", s.pose_implausible}}},
         {"drives",
          {{"age_s", age(s.drive_age_s)},
           {"bus", hal::toString(static_cast<hal::BusState>(s.bus_state))},
@@ -214,7 +222,8 @@ nlohmann::ordered_json statusJson(const StatusSnapshot& s) {
           {"error_frames", s.can_error_frames},
           {"silent_events", s.can_silent_events},
           {"fault_frames", s.drive_fault_frames},
-          {"feedback_frames", s.drive_feedback}}}}},
+          {"feedback_frames", s.drive_feedback},
+          {"disagreement_mps", number(s.drive_disagreement_mps)}}}}},
       {"loop",
        {{"cycles", s.cycles},
         {"overruns", s.overruns},
@@ -226,13 +235,16 @@ nlohmann::ordered_json statusJson(const StatusSnapshot& s) {
          {{"end_cycle", s.lateness_window_end}, {"timing", timing(s.lateness_window)}}},
         {"compute", timing(s.compute)},
         {"compute_window",
-         {{"end_cycle", s.lateness_window_end}, {"timing", timing(s.compute_window)}}}}},
+         {{"end_cycle", s.lateness_window_end}, {"timing", timing(s.compute_window)}}},
+        {"solver_failures", s.solver_failures}}},
       {"transitions", transitions},
       {"motion",
        {{"walker_velocity", velocity(s.walker_velocity)},
         {"patient_velocity", velocity(s.patient_velocity)}}},
       {"forces", forces(s)},
-      {"recent_transitions", recentTransitions(s.recent)}};
+      {"recent_transitions", recentTransitions(s.recent)},
+      {"fault_injection",
+       {{"qp_failures", s.injected_qp_failures}, {"overruns", s.injected_overruns}}}};
 }
 
 }  // namespace walker::daemon

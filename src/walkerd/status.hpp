@@ -53,7 +53,13 @@ struct StatusSnapshot {
   double imu_age_s = 0.0, speed_age_s = 0.0, pose_age_s = 0.0, drive_age_s = 0.0;
   std::uint64_t overruns = 0, skipped_deadlines = 0;
   std::uint64_t imu_samples = 0, imu_checksum_errors = 0, imu_lost = 0, imu_disconnects = 0;
-  std::uint64_t imu_resyncs = 0;
+  std::uint64_t imu_resyncs = 0, imu_time_backwards = 0;
+  // Issue 22: camera poses refused as jumps, the drives' feedback against the camera (m/s),
+  // cycles whose solve failed, and the faults injected (walkerctl inject).
+  std::uint64_t pose_implausible = 0;
+  double drive_disagreement_mps = 0.0;
+  std::uint64_t solver_failures = 0;
+  std::uint64_t injected_qp_failures = 0, injected_overruns = 0;
   std::uint64_t udp_received = 0, udp_accepted = 0, udp_rejected = 0;
   std::uint8_t udp_authenticated = 1;  // 0: hal.udp.authentication = "none"
   // Why datagrams were rejected: by DatagramError (index 0 unused), and the replay window.

@@ -3,6 +3,7 @@
 #include <array>
 #include <cmath>
 #include <cstdlib>
+#include <numbers>
 #include <utility>
 
 namespace walker::walkersim {
@@ -16,7 +17,7 @@ struct KindInfo {
   bool needs_duration;  // a fault with no natural "for good"
 };
 
-constexpr std::array<KindInfo, 13> kKinds = {{
+constexpr std::array<KindInfo, 16> kKinds = {{
     {"imu_unplug", FaultKind::kImuUnplug, KindInfo::kNone, true},
     {"imu_stall", FaultKind::kImuStall, KindInfo::kNone, true},
     {"imu_garbage", FaultKind::kImuGarbage, KindInfo::kProbability, false},
@@ -26,10 +27,13 @@ constexpr std::array<KindInfo, 13> kKinds = {{
     {"udp_nan", FaultKind::kUdpNan, KindInfo::kTypes, false},
     {"udp_duplicate", FaultKind::kUdpDuplicate, KindInfo::kProbability, false},
     {"udp_seq_jump", FaultKind::kUdpSeqJump, KindInfo::kNumber, false},
+    {"udp_pose_jump", FaultKind::kUdpPoseJump, KindInfo::kNumber, false},
+    {"udp_pose_turn", FaultKind::kUdpPoseTurn, KindInfo::kNumber, false},
     {"can_silent", FaultKind::kCanSilent, KindInfo::kNone, false},
     {"can_bus_off", FaultKind::kCanBusOff, KindInfo::kNone, false},
     {"can_flags", FaultKind::kCanFlags, KindInfo::kFlags, false},
     {"can_error", FaultKind::kCanError, KindInfo::kProbability, false},
+    {"can_freeze", FaultKind::kCanFreeze, KindInfo::kNone, false},
 }};
 
 bool number(const std::string& s, double& v) {
@@ -176,6 +180,15 @@ bool applyFault(const FaultEvent& e, sim::WireFaults& f, sim::DeviceSimulator& d
       break;
     case FaultKind::kCanError:
       f.can_error_probability = v;
+      break;
+    case FaultKind::kUdpPoseJump:
+      f.udp_pose_offset_m = v;
+      break;
+    case FaultKind::kUdpPoseTurn:
+      f.udp_pose_turn_rad = v * std::numbers::pi / 180.0;
+      break;
+    case FaultKind::kCanFreeze:
+      f.can_freeze = e.on;
       break;
   }
   return devices.setFaults(f);

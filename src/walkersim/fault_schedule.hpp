@@ -6,7 +6,8 @@
 //   KIND@T[+D][=V]     at T s (from the start with --fault, from the line's arrival on stdin
 //                      with --fault-stdin), for D s (omitted: for good), with the value V
 //
-// e.g. imu_stall@2+0.5, imu_checksum@2+1=0.5, udp_mute@0+1=pose, can_flags@1+2=0x20.
+// e.g. imu_stall@2+0.5, imu_checksum@2+1=0.5, udp_mute@0+1=pose, can_flags@1+2=0x20,
+// udp_pose_jump@0+0.01=0.5 (one pose datagram 0.5 m off), imu_time_jump@0=-5000.
 #include <cstdint>
 #include <string>
 #include <vector>
@@ -25,10 +26,13 @@ enum class FaultKind : std::uint8_t {
   kUdpNan,        // V = speed | pose | both: those datagrams carry a NaN velocity
   kUdpDuplicate,  // V = probability that a datagram is sent twice (a replay)
   kUdpSeqJump,    // V = added to the sequence numbers (a sender whose clock jumped)
+  kUdpPoseJump,   // V = metres added to the camera pose's x (a tracker that jumped)
+  kUdpPoseTurn,   // V = degrees added to the camera pose's heading
   kCanSilent,     // the drives stop answering
   kCanBusOff,     // the adapter is off the bus: frames refused with BEL, none received
   kCanFlags,      // V = SLCAN status flags reported by F (0x20 error-passive, 0x08 overrun …)
   kCanError,      // V = probability that a frame from the host is refused with BEL
+  kCanFreeze,     // DriveFeedback repeats the wheel speeds of the onset while the plant moves on
 };
 
 struct FaultEvent {

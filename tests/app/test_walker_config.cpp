@@ -225,6 +225,26 @@ TEST(MpcConfig, BadValuesAreRefusedNamingTheKey) {
   EXPECT_NE(errorOf("[mpc]\nhorizon = 3\n").find("mpc.horizon: unknown key"), std::string::npos);
 }
 
+// [plausibility] (issue 22): each bad value named; the pose bound never below the walker's own
+// speed limit.
+TEST(PlausibilityConfig, BadValuesAndABoundBelowTheSpeedLimitAreRefusedNamingTheKey) {
+  EXPECT_NE(errorOf("[plausibility]\npose_margin_m = -0.1\n").find("plausibility.pose_margin_m"),
+            std::string::npos);
+  EXPECT_NE(errorOf("[plausibility]\ndrive_disagreement_s = 0.0\n")
+                .find("plausibility.drive_disagreement_s"),
+            std::string::npos);
+  EXPECT_NE(errorOf("[plausibility]\npose_max_speed_mps = 0.5\n")
+                .find("plausibility.pose_max_speed_mps: 0.500000 m/s is below mpc.max_velocity "
+                      "(1.000000 m/s): the walker's own motion would be refused as a jump"),
+            std::string::npos);
+  EXPECT_NE(errorOf("[plausibility]\npose_max_rate_rps = 0.9\n")
+                .find("plausibility.pose_max_rate_rps: 0.900000 rad/s is below mpc.max_velocity's"),
+            std::string::npos);
+  // At the limit is allowed.
+  EXPECT_EQ(errorOf("[plausibility]\npose_max_speed_mps = 1.0\npose_max_rate_rps = 1.0\n"),
+            "accepted");
+}
+
 TEST(MpcConfig, PaperScenarioRaisesTheSpeedLimitToThePapersPace) {
   const ScenarioDefinition& paper = findScenario("paper");
   const WalkerConfig c = loadConfig(kShipped, paper.overrides);

@@ -10,6 +10,7 @@
 #include <limits>
 #include <memory>
 #include <mutex>
+#include <numbers>
 #include <thread>
 
 #include <unistd.h>
@@ -125,10 +126,18 @@ TEST(ControlCycle, AnInputThatStopsArrivingIsATimeoutWithinACycleOfItsLimit) {
   EXPECT_EQ(cycles, 12);
 }
 
-/// The walker moving at 0.3 m/s along x (as the camera says), the patient at `patient_vx`.
+/// The rim speeds the drives report for the bench's walker (heading π/4) moving at `v`.
+Vec4 rimSpeedsAt(const Vec3& v) {
+  static const model::RobotModel model(config().robot);
+  return model.rimSpeeds(v, 0.7853981633974483);
+}
+
+/// The walker moving at 0.3 m/s along x (as the camera and the drives say), the patient at
+/// `patient_vx`.
 std::function<void(CycleInput&)> moving(double patient_vx) {
   return [patient_vx](CycleInput& in) {
     in.pose.velocity = Vec3(0.3, 0.0, 0.0);
+    in.drives.wheel_speed_mps = rimSpeedsAt(in.pose.velocity);
     in.speed.velocity = Vec3(patient_vx, 0.0, 0.0);
   };
 }
@@ -144,6 +153,102 @@ int trackUntilItEnds(Bench& b, double patient_vx, int limit) {
     ++cycles;
   }
   return cycles;
+}
+
+TEST(ControlCycle, AOneSampleCameraJumpIsRefusedCountedAndTrackGoesOn) {
+  Bench b;
+  b.step(OperatorCommand::kArm);
+  b.step(OperatorCommand::kTrack);
+  for (int i = 0; i < 20; ++i)
+    b.step();
+  const CycleOutput& out =
+      b.step(OperatorCommand::kNone, [](CycleInput& in) { in.pose.pose.x() += 0.5; });
+  EXPECT_EQ(out.decision.mode, Mode::kTrack);
+  EXPECT_EQ(b.cycle().posesRefused(), 1u);
+  EXPECT_DOUBLE_EQ(out.record.measured_pose.x(), 20.0);  // the last plausible pose
+  EXPECT_NEAR(out.record.pose_age_s, 0.01, 1e-12);       // ... one cycle old
+  EXPECT_EQ(b.step().record.pose_age_s, 0.0);            // the next sample is plausible
+  EXPECT_EQ(b.cycle().output().decision.mode, Mode::kTrack);
+}
+
+TEST(ControlCycle, ACameraThatStaysTurnedEndsInThePoseTimeoutAndIsNotTrustedWhileStopping) {
+  Bench b;
+  b.step(OperatorCommand::kArm);
+  b.step(OperatorCommand::kTrack);
+  for (int i = 0; i < 20; ++i)
+    b.step();
+  const auto turned = [](CycleInput& in) { in.pose.pose.z() += std::numbers::pi / 2.0; };
+  int cycles = 0;
+  while (b.cycle().output().decision.mode == Mode::kTrack && cycles < 100) {
+    b.step(OperatorCommand::kNone, turned);
+    ++cycles;
+  }
+  // pose_timeout_s = 0.1 s: ages 0.01 ... 0.10 are fresh, the 11th refusal is the timeout.
+  EXPECT_EQ(cycles, 11);
+  EXPECT_EQ(b.cycle().output().decision.latched, Cause::kPoseTimeout);
+  for (int i = 0; i < 50; ++i)
+    b.step(OperatorCommand::kNone, turned);
+  EXPECT_NEAR(b.cycle().output().record.measured_pose.z(), 0.7853981633974483, 1e-12);
+  EXPECT_EQ(b.cycle().posesRefused(), 61u);
+}
+
+TEST(ControlCycle, TheFirstPoseAfterAStaleOneIsAcceptedOutsideSafeStop) {
+  Bench b;  // IDLE: the camera goes away, comes back 1 m on (the walker was pushed)
+  b.step();
+  std::int64_t last = 0;
+  for (int i = 0; i < 20; ++i)
+    b.step(OperatorCommand::kNone, [&](CycleInput& in) {
+      if (last == 0) last = in.pose.t_ns;
+      in.pose.t_ns = last;
+    });
+  const CycleOutput& out =
+      b.step(OperatorCommand::kNone, [](CycleInput& in) { in.pose.pose.x() += 1.0; });
+  EXPECT_EQ(b.cycle().posesRefused(), 0u);
+  EXPECT_DOUBLE_EQ(out.record.measured_pose.x(), 21.0);
+}
+
+TEST(ControlCycle, DriveFeedbackThatDisagreesWithTheCameraStopsTheWalker) {
+  const auto wheels = [](const Vec4& reported) {
+    return [reported](CycleInput& in) {
+      moving(0.3)(in);  // walker and patient at 0.3 m/s
+      in.drives.wheel_speed_mps = reported;
+    };
+  };
+  const Vec4 agreeing = rimSpeedsAt(Vec3(0.3, 0.0, 0.0));
+  Bench b;
+  b.step(OperatorCommand::kArm);
+  b.step(OperatorCommand::kTrack);
+  for (int i = 0; i < 200; ++i)  // the wheels agree with the camera: nothing happens
+    ASSERT_EQ(b.step(OperatorCommand::kNone, wheels(agreeing)).decision.mode, Mode::kTrack);
+  EXPECT_NEAR(b.cycle().driveDisagreementMps(), 0.0, 1e-12);
+  // Frozen at half the speed: 0.106 m/s off on wheels 2 and 4; the 21st cycle (0.21 s) stops.
+  int cycles = 0;
+  while (b.cycle().output().decision.mode == Mode::kTrack && cycles < 100) {
+    b.step(OperatorCommand::kNone, wheels(0.5 * agreeing));
+    ++cycles;
+  }
+  EXPECT_EQ(cycles, 21);
+  EXPECT_EQ(b.cycle().output().decision.latched, Cause::kDriveDisagreement);
+}
+
+TEST(ControlCycle, InjectedSolverFailuresBelowTheStreakKeepTrackAtTheStreakStop) {
+  Bench b;
+  b.step(OperatorCommand::kArm);
+  b.step(OperatorCommand::kTrack);
+  for (int i = 0; i < 20; ++i)
+    b.step();
+  b.cycle().mpc().failNextSolves(2);  // supervisor.solver_failure_streak = 3
+  for (int i = 0; i < 2; ++i)
+    EXPECT_EQ(b.step().record.control_status, 2) << i;
+  for (int i = 0; i < 10; ++i)
+    EXPECT_EQ(b.step().decision.mode, Mode::kTrack);
+  EXPECT_EQ(b.cycle().solverFailures(), 2u);
+  b.cycle().mpc().failNextSolves(3);
+  for (int i = 0; i < 3; ++i)
+    EXPECT_EQ(b.step().decision.mode, Mode::kTrack) << i;  // the third failure is this cycle's
+  const CycleOutput& out = b.step();  // ... which the supervisor judges at the next
+  EXPECT_EQ(out.decision.mode, Mode::kSafeStop);
+  EXPECT_EQ(out.decision.latched, Cause::kSolverFailures);
 }
 
 TEST(ControlCycle, APatientWhoStopsBehindAMovingWalkerEntersFallGuardOnHisLag) {
@@ -366,9 +471,13 @@ struct StopRun {
   StopPhase phase = StopPhase::kNone;
   Cause latched = Cause::kNone;
   double speed_at_end = 0.0;
+  // A failed solve in SAFE_STOP: how much any wheel's |f| grew (≤ 0: the forces ramp down).
+  double growth_while_failing = 0.0;
+  int failed_while_stopping = 0;
 };
 
-StopRun stopAfterTenSeconds(const std::function<OperatorCommand(app::SimSession&)>& fault) {
+StopRun stopAfterTenSeconds(const std::function<OperatorCommand(app::SimSession&)>& fault,
+                            int cycles = 400) {
   app::SimSession s(config(), kConfig, app::sessionOptionsFor("mpc"));
   s.run(10.0);
   EXPECT_EQ(s.output().decision.mode, Mode::kTrack);
@@ -376,9 +485,14 @@ StopRun stopAfterTenSeconds(const std::function<OperatorCommand(app::SimSession&
   Vec3 v_last = s.walker().plant().state().velocity;
   Vec4 f_last = s.output().force_n;
   OperatorCommand c = fault(s);
-  for (int k = 0; k < 400; ++k) {
+  for (int k = 0; k < cycles; ++k) {
     s.step(c);
     c = OperatorCommand::kNone;
+    if (s.output().decision.mode == Mode::kSafeStop && s.output().record.control_status == 2) {
+      ++r.failed_while_stopping;
+      r.growth_while_failing = std::max(
+          r.growth_while_failing, (s.output().force_n.cwiseAbs() - f_last.cwiseAbs()).maxCoeff());
+    }
     const Vec3 v = s.walker().plant().state().velocity;
     const double speed = v.head<2>().norm();
     if (speed > 1e-3) {
@@ -419,6 +533,53 @@ TEST(ControlCycle, LosingTheCameraStopsSafelyOnWheelOdometry) {
   EXPECT_EQ(r.phase, StopPhase::kReleased);
   EXPECT_LT(r.speed_at_end, 0.03);
   EXPECT_LE(r.max_decel, 0.5 * 1.2);
+  EXPECT_LE(r.max_rate_step, 6.0 + 1e-9);
+}
+
+TEST(ControlCycle, ACameraJumpThatPersistsStopsSafelyOnWheelOdometry) {
+  for (const bool turn : {false, true}) {
+    const StopRun r = stopAfterTenSeconds([&](app::SimSession& s) {
+      sim::WireFaults f = s.hal().devices().faults();
+      (turn ? f.udp_pose_turn_rad : f.udp_pose_offset_m) = turn ? std::numbers::pi / 2.0 : 0.5;
+      EXPECT_TRUE(s.hal().devices().setFaults(f));
+      return OperatorCommand::kNone;
+    });
+    EXPECT_EQ(r.mode, Mode::kSafeStop) << turn;
+    EXPECT_EQ(r.latched, Cause::kPoseTimeout) << turn;
+    EXPECT_EQ(r.phase, StopPhase::kReleased) << turn;
+    EXPECT_LT(r.speed_at_end, 0.03) << turn;
+    EXPECT_LE(r.max_decel, 0.5 * 1.2) << turn;
+    EXPECT_LE(r.max_rate_step, 6.0 + 1e-9) << turn;
+  }
+}
+
+TEST(ControlCycle, AFrozenDriveFeedbackStopsTheWalkerSafely) {
+  const StopRun r = stopAfterTenSeconds(
+      [](app::SimSession& s) {
+        sim::WireFaults f = s.hal().devices().faults();
+        f.can_freeze = true;
+        EXPECT_TRUE(s.hal().devices().setFaults(f));
+        return OperatorCommand::kNone;
+      },
+      1500);
+  EXPECT_EQ(r.mode, Mode::kSafeStop);
+  EXPECT_EQ(r.latched, Cause::kDriveDisagreement);
+  EXPECT_EQ(r.phase, StopPhase::kReleased);
+  EXPECT_LT(r.speed_at_end, 0.03);
+  EXPECT_LE(r.max_rate_step, 6.0 + 1e-9);
+}
+
+TEST(ControlCycle, AFailingSolverStopsTheWalkerAndBrakingNeverHoldsTheForce) {
+  const StopRun r = stopAfterTenSeconds([](app::SimSession& s) {
+    s.cycle().mpc().failNextSolves(30);
+    return OperatorCommand::kNone;
+  });
+  EXPECT_EQ(r.mode, Mode::kSafeStop);
+  EXPECT_EQ(r.latched, Cause::kSolverFailures);
+  EXPECT_EQ(r.phase, StopPhase::kReleased);
+  EXPECT_EQ(r.failed_while_stopping, 27);  // 30 failures, the streak of 3 before SAFE_STOP
+  EXPECT_LE(r.growth_while_failing, 1e-9);
+  EXPECT_LT(r.speed_at_end, 0.03);
   EXPECT_LE(r.max_rate_step, 6.0 + 1e-9);
 }
 

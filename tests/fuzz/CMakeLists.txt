@@ -39,6 +39,7 @@ set(WALKER_FUZZ_SOURCES
     src/lib/path/training_path.cpp
     src/lib/control/fall_trigger.cpp
     src/lib/control/force_limits.cpp
+    src/lib/control/input_plausibility.cpp
     src/lib/control/mpc_controller.cpp
     src/lib/control/paced_reference.cpp
     src/lib/control/risk_tier.cpp

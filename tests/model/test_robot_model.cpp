@@ -80,6 +80,21 @@ TEST(RobotModel, BTimesPseudoInverseIsIdentity) {
   }
 }
 
+TEST(RobotModel, RimSpeedsAndWheelOdometryAreEachOthersInverse) {
+  util::Rng rng(11);
+  for (int trial = 0; trial < 100; ++trial) {
+    const RobotModel m = offsetModel(rng.uniform(0.0, 0.1), rng.uniform(-3.0, 3.0));
+    const Vec3 xi = randomVec3(rng, 1.0);
+    const double theta = rng.uniform(-7.0, 7.0);
+    const Vec4 rim = m.rimSpeeds(xi, theta);
+    EXPECT_NEAR((rim - m.B(theta).transpose() * (m.K(theta) * xi)).norm(), 0.0, 1e-12);
+    EXPECT_NEAR((m.velocityFromRimSpeeds(rim, theta) - xi).norm(), 0.0, 1e-12) << trial;
+  }
+  // Pure translation along x at θ = 0: wheels 2 and 4 roll at vx, 1 and 3 stand.
+  const Vec4 rim = offsetModel(0.0, 0.0).rimSpeeds(Vec3(0.3, 0.0, 0.0), 0.0);
+  EXPECT_NEAR((rim - Vec4(0.0, 0.3, 0.0, 0.3)).norm(), 0.0, 1e-15);
+}
+
 TEST(RobotModel, ZeroCogOffsetGivesIdentityKAndZeroPQ) {
   const RobotModel m = offsetModel(0.0, 1.0);
   for (double theta : {0.0, 0.4, 2.0, -3.0}) {

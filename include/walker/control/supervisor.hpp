@@ -72,8 +72,10 @@ enum class Cause : std::uint8_t {
   kOverruns,
   kDriveFault,
   kCrcStorm,
+  kDriveDisagreement,  // the drives' feedback disagrees with the camera (input_plausibility.hpp)
 };
-inline constexpr std::size_t kCauseCount = static_cast<std::size_t>(Cause::kCrcStorm) + 1;
+inline constexpr std::size_t kCauseCount =
+    static_cast<std::size_t>(Cause::kDriveDisagreement) + 1;
 const char* toString(Cause c) noexcept;
 bool isFault(Cause c) noexcept;
 
@@ -124,6 +126,7 @@ struct SupervisorInput {
   bool solver_failed = false;     // the mode's controller could not solve this cycle
   bool overrun = false;           // the loop missed its deadline this cycle
   bool drive_fault = false;       // a drive reports a fault, or the bus is off / down
+  bool drive_disagreement = false;  // the drives' feedback has disagreed with the camera too long
   std::uint32_t link_errors = 0;  // new checksum / CRC errors and CAN error frames this cycle
   bool fall_alarm = false;        // FALL_PREDICTED
   bool fall_model_loaded = true;

@@ -41,6 +41,7 @@
 
 #include "walker/control/fall_trigger.hpp"
 #include "walker/control/force_limits.hpp"
+#include "walker/control/input_plausibility.hpp"
 #include "walker/control/ilc_controller.hpp"
 #include "walker/control/mpc_controller.hpp"
 #include "walker/control/paced_reference.hpp"
@@ -140,6 +141,7 @@ struct CycleSetup {
   control::PacingParams pacing;
   control::FallTriggerParams trigger;
   control::CautionParams caution;
+  control::PlausibilityParams plausibility;  // the camera's pose jumps, the drives' feedback
   GuardReference guard = GuardReference::kPsr;
   double guard_decel_mps2 = 0.1;  // FALL_GUARD: the envelope falls at this rate
   StopLimits stop;
@@ -174,6 +176,13 @@ class ControlCycle {
   const path::Path& prescription() const noexcept { return *prescription_; }
   const control::ForceLimits& limits() const noexcept { return limits_; }
   const CycleOutput& output() const noexcept { return out_; }
+  /// Camera poses refused as implausible (control/input_plausibility.hpp).
+  std::uint64_t posesRefused() const noexcept { return pose_check_.refused(); }
+  /// The drives' feedback against the camera's velocity, max over the wheels, m/s (the last
+  /// period both were fresh).
+  double driveDisagreementMps() const noexcept { return drive_check_.disagreementMps(); }
+  /// Cycles whose controller's solve failed (control_status 2).
+  std::uint64_t solverFailures() const noexcept { return solver_failures_; }
   double periodS() const noexcept { return dt_; }
 
  private:
@@ -192,6 +201,7 @@ class ControlCycle {
     bool fresh = false;  // from a fresh camera sample or fresh wheel odometry
   };
 
+  const CycleInput& screenPose(const CycleInput& received) noexcept;
   ImuStage takeImu(const CycleInput& in) noexcept;
   Ages agesOf(const CycleInput& in) const noexcept;
   void predictPatient(const CycleInput& in) noexcept;
@@ -233,9 +243,15 @@ class ControlCycle {
   control::Supervisor supervisor_;
   std::optional<predict::FallPredictor> fall_;
   predict::PsrVelocityPredictor<kPsrCapacity> psr_;
+  control::PosePlausibility pose_check_;
+  control::DriveAgreement drive_check_;
   int np_;
 
   // Held between cycles.
+  CycleInput screened_;  // this cycle's input with the last plausible camera pose
+  msg::RobotPoseSample pose_{kNeverNs, Vec3::Zero(), Vec3::Zero()};  // the last plausible pose
+  std::int64_t pose_seen_ns_ = kNeverNs;  // receipt of the newest pose judged
+  std::uint64_t solver_failures_ = 0;
   std::int64_t imu_last_ns_ = kNeverNs;  // the newest sample's (spaced) time
   std::int64_t imu_received_ns_ = kNeverNs;
   Vec3 imu_accel_ = Vec3::Zero(), imu_gyro_ = Vec3::Zero(), imu_angle_ = Vec3::Zero(),

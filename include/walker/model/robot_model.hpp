@@ -47,6 +47,9 @@ class RobotModel {
   /// ξ from the drives' rim speeds r = Bᵀ(θ) K(θ) ξ (wheel odometry): the least-squares
   /// ξ = K⁻¹ (B⁺)ᵀ r of the four rim speeds, exact when they are consistent.
   Vec3 velocityFromRimSpeeds(const Vec4& rim, double theta) const noexcept;
+  /// The rim speeds r = Bᵀ(θ) K(θ) ξ a body velocity ξ implies (each wheel along its drive
+  /// axis): what the drives report when the wheels roll without slipping.
+  Vec4 rimSpeeds(const Vec3& xi, double theta) const noexcept;
 
   /// c(ξ, θ) = [q θ̇², −p θ̇², 0]ᵀ, the centripetal term of the COG offset.
   Vec3 centripetal(const Vec3& xi, double theta) const noexcept;

@@ -43,9 +43,12 @@ struct WireFaults {
   std::uint8_t udp_mute = 0;              // datagram types not sent: bit 0 speed, bit 1 pose
   std::uint8_t udp_nonfinite = 0;         // datagram types sent with NaN velocities (same bits)
   std::int64_t udp_sequence_jump = 0;     // added to the sequence numbers (a sender's clock jump)
+  double udp_pose_offset_m = 0.0;         // added to the camera pose's x (a tracker's jump)
+  double udp_pose_turn_rad = 0.0;         // added to the camera pose's heading
   bool can_silent = false;                // the drives stop answering: no frame reaches the host
   bool can_bus_off = false;           // the adapter left the bus: frames refused with BEL, none in
   std::uint8_t can_status_flags = 0;  // reported in every F reply (error-passive, overrun …)
+  bool can_freeze = false;  // DriveFeedback repeats the rim speeds of the onset, the plant moves on
   std::string validate() const;
 };
 
@@ -172,6 +175,8 @@ class DeviceSimulator {
   util::RingBuffer<Datagram, kDatagramQueue> datagrams_;
   Datagram held_;  // a datagram being reordered
   bool holding_ = false;
+  bool frozen_ = false;              // WireFaults::can_freeze took effect
+  Vec4 frozen_rim_ = Vec4::Zero();  // ... with these rim speeds
   std::uint32_t speed_sequence_ = 0;
   std::uint32_t pose_sequence_ = 0;
 

@@ -91,6 +91,8 @@ const char* toString(Cause c) noexcept {
       return "drive fault";
     case Cause::kCrcStorm:
       return "checksum error storm";
+    case Cause::kDriveDisagreement:
+      return "drive feedback disagrees with the camera";
   }
   return "unknown";
 }
@@ -200,6 +202,7 @@ Cause Supervisor::detectFault(const SupervisorInput& in) noexcept {
 
   if (in.non_finite) return Cause::kNonFinite;
   if (in.drive_fault) return Cause::kDriveFault;
+  if (in.drive_disagreement) return Cause::kDriveDisagreement;
   if (solver_streak_ >= params_.solver_failure_streak) return Cause::kSolverFailures;
   if (overrun_streak_ >= params_.overrun_streak) return Cause::kOverruns;
   if (storm >= static_cast<std::uint64_t>(params_.crc_storm_errors)) return Cause::kCrcStorm;

@@ -92,17 +92,20 @@ ControlCycle::ControlCycle(CycleSetup s, int)
                                                   : &tracking_),
       supervisor_(s.supervisor),
       psr_(s.psr, s.psr_initial),
+      pose_check_(s.plausibility),
+      drive_check_(s.plausibility),
       np_(s.mpc.prediction_horizon) {
   if (s.fall_model) fall_.emplace(*s.fall_model, s.fall);
   paced_.start(join_);
   mpc_.setPath(&paced_);  // the MPC looks ahead along the joined, paced reference
 }
 
-const CycleOutput& ControlCycle::step(const CycleInput& in) noexcept {
+const CycleOutput& ControlCycle::step(const CycleInput& received) noexcept {
   out_.fall_onset = false;
   out_.learning_updated = false;
-  const ImuStage imu = takeImu(in);  // 1. IMU → fall predictor, decimation
-  const Ages ages = agesOf(in);      // 2.–3. UDP and CAN: the newest samples and their ages
+  const CycleInput& in = screenPose(received);  // a camera pose the walker cannot reach: refused
+  const ImuStage imu = takeImu(in);             // 1. IMU → fall predictor, decimation
+  const Ages ages = agesOf(in);  // 2.–3. UDP and CAN: the newest samples and their ages
   if (in.pose.t_ns != kNeverNs && in.pose.pose.allFinite()) last_pose_ = in.pose.pose;
   predictPatient(in);  // 4. PSR
   const Motion motion = motionOf(in, ages);
@@ -110,6 +113,10 @@ const CycleOutput& ControlCycle::step(const CycleInput& in) noexcept {
   const control::SupervisorDecision& d =
       supervisor_.step(health(in, imu, ages, motion), in.command);  // 5. supervisor
   if (d.entered) begin(in, d, motion);
+  // The supervisor was shown a stale pose: the next one has nothing to be judged by — unless
+  // SAFE_STOP is latched, which brakes on the wheels rather than on a camera caught jumping.
+  if (!(ages.pose_s <= supervisor_.params().pose_timeout_s) && d.mode != Mode::kSafeStop)
+    pose_check_.forget();
   gradeRisk(imu, ages, d);  // the risk tier the mode's reference acts on
   const control::ControllerOutput u = drive(in, d, motion);  // 6. reference, controller, limits
   out_.force_n = u.force_n;                                  // 7. (the loop writes the bus)
@@ -117,6 +124,20 @@ const CycleOutput& ControlCycle::step(const CycleInput& in) noexcept {
   out_.decision = d;
   record(in, imu, ages, motion, u);  // 8. telemetry
   return out_;
+}
+
+const CycleInput& ControlCycle::screenPose(const CycleInput& received) noexcept {
+  screened_ = received;
+  const msg::RobotPoseSample& p = received.pose;
+  if (p.t_ns != kNeverNs && p.t_ns != pose_seen_ns_) {  // a sample not judged yet
+    pose_seen_ns_ = p.t_ns;
+    // A non-finite pose is not judged: it is a non-finite input, SAFE_STOP at once.
+    if (!p.pose.allFinite() ||
+        pose_check_.accept(p.pose, p.t_ns, supervisor_.params().pose_timeout_s))
+      pose_ = p;
+  }
+  screened_.pose = pose_;  // refused: the last plausible one, ageing towards its timeout
+  return screened_;
 }
 
 ControlCycle::ImuStage ControlCycle::takeImu(const CycleInput& in) noexcept {
@@ -259,6 +280,14 @@ control::SupervisorInput ControlCycle::health(const CycleInput& in, const ImuSta
   h.solver_failed = last_status_ == control::ControlStatus::kSolverFailed;
   h.overrun = in.overrun;
   const DriveInput& dr = in.drives;
+  // The drives' rim speeds against those the camera's velocity implies (inverse kinematics):
+  // judged while both are fresh, finite and the camera's own.
+  const control::SupervisorParams& p = supervisor_.params();
+  const bool camera = ages.pose_s <= p.pose_timeout_s && in.pose.pose.allFinite() &&
+                      in.pose.velocity.allFinite();
+  const bool feedback = ages.drive_s <= p.drive_timeout_s && dr.wheel_speed_mps.allFinite();
+  const Vec4 implied = camera ? model_.rimSpeeds(in.pose.velocity, in.pose.pose.z()) : Vec4::Zero();
+  h.drive_disagreement = drive_check_.update(dr.wheel_speed_mps, implied, camera && feedback, dt_);
   h.drive_fault = !dr.bus_ok || dr.state == 2 /* protocol::DriveState::kFault */ ||
                   dr.faults != 0 || dr.fault_frames > last_fault_frames_;
   last_fault_frames_ = dr.fault_frames;
@@ -419,6 +448,13 @@ control::ControllerOutput ControlCycle::drive(const CycleInput& in,
         ci.desired.velocity = brake_[0];
         ci.velocity_horizon = braking;
         u = run(*track_, ci);
+        if (u.status == control::ControlStatus::kSolverFailed) {
+          // Holding u(k−1) (SPEC §6) would keep pushing a walker that must stop: a failed
+          // solve while braking ramps the forces towards zero instead, and the controller
+          // starts again from that force at its next solve.
+          u.force_n = control::limitForce(Vec4::Zero(), force_, limits_, dt_);
+          last_controller_ = nullptr;
+        }
       } else {
         // Releasing (or braking blind): forces to zero at the rate limit; released: zero.
         const bool ramp = d.phase == StopPhase::kBraking || d.phase == StopPhase::kReleasing;
@@ -431,6 +467,7 @@ control::ControllerOutput ControlCycle::drive(const CycleInput& in,
   }
   force_ = u.force_n;
   last_status_ = u.status;
+  solver_failures_ += u.status == control::ControlStatus::kSolverFailed ? 1 : 0;
   return u;
 }
 

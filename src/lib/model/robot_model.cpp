@@ -67,6 +67,10 @@ Vec3 RobotModel::velocityFromRimSpeeds(const Vec4& rim, double theta) const noex
   return Kinv(theta) * (Bpinv(theta).transpose() * rim);
 }
 
+Vec4 RobotModel::rimSpeeds(const Vec3& xi, double theta) const noexcept {
+  return B(theta).transpose() * (K(theta) * xi);
+}
+
 Vec3 RobotModel::centripetal(const Vec3& xi, double theta) const noexcept {
   const double w2 = xi.z() * xi.z();
   return {q(theta) * w2, -p(theta) * w2, 0.0};

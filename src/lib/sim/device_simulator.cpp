@@ -151,12 +151,13 @@ void DeviceSimulator::emitImu(const msg::ImuSample& s) noexcept {
     return;
   }
   std::array<std::uint8_t, protocol::kWitCycleMaxSize> bytes{};
-  // The encoder wraps the clock at midnight, as the device's does; a jump is injected by
-  // walkersim's fault schedule.
-  const std::int64_t device_ms = params_.imu_time_packets
-                                     ? std::llround(params_.imu_clock_start_s * 1000.0) +
-                                           s.t_ns / 1'000'000 + f.imu_time_jump_ms
-                                     : -1;
+  // The clock wraps at midnight, as the device's does, both ways: a jump (walkersim's fault
+  // schedule) may set it back past midnight.
+  constexpr std::int64_t kMsPerDay = 86'400'000;
+  const std::int64_t clock_ms =
+      std::llround(params_.imu_clock_start_s * 1000.0) + s.t_ns / 1'000'000 + f.imu_time_jump_ms;
+  const std::int64_t device_ms =
+      params_.imu_time_packets ? (clock_ms % kMsPerDay + kMsPerDay) % kMsPerDay : -1;
   const std::size_t n = protocol::encodeWitMotionCycle(s, device_ms, bytes);
   if (chance(f.imu_checksum_probability)) {
     // The last byte of the cycle is its last packet's checksum: one wrong byte, the packet
@@ -196,6 +197,10 @@ void DeviceSimulator::emitDatagram(const protocol::SpeedDatagram& datagram) noex
   d.sequence =
       static_cast<std::uint32_t>(d.sequence + static_cast<std::uint64_t>(f.udp_sequence_jump));
   if ((f.udp_nonfinite & type_bit) != 0) d.velocity.x() = std::numeric_limits<double>::quiet_NaN();
+  if (d.type == protocol::DatagramType::kRobotPose) {
+    d.pose.x() += f.udp_pose_offset_m;
+    d.pose.z() += f.udp_pose_turn_rad;
+  }
   Datagram g;
   g.size = protocol::encodeDatagram(d, auth_, g.bytes);
   const bool duplicate = chance(f.udp_duplicate_probability);
@@ -401,12 +406,13 @@ void DeviceSimulator::stepDrives() noexcept {
 
   if (tick_ % feedback_every_ == 0) {
     const Plant& plant = walker_.plant();
-    const double theta = plant.state().pose.z();
-    const model::RobotModel& m = plant.model();
     // Rim speed of each wheel along its drive axis: bᵢᵀ K(θ) Ẋ (the plant's true model).
-    const Vec4 rim = m.B(theta).transpose() * (m.K(theta) * plant.state().velocity);
+    const Vec4 rim = plant.model().rimSpeeds(plant.state().velocity, plant.state().pose.z());
+    // A frozen feedback (a drive's stuck encoder or firmware) repeats the onset's speeds.
+    if (params_.faults.can_freeze && !frozen_) frozen_rim_ = rim;
+    frozen_ = params_.faults.can_freeze;
     protocol::CanFrame f;
-    protocol::encode(protocol::DriveFeedbackFrame{rim}, f);
+    protocol::encode(protocol::DriveFeedbackFrame{frozen_ ? frozen_rim_ : rim}, f);
     emitCanFrame(f);
   }
   if (tick_ % status_every_ == 0) {

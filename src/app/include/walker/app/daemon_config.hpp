@@ -8,6 +8,7 @@
 #include <vector>
 
 #include "walker/control/fall_trigger.hpp"
+#include "walker/control/input_plausibility.hpp"
 #include "walker/control/paced_reference.hpp"
 #include "walker/control/reference_join.hpp"
 #include "walker/control/risk_tier.hpp"
@@ -43,6 +44,9 @@ struct SupervisorConfig {
 using TriggerConfig = control::FallTriggerParams;
 /// [caution]: the graded response's first tier (control/risk_tier.hpp).
 using CautionConfig = control::CautionParams;
+/// [plausibility]: implausible camera poses, drive feedback against the camera
+/// (control/input_plausibility.hpp).
+using PlausibilityConfig = control::PlausibilityParams;
 /// [pacing]: the prescription waits for a patient who lags (control/paced_reference.hpp).
 using PacingConfig = control::PacingParams;
 
@@ -80,11 +84,11 @@ struct DaemonConfig {
   std::string control_group = "walkerd";  // this group (and root) may send moving commands
   std::string lock_dir = "/run/walkerd";  // instance locks of the devices (created if missing)
   std::string log_level = "info";         // trace | debug | info | warn | error
+  // `walkerctl inject` may fail the QP or overrun the loop (docs/daemon.md, "Fault injection");
+  // off on a walker with a patient, as PX4's SYS_FAILURE_EN.
+  bool fault_injection = false;
   RealtimeConfig realtime;
   MetricsConfig metrics;
 };
 
-  // `walkerctl inject` may fail the QP or overrun the loop (docs/daemon.md, "Fault injection");
-  // off on a walker with a patient, as PX4's SYS_FAILURE_EN.
-  bool fault_injection = false;
 }  // namespace walker::app

@@ -80,6 +80,7 @@ struct WalkerConfig {
   JoinConfig join;
   TriggerConfig trigger;
   CautionConfig caution;
+  PlausibilityConfig plausibility;
   PacingConfig pacing;
   StopConfig stop;
   DaemonConfig daemon;
