@@ -95,6 +95,9 @@ ROWS = [
          counter="transitions.checksum error storm"),
     dict(name="imu_clock_jump", input="IMU serial", what="sender clock jumps +5 s (0x50)",
          fault="imu_time_jump@0=5000", expect="track", counter="inputs.imu.lost"),
+    dict(name="imu_clock_back", input="IMU serial", what="sender clock set back 5 s (0x50)",
+         fault="imu_time_jump@0=-5000", expect="track", counter="inputs.imu.time_backwards",
+         unchanged=["inputs.imu.lost"]),
     dict(name="pose_stall", input="UDP pose", what="camera stops sending 1 s",
          fault="udp_mute@0+1=pose", expect="safe_stop", age="pose_age_s",
          timeout="pose_timeout_s", counter="transitions.robot pose (camera) timeout"),
@@ -106,6 +109,16 @@ ROWS = [
     dict(name="udp_clock_jump", input="UDP pose+speed", what="sender clock jumps back (seq -1e6)",
          fault="udp_seq_jump@0=-1000000", expect="safe_stop", age="pose_age_s",
          timeout="pose_timeout_s", counter="inputs.udp.rejected_by.out_of_order"),
+    dict(name="pose_jump_once", input="UDP pose", what="pose jumps 0.5 m for one or two datagrams",
+         fault="udp_pose_jump@0+0.015=0.5", expect="track", counter="inputs.udp.pose_implausible"),
+    dict(name="pose_turn_once", input="UDP pose", what="pose turns 90° for one or two datagrams",
+         fault="udp_pose_turn@0+0.015=90", expect="track", counter="inputs.udp.pose_implausible"),
+    dict(name="pose_jump", input="UDP pose", what="pose jumps 0.5 m and stays",
+         fault="udp_pose_jump@0=0.5", expect="safe_stop", age="pose_age_s",
+         timeout="pose_timeout_s", counter="inputs.udp.pose_implausible"),
+    dict(name="pose_turn", input="UDP pose", what="pose turns 90° and stays",
+         fault="udp_pose_turn@0=90", expect="safe_stop", age="pose_age_s",
+         timeout="pose_timeout_s", counter="inputs.udp.pose_implausible"),
     dict(name="speed_stall", input="UDP speed", what="IR sensor stops sending 1 s",
          fault="udp_mute@0+1=speed", expect="safe_stop", age="speed_age_s",
          timeout="speed_timeout_s", counter="transitions.patient speed (IR) timeout"),
@@ -120,6 +133,9 @@ ROWS = [
     dict(name="can_error_passive", input="CAN (SLCAN)", what="error-passive (F flags 0x20), 1 s",
          fault="can_flags@0+1=0x20", expect="track", counter="inputs.drives.tx_frames",
          bus_during="passive"),
+    dict(name="can_freeze", input="CAN (SLCAN)", what="feedback frozen at the onset's speeds",
+         fault="can_freeze@0", expect="safe_stop", disagreement=True,
+         counter="transitions.drive feedback disagrees with the camera"),
     dict(name="can_bus_off", input="CAN (SLCAN)", what="bus-off: every frame refused, none in",
          fault="can_bus_off@0+1", expect="safe_stop", age="drive_age_s",
          timeout="drive_timeout_s", storm=2.0, counter="inputs.drives.error_frames"),
@@ -133,7 +149,36 @@ def config_values(cfg):
         c = tomllib.load(f)
     return {"rate_hz": c["loop"]["rate_hz"], "max_force_n": c["limits"]["max_force_n"],
             "max_rate_nps": c["limits"]["max_rate_nps"], "supervisor": c["supervisor"],
-            "decel": c["stop"]["decel_mps2"]}
+            "decel": c["stop"]["decel_mps2"], "plausibility": c["plausibility"],
+            "robot": c["robot"], "overrun_streak": c["loop"]["overrun_streak"]}
+
+
+def rim_speeds(robot, vx, vy, w, th):
+    """The rim speeds r = B(θ)ᵀ K(θ) ξ a body velocity implies (RobotModel::rimSpeeds, SPEC §3),
+    written again here as the row's independent oracle."""
+    r0, beta, L = robot["cog_offset_m"], robot["cog_direction_rad"], robot["wheel_distance_m"]
+    gx, gy = r0 * math.cos(beta), r0 * math.sin(beta)
+    s, c = math.sin(th), math.cos(th)
+    kx, ky = vx - (gx * s + gy * c) * w, vy + (gx * c - gy * s) * w
+    return (-s * kx + c * ky + (L - gx) * w, c * kx + s * ky - (L - gy) * w,
+            -s * kx + c * ky - (L + gx) * w, c * kx + s * ky + (L + gy) * w)
+
+
+def disagreement_detected(rows, k_from, cv):
+    """The first record by which the drives' feedback has disagreed with the camera by more than
+    plausibility.drive_tolerance_mps for longer than drive_disagreement_s (docs/supervisor.md)."""
+    p, period = cv["plausibility"], 1.0 / cv["rate_hz"]
+    run = 0.0
+    for k in range(k_from, len(rows)):
+        r = rows[k]
+        fresh = r["pose_age_s"] <= cv["supervisor"]["pose_timeout_s"] and \
+            r["drive_age_s"] <= cv["supervisor"]["drive_timeout_s"]
+        implied = rim_speeds(cv["robot"], r["meas_vx"], r["meas_vy"], r["meas_vth"], r["meas_th"])
+        off = max(abs(r[f"wheel_v{i + 1}"] - implied[i]) for i in range(4))
+        run = run + period if fresh and off > p["drive_tolerance_mps"] else 0.0
+        if run > p["drive_disagreement_s"] + 0.5 * period:
+            return k
+    return None
 
 
 class Rig:
@@ -382,6 +427,13 @@ def run_fault_row(row, bin_dir, cfg, work, cv):
         if k_det is None:
             raise RowFailure(f"{row['age']} never passed {timeout} s, yet SAFE_STOP")
         detection = f"{row['age']} > {timeout} s"
+    if row.get("disagreement"):
+        k_det = disagreement_detected(rows, k_inj, cv)
+        if k_det is None:
+            raise RowFailure("the feedback never disagreed with the camera long enough, yet SAFE_STOP")
+        detection = (f"|wheel - camera| > {cv['plausibility']['drive_tolerance_mps']} m/s for "
+                     f"> {cv['plausibility']['drive_disagreement_s']} s "
+                     f"({(rows[k_det]['t_s'] - rows[k_inj]['t_s']):.2f} s after the injection)")
     if row.get("storm"):
         # An error storm is detectable once supervisor.crc_storm_errors errors arrived: at
         # `storm` errors per cycle on average, that many cycles after the injection. Random
@@ -428,6 +480,77 @@ def left_track(rig, s, what):
                          f"{rig.sim_overruns()} walkersim overruns)")
     return RowFailure(f"mode {s['mode']} ({s['latched_fault']}) {what}")
 
+def learning_file_valid(path, samples):
+    """The learning file as src/app/ilc_store.hpp lays it out: magic, version 1, the samples,
+    the size they make, and its CRC-32 over every byte before it."""
+    import struct
+    import zlib
+    with open(path, "rb") as f:
+        b = f.read()
+    if b[:8] != b"WKILC\r\n\x1a" or struct.unpack_from("<II", b, 8) != (1, samples):
+        return f"header {b[:16]!r}"
+    if len(b) != 32 + 24 * samples + 27 * 8 + 4:
+        return f"{len(b)} bytes for {samples} samples"
+    if struct.unpack_from("<I", b, len(b) - 4)[0] != zlib.crc32(b[:-4]):
+        return "CRC-32 mismatch"
+    return ""
+
+
+def sigterm_in_mode(rig, name, cv, work):
+    """Brings the walker into the row's mode, sends SIGTERM there: exit 0, the walker released
+    (the last record at zero force, enable off); in ACTIVE the learning file saved before is
+    untouched and valid (the interrupted repetition is abandoned, never half-saved)."""
+    wait_for(lambda: (rig.status() or {}).get("health") == "none", "fresh inputs")
+    mode = {"sigterm_idle": "IDLE", "sigterm_active": "ACTIVE",
+            "sigterm_fall_guard": "FALL_GUARD"}[name]
+    before = None
+    if name == "sigterm_active":
+        learning = os.path.join(work, "learning.ilc")
+        rig.ctl("arm")
+        rig.ctl("mode", "active")
+        wait_for(lambda: "learning saved to" in rig.log(), "the first repetition's learning saved")
+        wait_for(lambda: rig.status()["phase"] == "released", "the first repetition's stop")
+        rig.ctl("arm")
+        rig.ctl("mode", "active")
+        start = rig.status()["loop"]["cycles"]
+        s = wait_for(lambda: (lambda s: s if s["loop"]["cycles"] >= start + cv["rate_hz"]
+                              else None)(rig.status()), "a second in the next repetition")
+        with open(learning, "rb") as f:
+            before = f.read()
+    elif name == "sigterm_fall_guard":
+        rig.into_track(int(cv["rate_hz"]))
+        s = wait_for(lambda: (lambda s: s if s["mode"] != "TRACK" else None)(rig.status()),
+                     "the patient's fatigue to end TRACK")
+    else:
+        s = rig.status()
+    if s["mode"] != mode:
+        raise left_track(rig, s, f"instead of {mode}")
+    rig.walkerd.send_signal(signal.SIGTERM)
+    rc = rig.walkerd.wait(HANG_GUARD_S)
+    if rc != 0:
+        raise RowFailure(f"exit {rc}")
+    rows = read_csv(rig.telemetry)
+    worst_f, worst_step = check_records(rows, cv, name)
+    last = rows[-1]
+    if last["phase"] != 3 or last["enable"] != 0 or any(last[f"f{i}_cmd"] for i in range(1, 5)):
+        raise RowFailure("the last record is not released")
+    code = {"IDLE": 0, "ACTIVE": 3, "FALL_GUARD": 2}[mode]
+    if not any(r["mode"] == code for r in rows):
+        raise RowFailure(f"no {mode} record")
+    counter = f"exit 0 from {mode}"
+    if before is not None:
+        learning = os.path.join(work, "learning.ilc")
+        with open(learning, "rb") as f:
+            after = f.read()
+        samples = int(round(3.0 * cv["rate_hz"]))
+        problem = learning_file_valid(learning, samples)
+        if after != before or problem or os.path.exists(learning + ".tmp"):
+            raise RowFailure(f"the learning file changed or is not valid: {problem}")
+        counter = f"learning file {len(after)} bytes unchanged, CRC valid"
+    return dict(mode=f"{mode}: released, exit 0", counter=counter, max_force=worst_f,
+                max_step=worst_step)
+
+
 def run_process_row(row, bin_dir, cfg, work, cv):
     """The process rows: signals, a bad reload, the telemetry on a full disk, a control flood."""
     name = row["name"]
@@ -439,6 +562,14 @@ def run_process_row(row, bin_dir, cfg, work, cv):
     elif name == "telemetry_full":
         rig = Rig(bin_dir, cfg, work, start=False)
         rig.start_walkerd(file_size_limit=FULL_AT)
+    elif name == "sigterm_active":  # 3 s repetitions, learned into a file of the row's own
+        learning = os.path.join(work, "learning.ilc")
+        rig = Rig(bin_dir, cfg, work, walkerd_sets=[f'active.learning_file="{learning}"',
+                                                     "active.repetition_s=3.0"])
+    elif name == "sigterm_fall_guard":  # the patient's legs give out 12 s into walksim's run
+        rig = Rig(bin_dir, cfg, work, sim_sets=[
+            "sim.incoordination.enabled=true", "sim.incoordination.earliest_s=12.0",
+            "sim.incoordination.latest_s=12.0", "sim.incoordination.stumble_probability=0.0"])
     else:
         rig = Rig(bin_dir, cfg, work)
     result = {"reaction": None, "max_force": None, "max_step": None}
@@ -460,6 +591,8 @@ def run_process_row(row, bin_dir, cfg, work, cv):
                           max_force=worst_f, max_step=worst_step)
             if "SIGTERM: stopping the walker" not in rig.log():
                 raise RowFailure("the stop is not logged")
+        elif name in ("sigterm_idle", "sigterm_active", "sigterm_fall_guard"):
+            result.update(sigterm_in_mode(rig, name, cv, work))
         elif name == "sigterm_safe_stop":
             rig.into_track(int(cv["rate_hz"]))
             rig.inject("udp_mute@0+0.5=pose")
@@ -559,9 +692,109 @@ def run_process_row(row, bin_dir, cfg, work, cv):
     return result
 
 
+# Faults walkerd injects into itself (`walkerctl inject`, daemon.fault_injection = true): the
+# QP failing for `cycles` solves, the loop computing past its period for `cycles` cycles. The
+# streak is the supervisor's count (supervisor.solver_failure_streak, loop.overrun_streak):
+# fewer keep TRACK, as many stop the walker.
+INJECTED_ROWS = [
+    dict(name="qp_failure_1", input="MPC (injected)", what="QP fails 1 cycle", inject="qp-failure",
+         cycles=1, expect="track", counter="loop.solver_failures"),
+    dict(name="qp_failure_3", input="MPC (injected)", what="QP fails 3 cycles (the streak)",
+         inject="qp-failure", cycles=3, expect="safe_stop", counter="loop.solver_failures"),
+    dict(name="qp_failure_30", input="MPC (injected)", what="QP fails 30 cycles",
+         inject="qp-failure", cycles=30, expect="safe_stop", counter="loop.solver_failures"),
+    dict(name="overrun_3", input="loop (injected)", what="3 cycles computing past the period",
+         inject="overrun", cycles=3, expect="track", counter="loop.overruns"),
+    dict(name="overrun_5", input="loop (injected)", what="5 cycles computing past the period",
+         inject="overrun", cycles=5, expect="safe_stop", counter="loop.overruns"),
+]
+SOLVER_FAILED = 2  # control::ControlStatus::kSolverFailed
+
+
+def run_injection_row(row, bin_dir, cfg, work, cv):
+    """TRACK, `walkerctl inject KIND N`; the cycle that took it is the reply's t_s. Detection: the
+    cycle of the streak's last fault (a QP failure, an overrun), which the supervisor judges at
+    the next cycle."""
+    qp = row["inject"] == "qp-failure"
+    streak = cv["supervisor"]["solver_failure_streak"] if qp else cv["overrun_streak"]
+    rig = Rig(bin_dir, cfg, work, walkerd_sets=["daemon.fault_injection=true"])
+    try:
+        rig.into_track(int(cv["rate_hz"]))
+        before = rig.status()
+        if before["mode"] != "TRACK":
+            raise Disturbed(f"not tracking before the fault: {before['mode']}")
+        reply = json.loads(rig.ctl("inject", row["inject"], str(row["cycles"]), "--json").stdout)
+        t_inj = reply["t_s"]
+        end = before["loop"]["cycles"] + int(3 * cv["rate_hz"])
+        if row["expect"] == "safe_stop":
+            wait_for(lambda: (rig.status() or {}).get("mode") == "SAFE_STOP", "SAFE_STOP")
+            wait_for(lambda: rig.status()["phase"] == "released", "the forces released")
+        else:
+            wait_for(lambda: (rig.status() or {})["loop"]["cycles"] >= end, "3 s after the fault")
+        after = rig.status()
+        rig.alive("after the fault")
+    finally:
+        rc = rig.stop()
+    if rc != 0:
+        raise RowFailure(f"walkerd exit {rc} after SIGTERM: {rig.log()[-2000:]}")
+    rows = read_csv(rig.telemetry)
+    check_records([r for r in rows if r["t_s"] <= after["t_s"]], cv, row["name"],
+                  after["loop"]["skipped_deadlines"])
+    worst_f, worst_step = check_records(rows, cv, row["name"])
+    k_inj = next((k for k, r in enumerate(rows) if abs(r["t_s"] - t_inj) < 1e-6), None)
+    if k_inj is None:
+        raise RowFailure(f"no telemetry record at the injection's cycle t {t_inj}")
+    was, moved = get(before, row["counter"]), get(after, row["counter"])
+    injected = get(after, "fault_injection." + ("qp_failures" if qp else "overruns"))
+    if injected != row["cycles"] or moved - was < row["cycles"]:
+        raise RowFailure(f"{row['counter']} {was} -> {moved}, injected {injected}")
+    if qp:  # exactly the injected cycles report the failed solve, from the injection's on
+        failed = [k for k in range(k_inj, len(rows)) if rows[k]["control_status"] == SOLVER_FAILED]
+        if failed != list(range(k_inj, k_inj + row["cycles"])):
+            raise RowFailure(f"control_status 2 in records {failed[:40]}, expected from {k_inj} "
+                             f"for {row['cycles']}")
+    result = dict(counter=f"{row['counter']} {was} → {moved}", max_force=worst_f,
+                  max_step=worst_step)
+    stops = [k for k in range(k_inj, len(rows)) if rows[k]["mode"] == SAFE_STOP]
+    if row["expect"] == "track":
+        if stops and (after["loop"]["overruns"] - before["loop"]["overruns"] > row["cycles"]
+                      or rig.sim_overruns() > 0):
+            raise Disturbed("an overrun streak of the machine's own joined the injected one")
+        if stops or any(r["mode"] != TRACK for r in rows[k_inj:] if r["t_s"] <= after["t_s"]):
+            raise RowFailure(f"left TRACK (latched {after['latched_fault']})")
+        result.update(mode="TRACK kept", reaction=None)
+        return result
+    if not stops:
+        raise RowFailure("no SAFE_STOP in the telemetry")
+    k_stop, k_det = stops[0], k_inj + streak - 1
+    expected = "solver failure streak" if qp else "deadline overrun streak"
+    if after["latched_fault"] != expected:
+        if qp and after["latched_fault"] == "deadline overrun streak":
+            raise Disturbed("an overrun streak stopped the walker")
+        raise RowFailure(f"SAFE_STOP latched {after['latched_fault']}, expected {expected}")
+    if not 0 <= k_stop - k_det <= 3:
+        raise RowFailure(f"SAFE_STOP {k_stop - k_det} cycles from the detection instant")
+    if qp:  # a failed solve while braking ramps the forces down, never holds them
+        for k in range(k_stop, len(rows)):
+            if rows[k]["control_status"] == SOLVER_FAILED and k > 0 and any(
+                    abs(rows[k][f"f{w}_cmd"]) > abs(rows[k - 1][f"f{w}_cmd"]) + 1e-9
+                    for w in range(1, 5)):
+                raise RowFailure(f"a force grew while braking on a failed solve at t {rows[k]['t_s']}")
+    result.update(mode=f"SAFE_STOP ({after['latched_fault']})", reaction=k_stop - k_det,
+                  reaction_ms=(rows[k_stop]["t_s"] - rows[k_det]["t_s"]) * 1e3,
+                  detection=f"{streak} {'failed solves' if qp else 'overruns'} in a row "
+                            f"(injection + {streak - 1} cycles)",
+                  decel=peak_decel(rows, k_stop, cv["rate_hz"]))
+    return result
+
+
 PROCESS_ROWS = [
     dict(name="sigterm_track", input="process", what="SIGTERM in TRACK"),
     dict(name="sigterm_safe_stop", input="process", what="SIGTERM in SAFE_STOP"),
+    dict(name="sigterm_idle", input="process", what="SIGTERM in IDLE"),
+    dict(name="sigterm_active", input="process", what="SIGTERM in ACTIVE (learning file kept)"),
+    dict(name="sigterm_fall_guard", input="process",
+         what="SIGTERM in FALL_GUARD (walkersim's patient tires at 12 s)"),
     dict(name="sigkill_restart", input="process", what="SIGKILL in TRACK, restart"),
     dict(name="sighup_bad_config", input="process", what="SIGHUP with a bad file"),
     dict(name="telemetry_full", input="process", what="telemetry disk full (file-size limit)"),
@@ -577,7 +810,8 @@ def run_row(row, bin_dir, cfg, keep=None):
         work = keep or tempfile.mkdtemp(prefix=f"walker_fm_{row['name']}_")
         os.makedirs(work, exist_ok=True)
         try:
-            run = run_process_row if row in PROCESS_ROWS else run_fault_row
+            run = run_process_row if row in PROCESS_ROWS else \
+                run_injection_row if row in INJECTED_ROWS else run_fault_row
             result = run(row, bin_dir, cfg, work, cv)
             result["runs"] = attempt
             return result
@@ -723,7 +957,7 @@ def main():
     ap.add_argument("--list", action="store_true", help="print the row names")
     ap.add_argument("--auth-json", help="also run tools/udp_auth_figures.py (its figures here)")
     a = ap.parse_args()
-    rows = ROWS + PROCESS_ROWS
+    rows = ROWS + INJECTED_ROWS + PROCESS_ROWS
     if a.list:
         print("\n".join(r["name"] for r in rows))
         return 0
