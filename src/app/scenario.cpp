@@ -56,8 +56,8 @@ const std::vector<ScenarioDefinition>& scenarios() {
        "dX(0) = [0, 1, 0] (no join); a patient who can walk that fast",
        {"path.kind=\"ellipse\"", "path.ellipse.pace=1.0", "sim.initial_pose=[20.0, 0.0, 0.0]",
         "sim.initial_velocity=[0.0, 1.0, 0.0]", "sim.patient.max_speed_mps=2.5",
-        "sim.incoordination.enabled=false", "mpc.max_velocity=[2.5, 2.5, 1.0]", "plausibility.pose_max_speed_mps=3.5",
-        "join.enabled=false"}},
+        "sim.incoordination.enabled=false", "mpc.max_velocity=[2.5, 2.5, 1.0]",
+        "plausibility.pose_max_speed_mps=3.5", "join.enabled=false"}},
       {"active",
        "active training (paper 001 §4): the patient leads on x_d = y_d = t + 2e^(-0.5t), "
        "theta_d = pi/4 from X(0) = [3, 4, 0.9], V(0) = 0, with an uncertain COG offset; "

@@ -18,7 +18,7 @@ struct DaemonInfo {
   bool sim = false;
   long pid = 0;
   std::vector<std::string> realtime_warnings;
-  std::string metrics_file;  // the Prometheus textfile; "" = none
+  std::string metrics_file;      // the Prometheus textfile; "" = none
   bool fault_injection = false;  // daemon.fault_injection: `inject` is accepted
 };
 

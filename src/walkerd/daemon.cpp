@@ -205,8 +205,9 @@ void startControlServer(Run& run, const DaemonSettings& s, DaemonInfo info) {
   if (s.control_socket.empty()) return;
   info.fault_injection = s.fault_injection;
   if (s.fault_injection)
-    spdlog::warn("daemon.fault_injection = true: walkerctl inject may fail the QP or overrun the "
-                 "loop (testing only)");
+    spdlog::warn(
+        "daemon.fault_injection = true: walkerctl inject may fail the QP or overrun the "
+        "loop (testing only)");
   // Under systemd the unit's RuntimeDirectory makes the default folder (/run/walkerd); started by
   // hand, walkerd makes it itself, as it does daemon.lock_dir.
   makeFolder(std::filesystem::path(s.control_socket).parent_path(), "daemon.control_socket");

@@ -23,7 +23,7 @@ struct DaemonSettings {
   std::string metrics_dir;  // "" = no Prometheus textfile
   double metrics_interval_s = 5.0;
   hal::RealtimeOptions realtime;
-  double stop_limit_s = 5.0;  // a controlled stop lasts at most this long before the exit
+  double stop_limit_s = 5.0;     // a controlled stop lasts at most this long before the exit
   bool fault_injection = false;  // daemon.fault_injection
 };
 

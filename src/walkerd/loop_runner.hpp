@@ -46,7 +46,7 @@ class LoopRunner {
   bool shutdown_sent_ = false;
   std::uint64_t shutdown_at_ = 0;
   bool done_ = false;
-  std::uint64_t pending_seq_ = 0;  // the command handed to this cycle, 0 = none
+  std::uint64_t pending_seq_ = 0;   // the command handed to this cycle, 0 = none
   bool pending_injection_ = false;  // ... was an injection (accepted as it was applied)
   control::OperatorCommand pending_ = control::OperatorCommand::kNone;
   std::uint64_t supervisor_version_;

@@ -16,10 +16,9 @@ namespace {
 using control::Cause;
 
 /// Label values of the causes that stop the walker (Cause::kImuTimeout onwards: SAFE_STOP's).
-constexpr const char* kFaultLabels[] = {"imu_timeout",   "speed_timeout", "pose_timeout",
-                                        "drive_timeout", "non_finite",    "solver_failures",
-                                        "overruns",      "drive_fault",   "crc_storm",
-                                        "drive_disagreement"};
+constexpr const char* kFaultLabels[] = {
+    "imu_timeout",     "speed_timeout", "pose_timeout", "drive_timeout", "non_finite",
+    "solver_failures", "overruns",      "drive_fault",  "crc_storm",     "drive_disagreement"};
 constexpr auto kFirstFault = static_cast<std::size_t>(Cause::kImuTimeout);
 static_assert(kFirstFault + std::size(kFaultLabels) == control::kCauseCount,
               "every fault cause has its label value");

@@ -90,11 +90,13 @@ TEST(ControlProtocol, AnInjectionNeedsAKnownKindAndOneNumberInRange) {
   EXPECT_EQ(errorOf("inject"), "\"inject\" needs qp-failure N or overrun N");
   EXPECT_EQ(errorOf("inject brakes 3"),
             "unknown injection \"brakes\" (expected qp-failure or overrun)");
-  EXPECT_EQ(errorOf("inject overrun"), "\"inject overrun\" takes one number of cycles, got 0 "
-                                       "arguments");
+  EXPECT_EQ(errorOf("inject overrun"),
+            "\"inject overrun\" takes one number of cycles, got 0 "
+            "arguments");
   EXPECT_EQ(errorOf("inject overrun 3 4"),
             "\"inject overrun\" takes one number of cycles, got 2 arguments");
-  const char* out_of_range = "\"inject qp-failure\": the cycles must be a whole number from 1 to 1000";
+  const char* out_of_range =
+      "\"inject qp-failure\": the cycles must be a whole number from 1 to 1000";
   EXPECT_EQ(errorOf("inject qp-failure 0").rfind(out_of_range, 0), 0u);
   EXPECT_EQ(errorOf("inject qp-failure 1001").rfind(out_of_range, 0), 0u);
   EXPECT_EQ(errorOf("inject qp-failure -1").rfind(out_of_range, 0), 0u);

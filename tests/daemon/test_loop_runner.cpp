@@ -103,7 +103,7 @@ TEST(LoopRunner, AnInjectionIsAppliedBeforeTheCycleItArrivesInAndAccepted) {
   ASSERT_TRUE(r->ch.reply.tryLoad(reply));
   EXPECT_EQ(reply.seq, 3u);
   EXPECT_EQ(reply.result, control::CommandResult::kAccepted);
-  EXPECT_EQ(reply.t_s, r->session.output().record.t_s);  // the cycle that took it ...
+  EXPECT_EQ(reply.t_s, r->session.output().record.t_s);     // the cycle that took it ...
   EXPECT_EQ(r->session.output().record.control_status, 2);  // ... failed its solve
   r->cycle();
   EXPECT_EQ(r->session.output().record.control_status, 2);

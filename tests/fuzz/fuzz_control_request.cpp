@@ -1,9 +1,10 @@
 // The control socket's request parser (src/app/control_protocol.cpp, parseControlRequest) on
 // arbitrary lines, and the error reply built from what it says.
 // Checked: a line is a request or an error with a non-empty message; a request is a known
-// command (an injection with its cycles in range) whose own text parses back to it (and with a trailing CR, in upper case, with extra
-// blanks); a line with a byte outside printable ASCII and tab, or too long, is never a request;
-// the error reply is one line of JSON, {"ok":false,"error":<the message>,"malformed":true}.
+// command (an injection with its cycles in range) whose own text parses back to it (and with a
+// trailing CR, in upper case, with extra blanks); a line with a byte outside printable ASCII and
+// tab, or too long, is never a request; the error reply is one line of JSON,
+// {"ok":false,"error":<the message>,"malformed":true}.
 #include <cstddef>
 #include <cstdint>
 #include <string>

@@ -74,8 +74,7 @@ enum class Cause : std::uint8_t {
   kCrcStorm,
   kDriveDisagreement,  // the drives' feedback disagrees with the camera (input_plausibility.hpp)
 };
-inline constexpr std::size_t kCauseCount =
-    static_cast<std::size_t>(Cause::kDriveDisagreement) + 1;
+inline constexpr std::size_t kCauseCount = static_cast<std::size_t>(Cause::kDriveDisagreement) + 1;
 const char* toString(Cause c) noexcept;
 bool isFault(Cause c) noexcept;
 
@@ -122,13 +121,13 @@ struct SupervisorInput {
   double speed_age_s = 0.0;
   double pose_age_s = 0.0;
   double drive_age_s = 0.0;
-  bool non_finite = false;        // an input, state or output of this cycle was NaN/Inf
-  bool solver_failed = false;     // the mode's controller could not solve this cycle
-  bool overrun = false;           // the loop missed its deadline this cycle
-  bool drive_fault = false;       // a drive reports a fault, or the bus is off / down
+  bool non_finite = false;          // an input, state or output of this cycle was NaN/Inf
+  bool solver_failed = false;       // the mode's controller could not solve this cycle
+  bool overrun = false;             // the loop missed its deadline this cycle
+  bool drive_fault = false;         // a drive reports a fault, or the bus is off / down
   bool drive_disagreement = false;  // the drives' feedback has disagreed with the camera too long
-  std::uint32_t link_errors = 0;  // new checksum / CRC errors and CAN error frames this cycle
-  bool fall_alarm = false;        // FALL_PREDICTED
+  std::uint32_t link_errors = 0;    // new checksum / CRC errors and CAN error frames this cycle
+  bool fall_alarm = false;          // FALL_PREDICTED
   bool fall_model_loaded = true;
   bool walker_at_rest = false;
   bool patient_at_rest = false;

@@ -41,8 +41,8 @@
 
 #include "walker/control/fall_trigger.hpp"
 #include "walker/control/force_limits.hpp"
-#include "walker/control/input_plausibility.hpp"
 #include "walker/control/ilc_controller.hpp"
+#include "walker/control/input_plausibility.hpp"
 #include "walker/control/mpc_controller.hpp"
 #include "walker/control/paced_reference.hpp"
 #include "walker/control/reference_join.hpp"
@@ -160,7 +160,7 @@ class ControlCycle {
   ControlCycle& operator=(const ControlCycle&) = delete;
 
   /// One period. Allocation-free, lock-free, never throws.
-  const CycleOutput& step(const CycleInput& in) noexcept;
+  const CycleOutput& step(const CycleInput& received) noexcept;
 
   const control::Supervisor& supervisor() const noexcept { return supervisor_; }
   control::Supervisor& supervisor() noexcept { return supervisor_; }

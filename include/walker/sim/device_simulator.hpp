@@ -175,7 +175,7 @@ class DeviceSimulator {
   util::RingBuffer<Datagram, kDatagramQueue> datagrams_;
   Datagram held_;  // a datagram being reordered
   bool holding_ = false;
-  bool frozen_ = false;              // WireFaults::can_freeze took effect
+  bool frozen_ = false;             // WireFaults::can_freeze took effect
   Vec4 frozen_rim_ = Vec4::Zero();  // ... with these rim speeds
   std::uint32_t speed_sequence_ = 0;
   std::uint32_t pose_sequence_ = 0;

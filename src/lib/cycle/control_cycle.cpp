@@ -283,8 +283,8 @@ control::SupervisorInput ControlCycle::health(const CycleInput& in, const ImuSta
   // The drives' rim speeds against those the camera's velocity implies (inverse kinematics):
   // judged while both are fresh, finite and the camera's own.
   const control::SupervisorParams& p = supervisor_.params();
-  const bool camera = ages.pose_s <= p.pose_timeout_s && in.pose.pose.allFinite() &&
-                      in.pose.velocity.allFinite();
+  const bool camera =
+      ages.pose_s <= p.pose_timeout_s && in.pose.pose.allFinite() && in.pose.velocity.allFinite();
   const bool feedback = ages.drive_s <= p.drive_timeout_s && dr.wheel_speed_mps.allFinite();
   const Vec4 implied = camera ? model_.rimSpeeds(in.pose.velocity, in.pose.pose.z()) : Vec4::Zero();
   h.drive_disagreement = drive_check_.update(dr.wheel_speed_mps, implied, camera && feedback, dt_);
