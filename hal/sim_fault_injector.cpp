@@ -48,6 +48,8 @@ const char* toString(InjectedFault f) noexcept {
       return "can_error_burst";
     case InjectedFault::kCanErrorStorm:
       return "can_error_storm";
+    case InjectedFault::kPoseJump:
+      return "pose_jump";
   }
   return "unknown";
 }
@@ -69,6 +71,7 @@ bool SimFaultInjector::start(InjectedFault f, std::int64_t now_ns) noexcept {
     case InjectedFault::kImuDropout:
     case InjectedFault::kPoseStall:
     case InjectedFault::kDriveSilent:
+    case InjectedFault::kPoseJump:
       end_ns_ = now_ns + ns(kStallS);
       break;
     case InjectedFault::kSpeedStall:
@@ -167,6 +170,7 @@ std::size_t SimFaultInjector::takeDatagram(sim::DeviceSimulator& d,
   const std::int64_t now = d.nowNs();
   const bool speed_stall = windowOpen(InjectedFault::kSpeedStall, now);
   const bool pose_stall = windowOpen(InjectedFault::kPoseStall, now);
+  const bool pose_jump = windowOpen(InjectedFault::kPoseJump, now);
   const bool corrupting = to_corrupt_ > 0 && (kind_ == InjectedFault::kUdpBadCrc ||
                                               kind_ == InjectedFault::kUdpNonFinite);
   for (;;) {
@@ -181,6 +185,14 @@ std::size_t SimFaultInjector::takeDatagram(sim::DeviceSimulator& d,
       if (ok && g.type == stalled) continue;  // lost on the way
     }
     if (corrupting && to_corrupt_ > 0 && corruptDatagram(bytes)) --to_corrupt_;
+    if (pose_jump) {  // the camera's own datagram, correctly signed, with the jumped pose
+      protocol::SpeedDatagram g;
+      if (protocol::decodeDatagram(bytes, nullptr, g) == protocol::DatagramError::kOk &&
+          g.type == protocol::DatagramType::kRobotPose) {
+        g.pose.x() += kPoseJumpM;
+        if (protocol::encodeDatagram(g, auth_, bytes) != bytes.size()) return 0;
+      }
+    }
     return n;
   }
 }

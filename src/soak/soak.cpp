@@ -65,16 +65,17 @@ enum class Counter : std::uint8_t {
   kImuLost,
   kUdpRejected,
   kCanErrors,
-  kDriveFaults
+  kDriveFaults,
+  kPoseImplausible
 };
-constexpr std::size_t kCounterCount = 5;
+constexpr std::size_t kCounterCount = 6;
 constexpr std::array<const char*, kCounterCount> kCounterNames = {
-    "imu checksum_errors", "imu lost", "udp rejected", "drives error_frames",
-    "drives fault_frames"};
+    "imu checksum_errors", "imu lost", "udp rejected", "drives error_frames", "drives fault_frames",
+    "udp pose_implausible"};
 
 std::array<std::uint64_t, kCounterCount> countersOf(const daemon::StatusSnapshot& s) {
-  return {s.imu_checksum_errors, s.imu_lost, s.udpTotal().rejectedTotal(), s.can_error_frames,
-          s.drive_fault_frames};
+  return {s.imu_checksum_errors, s.imu_lost,           s.udpTotal().rejectedTotal(),
+          s.can_error_frames,    s.drive_fault_frames, s.pose_implausible};
 }
 
 struct Expectation {
@@ -109,6 +110,8 @@ Expectation expectationOf(InjectedFault f) {
       return {Cause::kNone, Counter::kCanErrors, Injector::kSmallBurst};
     case InjectedFault::kCanErrorStorm:
       return {Cause::kCrcStorm, Counter::kCanErrors, Injector::kStormBurst};
+    case InjectedFault::kPoseJump:  // refused as implausible, then the pose's timeout
+      return {Cause::kPoseTimeout, Counter::kPoseImplausible, -1};
   }
   return {};
 }

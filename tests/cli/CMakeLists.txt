@@ -718,7 +718,7 @@ set_tests_properties(cli.walkerd_threads cli.walkerd_second ${WALKER_THREADED_DE
                      PROPERTIES LABELS threaded)
 
 # --- Issue 13: the soak (make soak runs 24 simulated hours; docs/soak.md) -----------------------
-# 10 simulated minutes of walkerd's loop with a fault every ~30 s: every one of the 12 kinds
+# 10 simulated minutes of walkerd's loop with a fault every ~30 s: every one of the 13 kinds
 # injected at least once and each detected as it must be (counters, SAFE_STOP cause), nothing
 # else stopping the walker, forces within the limits, RSS flat after the first minute. Judged on
 # the virtual clock only: a loaded machine changes the wall time, not the verdict.

@@ -36,14 +36,16 @@ enum class InjectedFault : std::uint8_t {
   kDriveFaultFrame,   // one DriveFault frame (wheel 1, over-temperature) on the bus
   kCanErrorBurst,     // kSmallBurst error replies (BEL) from the adapter
   kCanErrorStorm,     // kStormBurst of them at once
+  kPoseJump,          // the camera's pose kPoseJumpM off for kStallS (a tracker that jumped)
 };
-inline constexpr std::size_t kInjectedFaultCount = 12;
+inline constexpr std::size_t kInjectedFaultCount = 13;
 /// "imu_stall", "imu_dropout", … (the names in the soak's report).
 const char* toString(InjectedFault f) noexcept;
 
 class SimFaultInjector {
  public:
   static constexpr double kStallS = 0.3;       // longer than every default input timeout
+  static constexpr double kPoseJumpM = 0.5;    // issue 22's jump: far beyond the plausible
   static constexpr double kSpeedStallS = 0.5;  // the IR speed's timeout is 0.2 s
   static constexpr int kSmallBurst = 3;        // far below supervisor.crc_storm_errors (20)
   static constexpr int kStormBurst = 25;       // above it
