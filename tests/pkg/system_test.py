@@ -467,6 +467,10 @@ EXPLAINED = [
     (r"^setsockopt\(.*SO_SNDBUFFORCE.*= -1 EPERM",
      "libsystemd asks for an 8 MiB send buffer on its journal socket with SO_SNDBUFFORCE, the "
      "kernel's CAP_NET_ADMIN check refuses, the default buffer stays"),
+    (r"^setsockopt\(.*SO_RCVBUFFORCE.*= -1 EPERM",
+     "walkerd's UDP receiver asks for hal.udp.receive_buffer_kib with SO_RCVBUFFORCE first (it "
+     "passes net.core.rmem_max with CAP_NET_ADMIN, which the unit does not grant), then with "
+     "SO_RCVBUF, capped at rmem_max (one warning when that is less)"),
 ]
 
 
