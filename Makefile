@@ -148,6 +148,17 @@ fault-matrix: build
 	$(PYTHON) tools/fault_matrix.py --bin $(BUILD)/bin --config $(CONFIG) --doc docs/fault_matrix.md \
 	  --auth-json $(BUILD)/udp_auth.json
 
+# Issue 22 (docs/results.md): 60 s in TRACK per phase against walkersim with the sensors named,
+# unflooded, then 50 000 and 200 000 datagrams/s from another address and from the camera's own
+# with bad HMACs (~6 min); and the loop's lateness at 100 and 400 Hz, idle and with every core
+# busy (stress-ng), with and without SCHED_FIFO and pinning (~6 min). Each writes its JSON here.
+.PHONY: flood-figures load-figures
+flood-figures: build
+	$(PYTHON) tools/udp_flood_figures.py --bin $(BUILD)/bin --config $(CONFIG) \
+	  --json $(BUILD)/udp_flood.json
+load-figures: build
+	$(PYTHON) tools/load_figures.py --bin $(BUILD)/bin --config $(CONFIG) --json $(BUILD)/load.json
+
 # walkersim + walkerctl hal-check for 60 s each: clean, and with 1 % IMU garbage (docs/results.md).
 soak-hal: build
 	tests/cli/walkersim_hal_check.sh $(BUILD)/bin $(CONFIG) 60 "c['imu']['lost'] == 0"

@@ -210,6 +210,7 @@ class Rig:
             [os.path.join(self.bin, "walkerd"), "--config", self.cfg, "--control-socket", self.sock,
              "--telemetry", telemetry or self.telemetry, "--set", f'fall.model_file="{self.model}"',
              "--set", f'daemon.flight_recorder="{os.path.join(self.work, "flight.wfr")}"',
+             "--set", f'daemon.flight_recorder_copy="{os.path.join(self.work, "flight.disk.wfr")}"',
              *device_args(self.work, self.port), *sum((["--set", s] for s in sets), [])],
             stdout=self.d_out, stderr=self.d_err, preexec_fn=limit if file_size_limit else None)
         wait_for(lambda: os.path.exists(self.sock) or self.walkerd.poll() is not None,

@@ -14,7 +14,7 @@ the unflooded phase's p99, and every flood datagram counted: sent == read and re
 (unknown_sender / bad_hmac) + dropped by the kernel (a full receive buffer) of that role.
 
   udp_flood_figures.py --bin build/bin --config config/walkerd.toml [--seconds 60]
-      [--rates 50000,200000] [--json out.json] [--fifo 80] [--pin]
+      [--rates 50000,200000] [--json out.json] [--fifo 80] [--receiver-fifo N] [--pin]
 Exit 0 when every phase kept TRACK with no timeout, counted every datagram and stayed within
 1.5x the unflooded p99; 1 otherwise.
 """
@@ -135,7 +135,7 @@ def start_rig(a, work):
          "--set", f'fall.model_file="{model}"', *device_args(work, port),
          "--set", 'hal.udp.camera="127.0.0.1"', "--set", 'hal.udp.ir="127.0.0.1"',
          "--set", f"daemon.realtime.fifo_priority={a.fifo}",
-         "--set", f"hal.udp.receiver_priority={max(0, a.fifo - 10)}",
+         "--set", f"hal.udp.receiver_priority={a.receiver_fifo}",
          "--set", f'daemon.flight_recorder=""',
          *(["--set", "daemon.realtime.cpu_affinity=[1]", "--set", "hal.udp.receiver_cpus=[0]"]
            if a.pin else [])],
@@ -153,7 +153,7 @@ def run(a):
     """Each phase on a walkerd of its own, so that its lateness histogram (status
     loop.lateness, cumulative since the start) is the phase's: p99 over every cycle of it."""
     out = {"machine": "the project's 2-core Debian 12 KVM guest", "seconds": a.seconds,
-           "pinned": a.pin, "phases": []}
+           "pinned": a.pin, "receiver_fifo": a.receiver_fifo, "phases": []}
     plan = [("unflooded", 0, "127.0.0.1", "bad-hmac", "camera", "bad_hmac")]
     for rate in a.rates:
         plan.append((f"other address {rate:.0f}/s", rate, "127.0.0.2", "unauthenticated",
@@ -205,11 +205,16 @@ def main():
     ap.add_argument("--seconds", type=float, default=60.0)
     ap.add_argument("--rates", default="50000,200000")
     ap.add_argument("--fifo", type=int, default=80, help="daemon.realtime.fifo_priority")
+    ap.add_argument("--receiver-fifo", type=int, default=None,
+                    help="hal.udp.receiver_priority (default: --fifo - 10; 0: normal scheduling)")
     ap.add_argument("--pin", action="store_true",
-                    help="the loop on CPU 1; the receiver, walkersim and the flood on CPU 0")
+                    help="the loop alone on CPU 1; the receiver, walkersim and the flood on CPU 0 "
+                         "(as a walker whose network interrupts are kept off the loop's CPU)")
     ap.add_argument("--json", help="write the figures here")
     a = ap.parse_args()
     a.rates = [float(r) for r in a.rates.split(",") if r]
+    if a.receiver_fifo is None:
+        a.receiver_fifo = max(0, a.fifo - 10)
     try:
         out = run(a)
     except RowFailure as e:

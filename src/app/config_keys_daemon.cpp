@@ -219,9 +219,14 @@ void processKeys(Builder& b) {
   d.key("flight_recorder", &D::flight_recorder)
       .path()
       .doc(
-          "the last flight_recorder_s of records in a file-backed mapping that survives a crash "
-          "of walkerd (walkerctl telemetry FILE reads it; \"\" = none; the unit's "
-          "StateDirectory)");
+          "the last flight_recorder_s of records, written by the loop into a shared mapping of "
+          "this file, which survives a crash of walkerd: on tmpfs (the unit's "
+          "RuntimeDirectory; walkerctl telemetry FILE reads it; \"\" = none)");
+  d.key("flight_recorder_copy", &D::flight_recorder_copy)
+      .path()
+      .doc(
+          "the flight recorder copied to this disk file every second, for a power cut (\"\" = "
+          "none; the unit's StateDirectory)");
   d.key("flight_recorder_s", &D::flight_recorder_s)
       .closed(1.0, 600.0)
       .unit("s")

@@ -46,18 +46,25 @@ std::uint32_t slotCrc(const std::uint8_t* slot, std::size_t fields) {
 
 }  // namespace
 
-FlightRecorder::FlightRecorder(const std::string& path, std::size_t slots) : path_(path) {
+/// An existing `path` becomes path.previous (one generation: the run before this one).
+void keepPrevious(const std::string& path) {
+  if (::access(path.c_str(), F_OK) != 0) return;
+  if (::rename(path.c_str(), (path + ".previous").c_str()) != 0)
+    throw failure(path, "rename to " + path + ".previous", errno);
+}
+
+FlightRecorder::FlightRecorder(const std::string& path, std::size_t slots, const std::string& copy)
+    : path_(path), copy_path_(copy) {
   if (slots == 0) throw std::invalid_argument(path + ": a flight recorder needs at least 1 slot");
+  keepPrevious(path);
   const std::vector<std::string> names = telemetryFieldNames();
   fields_ = names.size();
   slot_bytes_ = slotBytes(fields_);
   slots_ = slots;
   map_bytes_ = wfr::kHeaderBytes + slots_ * slot_bytes_;
-  const int fd = ::open(path.c_str(), O_RDWR | O_CREAT | O_CLOEXEC | O_NOFOLLOW, 0640);
+  const int fd = ::open(path.c_str(), O_RDWR | O_CREAT | O_EXCL | O_CLOEXEC | O_NOFOLLOW, 0640);
   if (fd < 0) throw failure(path, "open", errno);
-  // A fresh file each start: the old run's ring would read as this one's (the previous crash's
-  // records are the operator's to copy first; docs/telemetry.md).
-  if (::ftruncate(fd, 0) != 0 || ::ftruncate(fd, static_cast<off_t>(map_bytes_)) != 0) {
+  if (::ftruncate(fd, static_cast<off_t>(map_bytes_)) != 0) {
     const int e = errno;
     ::close(fd);
     throw failure(path, "ftruncate", e);
@@ -89,12 +96,27 @@ FlightRecorder::FlightRecorder(const std::string& path, std::size_t slots) : pat
     at += n.size() + 1;  // NUL
   }
   putU32(map_ + 24, static_cast<std::uint32_t>(at - kFixed));  // names' bytes
+  if (copy.empty()) return;
+  try {
+    keepPrevious(copy);
+  } catch (...) {
+    ::munmap(map_, map_bytes_);
+    throw;
+  }
+  copy_fd_ = ::open(copy.c_str(), O_WRONLY | O_CREAT | O_TRUNC | O_CLOEXEC | O_NOFOLLOW, 0640);
+  if (copy_fd_ < 0) {
+    const int err = errno;
+    ::munmap(map_, map_bytes_);
+    throw failure(copy, "open", err);
+  }
 }
 
 FlightRecorder::~FlightRecorder() {
-  if (map_ == nullptr) return;
-  ::msync(map_, map_bytes_, MS_SYNC);
-  ::munmap(map_, map_bytes_);
+  if (map_ != nullptr) {
+    persist();
+    ::munmap(map_, map_bytes_);
+  }
+  if (copy_fd_ >= 0) ::close(copy_fd_);
 }
 
 void FlightRecorder::record(const telemetry::TelemetryRecord& r) noexcept {
@@ -115,9 +137,17 @@ void FlightRecorder::record(const telemetry::TelemetryRecord& r) noexcept {
   ++next_;
 }
 
-std::string FlightRecorder::sync() noexcept {
-  if (::msync(map_, map_bytes_, MS_SYNC) != 0)
-    return path_ + ": " + hal::describeErrno("msync", errno);
+std::string FlightRecorder::persist() noexcept {
+  if (copy_fd_ < 0) return {};
+  // One pass over the ring as it is now: a slot the loop rewrites meanwhile fails its CRC in
+  // the copy (skipped by the reader), every other slot is whole.
+  std::size_t done = 0;
+  while (done < map_bytes_) {
+    const ssize_t n = ::pwrite(copy_fd_, map_ + done, map_bytes_ - done, static_cast<off_t>(done));
+    if (n <= 0) return copy_path_ + ": " + hal::describeErrno("pwrite", n < 0 ? errno : ENOSPC);
+    done += static_cast<std::size_t>(n);
+  }
+  if (::fdatasync(copy_fd_) != 0) return copy_path_ + ": " + hal::describeErrno("fdatasync", errno);
   return {};
 }
 

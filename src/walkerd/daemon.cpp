@@ -305,7 +305,8 @@ std::unique_ptr<app::FlightRecorder> openFlightRecorder(const app::WalkerConfig&
   const auto slots =
       static_cast<std::size_t>(std::llround(cfg.daemon.flight_recorder_s * cfg.loop.rate_hz));
   try {
-    auto r = std::make_unique<app::FlightRecorder>(cfg.daemon.flight_recorder, slots);
+    auto r = std::make_unique<app::FlightRecorder>(cfg.daemon.flight_recorder, slots,
+                                                   cfg.daemon.flight_recorder_copy);
     spdlog::info("flight recorder {}: the last {} records ({} s)", r->path(), r->slots(),
                  cfg.daemon.flight_recorder_s);
     return r;

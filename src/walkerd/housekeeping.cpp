@@ -99,7 +99,7 @@ void Housekeeping::notify(bool force_status) {
 }
 
 void Housekeeping::syncRecorder() {
-  const std::string e = parts_.recorder->sync();
+  const std::string e = parts_.recorder->persist();
   if (!e.empty() && !recorder_failing_) spdlog::warn("flight recorder: {} (not logged again)", e);
   recorder_failing_ = !e.empty();
 }

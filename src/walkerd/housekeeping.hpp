@@ -31,7 +31,7 @@ struct HousekeepingParts {
   /// Called on the housekeeping thread when a training repetition was learned.
   std::function<void()> on_learned;
   MetricsExporter* metrics = nullptr;       // none: daemon.metrics.textfile_dir = ""
-  app::FlightRecorder* recorder = nullptr;  // msync()ed every second (power-cut loss ≤ ~1 s)
+  app::FlightRecorder* recorder = nullptr;  // copied to the disk every second (persist())
 };
 
 class Housekeeping {

@@ -1,6 +1,6 @@
 // The flight recorder (issue 22): the ring survives the process that wrote it, keeps the last
-// records in order across the wrap-around, recognises a torn slot, and the loop's record()
-// allocates nothing.
+// records in order across the wrap-around, its disk copy holds what was persisted, a new start
+// keeps the run before, a torn slot is recognised, and the loop's record() allocates nothing.
 #include "walker/app/flight_recorder.hpp"
 
 #include <gtest/gtest.h>
@@ -75,6 +75,30 @@ TEST(FlightRecorder, WhatAKilledProcessWroteIsAllThere) {
   EXPECT_EQ(rec.records, 537u);
   EXPECT_EQ(rec.empty_slots, 1000u - 537u);
   EXPECT_DOUBLE_EQ(valueOf(rec, 536, "t_s"), 5.36);
+}
+
+TEST(FlightRecorder, TheDiskCopyHoldsWhatWasPersistedAndANewStartKeepsThePreviousRun) {
+  test::TempFolder dir("flight");
+  const std::string ring = dir.path().string() + "/flight.wfr";
+  const std::string copy = dir.path().string() + "/disk.wfr";
+  {
+    FlightRecorder r(ring, 100, copy);
+    for (int k = 0; k < 40; ++k)
+      r.record(recordAt(k));
+    ASSERT_EQ(r.persist(), "");
+    for (int k = 40; k < 60; ++k)  // after the last copy: what a power cut would lose
+      r.record(recordAt(k));
+    // What the disk holds is the copy as persist() left it: 40 records, not 60.
+    const FlightRecording on_disk = readFlightRecorder(copy);
+    EXPECT_EQ(on_disk.records, 40u);
+    EXPECT_EQ(on_disk.last_sequence, 40u);
+    EXPECT_EQ(readFlightRecorder(ring).records, 60u);
+  }
+  // The next start: the run before is kept as .previous, ring and copy, whole.
+  FlightRecorder next(ring, 100, copy);
+  EXPECT_EQ(readFlightRecorder(ring + ".previous").records, 60u);
+  EXPECT_EQ(readFlightRecorder(copy + ".previous").records, 60u);  // the destructor persisted
+  EXPECT_EQ(readFlightRecorder(ring).records, 0u);
 }
 
 TEST(FlightRecorder, ATornSlotIsSkippedAndCountedNeverMisread) {

@@ -80,8 +80,10 @@ struct MetricsConfig {
 
 struct DaemonConfig {
   std::string telemetry_file;  // "" = none; relative paths from the configuration's folder
-  // The crash-proof ring of the last records (app/flight_recorder.hpp); "" = none.
-  std::string flight_recorder = "/var/lib/walkerd/flight.wfr";
+  // The crash-proof ring of the last records on tmpfs (app/flight_recorder.hpp); "" = none;
+  // its copy on the disk every second, for a power cut ("" = none).
+  std::string flight_recorder = "/run/walkerd/flight.wfr";
+  std::string flight_recorder_copy = "/var/lib/walkerd/flight.wfr";
   double flight_recorder_s = 30.0;
   std::string control_socket = "/run/walkerd/control.sock";
   std::string control_group = "walkerd";  // this group (and root) may send moving commands

@@ -1,12 +1,18 @@
 #pragma once
 // The flight recorder (issue 22, docs/telemetry.md "Flight recorder"): the last seconds of
 // telemetry kept where a crash cannot take them. The loop itself writes each cycle's record
-// into a ring in a file-backed shared mapping (MAP_SHARED): the bytes are in the kernel's page
-// cache the moment the store retires, so a SIGKILL, an abort or a std::terminate of walkerd
-// loses nothing it had written — the kernel writes the pages to the file whatever becomes of
-// the process. What a power cut loses: the pages not yet written back; the housekeeping thread
-// msync()s the mapping every daemon.flight_recorder.sync_s (1 s) to bound that, and each slot
-// carries a CRC-32, so a slot torn by a cut is recognised and skipped, never misread.
+// into a ring in a shared mapping of a file on tmpfs (/run/walkerd, the unit's
+// RuntimeDirectory): the bytes are in the kernel's memory the moment the store retires, so a
+// SIGKILL, an abort or a std::terminate of walkerd loses nothing it had written. tmpfs, not the
+// disk: a shared mapping of a disk file makes the first store after each writeback a page fault
+// into the file system (ext4's page_mkwrite may wait on its journal) — I/O on the loop. On tmpfs
+// the pages are memory, locked by mlockall, and nothing ever faults.
+//
+// A power cut empties tmpfs: the housekeeping thread copies the ring to a file on the disk
+// (daemon.flight_recorder_copy) every second with pwrite + fdatasync, so a cut loses at most the
+// last second or so. Each slot carries a CRC-32, so a slot the loop was writing while it was
+// copied, or one torn by the cut, is recognised and skipped, never misread. A new start keeps
+// the previous ring and copy as FILE.previous (the crash before a restart is not overwritten).
 //
 // The file ("WFR1"): a header (signature, version, field count, slot count, slot bytes, then the
 // field names as visitFields() lists them, NUL-separated), then the slots. A slot: u64 sequence
@@ -14,9 +20,8 @@
 // order, a CRC-32 over sequence and values. The loop zeroes the sequence, writes the values,
 // then the sequence and the CRC: a slot caught mid-write is either old-and-intact or rejected.
 //
-// The loop's record() is a memcpy-sized store into memory that mlockall has made resident: no
-// system call, no allocation, no lock. (A page the kernel has just written back is write-
-// protected for dirty tracking; the first store after that is a minor fault, no I/O.)
+// The loop's record() is a memcpy-sized store into locked memory: no system call, no
+// allocation, no lock.
 #include <cstddef>
 #include <cstdint>
 #include <span>
@@ -35,17 +40,19 @@ inline constexpr std::size_t kHeaderBytes = 4096;  // fixed part + names, padded
 
 class FlightRecorder {
  public:
-  /// Creates (or reuses and clears) `path` for `slots` records and maps it. Throws
+  /// Creates `path` for `slots` records (an existing one becomes path.previous) and maps it;
+  /// `copy` ("" = none) is the disk file persist() writes (its old one: copy.previous). Throws
   /// std::runtime_error naming the path and the call that failed.
-  FlightRecorder(const std::string& path, std::size_t slots);
+  FlightRecorder(const std::string& path, std::size_t slots, const std::string& copy = {});
   ~FlightRecorder();
   FlightRecorder(const FlightRecorder&) = delete;
   FlightRecorder& operator=(const FlightRecorder&) = delete;
 
   /// The loop: the next slot gets `r` (see above). Wait-free, allocation-free.
   void record(const telemetry::TelemetryRecord& r) noexcept;
-  /// Housekeeping: msync(MS_SYNC) — what a power cut after this returns cannot take. "" or why.
-  std::string sync() noexcept;
+  /// Housekeeping: the ring to the copy, pwrite + fdatasync — what a power cut after this
+  /// returns cannot take. "" or why (nothing to do without a copy).
+  std::string persist() noexcept;
 
   const std::string& path() const noexcept { return path_; }
   std::size_t slots() const noexcept { return slots_; }
@@ -58,6 +65,8 @@ class FlightRecorder {
   std::size_t slot_bytes_ = 0;
   std::size_t map_bytes_ = 0;
   std::uint8_t* map_ = nullptr;
+  std::string copy_path_;
+  int copy_fd_ = -1;
   std::uint64_t next_ = 1;  // the loop's own
 };
 
