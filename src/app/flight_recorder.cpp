@@ -120,7 +120,8 @@ FlightRecorder::~FlightRecorder() {
 }
 
 void FlightRecorder::record(const telemetry::TelemetryRecord& r) noexcept {
-  std::uint8_t* slot = map_ + wfr::kHeaderBytes + ((next_ - 1) % slots_) * slot_bytes_;
+  const std::uint64_t seq = next_.load(std::memory_order_relaxed);  // this thread's own
+  std::uint8_t* slot = map_ + wfr::kHeaderBytes + ((seq - 1) % slots_) * slot_bytes_;
   // Sequence 0 first: a slot caught between here and the end is "being written", not the old
   // record with half the new values.
   const std::uint64_t zero = 0;
@@ -132,20 +133,41 @@ void FlightRecorder::record(const telemetry::TelemetryRecord& r) noexcept {
     at += 8;
   });
   std::atomic_signal_fence(std::memory_order_seq_cst);
-  std::memcpy(slot, &next_, kSeqBytes);
+  std::memcpy(slot, &seq, kSeqBytes);
   putU32(slot + kSeqBytes + fields_ * 8, slotCrc(slot, fields_));
-  ++next_;
+  next_.store(seq + 1, std::memory_order_release);
 }
 
 std::string FlightRecorder::persist() noexcept {
   if (copy_fd_ < 0) return {};
-  // One pass over the ring as it is now: a slot the loop rewrites meanwhile fails its CRC in
-  // the copy (skipped by the reader), every other slot is whole.
-  std::size_t done = 0;
-  while (done < map_bytes_) {
-    const ssize_t n = ::pwrite(copy_fd_, map_ + done, map_bytes_ - done, static_cast<off_t>(done));
-    if (n <= 0) return copy_path_ + ": " + hal::describeErrno("pwrite", n < 0 ? errno : ENOSPC);
-    done += static_cast<std::size_t>(n);
+  auto put = [&](std::size_t offset, std::size_t bytes) -> std::string {
+    for (std::size_t done = 0; done < bytes;) {
+      const ssize_t n =
+          ::pwrite(copy_fd_, map_ + offset + done, bytes - done, static_cast<off_t>(offset + done));
+      if (n <= 0) return copy_path_ + ": " + hal::describeErrno("pwrite", n < 0 ? errno : ENOSPC);
+      done += static_cast<std::size_t>(n);
+    }
+    return {};
+  };
+  if (!header_persisted_) {  // the whole file once: header and empty slots
+    if (auto e = put(0, map_bytes_); !e.empty()) return e;
+    header_persisted_ = true;
+  }
+  // Only the slots written since the last copy (all of them when the ring went round since):
+  // one or two runs of the ring. A slot the loop rewrites meanwhile fails its CRC in the copy
+  // (skipped by the reader) and is copied again next time.
+  const std::uint64_t newest = next_.load(std::memory_order_acquire) - 1;
+  if (newest > persisted_) {
+    const std::uint64_t count = std::min<std::uint64_t>(newest - persisted_, slots_);
+    const std::size_t first = static_cast<std::size_t>((newest - count) % slots_);
+    const std::size_t run1 = std::min<std::size_t>(static_cast<std::size_t>(count), slots_ - first);
+    if (auto e = put(wfr::kHeaderBytes + first * slot_bytes_, run1 * slot_bytes_); !e.empty())
+      return e;
+    if (run1 < count)
+      if (auto e = put(wfr::kHeaderBytes, (static_cast<std::size_t>(count) - run1) * slot_bytes_);
+          !e.empty())
+        return e;
+    persisted_ = newest;
   }
   if (::fdatasync(copy_fd_) != 0) return copy_path_ + ": " + hal::describeErrno("fdatasync", errno);
   return {};

@@ -101,6 +101,27 @@ TEST(FlightRecorder, TheDiskCopyHoldsWhatWasPersistedAndANewStartKeepsThePreviou
   EXPECT_EQ(readFlightRecorder(ring).records, 0u);
 }
 
+TEST(FlightRecorder, EachCopyWritesOnlyTheNewSlotsAcrossTheWrapAround) {
+  test::TempFolder dir("flight");
+  const std::string copy = dir.path().string() + "/disk.wfr";
+  FlightRecorder r(dir.path().string() + "/flight.wfr", 10, copy);
+  ASSERT_EQ(r.persist(), "");  // the header and the empty ring
+  for (int k = 0; k < 25; ++k)
+    r.record(recordAt(k));
+  ASSERT_EQ(r.persist(), "");  // more than the ring: all of it
+  FlightRecording c = readFlightRecorder(copy);
+  EXPECT_EQ(c.records, 10u);
+  EXPECT_EQ(c.first_sequence, 16u);
+  for (int k = 25; k < 33; ++k)  // 8 more: slots 5..9 and 0..2, two runs
+    r.record(recordAt(k));
+  ASSERT_EQ(r.persist(), "");
+  c = readFlightRecorder(copy);
+  EXPECT_EQ(c.records, 10u);
+  EXPECT_EQ(c.first_sequence, 24u);
+  EXPECT_EQ(c.last_sequence, 33u);
+  EXPECT_DOUBLE_EQ(valueOf(c, 9, "t_s"), 0.32);
+}
+
 TEST(FlightRecorder, ATornSlotIsSkippedAndCountedNeverMisread) {
   test::TempFolder dir("flight");
   const std::string path = dir.path().string() + "/flight.wfr";

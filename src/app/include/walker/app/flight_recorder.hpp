@@ -8,11 +8,13 @@
 // into the file system (ext4's page_mkwrite may wait on its journal) — I/O on the loop. On tmpfs
 // the pages are memory, locked by mlockall, and nothing ever faults.
 //
-// A power cut empties tmpfs: the housekeeping thread copies the ring to a file on the disk
-// (daemon.flight_recorder_copy) every second with pwrite + fdatasync, so a cut loses at most the
-// last second or so. Each slot carries a CRC-32, so a slot the loop was writing while it was
-// copied, or one torn by the cut, is recognised and skipped, never misread. A new start keeps
-// the previous ring and copy as FILE.previous (the crash before a restart is not overwritten).
+// A power cut empties tmpfs: the housekeeping thread copies the slots written since its last
+// copy to a file on the disk (daemon.flight_recorder_copy) every second with pwrite + fdatasync
+// (about 80 KB/s at 100 Hz — not the whole ring each time, which would be 2.4 MB/s of flash
+// wear), so a cut loses at most the last second or so. Each slot carries a CRC-32, so a slot the
+// loop was writing while it was copied, or one torn by the cut, is recognised and skipped, never
+// misread. A new start keeps the previous ring and copy as FILE.previous (the crash before a
+// restart is not overwritten).
 //
 // The file ("WFR1"): a header (signature, version, field count, slot count, slot bytes, then the
 // field names as visitFields() lists them, NUL-separated), then the slots. A slot: u64 sequence
@@ -22,6 +24,7 @@
 //
 // The loop's record() is a memcpy-sized store into locked memory: no system call, no
 // allocation, no lock.
+#include <atomic>
 #include <cstddef>
 #include <cstdint>
 #include <span>
@@ -56,7 +59,7 @@ class FlightRecorder {
 
   const std::string& path() const noexcept { return path_; }
   std::size_t slots() const noexcept { return slots_; }
-  std::uint64_t recorded() const noexcept { return next_ - 1; }
+  std::uint64_t recorded() const noexcept { return next_.load(std::memory_order_acquire) - 1; }
 
  private:
   std::string path_;
@@ -67,7 +70,11 @@ class FlightRecorder {
   std::uint8_t* map_ = nullptr;
   std::string copy_path_;
   int copy_fd_ = -1;
-  std::uint64_t next_ = 1;  // the loop's own
+  // Written by the loop only (release after each record); persist() reads it to copy only the
+  // slots written since the last copy.
+  std::atomic<std::uint64_t> next_{1};
+  std::uint64_t persisted_ = 0;  // the copy holds the records up to this sequence number
+  bool header_persisted_ = false;
 };
 
 /// What a flight-recorder file held: the intact records oldest first, and what was skipped.
