@@ -44,14 +44,14 @@ std::uint32_t slotCrc(const std::uint8_t* slot, std::size_t fields) {
   return protocol::crc32(std::span<const std::uint8_t>(slot, kSeqBytes + fields * 8));
 }
 
-}  // namespace
-
 /// An existing `path` becomes path.previous (one generation: the run before this one).
 void keepPrevious(const std::string& path) {
   if (::access(path.c_str(), F_OK) != 0) return;
   if (::rename(path.c_str(), (path + ".previous").c_str()) != 0)
     throw failure(path, "rename to " + path + ".previous", errno);
 }
+
+}  // namespace
 
 FlightRecorder::FlightRecorder(const std::string& path, std::size_t slots, const std::string& copy)
     : path_(path), copy_path_(copy) {
