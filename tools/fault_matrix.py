@@ -498,6 +498,21 @@ def learning_file_valid(path, samples):
     return ""
 
 
+def sigterm_released(rig, cv, name):
+    """SIGTERM to walkerd: exit 0, every record within the limits, the last one released (stop
+    phase released, enable off, zero force). Returns the records and their worst force / step."""
+    rig.walkerd.send_signal(signal.SIGTERM)
+    rc = rig.walkerd.wait(HANG_GUARD_S)
+    if rc != 0:
+        raise RowFailure(f"exit {rc}")
+    rows = read_csv(rig.telemetry)
+    worst_f, worst_step = check_records(rows, cv, name)
+    last = rows[-1]
+    if last["phase"] != 3 or last["enable"] != 0 or any(last[f"f{i}_cmd"] for i in range(1, 5)):
+        raise RowFailure("the last record is not released")
+    return rows, worst_f, worst_step
+
+
 def sigterm_in_mode(rig, name, cv, work):
     """Brings the walker into the row's mode, sends SIGTERM there: exit 0, the walker released
     (the last record at zero force, enable off); in ACTIVE the learning file saved before is
@@ -527,15 +542,7 @@ def sigterm_in_mode(rig, name, cv, work):
         s = rig.status()
     if s["mode"] != mode:
         raise left_track(rig, s, f"instead of {mode}")
-    rig.walkerd.send_signal(signal.SIGTERM)
-    rc = rig.walkerd.wait(HANG_GUARD_S)
-    if rc != 0:
-        raise RowFailure(f"exit {rc}")
-    rows = read_csv(rig.telemetry)
-    worst_f, worst_step = check_records(rows, cv, name)
-    last = rows[-1]
-    if last["phase"] != 3 or last["enable"] != 0 or any(last[f"f{i}_cmd"] for i in range(1, 5)):
-        raise RowFailure("the last record is not released")
+    rows, worst_f, worst_step = sigterm_released(rig, cv, name)
     code = {"IDLE": 0, "ACTIVE": 3, "FALL_GUARD": 2}[mode]
     if not any(r["mode"] == code for r in rows):
         raise RowFailure(f"no {mode} record")
@@ -578,15 +585,7 @@ def run_process_row(row, bin_dir, cfg, work, cv):
     try:
         if name == "sigterm_track":
             rig.into_track(int(cv["rate_hz"]))
-            rig.walkerd.send_signal(signal.SIGTERM)
-            rc = rig.walkerd.wait(HANG_GUARD_S)
-            if rc != 0:
-                raise RowFailure(f"exit {rc}")
-            rows = read_csv(rig.telemetry)
-            worst_f, worst_step = check_records(rows, cv, name)
-            last = rows[-1]
-            if last["phase"] != 3 or last["enable"] != 0 or any(last[f"f{i}_cmd"] for i in range(1, 5)):
-                raise RowFailure("the last record is not released")
+            rows, worst_f, worst_step = sigterm_released(rig, cv, name)
             if not any(r["mode"] == 0 and r["phase"] == 1 for r in rows):
                 raise RowFailure("no braking before the release")
             result.update(mode="IDLE released, exit 0", counter="log: SIGTERM: stopping the walker",

@@ -21,16 +21,9 @@ import time
 
 HERE = os.path.dirname(os.path.abspath(__file__))
 sys.path.insert(0, HERE)
-from fault_matrix import HANG_GUARD_S, RowFailure, wait_for  # noqa: E402
+from fault_matrix import HANG_GUARD_S, wait_for  # noqa: E402
+from udp_auth_figures import ctl, status  # noqa: E402
 from walker_rig import device_args, free_udp_port, start_walkersim  # noqa: E402
-
-
-def ctl(bin_dir, sock, *args):
-    r = subprocess.run([os.path.join(bin_dir, "walkerctl"), "--socket", sock, *args],
-                       capture_output=True, text=True, timeout=30)
-    if r.returncode != 0:
-        raise RowFailure(f"walkerctl {' '.join(args)}: {r.stderr.strip()}")
-    return r.stdout
 
 
 def one(a, rate, sched, load):
@@ -55,7 +48,7 @@ def one(a, rate, sched, load):
     stress = None
     try:
         wait_for(lambda: os.path.exists(sock), "the control socket")
-        wait_for(lambda: json.loads(ctl(a.bin, sock, "status", "--json")).get("health") == "none",
+        wait_for(lambda: status(a.bin, sock).get("health") == "none",
                  "fresh inputs")
         ctl(a.bin, sock, "arm")
         ctl(a.bin, sock, "mode", "track")
@@ -63,9 +56,9 @@ def one(a, rate, sched, load):
             stress = subprocess.Popen(["stress-ng", "--cpu", str(cpus), "--vm", "1",
                                        "--vm-bytes", "25%", "--vm-keep", "--timeout",
                                        f"{a.seconds + 5:.0f}s", "--quiet"])
-        before = json.loads(ctl(a.bin, sock, "status", "--json"))
+        before = status(a.bin, sock)
         time.sleep(a.seconds)
-        s = json.loads(ctl(a.bin, sock, "status", "--json"))
+        s = status(a.bin, sock)
     finally:
         if stress is not None and stress.poll() is None:
             stress.send_signal(signal.SIGTERM)

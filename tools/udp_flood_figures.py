@@ -32,22 +32,11 @@ import time
 HERE = os.path.dirname(os.path.abspath(__file__))
 sys.path.insert(0, HERE)
 from fault_matrix import HANG_GUARD_S, RowFailure, wait_for  # noqa: E402
+from udp_auth_figures import ctl, status  # noqa: E402
 from walker_rig import device_args, free_udp_port, start_walkersim  # noqa: E402
 from walker_udp_send import encode  # noqa: E402
 
 STOPS = ("robot pose (camera) timeout", "patient speed (IR) timeout")
-
-
-def ctl(bin_dir, sock, *args):
-    r = subprocess.run([os.path.join(bin_dir, "walkerctl"), "--socket", sock, *args],
-                       capture_output=True, text=True, timeout=30)
-    if r.returncode != 0:
-        raise RowFailure(f"walkerctl {' '.join(args)}: {r.stderr.strip()}")
-    return r.stdout
-
-
-def status(bin_dir, sock):
-    return json.loads(ctl(bin_dir, sock, "status", "--json"))
 
 
 class ModeWatch(threading.Thread):
