@@ -13,3 +13,6 @@ target_compile_definitions(walker_app PRIVATE WALKER_TOOLS_DIR="${PROJECT_SOURCE
 find_package(PkgConfig REQUIRED)
 pkg_check_modules(SYSTEMD REQUIRED IMPORTED_TARGET libsystemd)
 target_link_libraries(walker_app PRIVATE PkgConfig::SYSTEMD)
+# MCAP recordings' chunks are zstd-compressed (libzstd; mcap_writer.cpp, mcap_reader.cpp).
+pkg_check_modules(ZSTD REQUIRED IMPORTED_TARGET libzstd)
+target_link_libraries(walker_app PRIVATE PkgConfig::ZSTD)

@@ -10,6 +10,7 @@
 #include "committed_file.hpp"
 #include "walker/app/binary_telemetry.hpp"
 #include "walker/app/csv_telemetry.hpp"
+#include "walker/app/mcap_telemetry.hpp"
 #include "walker/protocol/bytes.hpp"
 
 namespace walker::app {
@@ -126,6 +127,10 @@ std::unique_ptr<TelemetryFileWriter> openTelemetryFile(const std::string& path,
   std::transform(suffix.begin(), suffix.end(), suffix.begin(),
                  [](unsigned char c) { return static_cast<char>(std::tolower(c)); });
   if (suffix == ".csv") return std::make_unique<CsvTelemetryWriter>(path, std::move(options));
+  std::string mcap = path.size() >= 5 ? path.substr(path.size() - 5) : "";
+  std::transform(mcap.begin(), mcap.end(), mcap.begin(),
+                 [](unsigned char c) { return static_cast<char>(std::tolower(c)); });
+  if (mcap == ".mcap") return std::make_unique<McapTelemetryWriter>(path, std::move(options));
   return std::make_unique<BinaryTelemetryWriter>(path, std::move(options));
 }
 

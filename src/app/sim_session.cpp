@@ -148,6 +148,8 @@ void SimSession::afterCycle(const cycle::CycleOutput& out, control::OperatorComm
     e.t_s = t;
     return e;
   };
+  Pipeline& p = *pipeline_;
+  const std::size_t events_before = events_.size();
   if (d.transitioned) {
     SessionEvent e = event(SessionEvent::Kind::kTransition);
     e.transition = d.transition;
@@ -169,8 +171,10 @@ void SimSession::afterCycle(const cycle::CycleOutput& out, control::OperatorComm
 
   const sim::TruthRecord& truth = observer_->observe(out.record);
   if (options_.on_cycle) options_.on_cycle(out, truth);
-  Pipeline& p = *pipeline_;
   if (p.telemetry) {
+    p.telemetry->writeImu(loop_->imuSamples());
+    for (std::size_t i = events_before; i < events_.size(); ++i)
+      p.telemetry->writeEvent(events_[i]);
     p.telemetry->write(out.record);
     p.truth->write(truth);
   }

@@ -1,11 +1,13 @@
-// walkerctl telemetry [FILE] [-o OUT.csv] [--socket PATH]: a binary telemetry file or the
-// flight recorder's ring (docs/telemetry.md) as the CSV that `--telemetry run.csv` would have
+// walkerctl telemetry [FILE] [-o OUT.csv] [--socket PATH]: an MCAP recording, a binary telemetry
+// file or the flight recorder's ring (docs/telemetry.md) as the CSV that `--telemetry run.csv` would have
 // written, on stdout or in OUT; without FILE, the file the running walkerd writes (asked over its
 // control socket; a CSV file is copied as it is). What was read and anything the reader had to skip
 // go to stderr, naming the file. Exit codes: 0 converted (an unfinished last block — the writer was
 // killed — is ignored and said so); 1 damaged blocks were skipped (the CSV holds every intact
 // record) or the output could not be written; 2 not a telemetry file this reader can read
-// (signature, version, header), unreadable, or bad usage.
+// (signature, version, header), unreadable, or bad usage. An MCAP recording that ends without its
+// summary (killed, a power cut), is damaged, or has messages that do not fit their channel's
+// schema is converted as far as it reads and exits 1, naming the byte offset or the channel.
 #include <filesystem>
 #include <fstream>
 #include <iostream>
@@ -19,6 +21,7 @@
 #include "walker/app/control_client.hpp"
 #include "walker/app/csv_telemetry.hpp"
 #include "walker/app/flight_recorder.hpp"
+#include "walker/app/mcap_reader.hpp"
 
 namespace walker::ctl {
 
@@ -85,6 +88,57 @@ int convertFlightRecorder(const Options& o) {
   return rec.torn_slots > 0 ? kExitFailure : kExitOk;
 }
 
+bool isMcap(const std::string& path) {
+  return path.size() >= 5 && path.compare(path.size() - 5, 5, ".mcap") == 0;
+}
+
+/// An MCAP recording's /walker/cycle channel as CSV (its own field list, nulls as nan); what was
+/// read, where reading stopped and any message that does not fit its schema on stderr.
+int convertMcap(const Options& o) {
+  app::Recording rec;
+  try {
+    rec = app::readRecording(o.file);
+  } catch (const app::McapFormatError& e) {
+    std::cerr << "walkerctl telemetry: " << e.what() << "\n";
+    return kExitUsage;
+  }
+  std::string text = app::csvHeaderOf(rec.cycle_fields) + "\n";
+  const std::size_t fields = rec.cycle_fields.size();
+  for (std::size_t r = 0; r < rec.cycles; ++r) {
+    app::appendCsvRow(text, std::span<const double>(rec.cycle_values).subspan(r * fields, fields));
+    text += '\n';
+  }
+  std::ofstream file;
+  if (!o.output.empty()) file.open(o.output, std::ios::binary | std::ios::trunc);
+  std::ostream& out = o.output.empty() ? std::cout : file;
+  out << text;
+  out.flush();
+  if (!out) {
+    std::cerr << "walkerctl telemetry: " << (o.output.empty() ? "stdout" : o.output)
+              << ": write failed\n";
+    return kExitFailure;
+  }
+  const app::McapFile& f = rec.file;
+  std::cerr << o.file << ": " << rec.cycles << " records (" << fields << " fields), "
+            << rec.imu.size() << " raw IMU samples, " << rec.events.size() << " events, "
+            << rec.commands.size() << " commands, " << rec.marks.size() << " marks in "
+            << f.chunks << " chunks; " << f.bytes << " bytes ("
+            << (f.bytes > 0 ? static_cast<double>(f.uncompressed_bytes) /
+                                  static_cast<double>(f.bytes)
+                            : 0.0)
+            << "x compressed), " << (f.complete ? "closed by its writer" : "not closed") << "\n";
+  for (const std::string& e : rec.schema_errors)
+    std::cerr << o.file << ": schema mismatch: " << e << "\n";
+  if (f.problem) {
+    const double last = rec.cycles > 0 ? rec.value(rec.cycles - 1, "t_s") : 0.0;
+    std::cerr << o.file << ": "
+              << (f.problem->kind == app::McapProblem::Kind::kTruncated ? "truncated" : "corrupt")
+              << " at byte " << f.problem->offset << ": " << f.problem->what
+              << "; read up to the record at t = " << last << " s\n";
+  }
+  return f.problem || !rec.schema_errors.empty() ? kExitFailure : kExitOk;
+}
+
 int runCommand(Options o) {
   if (o.file.empty()) {
     std::string error;
@@ -107,6 +161,7 @@ int runCommand(Options o) {
     return kExitOk;
   }
   if (app::isFlightRecorderFile(o.file)) return convertFlightRecorder(o);
+  if (isMcap(o.file)) return convertMcap(o);
   std::unique_ptr<app::BinaryTelemetryReader> reader;
   try {
     reader = std::make_unique<app::BinaryTelemetryReader>(o.file);
@@ -149,8 +204,8 @@ void addTelemetryCommand(CLI::App& app, Action& run) {
   auto o = std::make_shared<Options>();
   CLI::App* cmd = app.add_subcommand(
       "telemetry",
-      "Convert a binary telemetry file (.wtl) or the flight recorder (.wfr) to CSV, reporting "
-      "any damage");
+      "Convert an MCAP recording (.mcap), a binary telemetry file (.wtl) or the flight recorder "
+      "(.wfr) to CSV, reporting any damage");
   cmd->add_option("file", o->file,
                   "Telemetry file written by walkerd or --telemetry (default: ask the running "
                   "walkerd for its file)");

@@ -15,6 +15,7 @@
 // locks nothing; what it measured is in counters() (and the caller's histograms).
 #include <array>
 #include <cstdint>
+#include <span>
 
 #include "walker/cycle/control_cycle.hpp"
 #include "walker/hal/clock.hpp"
@@ -78,6 +79,9 @@ class ControlLoop {
   /// The deadline of the next cycle.
   std::int64_t nextDeadlineNs() const noexcept { return deadline_; }
   const cycle::ControlCycle& cycle() const noexcept { return cycle_; }
+  /// The raw IMU samples the last cycle drained, oldest first, as they arrived (the
+  /// recording's /walker/imu; valid until the next runCycle()).
+  std::span<const msg::ImuSample> imuSamples() const noexcept { return in_.imu; }
   const LoopDevices& devices() const noexcept { return d_; }
 
  private:

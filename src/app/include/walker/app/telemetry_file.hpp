@@ -16,9 +16,12 @@
 #include <cstddef>
 #include <cstdint>
 #include <functional>
+#include <map>
 #include <memory>
+#include <span>
 #include <string>
 
+#include "walker/msg/messages.hpp"
 #include "walker/telemetry/telemetry_record.hpp"
 
 namespace walker::app {
@@ -28,7 +31,14 @@ struct TelemetryFileOptions {
   std::size_t block_records = 100;
   /// Called once, with the file and the reason, at the first failure. Empty: spdlog::error.
   std::function<void(const std::string& message)> on_error;
+  /// MCAP only: the recording's metadata records, by name (recordingMetadata()).
+  std::map<std::string, std::map<std::string, std::string>> metadata;
 };
+
+struct SessionEvent;  // sim_session.hpp
+
+/// What a recording holds besides the records and the IMU (MCAP only, docs/telemetry.md).
+enum class RecordingNote : std::uint8_t { kCommand, kReload, kMark };
 
 class TelemetryFileWriter : public telemetry::TelemetrySink {
  public:
@@ -36,6 +46,15 @@ class TelemetryFileWriter : public telemetry::TelemetrySink {
 
   /// Queues the record; a full block / chunk goes to the file. Never throws.
   virtual void write(const telemetry::TelemetryRecord& record) = 0;
+  /// Every raw IMU sample of the cycle, as it arrived. Formats without an IMU channel (CSV,
+  /// .wtl) ignore them. Never throws.
+  virtual void writeImu(std::span<const msg::ImuSample> /*samples*/) {}
+  /// A supervisor event (ignored by CSV and .wtl). Never throws.
+  virtual void writeEvent(const SessionEvent& /*event*/) {}
+  /// An operator's command, a reload, a mark: `json` is the message's object (with its "t_s").
+  /// Thread-safe — the control socket's thread calls it while the writer's thread writes;
+  /// written with the next write() or flush(). Ignored by CSV and .wtl. Never throws.
+  virtual void note(RecordingNote /*kind*/, double /*t_s*/, std::string /*json*/) {}
   /// Everything queued goes to the file now (a short binary block). Never throws.
   virtual void flush() = 0;
   /// flush(), fsync, close. Throws std::runtime_error naming the file and the count of lost
@@ -51,8 +70,8 @@ class TelemetryFileWriter : public telemetry::TelemetrySink {
   virtual const std::string& path() const = 0;
 };
 
-/// ".csv" (any case) → CsvTelemetryWriter, anything else → BinaryTelemetryWriter (recommended
-/// suffix ".wtl"). Throws std::runtime_error naming the path when it cannot be created, and
+/// ".csv" (any case) → CsvTelemetryWriter, ".mcap" → McapTelemetryWriter, anything else →
+/// BinaryTelemetryWriter (recommended suffix ".wtl"). Throws std::runtime_error naming the path when it cannot be created, and
 /// std::invalid_argument for a block_records of 0.
 std::unique_ptr<TelemetryFileWriter> openTelemetryFile(const std::string& path,
                                                        TelemetryFileOptions options = {});
