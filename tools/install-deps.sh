@@ -4,6 +4,8 @@
 #        tools/install-deps.sh --with-qp-fixtures  (CVXOPT + SciPy for tools/gen_qp_fixtures.py;
 #        `make test` reads the committed fixtures and never needs them)
 #        tools/install-deps.sh --with-libtorch      (libtorch-dev, for the optional libtorch bench)
+# At the end it installs tests/mcap's npm packages (`npm ci`, from the committed lock), only
+# when tests/mcap/node_modules does not match package-lock.json.
 set -euo pipefail
 
 # Each one is used: by the build (CMake's find_package / pkg-config), a test, a tool, or a
@@ -41,7 +43,15 @@ packages=(
   prometheus prometheus-node-exporter
   # Issue 22: every core busy and memory pressure for the loop's load figures (make load).
   stress-ng
+  # Issue 23: tests/mcap/render_page.mjs renders `walkerctl report`'s page in headless Chromium
+  # (playwright-core drives Debian's /usr/bin/chromium; no browser is ever downloaded).
+  chromium
 )
+# Issue 23: tests/mcap (the independent MCAP reader @mcap/core, render_page.mjs) runs on Node.js
+# and npm. Debian's nodejs and npm only where no `node`/`npm` is on PATH: a Node.js installed
+# otherwise (nodesource's, say) is kept, not replaced.
+command -v node >/dev/null || packages+=(nodejs)
+command -v npm >/dev/null || packages+=(npm)
 if [[ " $* " == *" --with-training "* ]]; then
   packages+=(python3-torch)
 fi
@@ -64,14 +74,27 @@ for p in "${packages[@]}"; do
     missing+=("$p")
   fi
 done
-[[ ${#missing[@]} -eq 0 ]] && exit 0
-
-echo "install-deps: installing ${missing[*]}"
-sudo_cmd=()
-if [[ $(id -u) -ne 0 ]]; then
-  command -v sudo >/dev/null || { echo "install-deps: need root or sudo to install: ${missing[*]}" >&2; exit 1; }
-  sudo_cmd=(sudo)
+if [[ ${#missing[@]} -gt 0 ]]; then
+  echo "install-deps: installing ${missing[*]}"
+  sudo_cmd=()
+  if [[ $(id -u) -ne 0 ]]; then
+    command -v sudo >/dev/null || { echo "install-deps: need root or sudo to install: ${missing[*]}" >&2; exit 1; }
+    sudo_cmd=(sudo)
+  fi
+  export DEBIAN_FRONTEND=noninteractive
+  "${sudo_cmd[@]}" apt-get update -qq
+  "${sudo_cmd[@]}" apt-get install -y -qq --no-install-recommends "${missing[@]}"
 fi
-export DEBIAN_FRONTEND=noninteractive
-"${sudo_cmd[@]}" apt-get update -qq
-"${sudo_cmd[@]}" apt-get install -y -qq --no-install-recommends "${missing[@]}"
+
+# Issue 23: tests/mcap's npm packages, exactly as package-lock.json locks them. The stamp holds
+# the lock's hash of the last successful `npm ci`: nothing to do while it matches.
+mcap_dir="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)/tests/mcap"
+if [[ -f "$mcap_dir/package-lock.json" ]]; then
+  stamp="$mcap_dir/node_modules/.install-deps-stamp"
+  lock_hash="$(sha256sum "$mcap_dir/package-lock.json" | cut -d' ' -f1)"
+  if [[ "$(cat "$stamp" 2>/dev/null)" != "$lock_hash" ]]; then
+    echo "install-deps: npm ci --prefix tests/mcap"
+    npm ci --prefix "$mcap_dir" --no-audit --no-fund
+    echo "$lock_hash" >"$stamp"
+  fi
+fi
