@@ -54,6 +54,9 @@ command -v node >/dev/null || packages+=(nodejs)
 command -v npm >/dev/null || packages+=(npm)
 if [[ " $* " == *" --with-training "* ]]; then
   packages+=(python3-torch)
+  # Issue 23: tools/fall/mcap.py reads the walkers' zstd-chunked MCAP recordings
+  # (train_fall.py --recordings, make sim-recordings / train-recordings).
+  packages+=(python3-zstandard)
 fi
 # `make latency` (tools/latency_compare.py): cyclictest beside walkerd's own loop.
 if [[ " $* " == *" --with-latency "* ]]; then

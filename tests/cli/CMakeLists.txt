@@ -792,3 +792,13 @@ add_test(NAME cli.fall_caution_threshold_above_the_models_guard_exits_2_naming_b
                  "fall.caution_threshold \\(0.999\\) must be below fall.guard_threshold \\([0-9.]+, the model file's\\)" --
                  $<TARGET_FILE:walkerd> --config ${CFG} --sim --fast --duration 1
                  --set fall.caution_threshold=0.999)
+
+# --- Issue 23: the trainer's MCAP reader and the recordings as fall-model trials -----------------
+# tools/fall/mcap.py and tools/fall/recordings.py on files the script writes itself: values read
+# back, a file cut off mid-chunk read up to its last complete chunk with the offset, a flipped
+# byte and a bad opcode raised at their offsets; the mounting undone, 400 Hz → the 20 ms model
+# steps, the impact found after a fall mark, a near-fall cut out, an unmarked recording negatives
+# only (and saying so), the subject split. Under a second; skipped (77) without numpy.
+add_test(NAME cli.fall_mcap_reader_and_recordings
+         COMMAND /usr/bin/python3 ${PROJECT_SOURCE_DIR}/tests/fall/recordings_checks.py)
+set_tests_properties(cli.fall_mcap_reader_and_recordings PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 60)
