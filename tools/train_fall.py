@@ -14,6 +14,14 @@ and CAUTION's operating points there by the product rule (fall/tiers.py), report
 test subjects once (fall/report.py), and exports the model file (format 3, fall/modelfile.py)
 and the C++ test vectors (fall/vectors.py). Seeds are fixed and torch runs single-threaded, so a
 rerun on the same data gives the same file however many members ran at once.
+
+    /usr/bin/python3 tools/train_fall.py --recordings DIR        (= make train-recordings)
+
+adds the walkers' own MCAP recordings under DIR (fall/recordings.py: the raw IMU in the body
+frame, the therapist's marks as labels, each recording's subject (walker, patient) in its split)
+to SisFall's trials and reports the validation (and test) figures per source. Such a run writes
+into build/fall-train-recordings/ — the model, its vectors, the report — and never over
+config/fall_model.bin or tests/data/fall/ unless --model-out / --vectors-out say so.
 """
 from __future__ import annotations
 
@@ -29,7 +37,7 @@ import torch
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 from fall import alarm, calibration, features, modelfile, tiers, vectors  # noqa: E402
-from fall.dataset import MODEL_RATE_HZ, STEP_NS, log, prepare  # noqa: E402
+from fall.dataset import MODEL_RATE_HZ, STEP_NS, log, prepare, source_of  # noqa: E402
 from fall.model import FallEnsemble, FallNet  # noqa: E402
 from fall.report import (calibration_report, choose_points, fmt, fmt_points, labelled_steps,  # noqa: E402
                          per_type, point_summary)
@@ -76,9 +84,16 @@ def train_members(args, data: dict, root: str) -> list[dict]:
 def parse_args(root: str):
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--data", default=os.path.join(root, "..", "shared", "data", "sisfall"))
-    ap.add_argument("--model-out", default=os.path.join(root, "config", "fall_model.bin"))
-    ap.add_argument("--vectors-out", default=os.path.join(root, "tests", "data", "fall"))
-    ap.add_argument("--report", default=os.path.join(root, "build", "fall-train", "report.json"))
+    ap.add_argument("--recordings", metavar="DIR",
+                    help="the walkers' MCAP recordings (*.mcap under DIR) trained on with "
+                         "SisFall (fall/recordings.py); the outputs then default to "
+                         "build/fall-train-recordings/, never the shipped model")
+    ap.add_argument("--model-out", help="default config/fall_model.bin; with --recordings "
+                                        "build/fall-train-recordings/fall_model.bin")
+    ap.add_argument("--vectors-out", help="default tests/data/fall; with --recordings "
+                                          "build/fall-train-recordings/vectors")
+    ap.add_argument("--report", help="default build/fall-train/report.json; with --recordings "
+                                     "build/fall-train-recordings/report.json")
     ap.add_argument("--cache", default=os.path.join(root, "build", "fall-train", "cache"))
     ap.add_argument("--epochs", type=int, default=50)
     ap.add_argument("--seed", type=int, default=1, help="the first member's seed")
@@ -132,7 +147,46 @@ def parse_args(root: str):
     ap.add_argument("--no-test", action="store_true",
                     help="leave the test subjects unevaluated (comparison runs: the test subjects "
                          "are evaluated once, on the model finally chosen)")
-    return ap.parse_args()
+    args = ap.parse_args()
+    # The shipped model and its test vectors are written only by a SisFall-only run, or where
+    # --model-out / --vectors-out name them: a run with recordings keeps to its own folder.
+    out = os.path.join(root, "build", "fall-train-recordings" if args.recordings else "fall-train")
+    if args.model_out is None:
+        args.model_out = os.path.join(out, "fall_model.bin") if args.recordings else \
+            os.path.join(root, "config", "fall_model.bin")
+    if args.vectors_out is None:
+        args.vectors_out = os.path.join(out, "vectors") if args.recordings else \
+            os.path.join(root, "tests", "data", "fall")
+    if args.report is None:
+        args.report = os.path.join(out, "report.json")
+    return args
+
+
+def per_source(trials, probs, points) -> dict:
+    """Both tiers' totals at the chosen points, SisFall's trials and the recordings' apart."""
+    out = {}
+    for src in ("sisfall", "recordings"):
+        idx = [i for i, t in enumerate(trials) if source_of(t) == src]
+        if not idx:
+            out[src] = None
+            continue
+        sub = [trials[i] for i in idx]
+        r = tiers.at_points(sub, [probs[i] for i in idx], points, STEP_NS, MODEL_RATE_HZ)
+        r["subjects"] = sorted({t["subject"] for t in sub})
+        out[src] = r
+    return out
+
+
+def log_per_source(name: str, figures: dict) -> None:
+    for src, label in (("sisfall", "SisFall"), ("recordings", "recordings")):
+        r = figures[src]
+        if r is None:
+            log(f"{name} {label}: no trials")
+            continue
+        g = r["guard"]
+        what = f"{len(r['subjects'])} subjects, {g['trials']} trials, {g['falls']} falls" + \
+            ("" if g["falls"] else " (no falls: sensitivity and lead undefined)")
+        log(f"{name} {label} ({what}): FALL_GUARD {fmt(g)}; CAUTION {fmt(r['caution'])}")
 
 
 def load_members(path: str, args) -> list[dict]:
@@ -204,6 +258,10 @@ def combine(args, data: dict, members: list[dict]) -> int:
     if points["guard"] is None or points["caution"] is None:
         log("no admissible operating point for a tier: nothing exported")
         return 1
+    with_recordings = "recordings" in data
+    if with_recordings:
+        val_sources = per_source(val, val_probs, points)
+        log_per_source("VALIDATION", val_sources)
     on = {k: alarm.steps_for(points[k]["debounce_s"], MODEL_RATE_HZ) for k in ("guard", "caution")}
     report = {"split": {k: sorted({t["subject"] for t in v}) for k, v in split.items()},
               "members": [{"seed": m["seed"], "epoch": m["epoch"], "history": m["history"]}
@@ -214,6 +272,9 @@ def combine(args, data: dict, members: list[dict]) -> int:
               "tradeoff": points["guard_grid"], "caution_tradeoff": points["caution_grid"],
               "validation_per_type": per_type(val, val_probs, points["guard"]["threshold"],
                                               on["guard"])}
+    if with_recordings:
+        report["validation_per_source"] = val_sources
+        report["recordings"] = data["recordings"]
     if test and not args.no_test:
         test_probs = probabilities(logits_for(ensemble, [t["x"] for t in test], mean, std,
                                               args.features))
@@ -225,6 +286,9 @@ def combine(args, data: dict, members: list[dict]) -> int:
         log(f"TEST ({','.join(report['split']['test'])}): FALL_GUARD "
             f"{fmt(report['test']['guard'])}; CAUTION {fmt(report['test']['caution'])}; "
             f"ECE {report['test_ece']:.4f}")
+        if with_recordings:
+            report["test_per_source"] = per_source(test, test_probs, points)
+            log_per_source("TEST", report["test_per_source"])
     os.makedirs(os.path.dirname(os.path.abspath(args.report)), exist_ok=True)
     with open(args.report, "w") as f:
         json.dump(report, f, indent=1)
@@ -255,6 +319,16 @@ def combine(args, data: dict, members: list[dict]) -> int:
                                    ("precision", "sensitivity", "specificity", "f1",
                                     "lead_time_s")} for k in ("guard", "caution")},
                 "units": "acc m/s^2, gyro rad/s, body frame x fwd y left z up"}
+    if with_recordings:
+        used = [r for r in data["recordings"] if r.get("trials")]
+        metadata["dataset"] += (f" + {len(used)} walker recordings (MCAP, "
+                                f"{sum(r['trials'] for r in used)} trials, "
+                                f"{sum(r['falls'] for r in used)} falls)")
+        metadata["validation_per_source"] = {
+            src: None if r is None else {k: {q: r[k][q] for q in ("trials", "falls", "precision",
+                                                                  "sensitivity", "specificity")}
+                                         for k in ("guard", "caution")}
+            for src, r in val_sources.items()}
     modelfile.write(args.model_out, ensemble, MODEL_RATE_HZ, mean, std, alarms["guard"],
                     alarms["caution"], metadata)
     log(f"model: {args.model_out} ({os.path.getsize(args.model_out)} bytes)")

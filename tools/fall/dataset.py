@@ -120,21 +120,45 @@ def model_inputs(xb: np.ndarray, feature_set: int) -> np.ndarray:
     return features.features(xb, MODEL_RATE_HZ) if feature_set else xb
 
 
+def source_of(trial: dict) -> str:
+    """"sisfall", or "recordings" for a walker's own recording (recordings.py)."""
+    return trial.get("source", "sisfall")
+
+
 def prepare(args) -> dict:
-    """The data, split by subject, the normalisation and the labels: the same for every member."""
+    """The data, split by subject, the normalisation and the labels: the same for every member.
+
+    With `args.recordings` (train_fall.py --recordings DIR) the walkers' recordings join
+    SisFall's trials, each in the split recordings.split_of() gave its subject."""
     subjects = set(args.subjects.split(",")) if args.subjects else None
     trials = load_dataset(args.data, args.cache, subjects)
+    summaries = None
+    if getattr(args, "recordings", None):
+        from . import recordings
+        rec_trials, summaries = recordings.load(args.recordings, report=log)
+        trials = trials + rec_trials
     split = {"train": [], "validation": [], "test": []}
     for t in trials:
-        s = "validation" if t["subject"] in VALIDATION else "test" if t["subject"] in TEST \
-            else "train"
+        if "split" in t:
+            s = t["split"]
+        else:
+            s = "validation" if t["subject"] in VALIDATION else "test" if t["subject"] in TEST \
+                else "train"
         split[s].append(t)
     for name, ts in split.items():
         subj = sorted({t["subject"] for t in ts})
         log(f"split {name}: {len(subj)} subjects {','.join(subj)}; {len(ts)} trials, "
             f"{sum(t['fall'] for t in ts)} falls, {sum(len(t['x']) for t in ts)} steps")
+        if summaries is not None:
+            for src in ("sisfall", "recordings"):
+                st = [t for t in ts if source_of(t) == src]
+                log(f"  {src}: {len({t['subject'] for t in st})} subjects, {len(st)} trials, "
+                    f"{sum(t['fall'] for t in st)} falls")
     train = split["train"]
     allx = np.concatenate([model_inputs(t["x"][None], args.features)[0] for t in train]) \
         if train else np.zeros((1, features.CHANNELS))
     mean, std = modelfile.stored_normalisation(allx.mean(axis=0), allx.std(axis=0))
-    return {"split": split, "mean": mean, "std": std, "channels": allx.shape[1]}
+    out = {"split": split, "mean": mean, "std": std, "channels": allx.shape[1]}
+    if summaries is not None:
+        out["recordings"] = summaries
+    return out
