@@ -114,6 +114,31 @@ train:
 	$(PYTHON) tools/plot_fall_tradeoff.py build/fall-train/report.json -o build/fall-train/fall \
 	  --markdown build/fall-train/tradeoff.md
 
+# Issue 23: the walkers' own recordings in the fall model's training (docs/fall_predictor.md,
+# "Retraining on the walkers' own recordings"). sim-recordings: SIM_TRIALS MCAP recordings made
+# by `walkerd --sim` playing SisFall trials (training and validation subjects, falls and
+# activities) as the chest IMU, with `walkerctl mark` marks, in $(RECORDINGS) (a few minutes).
+# train-recordings: a short retraining on RECORDINGS (any folder of *.mcap) together with SisFall
+# — one member, a few epochs — printing the validation figures per source (SisFall, recordings);
+# its model, vectors and report go to build/fall-train-recordings/, never config/fall_model.bin.
+# Neither is part of `make test`.
+RECORDINGS ?= $(BUILD)/sim-recordings
+SIM_TRIALS ?= 16
+RECORDINGS_EPOCHS ?= 6
+.PHONY: sim-recordings train-recordings
+sim-recordings: build
+	@tools/install-deps.sh --with-training
+	$(PYTHON) tools/make_sim_recordings.py $(RECORDINGS) --trials $(SIM_TRIALS) \
+	  --walkerd $(BUILD)/bin/walkerd --walkerctl $(BUILD)/bin/walkerctl --config $(CONFIG) \
+	  --data $(SISFALL)
+train-recordings:
+	@tools/install-deps.sh --with-training
+	nice -n 10 $(PYTHON) tools/train_fall.py --data $(SISFALL) --recordings $(RECORDINGS) \
+	  --epochs $(RECORDINGS_EPOCHS) --members 1 --jobs 1 --validate-from 2 --validate-every 2 \
+	  --no-test --report build/fall-train-recordings/report.json \
+	  --model-out build/fall-train-recordings/fall_model.bin \
+	  --vectors-out build/fall-train-recordings/vectors
+
 # The fuzzers' long runs (docs/fuzzing.md): 1,000,000 executions each (FUZZ_RUNS), corpus kept
 # in $(FUZZ_BUILD)/corpus/, execs and coverage per fuzzer in $(FUZZ_BUILD)/fuzz-summary.txt.
 FUZZ_RUNS ?= 1000000
