@@ -46,6 +46,8 @@ packages=(
   # Issue 23: tests/mcap/render_page.mjs renders `walkerctl report`'s page in headless Chromium
   # (playwright-core drives Debian's /usr/bin/chromium; no browser is ever downloaded).
   chromium
+  # Issue 23: MCAP recordings' chunks are zstd-compressed (libzstd, src/app/mcap_writer.cpp).
+  libzstd-dev
 )
 # Issue 23: tests/mcap (the independent MCAP reader @mcap/core, render_page.mjs) runs on Node.js
 # and npm. Debian's nodejs and npm only where no `node`/`npm` is on PATH: a Node.js installed

@@ -16,3 +16,5 @@ target_link_libraries(walker_app PRIVATE PkgConfig::SYSTEMD)
 # MCAP recordings' chunks are zstd-compressed (libzstd; mcap_writer.cpp, mcap_reader.cpp).
 pkg_check_modules(ZSTD REQUIRED IMPORTED_TARGET libzstd)
 target_link_libraries(walker_app PRIVATE PkgConfig::ZSTD)
+# The recordings' metadata names the software that wrote them (recording_metadata.cpp).
+target_compile_definitions(walker_app PRIVATE WALKER_VERSION="${PROJECT_VERSION}")

@@ -275,6 +275,32 @@ void processKeys(Builder& b) {
           "folder of walkerd.prom (\"\" = none); missing or not writable: one warning, the "
           "failed writes counted");
   m.key("interval_s", &M::interval_s).closed(0.1, 3600.0).unit("s").doc("how often it is written");
+
+  using Rec = RecordingConfig;
+  b.section("daemon.recording",
+            "MCAP recordings (docs/telemetry.md): every cycle, every raw IMU sample, the "
+            "supervisor's events, the operator's commands, reloads and marks, for Foxglove, "
+            "PlotJuggler, `walkerctl report` and tools/train_fall.py --recordings. On a walker "
+            "walkerd records into dir unless daemon.telemetry_file names a file.");
+  auto rec = b.keysOf([](auto& c) -> auto& { return c.daemon.recording; });
+  rec.key("dir", &Rec::dir)
+      .path()
+      .doc(
+          "folder of the recordings (\"\" = none; the unit's StateDirectory); missing or not "
+          "writable: one warning, and the walker runs without recording");
+  rec.key("max_file_mib", &Rec::max_file_mib)
+      .closed(1, 65536)
+      .unit("MiB")
+      .doc("a file is closed and the next begun at this size");
+  rec.key("max_file_s", &Rec::max_file_s).closed(10, 86400).unit("s").doc("... or after this long");
+  rec.key("quota_mib", &Rec::quota_mib)
+      .closed(1, 16777216)
+      .unit("MiB")
+      .doc("the oldest recordings are removed (counted, logged) to keep dir under this");
+  rec.key("zstd_level", &Rec::zstd_level).closed(1, 19).doc("chunk compression (zstd's level)");
+  rec.key("walker_id", &Rec::walker_id).doc("this walker's name in the recordings (\"\" = the host's)");
+  rec.key("patient_id", &Rec::patient_id)
+      .doc("who walks: the recordings' patient (the trainer splits by it; \"\" = unknown)");
 }
 
 }  // namespace

@@ -183,6 +183,20 @@ void sensorKeys(Builder& b) {
       .doc("the IMU's own attitude filter");
 }
 
+void playbackKeys(Builder& b) {
+  using P = SimPlaybackConfig;
+  b.section("sim.playback",
+            "walkerd --sim only: one SisFall trial as the chest IMU, after the subject's own "
+            "walking (docs/simulator.md, \"Recorded patients\"); everything else simulated. "
+            "make sim-recordings uses it to make recordings from real falls.");
+  auto p = b.keysOf([](auto& c) -> auto& { return c.playback; });
+  p.key("data", &P::data).path().doc("the SisFall folder (\"\" = the synthetic IMU)");
+  p.key("subject", &P::subject).doc("e.g. \"SA04\" (any SisFall subject)");
+  p.key("activity", &P::activity).doc("e.g. \"F01\" (a fall) or \"D07\" (an activity)");
+  p.key("trial", &P::trial).closed(1, 99).doc("its trial number (R01 = 1)");
+  p.key("walk_s", &P::walk_s).closed(1.0, 600.0).unit("s").doc("the walking played before it");
+}
+
 }  // namespace
 
 void addSimKeys(Builder& b) {
@@ -191,6 +205,7 @@ void addSimKeys(Builder& b) {
   patientKeys(b);
   incoordinationKeys(b);
   sensorKeys(b);
+  playbackKeys(b);
 }
 
 }  // namespace walker::app::table

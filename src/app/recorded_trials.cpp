@@ -1,4 +1,5 @@
 #include "walker/app/recorded_trials.hpp"
+#include "walker/app/walker_config.hpp"
 
 #include <algorithm>
 #include <cmath>
@@ -153,8 +154,9 @@ std::vector<RecordedCase> loadRecordedCases(const std::string& dir,
       throw std::invalid_argument("trial \"" + code +
                                   "\" is not a SisFall activity code such as F01 or D07");
   const std::vector<std::string> subs = subjects.empty() ? recordedSubjects() : subjects;
-  for (const auto& s : subs)
-    if (auto p = recordedSubjectProblem(s); !p.empty()) throw std::invalid_argument(p);
+  if (!playback.any_subject)
+    for (const auto& s : subs)
+      if (auto p = recordedSubjectProblem(s); !p.empty()) throw std::invalid_argument(p);
   auto wanted = [&](const std::string& activity) {
     return trials.empty() || contains(trials, activity);
   };
@@ -242,6 +244,28 @@ std::vector<RecordedCase> loadRecordedCases(const std::string& dir,
     }
   }
   return out;
+}
+
+std::optional<RecordedCase> applyPlayback(WalkerConfig& config) {
+  const SimPlaybackConfig& p = config.playback;
+  if (p.data.empty()) return std::nullopt;
+  RecordedPlayback playback;
+  playback.body_from_sensor = config.fall.predictorConfig().body_from_sensor;
+  playback.imu_rate_hz = config.sim.sensors.imu.rate_hz;
+  playback.any_subject = true;
+  std::string notes;
+  int skipped = 0;
+  std::vector<RecordedCase> cases =
+      loadRecordedCases(p.data, {p.subject}, {p.activity}, p.walk_s,
+                        [&](const std::string& n) { notes += "; " + n; }, skipped, playback);
+  for (RecordedCase& c : cases)
+    if (c.trial == p.trial) {
+      applyRecorded(c, config.sim);
+      return std::move(c);
+    }
+  throw std::invalid_argument("sim.playback: no usable trial " + p.activity + " R" +
+                              (p.trial < 10 ? "0" : "") + std::to_string(p.trial) + " of " +
+                              p.subject + " under " + p.data + notes);
 }
 
 void applyRecorded(const RecordedCase& c, sim::SimParams& sim) {

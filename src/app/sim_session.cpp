@@ -5,6 +5,7 @@
 
 #include "walker/app/csv_record.hpp"
 #include "walker/app/psr_reestimator.hpp"
+#include "walker/app/recording_metadata.hpp"
 #include "walker/app/telemetry_file.hpp"
 #include "walker/hal/sim_hal.hpp"
 #include "walker/hal/slcan_bus.hpp"
@@ -82,7 +83,9 @@ SimSession::SimSession(const WalkerConfig& config, const std::string& config_pat
   observer_ = std::make_unique<sim::TruthObserver>(hal_->devices().walker(), cycle_->prescription(),
                                                    cycle_->periodS(), options.settle_s);
   if (!options.telemetry_file.empty()) {
-    pipeline_->telemetry = openTelemetryFile(options.telemetry_file);
+    TelemetryFileOptions to;
+    to.metadata = recordingMetadata(config, {"sim", config_path, options.playback});
+    pipeline_->telemetry = openTelemetryFile(options.telemetry_file, std::move(to));
     pipeline_->truth =
         std::make_unique<CsvRecordWriter<sim::TruthRecord>>(truthPathFor(options.telemetry_file));
   }
@@ -93,6 +96,10 @@ SimSession::SimSession(const WalkerConfig& config, const std::string& config_pat
 }
 
 SimSession::~SimSession() = default;
+
+TelemetryFileWriter* SimSession::telemetry() noexcept {
+  return pipeline_->telemetry.get();
+}
 
 const sim::SimulatedWalker& SimSession::walker() const noexcept {
   return hal_->devices().walker();

@@ -78,6 +78,19 @@ struct MetricsConfig {
   double interval_s = 5.0;  // written every this many seconds
 };
 
+/// [daemon.recording]: the MCAP recordings a walker keeps (docs/telemetry.md, "MCAP recordings"),
+/// rotated by size and time, the folder held under a quota.
+struct RecordingConfig {
+  // Where they go on a walker when daemon.telemetry_file is "" ("" = none): the StateDirectory.
+  std::string dir = "/var/lib/walkerd/recordings";
+  int max_file_mib = 256;  // a file is closed and the next one begun at this size ...
+  int max_file_s = 3600;   // ... or after this long
+  int quota_mib = 4096;    // the oldest files are removed to keep the folder under this
+  int zstd_level = 3;
+  std::string walker_id;   // "" = the host's name
+  std::string patient_id;  // who walks (the trainer's subject split); "" = unknown
+};
+
 struct DaemonConfig {
   std::string telemetry_file;  // "" = none; relative paths from the configuration's folder
   // The crash-proof ring of the last records on tmpfs (app/flight_recorder.hpp); "" = none;
@@ -94,6 +107,7 @@ struct DaemonConfig {
   bool fault_injection = false;
   RealtimeConfig realtime;
   MetricsConfig metrics;
+  RecordingConfig recording;
 };
 
 }  // namespace walker::app

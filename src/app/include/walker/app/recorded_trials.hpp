@@ -6,6 +6,7 @@
 // a training subject would score the model on what it learnt.
 #include <cstdint>
 #include <memory>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -39,6 +40,9 @@ struct RecordedCase {
 struct RecordedPlayback {
   Mat3 body_from_sensor = Mat3::Identity();
   double imu_rate_hz = 400.0;
+  /// Any SisFall subject, the fall model's training subjects too: for making recordings to
+  /// train on ([sim.playback]), never for evaluating the model (the recorded scenario).
+  bool any_subject = false;
 };
 
 /// The rotation from SisFall's belt-sensor axes into the walker's IMU sensor frame:
@@ -81,5 +85,11 @@ std::vector<RecordedCase> loadRecordedCases(const std::string& dir,
 /// onset_s/impact_s; kNone for an activity) instead of a drawn one, the synthetic incoordination
 /// off. The track's rate must be sim.sensors.imu.rate_hz (SimParams::validate says so).
 void applyRecorded(const RecordedCase& c, sim::SimParams& sim);
+
+struct WalkerConfig;
+/// [sim.playback] (walkerd --sim): loads its one trial (any subject) and applies it to
+/// config.sim; nullopt when [sim.playback] is off. Throws std::invalid_argument naming the key
+/// when the trial is not there or cannot be used.
+std::optional<RecordedCase> applyPlayback(WalkerConfig& config);
 
 }  // namespace walker::app

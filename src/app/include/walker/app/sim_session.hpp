@@ -28,6 +28,9 @@ class SlcanBus;
 
 namespace walker::app {
 
+class TelemetryFileWriter;
+struct RecordedCase;
+
 struct SessionEvent {
   enum class Kind : std::uint8_t { kTransition, kRefused, kFallOnset, kLearned };
   Kind kind = Kind::kTransition;
@@ -53,6 +56,8 @@ struct SimSessionOptions {
   /// Measures the loop's compute time (nullptr: CLOCK_MONOTONIC, as the daemon does). The soak
   /// can time in thread CPU time instead, which a preempting neighbour does not inflate.
   hal::Clock* compute_timer = nullptr;
+  /// [sim.playback]'s trial, for the recording's metadata (walkerd --sim); nullptr: none.
+  const RecordedCase* playback = nullptr;
   /// After every cycle, with the daemon's output and the simulator's truth (scenario figures).
   CycleCallback on_cycle;
 };
@@ -94,6 +99,10 @@ class SimSession {
   const hal::WitMotionImu& imu() const noexcept { return *imu_; }
   const hal::UdpSpeedSource& speed() const noexcept { return *speed_; }
   const hal::DriveLink& drives() const noexcept { return *drives_; }
+  /// The telemetry file being written (nullptr: none, or after finish()): walkerd --sim's
+  /// control thread adds its commands and marks to it (TelemetryFileWriter::note is
+  /// thread-safe).
+  TelemetryFileWriter* telemetry() noexcept;
   double periodS() const noexcept { return cycle_->periodS(); }
 
  private:

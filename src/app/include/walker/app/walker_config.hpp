@@ -60,6 +60,16 @@ struct MismatchConfig {
   double cog_direction_offset_rad = 0.0;
 };
 
+/// [sim.playback]: `walkerd --sim` plays one SisFall trial as the chest IMU (the `recorded`
+/// scenario's playback, docs/simulator.md), e.g. to make recordings from real falls.
+struct SimPlaybackConfig {
+  std::string data;        // the SisFall folder ("" = the synthetic IMU)
+  std::string subject;     // "SA04"
+  std::string activity;    // "F01" … "D19"
+  int trial = 1;           // R01 …
+  double walk_s = 20.0;    // the subject's own walking before the event trial
+};
+
 struct WalkerConfig {
   model::RobotParams robot;
   control::ForceLimits limits;
@@ -69,6 +79,7 @@ struct WalkerConfig {
   control::MpcParams mpc;
   MismatchConfig mismatch;
   sim::SimParams sim;  // sim.plant.body is derived from robot + mismatch by loadConfig
+  SimPlaybackConfig playback;
   ActiveConfig active;
   PsrConfig psr;    // [psr]: PSR velocity prediction (psr_config.hpp)
   FallConfig fall;  // [fall]: the fall predictor's model file and IMU mounting
