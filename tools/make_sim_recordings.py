@@ -6,15 +6,19 @@ fall_predictor.md, "Retraining on the walkers' own recordings").
     /usr/bin/python3 tools/make_sim_recordings.py build/sim-recordings [--trials 16]
         [--walkerd build/bin/walkerd --walkerctl build/bin/walkerctl] [--data ../shared/data/sisfall]
 
-Per recording, one SisFall trial of one subject: the trial's .txt and the subject's walking
-trial (D01 R01; else its first D01, else D02 — as the `recorded` scenario picks it) are written
-under OUT_DIR/sisfall/SUBJECT/, then
+Per recording, one SisFall trial of one subject:
 
     walkerd --config CONFIG --sim --fast --duration S --telemetry OUT_DIR/NAME.mcap
-            --control-socket OUT_DIR/NAME.sock --set sim.recorded_trial="…txt"
-            --set sim.recorded_walk_s=WALK --set recording.walker_id="…"
-            --set recording.patient_id="SUBJECT" [--set fall.axis_map=… fall.mount_rpy_rad=…]
+            --control-socket OUT_DIR/NAME.sock
+            --set sim.playback.data="SISFALL" --set sim.playback.subject="SA04"
+            --set sim.playback.activity="F05" --set sim.playback.trial=2
+            --set sim.playback.walk_s=WALK
+            --set daemon.recording.walker_id="…" --set daemon.recording.patient_id="SA04"
+            --set fall.axis_map=… --set fall.mount_rpy_rad=…
 
+(a build with `sim.recorded_trial` / `sim.recorded_walk_s` / `recording.*` instead — the first
+form of the contract — gets those, with the trial's .txt and the subject's walking trial written
+under OUT_DIR/sisfall/SUBJECT/; `walkerctl config defaults` says which)
 plays `WALK` s of the subject's walking, then the trial (docs/simulator.md, "Recorded
 patients"), for S = WALK + the trial + 2 s; while it runs
 
@@ -204,9 +208,10 @@ def run_case(case: dict, args, out_dir: str) -> dict:
     t = case["trial"]
     name = f"{case['index']:02d}_{t.subject}_{t.activity}_R{t.trial:02d}"
     trial_txt = os.path.join(out_dir, "sisfall", t.subject, t.file)
-    walk_txt = os.path.join(out_dir, "sisfall", t.subject, case["walk"].file)
-    write_trial_text(t, trial_txt)
-    write_trial_text(case["walk"], walk_txt)
+    if not args.keys["playback"]:
+        write_trial_text(t, trial_txt)
+        write_trial_text(case["walk"], os.path.join(out_dir, "sisfall", t.subject,
+                                                    case["walk"].file))
     label, at_s, duration = mark_times(case, args.walk_s)
     axis_map, rpy = MOUNTINGS[case["index"] % len(MOUNTINGS)]
     rec = os.path.join(out_dir, name + ".mcap")
@@ -215,12 +220,18 @@ def run_case(case: dict, args, out_dir: str) -> dict:
     for p in (rec, sock):
         if os.path.exists(p):
             os.remove(p)
+    if args.keys["playback"]:  # [sim.playback]: the trial by subject, activity and number
+        play = [f'sim.playback.data="{os.path.abspath(args.data)}"',
+                f'sim.playback.subject="{t.subject}"', f'sim.playback.activity="{t.activity}"',
+                f"sim.playback.trial={t.trial}", f"sim.playback.walk_s={args.walk_s}"]
+    else:  # sim.recorded_trial: the trial's own .txt
+        play = [f'sim.recorded_trial="{os.path.abspath(trial_txt)}"',
+                f"sim.recorded_walk_s={args.walk_s}"]
+    ids = args.keys["recording"]
+    play += [f'{ids}.walker_id="{args.walker_id}"', f'{ids}.patient_id="{t.subject}"']
     cmd = [args.walkerd, "--config", args.config, "--sim", "--duration", f"{duration:.3f}",
            "--telemetry", rec, "--control-socket", sock,
-           "--set", f'sim.recorded_trial="{os.path.abspath(trial_txt)}"',
-           "--set", f"sim.recorded_walk_s={args.walk_s}",
-           "--set", f'recording.walker_id="{args.walker_id}"',
-           "--set", f'recording.patient_id="{t.subject}"',
+           *[a for kv in play for a in ("--set", kv)],
            "--set", f'fall.axis_map="{axis_map}"',
            "--set", f"fall.mount_rpy_rad=[{', '.join(repr(v) for v in rpy)}]",
            "--set", "supervisor.auto_arm=true", "--set", 'supervisor.start_mode="track"']
@@ -251,12 +262,18 @@ def run_case(case: dict, args, out_dir: str) -> dict:
             rc = proc.wait()
     res["walkerd_rc"] = rc
     res["mark_reply"] = mark_out
-    problems = []
+    problems: list[str] = []
     if rc != 0:
         problems.append(f"walkerd exited {rc} (see {log_path})")
     try:
         f = mcap.read(rec, topics={"/walker/imu", "/walker/marks"})
         res["imu_samples"] = len(f.topic("/walker/imu"))
+        played = f.metadata.get("sim_playback", {})
+        if t.is_fall and "onset_s" in played:  # walkerd's own onset beside this twin's
+            res["walkerd_onset_s"] = float(played["onset_s"])
+            if abs(res["walkerd_onset_s"] - at_s) > 0.003:
+                problems.append(f"walkerd's onset {played['onset_s']} s, this script's "
+                                f"{at_s:.3f} s")
         marks = [m.data for m in f.topic("/walker/marks")]
         res["marks_recorded"] = marks
         if not res["imu_samples"]:
@@ -271,6 +288,15 @@ def run_case(case: dict, args, out_dir: str) -> dict:
         problems.append(str(e))
     res["problems"] = problems
     return res
+
+
+def config_keys(walkerctl: str, config: str) -> dict:
+    """Which keys this build has: [sim.playback] (subject, activity, trial) or sim.recorded_trial
+    (a .txt), and where the recording's walker and patient ids live."""
+    r = subprocess.run([walkerctl, "config", "defaults"], capture_output=True, text=True)
+    text = r.stdout
+    return {"playback": "[sim.playback]" in text,
+            "recording": "daemon.recording" if "[daemon.recording]" in text else "recording"}
 
 
 def main() -> int:
@@ -293,6 +319,7 @@ def main() -> int:
         if not os.access(prog, os.X_OK):
             print(f"make_sim_recordings: {prog} not found (build first)", file=sys.stderr)
             return 2
+    args.keys = config_keys(args.walkerctl, args.config)
     out_dir = os.path.abspath(args.out_dir)
     os.makedirs(out_dir, exist_ok=True)
     shutil.rmtree(os.path.join(out_dir, "sisfall"), ignore_errors=True)
