@@ -1,6 +1,8 @@
 #include "walker/app/control_protocol.hpp"
 
+#include <algorithm>
 #include <array>
+#include <cstdlib>
 #include <cstdio>
 #include <vector>
 
@@ -29,11 +31,15 @@ constexpr std::array<CommandEntry, kControlCommandCount> kCommands = {{
     // Injected faults stop the walker (docs/daemon.md, "Fault injection"): the control group's.
     {ControlCommand::kInjectQpFailure, "inject qp-failure", true},
     {ControlCommand::kInjectOverrun, "inject overrun", true},
+    // A mark changes no motion: anyone who may connect may mark (the socket is 0660).
+    {ControlCommand::kMarkFall, "mark fall", false},
+    {ControlCommand::kMarkNearFall, "mark near-fall", false},
+    {ControlCommand::kMarkNoFall, "mark no-fall", false},
 }};
 
 constexpr const char* kExpected =
     "(expected status, mode track|active|stop, arm, disarm, reset-fault, telemetry, ping or "
-    "inject qp-failure|overrun N)";
+    "inject qp-failure|overrun N, mark fall|near-fall|no-fall [T])";
 
 bool isBlank(char c) noexcept {
   return c == ' ' || c == '\t';
@@ -107,6 +113,43 @@ std::optional<ControlRequest> parseInjection(const std::vector<std::string_view>
   return ControlRequest{entry->command, n};
 }
 
+/// "mark LABEL [T]" with T a time in seconds (>= 0), or why not.
+std::optional<ControlRequest> parseMark(const std::vector<std::string_view>& words,
+                                        std::string& error) {
+  if (words.size() == 1) {
+    error = "\"mark\" needs fall, near-fall or no-fall";
+    return std::nullopt;
+  }
+  const std::string kind = "mark " + lowerCase(words[1]);
+  const CommandEntry* entry = nullptr;
+  for (const auto& e : kCommands)
+    if (isMark(e.command) && kind == e.text) entry = &e;
+  if (entry == nullptr) {
+    error = "unknown mark " + quoted(words[1]) + " (expected fall, near-fall or no-fall)";
+    return std::nullopt;
+  }
+  if (words.size() > 3) {
+    error = quoted(entry->text) + " takes at most one time, got " +
+            std::to_string(words.size() - 2) + " arguments";
+    return std::nullopt;
+  }
+  ControlRequest r{entry->command};
+  if (words.size() == 3) {
+    // Digits with at most one point: no sign, exponent, inf or nan reach strtod.
+    const std::string t(words[2]);
+    const bool digits = !t.empty() && t.size() <= 16 &&
+                        t.find_first_not_of("0123456789.") == std::string::npos &&
+                        std::count(t.begin(), t.end(), '.') <= 1 && t != ".";
+    if (!digits) {
+      error = quoted(entry->text) + ": the time must be seconds on the recording's clock (e.g. " +
+              "12.5), got " + quoted(words[2]);
+      return std::nullopt;
+    }
+    r.at_s = std::strtod(t.c_str(), nullptr);
+  }
+  return r;
+}
+
 /// Why `words` (not a request) is wrong: the mode's argument, an extra argument, or the word.
 std::string explainUnknown(const std::vector<std::string_view>& words) {
   const std::string first = lowerCase(words[0]);
@@ -148,13 +191,15 @@ std::optional<ControlRequest> parseControlRequest(std::string_view line, std::st
     return std::nullopt;
   }
   if (lowerCase(words[0]) == "inject") return parseInjection(words, error);
+  if (lowerCase(words[0]) == "mark") return parseMark(words, error);
   std::string normalized = lowerCase(words[0]);
   for (std::size_t i = 1; i < words.size(); ++i) {
     normalized += ' ';
     normalized += lowerCase(words[i]);
   }
   for (const auto& entry : kCommands)
-    if (!takesCycles(entry.command) && std::string_view(entry.text) == normalized)
+    if (!takesCycles(entry.command) && !isMark(entry.command) &&
+        std::string_view(entry.text) == normalized)
       return ControlRequest{entry.command};
   error = explainUnknown(words);
   return std::nullopt;
@@ -164,9 +209,32 @@ bool takesCycles(ControlCommand c) noexcept {
   return c == ControlCommand::kInjectQpFailure || c == ControlCommand::kInjectOverrun;
 }
 
+bool isMark(ControlCommand c) noexcept {
+  return c == ControlCommand::kMarkFall || c == ControlCommand::kMarkNearFall ||
+         c == ControlCommand::kMarkNoFall;
+}
+
+const char* markLabel(ControlCommand c) noexcept {
+  switch (c) {
+    case ControlCommand::kMarkFall:
+      return "fall";
+    case ControlCommand::kMarkNearFall:
+      return "near-fall";
+    case ControlCommand::kMarkNoFall:
+      return "no-fall";
+    default:
+      return "";
+  }
+}
+
 std::string requestLine(const ControlRequest& r) {
   std::string line = toString(r.command);
   if (takesCycles(r.command)) line += ' ' + std::to_string(r.cycles);
+  if (isMark(r.command) && r.at_s >= 0.0) {
+    char t[32];
+    std::snprintf(t, sizeof t, " %.6f", r.at_s);
+    line += t;
+  }
   return line;
 }
 

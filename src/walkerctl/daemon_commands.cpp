@@ -6,10 +6,12 @@
 //   walkerctl mode track|active|stop               walkerctl arm | disarm | reset-fault
 //   walkerctl ping                                 walkerctl request LINE   (any request line)
 //   walkerctl inject qp-failure|overrun N          (daemon.fault_injection only; docs/daemon.md)
+//   walkerctl mark fall|near-fall|no-fall [--at T] (a label in the recording, docs/telemetry.md)
 // each with --socket, --config, --timeout, --json, before the command's name or after it
 // (global_options.cpp).
 // Exit codes: 0 ok; 1 no daemon, no reply, or an {"ok":false} reply; 2 bad usage, a
 // configuration that cannot be read, or a request the daemon refused as malformed.
+#include <cstdio>
 #include <ctime>
 #include <filesystem>
 #include <iostream>
@@ -213,6 +215,32 @@ void addDaemonCommands(CLI::App& app, Action& run) {
       return withSocket(*o, [&](const std::string& socket) {
         return requestOnce(*o, socket, "inject " + *kind + " " + std::to_string(*cycles));
       });
+    };
+  });
+
+  CLI::App* mark = app.add_subcommand(
+      "mark",
+      "mark what happened in the recording (fall, near-fall or no-fall): the label the fall "
+      "model is retrained with (tools/train_fall.py --recordings)");
+  auto label = std::make_shared<std::string>();
+  auto at = std::make_shared<double>(-1.0);
+  mark->add_option("label", *label, "fall, near-fall or no-fall")
+      ->required()
+      ->check(CLI::IsMember({"fall", "near-fall", "no-fall"}));
+  mark->add_option("--at", *at,
+                   "the moment it happened, in seconds on the recording's clock (walkerctl "
+                   "status's t_s; default: now)")
+      ->check(CLI::Range(0.0, 1e9));
+  addCommonOptions(mark, *o);
+  mark->callback([o, label, at, &run] {
+    run = [o, label, at] {
+      std::string line = "mark " + *label;
+      if (*at >= 0.0) {
+        char t[40];
+        std::snprintf(t, sizeof t, " %.6f", *at);
+        line += t;
+      }
+      return withSocket(*o, [&](const std::string& socket) { return requestOnce(*o, socket, line); });
     };
   });
 

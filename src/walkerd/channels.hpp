@@ -49,6 +49,7 @@ struct CommandReply {
 
 struct Channels {
   util::SpscQueue<telemetry::TelemetryRecord, 1024> records;  // 10 s at 100 Hz
+  util::SpscQueue<msg::ImuSample, 4096> imu;  // the raw samples for the recording: 10 s at 400 Hz
   util::SpscQueue<app::SessionEvent, 256> events;
   util::SpscQueue<CommandRequest, 64> commands;
   util::SeqLock<StatusSnapshot> status;
@@ -64,6 +65,8 @@ struct Channels {
   // for `walkerctl status`: a failing file is shown while the walker runs, not only at exit.
   std::atomic<std::uint64_t> telemetry_written{0};
   std::atomic<std::uint64_t> telemetry_lost{0};
+  // The recordings folder's files removed to keep it under its quota (housekeeping thread).
+  std::atomic<std::uint64_t> recordings_removed{0};
   // The Prometheus textfile's writes and failed writes (metrics_exporter.hpp), from the
   // housekeeping thread for `walkerctl status`; failing: the last write failed.
   std::atomic<std::uint64_t> metrics_written{0};

@@ -4,6 +4,7 @@
 #include <thread>
 
 #include "walker/app/control_protocol.hpp"
+#include "walker/app/mcap_telemetry.hpp"
 
 namespace walker::daemon {
 
@@ -62,7 +63,12 @@ std::string CommandHandler::status() const {
   }
   if (!info_.telemetry_file.empty())
     j["telemetry"] = {{"records_written", ch_.telemetry_written.load(std::memory_order_relaxed)},
-                      {"records_lost", ch_.telemetry_lost.load(std::memory_order_relaxed)}};
+                      {"records_lost", ch_.telemetry_lost.load(std::memory_order_relaxed)},
+                      {"imu_samples_lost", ch_.imu.refused()},
+                      {"file", info_.recording != nullptr ? info_.recording->currentFile()
+                                                          : info_.telemetry_file},
+                      {"recordings_removed",
+                       ch_.recordings_removed.load(std::memory_order_relaxed)}};
   if (!info_.metrics_file.empty())
     j["metrics"] = {{"textfile", info_.metrics_file},
                     {"written", ch_.metrics_written.load(std::memory_order_relaxed)},
@@ -106,6 +112,46 @@ std::string CommandHandler::inject(const app::ControlRequest& request) {
   return ask(r, name);
 }
 
+double CommandHandler::loopTime() const {
+  StatusSnapshot s;
+  for (int i = 0; i < 1000; ++i) {
+    if (ch_.status.tryLoad(s)) return s.t_s;
+    std::this_thread::yield();
+  }
+  return 0.0;
+}
+
+std::string CommandHandler::mark(const app::ControlRequest& request) {
+  const char* label = app::markLabel(request.command);
+  if (info_.recording == nullptr)
+    return app::controlErrorReply(
+        std::string("mark ") + label +
+        ": walkerd records nothing (daemon.telemetry_file and daemon.recording.dir are empty)");
+  const std::string file = info_.recording->currentFile();
+  if (!file.ends_with(".mcap") && !file.empty())
+    return app::controlErrorReply(std::string("mark ") + label + ": the recording " + file +
+                                  " has no marks channel (record as .mcap)");
+  const double now = loopTime();
+  const double at = request.at_s >= 0.0 ? request.at_s : now;
+  std::string json = R"({"t_s":)";
+  app::appendJsonNumber(json, now);
+  json += R"(,"at_s":)";
+  app::appendJsonNumber(json, at);
+  json += R"(,"label":)";
+  app::appendJsonString(json, label);
+  json += R"(,"patient_id":)";
+  app::appendJsonString(json, info_.patient_id);
+  json += '}';
+  info_.recording->note(app::RecordingNote::kMark, now, json);
+  nlohmann::ordered_json j;
+  j["ok"] = true;
+  j["mark"] = label;
+  j["at_s"] = at;
+  j["t_s"] = now;
+  j["file"] = file;
+  return j.dump();
+}
+
 std::string CommandHandler::ask(CommandRequest request, const char* name) {
   const std::uint64_t seq = ch_.next_seq.fetch_add(1);
   request.seq = seq;
@@ -116,6 +162,18 @@ std::string CommandHandler::ask(CommandRequest request, const char* name) {
   CommandReply r;
   while (std::chrono::steady_clock::now() < deadline) {
     if (ch_.reply.tryLoad(r) && r.seq == seq) {
+      if (info_.recording != nullptr && request.injection.kind == Injection::Kind::kNone) {
+        std::string json = R"({"t_s":)";
+        app::appendJsonNumber(json, r.t_s);
+        json += R"(,"seq":)" + std::to_string(seq) + R"(,"command":)";
+        app::appendJsonString(json, name);
+        json += R"(,"result":)";
+        app::appendJsonString(json, control::toString(r.result));
+        json += R"(,"refused_by":)";
+        app::appendJsonString(json, control::toString(r.refused_by));
+        json += '}';
+        info_.recording->note(app::RecordingNote::kCommand, r.t_s, std::move(json));
+      }
       if (r.result == control::CommandResult::kAccepted) {
         nlohmann::ordered_json j;
         j["ok"] = true;
@@ -148,12 +206,16 @@ std::string CommandHandler::handle(const app::ControlRequest& request,
     case app::ControlCommand::kTelemetry: {
       nlohmann::ordered_json j;
       j["ok"] = true;
-      j["file"] = info_.telemetry_file;
+      j["file"] = info_.recording != nullptr ? info_.recording->currentFile() : info_.telemetry_file;
       return j.dump();
     }
     case app::ControlCommand::kInjectQpFailure:
     case app::ControlCommand::kInjectOverrun:
       return inject(request);
+    case app::ControlCommand::kMarkFall:
+    case app::ControlCommand::kMarkNearFall:
+    case app::ControlCommand::kMarkNoFall:
+      return mark(request);
     default:
       return command(operatorCommand(request.command), app::toString(request.command));
   }

@@ -2,12 +2,15 @@
 // walkerd's answers on its control socket (docs/daemon.md, "Control socket"): status from the
 // loop's last snapshot, the telemetry file's path, and the operator's commands — queued to the
 // loop, which answers each at its next cycle with what the supervisor made of it — and, with
-// daemon.fault_injection, the injected faults (queued the same way, lock-free). Runs on the
-// control server's thread; it never touches the loop's state, only Channels.
+// daemon.fault_injection, the injected faults (queued the same way, lock-free); every operator
+// command and its answer, and the therapist's marks, go to the recording (its note(), which
+// takes a lock the loop never takes). Runs on the control server's thread; it never touches the
+// loop's state, only Channels.
 #include <string>
 
 #include "channels.hpp"
 #include "walker/app/control_server.hpp"
+#include "walker/app/telemetry_file.hpp"
 
 namespace walker::daemon {
 
@@ -20,6 +23,9 @@ struct DaemonInfo {
   std::vector<std::string> realtime_warnings;
   std::string metrics_file;      // the Prometheus textfile; "" = none
   bool fault_injection = false;  // daemon.fault_injection: `inject` is accepted
+  /// The recording the commands and marks go to (nullptr: none); set before the server starts.
+  app::TelemetryFileWriter* recording = nullptr;
+  std::string patient_id;  // daemon.recording.patient_id, for the marks
 };
 
 class CommandHandler final : public app::ControlHandler {
@@ -34,6 +40,9 @@ class CommandHandler final : public app::ControlHandler {
   std::string status() const;
   std::string command(control::OperatorCommand c, const char* name);
   std::string inject(const app::ControlRequest& request);
+  std::string mark(const app::ControlRequest& request);
+  /// The loop's time now (its last snapshot's t_s), for what is not a loop command.
+  double loopTime() const;
   /// Queues `r` to the loop and waits for its answer: the reply, or an error reply.
   std::string ask(CommandRequest r, const char* name);
 

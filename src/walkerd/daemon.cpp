@@ -23,6 +23,9 @@
 #include "walker/app/ilc_store.hpp"
 #include "walker/app/logging.hpp"
 #include "walker/app/psr_reestimator.hpp"
+#include "walker/app/recorded_trials.hpp"
+#include "walker/app/recording_folder.hpp"
+#include "walker/app/recording_metadata.hpp"
 #include "walker/app/sim_session.hpp"
 #include "walker/hal/instance_lock.hpp"
 #include "walker/hal/process_info.hpp"
@@ -250,15 +253,31 @@ std::function<void()> learningSaver(const app::WalkerConfig& c, cycle::ControlCy
   };
 }
 
-int runSimulated(const app::WalkerConfig& cfg, const DaemonOptions& o, const DaemonSettings& s) {
+int runSimulated(const app::WalkerConfig& loaded, const DaemonOptions& o,
+                 const DaemonSettings& s) {
   Run run;
+  app::WalkerConfig cfg = loaded;
+  const std::optional<app::RecordedCase> played = app::applyPlayback(cfg);
+  if (played)
+    spdlog::info("sim.playback: {} {} R{:02} ({}) as the chest IMU after {} s of walking",
+                 played->subject, played->activity, played->trial,
+                 played->fall ? "a fall" : "an activity", cfg.playback.walk_s);
   app::SimSessionOptions so;
   so.cycle = s.cycle;
   so.start = s.auto_start;
   so.telemetry_file = s.telemetry_file;
+  so.playback = played ? &*played : nullptr;
   app::SimSession session(cfg, o.config, so);
-  DaemonInfo info{
-      WALKERD_VERSION, o.config, s.telemetry_file, true, static_cast<long>(getpid()), {}, {}};
+  DaemonInfo info;
+  info.version = WALKERD_VERSION;
+  info.config = o.config;
+  info.telemetry_file = s.telemetry_file;
+  info.sim = true;
+  info.pid = static_cast<long>(getpid());
+  info.recording = session.telemetry();
+  info.patient_id = cfg.daemon.recording.patient_id.empty() && played
+                        ? played->subject
+                        : cfg.daemon.recording.patient_id;
   makeMetricsExporter(run, s, cfg, info);
   startControlServer(run, s, info);
   Housekeeping house(run.ch, {nullptr, nullptr, &run.notifier, learningSaver(cfg, session.cycle()),
@@ -316,6 +335,40 @@ std::unique_ptr<app::FlightRecorder> openFlightRecorder(const app::WalkerConfig&
   }
 }
 
+/// The walker's recording: daemon.telemetry_file (or --telemetry) when it names a file, else
+/// MCAP files in daemon.recording.dir, rotated and under its quota; none when both are "". A
+/// folder that cannot be used is one warning, and the walker runs without recording.
+std::unique_ptr<app::TelemetryFileWriter> openRecording(const app::WalkerConfig& cfg,
+                                                        const DaemonOptions& o,
+                                                        const DaemonSettings& s) {
+  auto metadata = [&cfg, &o] {
+    return app::recordingMetadata(cfg, {"devices", o.config, nullptr});
+  };
+  if (!s.telemetry_file.empty()) {
+    app::TelemetryFileOptions to;
+    to.metadata = metadata();
+    return app::openTelemetryFile(s.telemetry_file, std::move(to));
+  }
+  const app::RecordingConfig& r = cfg.daemon.recording;
+  if (r.dir.empty()) return nullptr;
+  app::RecordingFolderOptions fo;
+  fo.dir = r.dir;
+  fo.max_file_bytes = static_cast<std::uint64_t>(r.max_file_mib) << 20;
+  fo.max_file_s = r.max_file_s;
+  fo.quota_bytes = static_cast<std::uint64_t>(r.quota_mib) << 20;
+  fo.zstd_level = r.zstd_level;
+  fo.metadata = metadata;
+  try {
+    auto folder = std::make_unique<app::RecordingFolder>(std::move(fo));
+    spdlog::info("recording into {} (MCAP; a file per {} MiB or {} s, {} MiB at most)", r.dir,
+                 r.max_file_mib, r.max_file_s, r.quota_mib);
+    return folder;
+  } catch (const std::exception& e) {
+    spdlog::warn("daemon.recording.dir: {}; running without recording", e.what());
+    return nullptr;
+  }
+}
+
 int runOnDevices(const app::WalkerConfig& cfg, const DaemonOptions& o, const DaemonSettings& s) {
   // A second walkerd must not touch these devices at all: lock before opening.
   makeFolder(s.lock_dir, "daemon.lock_dir");
@@ -337,14 +390,18 @@ int runOnDevices(const app::WalkerConfig& cfg, const DaemonOptions& o, const Dae
   auto cycle = std::make_unique<cycle::ControlCycle>(app::makeCycleSetup(cfg, o.config, s.cycle));
   hal::MonotonicClock timer;
   app::ControlLoop loop(devices.loopDevices(), *cycle, timer, app::LoopOptions{cfg.loop.rate_hz});
-  std::unique_ptr<app::TelemetryFileWriter> telemetry;
-  if (!s.telemetry_file.empty()) telemetry = app::openTelemetryFile(s.telemetry_file);
+  std::unique_ptr<app::TelemetryFileWriter> telemetry = openRecording(cfg, o, s);
   std::unique_ptr<app::FlightRecorder> recorder = openFlightRecorder(cfg);
   app::PsrReestimator reestimator(app::psrReestimatorOptions(cfg.psr, cfg.loop.rate_hz),
                                   run.ch.psr);
   reestimator.start();
-  DaemonInfo info{
-      WALKERD_VERSION, o.config, s.telemetry_file, false, static_cast<long>(getpid()), {}, {}};
+  DaemonInfo info;
+  info.version = WALKERD_VERSION;
+  info.config = o.config;
+  info.telemetry_file = telemetry ? telemetry->path() : "";
+  info.pid = static_cast<long>(getpid());
+  info.recording = telemetry.get();
+  info.patient_id = cfg.daemon.recording.patient_id;
   makeMetricsExporter(run, s, cfg, info);
 
   // The real-time thread: set up first (its warnings are logged from there, before the loop).
@@ -385,7 +442,7 @@ int runOnDevices(const app::WalkerConfig& cfg, const DaemonOptions& o, const Dae
     // Not before the first healthy cycle: that READY=1 is the housekeeping thread's to send.
     const bool ready = run.ch.healthy_once.load();
     if (ready) run.reload_notifier.reloading();
-    reloadConfig(o, cfg, run.ch);
+    reloadConfig(o, cfg, run.ch, telemetry.get());
     if (ready) run.reload_notifier.ready();
   });
   rt.join();

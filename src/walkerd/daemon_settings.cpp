@@ -6,6 +6,7 @@
 
 #include "walker/app/config_table.hpp"
 #include "walker/app/logging.hpp"
+#include "walker/app/mcap_telemetry.hpp"
 
 namespace walker::daemon {
 
@@ -44,19 +45,54 @@ DaemonSettings daemonSettings(const app::WalkerConfig& c, const DaemonOptions& o
   return s;
 }
 
-void reloadConfig(const DaemonOptions& o, const app::WalkerConfig& running, Channels& ch) {
+namespace {
+
+/// {"t_s":…,"result":…,"applied":[…],"needs_restart":[…],"error":…} for /walker/reloads.
+void noteReload(app::TelemetryFileWriter* recording, Channels& ch, const char* result,
+                const std::vector<std::string>& applied,
+                const std::vector<std::string>& restart, const std::string& error) {
+  if (recording == nullptr) return;
+  StatusSnapshot s;
+  const double t_s = ch.status.tryLoad(s) ? s.t_s : 0.0;
+  auto list = [](const std::vector<std::string>& keys) {
+    std::string out = "[";
+    for (const std::string& k : keys) {
+      if (out.size() > 1) out += ',';
+      app::appendJsonString(out, k);
+    }
+    return out + "]";
+  };
+  std::string json = R"({"t_s":)";
+  app::appendJsonNumber(json, t_s);
+  json += R"(,"result":)";
+  app::appendJsonString(json, result);
+  json += R"(,"applied":)" + list(applied) + R"(,"needs_restart":)" + list(restart) +
+          R"(,"error":)";
+  app::appendJsonString(json, error);
+  json += '}';
+  recording->note(app::RecordingNote::kReload, t_s, std::move(json));
+}
+
+}  // namespace
+
+void reloadConfig(const DaemonOptions& o, const app::WalkerConfig& running, Channels& ch,
+                  app::TelemetryFileWriter* recording) {
   app::WalkerConfig next;
   try {
     next = app::loadConfig(o.config, o.overrides);
   } catch (const std::exception& e) {
     spdlog::error("SIGHUP: reload refused, the running configuration stays: {}", e.what());
+    noteReload(recording, ch, "failed", {}, {}, e.what());
     return;
   }
   std::string reloaded, restart;
+  std::vector<std::string> applied_keys, restart_keys;
   for (const app::ConfigChange& change : app::diffConfig(running, next)) {
     std::string& list = change.reloadable ? reloaded : restart;
     list += (list.empty() ? "" : ", ") + change.key + " = " + change.to;
+    (change.reloadable ? applied_keys : restart_keys).push_back(change.key + " = " + change.to);
   }
+  noteReload(recording, ch, "applied", applied_keys, restart_keys, "");
   if (reloaded.empty() && restart.empty()) {
     spdlog::info("SIGHUP: {} unchanged", o.config);
     return;

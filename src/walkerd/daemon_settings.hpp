@@ -7,6 +7,7 @@
 #include "channels.hpp"
 #include "daemon.hpp"
 #include "walker/app/cycle_setup.hpp"
+#include "walker/app/telemetry_file.hpp"
 #include "walker/app/walker_config.hpp"
 #include "walker/hal/realtime.hpp"
 
@@ -34,7 +35,8 @@ DaemonSettings daemonSettings(const app::WalkerConfig& config, const DaemonOptio
 /// SIGHUP: reads the configuration again; hands the reloadable values to the loop and the
 /// logger, and logs (by key) what changed but needs a restart. A configuration that does not
 /// load is refused and logged; the running one stays.
+/// What the reload did goes to `recording` too (its /walker/reloads channel), when there is one.
 void reloadConfig(const DaemonOptions& options, const app::WalkerConfig& running,
-                  Channels& channels);
+                  Channels& channels, app::TelemetryFileWriter* recording = nullptr);
 
 }  // namespace walker::daemon

@@ -45,6 +45,21 @@ void Housekeeping::stop() {
 
 bool Housekeeping::pump() {
   bool busy = false;
+  // Events first: the loop pushes a cycle's record before its events, so the events channel's
+  // transitions stay in time order with the risk-tier events write() takes from the records.
+  app::SessionEvent e;
+  while (ch_.events.tryPop(e)) {
+    log(e);
+    events_.push_back(e);
+    if (parts_.telemetry != nullptr) parts_.telemetry->writeEvent(e);
+    if (e.kind == app::SessionEvent::Kind::kLearned && parts_.on_learned) parts_.on_learned();
+    busy = true;
+  }
+  msg::ImuSample sample;
+  while (ch_.imu.tryPop(sample)) {
+    if (parts_.telemetry != nullptr) parts_.telemetry->writeImu({&sample, 1});
+    busy = true;
+  }
   telemetry::TelemetryRecord r;
   while (ch_.records.tryPop(r)) {
     if (parts_.telemetry != nullptr) parts_.telemetry->write(r);
@@ -55,13 +70,7 @@ bool Housekeeping::pump() {
   if (busy && parts_.telemetry != nullptr) {
     ch_.telemetry_written.store(parts_.telemetry->recordsWritten(), std::memory_order_relaxed);
     ch_.telemetry_lost.store(parts_.telemetry->recordsLost(), std::memory_order_relaxed);
-  }
-  app::SessionEvent e;
-  while (ch_.events.tryPop(e)) {
-    log(e);
-    events_.push_back(e);
-    if (e.kind == app::SessionEvent::Kind::kLearned && parts_.on_learned) parts_.on_learned();
-    busy = true;
+    ch_.recordings_removed.store(parts_.telemetry->filesRemoved(), std::memory_order_relaxed);
   }
   return busy;
 }

@@ -84,7 +84,11 @@ void LoopRunner::after(const cycle::CycleOutput& out, const app::ControlLoop& lo
     compute_window_.reset();
   }
   compute_.record(c.last_compute_ns);
-  if (push_record) ch_.records.tryPush(out.record);         // a full queue counts it (refused())
+  if (push_record) {
+    ch_.records.tryPush(out.record);  // a full queue counts it (refused())
+    for (const msg::ImuSample& sample : loop.imuSamples())
+      ch_.imu.tryPush(sample);  // ... and so does the IMU's
+  }
   if (recorder_ != nullptr) recorder_->record(out.record);  // memory stores, nothing else
 
   const control::SupervisorDecision& d = out.decision;

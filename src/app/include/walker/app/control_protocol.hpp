@@ -17,6 +17,9 @@
 //                                                  the loop computes past its period for N
 //                                                  cycles; the control group only, and refused
 //                                                  by the daemon unless daemon.fault_injection
+//   mark fall|near-fall|no-fall [T]                what happened, for the recording (and the
+//                                                  fall model's retraining): at T seconds on
+//                                                  the recording's clock, else now
 #include <cstddef>
 #include <cstdint>
 #include <optional>
@@ -40,8 +43,11 @@ enum class ControlCommand : std::uint8_t {
   kPing,
   kInjectQpFailure,  // inject qp-failure N
   kInjectOverrun,    // inject overrun N
+  kMarkFall,         // mark fall [T]
+  kMarkNearFall,     // mark near-fall [T]
+  kMarkNoFall,       // mark no-fall [T]
 };
-inline constexpr std::size_t kControlCommandCount = 11;
+inline constexpr std::size_t kControlCommandCount = 14;
 
 /// The most cycles one injection may last (10 s at 100 Hz): a typo must not fail the loop for
 /// hours.
@@ -50,7 +56,13 @@ inline constexpr std::uint32_t kMaxInjectedCycles = 1000;
 struct ControlRequest {
   ControlCommand command;
   std::uint32_t cycles = 0;  // inject: 1 … kMaxInjectedCycles; 0 for every other command
+  double at_s = -1.0;        // mark: the moment marked (>= 0), or -1: the mark's own time
 };
+
+/// True for mark fall / near-fall / no-fall.
+bool isMark(ControlCommand c) noexcept;
+/// "fall", "near-fall", "no-fall" (the recording's label); "" for any other command.
+const char* markLabel(ControlCommand c) noexcept;
 
 /// True for the commands that take a number of cycles (inject …).
 bool takesCycles(ControlCommand c) noexcept;

@@ -68,6 +68,10 @@ class TelemetryFileWriter : public telemetry::TelemetrySink {
   /// The first failure ("" while healthy), as reported to on_error.
   virtual const std::string& error() const = 0;
   virtual const std::string& path() const = 0;
+  /// The file being written now: path(), or a rotating writer's current file. Thread-safe.
+  virtual std::string currentFile() const { return path(); }
+  /// Files removed to keep a recordings folder under its quota (0 for a single file).
+  virtual std::uint64_t filesRemoved() const { return 0; }
 };
 
 /// ".csv" (any case) → CsvTelemetryWriter, ".mcap" → McapTelemetryWriter, anything else →
