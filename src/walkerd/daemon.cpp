@@ -118,6 +118,8 @@ void printSummary(const std::vector<app::SessionEvent>& events, const LoopRunner
       static_cast<unsigned long long>(c.overruns),
       static_cast<unsigned long long>(c.skipped_deadlines), us(c.max_compute_ns),
       static_cast<unsigned long long>(c.max_compute_cycle));
+  std::printf("  IMU: %llu samples drained by the loop\n",
+              static_cast<unsigned long long>(c.imu_samples));
   if (l.count() > 0)
     std::printf(
         "  timing: wake-up lateness p50 %.1f / p99 %.1f / max %.1f us; compute p50 %.1f / "
