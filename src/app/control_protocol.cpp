@@ -38,7 +38,7 @@ constexpr std::array<CommandEntry, kControlCommandCount> kCommands = {{
 }};
 
 constexpr const char* kExpected =
-    "(expected status, mode track|active|stop, arm, disarm, reset-fault, telemetry, ping or "
+    "(expected status, mode track|active|stop, arm, disarm, reset-fault, telemetry, ping, "
     "inject qp-failure|overrun N, mark fall|near-fall|no-fall [T])";
 
 bool isBlank(char c) noexcept {

@@ -61,6 +61,9 @@ TEST(ControlProtocol, EveryCommandParsesAndSaysWhetherItMovesTheWalker) {
       {"ping", ControlCommand::kPing, false},
       {"inject qp-failure 3", ControlCommand::kInjectQpFailure, true},
       {"inject overrun 5", ControlCommand::kInjectOverrun, true},
+      {"mark fall", ControlCommand::kMarkFall, false},
+      {"mark near-fall 12.500000", ControlCommand::kMarkNearFall, false},
+      {"mark no-fall", ControlCommand::kMarkNoFall, false},
   };
   static_assert(std::size(all) == kControlCommandCount);
   for (const auto& s : all) {
@@ -84,6 +87,32 @@ TEST(ControlProtocol, AnInjectionCarriesItsCyclesFromOneToTheMaximum) {
   EXPECT_EQ(most->command, ControlCommand::kInjectOverrun);
   EXPECT_EQ(most->cycles, kMaxInjectedCycles);
   EXPECT_EQ(parseControlRequest("status", error)->cycles, 0u);
+}
+
+TEST(ControlProtocol, AMarkCarriesItsLabelAndAnOptionalTime) {
+  std::string error;
+  const auto now = parseControlRequest("MARK Fall", error);
+  ASSERT_TRUE(now.has_value()) << error;
+  EXPECT_EQ(now->command, ControlCommand::kMarkFall);
+  EXPECT_LT(now->at_s, 0.0);  // the mark's own time
+  EXPECT_STREQ(markLabel(now->command), "fall");
+  const auto at = parseControlRequest("mark no-fall 0.25", error);
+  ASSERT_TRUE(at.has_value()) << error;
+  EXPECT_DOUBLE_EQ(at->at_s, 0.25);
+  EXPECT_STREQ(markLabel(at->command), "no-fall");
+  EXPECT_TRUE(isMark(ControlCommand::kMarkNearFall));
+  EXPECT_FALSE(isMark(ControlCommand::kArm));
+}
+
+TEST(ControlProtocol, AMarkNeedsAKnownLabelAndAPlainTime) {
+  EXPECT_EQ(errorOf("mark"), "\"mark\" needs fall, near-fall or no-fall");
+  EXPECT_EQ(errorOf("mark trip"), "unknown mark \"trip\" (expected fall, near-fall or no-fall)");
+  EXPECT_EQ(errorOf("mark fall 1 2"), "\"mark fall\" takes at most one time, got 2 arguments");
+  for (const char* bad : {"mark fall -1", "mark fall 1e3", "mark fall nan", "mark fall inf",
+                          "mark fall 1.2.3", "mark fall ."})
+    EXPECT_NE(errorOf(bad).find("the time must be seconds on the recording's clock"),
+              std::string::npos)
+        << bad;
 }
 
 TEST(ControlProtocol, AnInjectionNeedsAKnownKindAndOneNumberInRange) {
@@ -126,7 +155,8 @@ TEST(ControlProtocol, AnEmptyOrBlankLineIsRefused) {
 TEST(ControlProtocol, AnUnknownWordIsNamedWithWhatIsExpected) {
   EXPECT_EQ(errorOf("jump"),
             "unknown request \"jump\" (expected status, mode track|active|stop, arm, disarm, "
-            "reset-fault, telemetry, ping or inject qp-failure|overrun N)");
+            "reset-fault, telemetry, ping, inject qp-failure|overrun N, mark "
+            "fall|near-fall|no-fall [T])");
   EXPECT_EQ(errorOf("reset fault").substr(0, 25), "unknown request \"reset\" (");
   EXPECT_EQ(errorOf("statu").substr(0, 23), "unknown request \"statu\"");
 }

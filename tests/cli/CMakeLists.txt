@@ -802,3 +802,12 @@ add_test(NAME cli.fall_caution_threshold_above_the_models_guard_exits_2_naming_b
 add_test(NAME cli.fall_mcap_reader_and_recordings
          COMMAND /usr/bin/python3 ${PROJECT_SOURCE_DIR}/tests/fall/recordings_checks.py)
 set_tests_properties(cli.fall_mcap_reader_and_recordings PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 60)
+
+# --- Issue 23: MCAP recordings, checked by @mcap/core (tests/mcap, npm ci by install-deps) ---
+set(MCAP_CHECKS ${CMAKE_CURRENT_SOURCE_DIR}/mcap_checks.py)
+foreach(check recording sigkill corrupt marks)
+  add_test(NAME cli.mcap_${check}
+           COMMAND /usr/bin/python3 ${MCAP_CHECKS} $<TARGET_FILE_DIR:walkerd> ${CFG}
+                   ${CMAKE_CURRENT_BINARY_DIR}/mcap_${check} ${check})
+  set_tests_properties(cli.mcap_${check} PROPERTIES TIMEOUT 600)
+endforeach()

@@ -66,6 +66,12 @@ class CannedWalkerd final : public walker::app::ControlHandler {
       case ControlCommand::kInjectQpFailure:
       case ControlCommand::kInjectOverrun:
         return walker::app::controlErrorReply("fault injection is off");
+      case ControlCommand::kMarkFall:
+      case ControlCommand::kMarkNearFall:
+      case ControlCommand::kMarkNoFall:
+        reply["mark"] = walker::app::markLabel(request.command);
+        reply["at_s"] = request.at_s;
+        break;
     }
     return reply.dump();
   }
