@@ -20,15 +20,6 @@ namespace {
 using report::CycleColumn;
 using control::Mode;
 
-/// The metadata's value, "" when absent. (Recording::meta() does this; the report reads the map
-/// itself so that it depends on the reader's data only.)
-std::string metaValue(const Recording& rec, const std::string& record, const std::string& key) {
-  const auto r = rec.file.metadata.find(record);
-  if (r == rec.file.metadata.end()) return "";
-  const auto k = r->second.find(key);
-  return k == r->second.end() ? "" : k->second;
-}
-
 /// The record's mode; IDLE for a value that is not one (a damaged or foreign record).
 Mode modeOf(double v) {
   if (!std::isfinite(v) || v < 0.0 || v >= static_cast<double>(control::kModeCount))
@@ -127,6 +118,24 @@ std::uint8_t sourcesAround(const Recording& rec, const CycleColumn& t, std::size
   return static_cast<std::uint8_t>(bits & 0x0F);
 }
 
+/// What happened at a row's cycle, for people. A FALL_GUARD entry names no cause: it is always
+/// the fall alarm (Cause::kFallAlarm, "fall predicted" whatever the source), and the row's
+/// sources say which alarm. A mode change that comes with a tier change is named with its cause:
+/// it says why the tier ended ("walker and patient stood still: session ended").
+std::string rowText(Mode from, Mode to, double tier_from, double tier_to, double cause) {
+  std::string what;
+  if (to == Mode::kFallGuard && from != Mode::kFallGuard) {
+    what = std::string("FALL_GUARD entered from ") + control::toString(from);
+  } else if (to != from) {
+    what = std::string(control::toString(from)) + " \u2192 " + control::toString(to);
+    if (const std::string c = causeName(cause); !c.empty()) what += " (" + c + ")";
+  }
+  if (tier_to != tier_from)
+    what += std::string(what.empty() ? "" : "; ") + "tier " + tierName(tier_from) + " \u2192 " +
+            tierName(tier_to);
+  return what;
+}
+
 std::vector<SessionEvent> riskEvents(const Recording& rec) {
   const CycleColumn t(rec, "t_s"), mode(rec, "mode"), tier(rec, "risk_tier"),
       cause(rec, "cause"), p(rec, "fall_probability");
@@ -137,18 +146,9 @@ std::vector<SessionEvent> riskEvents(const Recording& rec) {
     const Mode m = modeOf(mode[i]);
     const double k = std::isfinite(tier[i]) ? tier[i] : 0.0;
     const bool entry = m == Mode::kFallGuard && prev_mode != Mode::kFallGuard;
-    const bool tier_change = k != prev_tier;
-    if (entry || tier_change) {
-      SessionEvent e{t[i], i, "", p[i], sourcesAround(rec, t, i), entry};
-      if (entry) {
-        e.what = std::string("FALL_GUARD entered from ") + control::toString(prev_mode);
-        if (const std::string c = causeName(cause[i]); !c.empty()) e.what += " (" + c + ")";
-      }
-      if (tier_change)
-        e.what += std::string(entry ? "; " : "") + "tier " + tierName(prev_tier) + " \u2192 " +
-                  tierName(k);
-      events.push_back(std::move(e));
-    }
+    if (entry || k != prev_tier)
+      events.push_back({t[i], i, rowText(prev_mode, m, prev_tier, k, cause[i]), p[i],
+                        sourcesAround(rec, t, i), entry});
     prev_tier = k;
     prev_mode = m;
   }
@@ -242,7 +242,7 @@ void forceFigures(const Recording& rec, SessionFigures& f) {
   f.force_limit = {f.peak_force_n, false};
   // The one key, not the configuration reader: a recording made by another walkerd version may
   // hold keys this one refuses, and its force limit is still the limit it ran with.
-  const std::string text = metaValue(rec, "config", "toml");
+  const std::string text = rec.meta("config", "toml");
   if (text.empty()) return;
   try {
     const toml::table config = toml::parse(text);
@@ -302,12 +302,12 @@ std::string fallSourceNames(std::uint8_t sources) {
 
 SessionFigures sessionFigures(const Recording& rec) {
   SessionFigures f;
-  f.walker_id = metaValue(rec, "walkerd", "walker_id");
-  f.patient_id = metaValue(rec, "walkerd", "patient_id");
-  f.started_utc = metaValue(rec, "walkerd", "started_utc");
-  f.version = metaValue(rec, "walkerd", "version");
+  f.walker_id = rec.meta("walkerd", "walker_id");
+  f.patient_id = rec.meta("walkerd", "patient_id");
+  f.started_utc = rec.meta("walkerd", "started_utc");
+  f.version = rec.meta("walkerd", "version");
   f.cycles = rec.cycles;
-  const std::string threshold = metaValue(rec, "fall_model", "guard_threshold");
+  const std::string threshold = rec.meta("fall_model", "guard_threshold");
   f.guard_threshold = threshold.empty() ? std::nan("") : std::strtod(threshold.c_str(), nullptr);
   f.modes = modeSpans(rec);
   f.has_session = std::any_of(f.modes.begin(), f.modes.end(),

@@ -202,6 +202,11 @@ void appendSeries(std::string& svg, const Chart& c, const Frame& f) {
   }
 }
 
+/// A horizontal rule's label goes on the side of the line that has room in the plot area.
+double labelY(const Frame& f, double line_y) {
+  return line_y < f.top + f.height / 2 ? line_y + 20 : line_y - 6;
+}
+
 void appendRulesAndMarkers(std::string& svg, const Chart& c, const Frame& f) {
   for (const auto& r : c.rules) {
     const double x1 = r.vertical ? f.px(r.at) : f.left;
@@ -212,7 +217,7 @@ void appendRulesAndMarkers(std::string& svg, const Chart& c, const Frame& f) {
            coord(x2) + "\" y2=\"" + coord(y2) + "\" stroke=\"" + escapeHtml(r.color) + "\"/>";
     if (!r.label.empty())
       svg += "<text class=\"note\" x=\"" + coord(r.vertical ? x1 + 4 : f.left + 6) + "\" y=\"" +
-             coord(r.vertical ? f.top + 18 : y1 - 6) + "\" fill=\"" + escapeHtml(r.color) +
+             coord(r.vertical ? f.top + 18 : labelY(f, y1)) + "\" fill=\"" + escapeHtml(r.color) +
              "\">" + escapeHtml(r.label) + "</text>";
     svg += "\n";
   }

@@ -30,6 +30,7 @@ void addCanFrameCommand(CLI::App& app, Action& run);
 /// control socket (daemon_commands.cpp).
 void addDaemonCommands(CLI::App& app, Action& run);
 void addTelemetryCommand(CLI::App& app, Action& run);
+void addReportCommand(CLI::App& app, Action& run);
 void addConfigCommand(CLI::App& app, Action& run);
 void addUdpKeyCommand(CLI::App& app, Action& run);
 

@@ -17,6 +17,7 @@ int main(int argc, char** argv) {
   walker::ctl::addCanFrameCommand(app, run);
   walker::ctl::addDaemonCommands(app, run);
   walker::ctl::addTelemetryCommand(app, run);
+  walker::ctl::addReportCommand(app, run);
   walker::ctl::addConfigCommand(app, run);
   walker::ctl::addUdpKeyCommand(app, run);
   try {

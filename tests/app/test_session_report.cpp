@@ -135,8 +135,8 @@ TEST(SessionReport, ARecordingThatNeverLeftIdleHasNoSession) {
   EXPECT_NE(f.no_session.find("never walked"), std::string::npos);
 }
 
-/// TRACK from 0 to 10 s: CAUTION at 3 s (the lag), FALL_GUARD at 5 s (fall predicted), the tier
-/// back to none at 8 s.
+/// TRACK from 0 s: CAUTION at 3 s (the lag), FALL_GUARD at 5 s (fall predicted), at 8 s the
+/// session ended (IDLE, the tier back to none).
 Recording sessionWithAFallGuard() {
   RecordingBuilder b;
   for (int i = 0; i <= 1000; ++i) {
@@ -144,12 +144,12 @@ Recording sessionWithAFallGuard() {
     const bool caution = t >= 3.0 - 1e-9 && t < 5.0 - 1e-9;
     const bool guard = t >= 5.0 - 1e-9 && t < 8.0 - 1e-9;
     b.cycle({{"t_s", t},
-             {"mode", guard || t >= 8.0 - 1e-9 ? 2 : 1},
+             {"mode", guard ? 2 : t >= 8.0 - 1e-9 ? 0 : 1},
              {"risk_tier", guard ? 2 : caution ? 1 : 0},
              {"risk_sources", guard ? 1 : caution ? 2 : 0},
              {"fall_alarm", guard ? 1 : 0},
              {"fall_probability", guard ? 0.9 : 0.1},
-             {"cause", guard ? 7 : 0},  // control::Cause::kFallAlarm
+             {"cause", guard ? 7 : t >= 8.0 - 1e-9 ? 8 : 0},  // kFallAlarm, kSessionEnded
              {"meas_vx", 0.4}});
   }
   return b.recording();
@@ -166,10 +166,12 @@ TEST(SessionReport, EveryTierChangeAndFallGuardEntryIsAnEvent) {
   EXPECT_NEAR(events[1].t_s, 5.0, 1e-9);
   EXPECT_TRUE(events[1].fall_guard_entry);
   EXPECT_EQ(events[1].what,
-            "FALL_GUARD entered from TRACK (fall predicted); tier CAUTION \u2192 FALL_GUARD");
+            "FALL_GUARD entered from TRACK; tier CAUTION \u2192 FALL_GUARD");
   EXPECT_DOUBLE_EQ(events[1].p_fall, 0.9);
   EXPECT_EQ(events[1].sources, 3);  // the lag before it, fall predicted after
-  EXPECT_EQ(events[2].what, "tier FALL_GUARD \u2192 none");
+  EXPECT_EQ(events[2].what,
+            "FALL_GUARD \u2192 IDLE (walker and patient stood still: session ended); tier "
+            "FALL_GUARD \u2192 none");
   EXPECT_EQ(fallSourceNames(3), "fall predicted, lag");
   EXPECT_NE(r.html.find("P(fall) around the FALL_GUARD entry at 5.0 s"), std::string::npos);
   EXPECT_NE(r.html.find("fall predicted, lag"), std::string::npos);
