@@ -802,3 +802,54 @@ add_test(NAME cli.fall_caution_threshold_above_the_models_guard_exits_2_naming_b
 add_test(NAME cli.fall_mcap_reader_and_recordings
          COMMAND /usr/bin/python3 ${PROJECT_SOURCE_DIR}/tests/fall/recordings_checks.py)
 set_tests_properties(cli.fall_mcap_reader_and_recordings PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 60)
+
+# --- Issue 23: the session report (walkerctl report, docs/telemetry.md "The session report") ---
+# The demo's run (the Makefile's demo target: incoordination, a FALL_GUARD entry) recorded as
+# MCAP, reported, and the page rendered by Debian's Chromium (tests/mcap/render_page.mjs): every
+# section there and visible, no request but the page itself, no failed image, no empty chart.
+# Skipped (77) without chromium or tests/mcap's node modules (tools/install-deps.sh). Then bad
+# input: a recording without a session, a file that is not MCAP, a recording cut off mid-chunk
+# (reported, with the note), a page that cannot be written.
+set(REPORT_RUN "$<TARGET_FILE:walkerd> --config ${CFG} --sim --fast \
+    --set supervisor.auto_arm=true --set 'supervisor.start_mode=\"track\"' \
+    --set sim.incoordination.enabled=true --set sim.randomize_cog=true \
+    --set sim.randomize_patient=true --set sim.seed=2")
+set(RENDER_PAGE ${PROJECT_SOURCE_DIR}/tests/mcap/render_page.mjs)
+add_test(NAME cli.report_of_the_demo_run_renders_in_chromium
+         COMMAND sh -c "{ test -x /usr/bin/chromium && command -v node >/dev/null && \
+             test -d ${PROJECT_SOURCE_DIR}/tests/mcap/node_modules/playwright-core; } || \
+             { echo 'skipped: needs chromium and tests/mcap/node_modules (tools/install-deps.sh)'; exit 77; } && \
+           rm -f report_demo.* && ${REPORT_RUN} --duration 60 --control-socket report_demo.sock \
+             --telemetry report_demo.mcap >/dev/null 2>&1 && \
+           ${CTL} report report_demo.mcap -o report_demo.html && \
+           grep -q 'FALL_GUARD entered from TRACK' report_demo.html && \
+           node ${RENDER_PAGE} report_demo.html report_demo.png --self-contained --width 1024 \
+             --sections summary,path,speed,events,forces,learning && test -s report_demo.png"
+         WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR})
+set_tests_properties(cli.report_of_the_demo_run_renders_in_chromium PROPERTIES
+                     SKIP_RETURN_CODE 77 TIMEOUT 180)
+add_test(NAME cli.report_without_a_session_exits_1_saying_so
+         COMMAND sh -c "rm -f report_idle.mcap && $<TARGET_FILE:walkerd> --config ${CFG} --sim \
+             --fast --duration 2 --control-socket report_idle.sock --telemetry report_idle.mcap \
+             >/dev/null 2>&1 && ${EXPECT} 1 \
+             '^report_idle.mcap: no session in this recording: none of its [0-9]+ cycles is in TRACK, FALL_GUARD or ACTIVE' \
+             -- ${CTL} report report_idle.mcap -o report_idle.html && test ! -e report_idle.html"
+         WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR})
+add_test(NAME cli.report_not_an_mcap_file_exits_2
+         COMMAND ${EXPECT} 2 "walkerd.toml: not an MCAP recording" -- ${CTL} report ${CFG}
+                 -o ${CMAKE_CURRENT_BINARY_DIR}/report_not_mcap.html)
+add_test(NAME cli.report_of_a_cut_off_recording_has_a_note
+         COMMAND sh -c "rm -f report_cut.* && ${REPORT_RUN} --duration 20 \
+             --control-socket report_cut.sock --telemetry report_cut_whole.mcap >/dev/null 2>&1 && \
+           head -c $(( $(stat -c %s report_cut_whole.mcap) * 2 / 3 )) report_cut_whole.mcap \
+             > report_cut.mcap && \
+           ${EXPECT} 0 'report_cut.mcap: This recording is cut off .* read up to byte [0-9]+' \
+             -- ${CTL} report report_cut.mcap -o report_cut.html && \
+           grep -q '<p class=\"note\">This recording is cut off' report_cut.html"
+         WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR})
+add_test(NAME cli.report_that_cannot_be_written_exits_1
+         COMMAND sh -c "rm -f report_nowrite.mcap && ${REPORT_RUN} --duration 5 \
+             --control-socket report_nowrite.sock --telemetry report_nowrite.mcap \
+             >/dev/null 2>&1 && ${EXPECT} 1 '/nonexistent/report.html.tmp: create' \
+             -- ${CTL} report report_nowrite.mcap -o /nonexistent/report.html"
+         WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR})
