@@ -48,7 +48,7 @@ std::string number(double value, int decimals) {
 std::string metres(double m) {
   if (!std::isfinite(m)) return kNotAvailable;
   const double a = std::abs(m);
-  return number(m, a < 0.1 ? 3 : a < 1.0 ? 2 : 1) + " m";
+  return number(m, a < 0.01 ? 4 : a < 0.1 ? 3 : a < 1.0 ? 2 : 1) + " m";
 }
 
 std::string metresPerSecond(double v) {

@@ -14,7 +14,7 @@ std::string escapeHtml(std::string_view text);
 
 /// `value` with `decimals` digits after the point ("0.50"), "–" when not finite.
 std::string number(double value, int decimals);
-std::string metres(double m);         // "10.0 m", "0.42 m", "0.042 m" (a tracking error)
+std::string metres(double m);  // "10.0 m", "0.42 m", "0.042 m", "0.0042 m" (tracking errors)
 std::string metresPerSecond(double v);  // "0.50 m/s"
 std::string newtons(double f);        // "58.2 N"
 std::string seconds(double t);        // a moment on the loop clock: "12.3 s"

@@ -86,7 +86,8 @@ std::string learningSection(const SessionFigures& f) {
   c.id = "learning";
   c.title = "Tracking error per ACTIVE repetition";
   c.x_label = "repetition";
-  c.y_label = "RMS tracking error (m)";
+  c.y_label = "RMS error (m)";
+  c.x_counts = true;
   c.y_min = 0.0;
   c.y_max = 0.01;
   c.height = 300;

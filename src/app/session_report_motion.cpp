@@ -98,8 +98,8 @@ std::string speedSection(const Recording& rec, const SessionFigures& f) {
       {"walker (measured)", kWalkerColor, t, magnitudes(rec, "meas_vx", "meas_vy"), false, false});
   c.bands = modeBands(f);
   std::string html = "<section id=\"speed\">\n<h2>Speed</h2>\n" + chartWithLegend(c);
-  html += "<p class=\"quiet\">The walker's mode is shaded behind: where the patient's line stays "
-          "below the walker's, the walker was ahead of him.</p>\n</section>\n";
+  html += "<p class=\"quiet\">The walker's mode is shaded behind. Where the patient's speed falls "
+          "below the walker's, the walker is pulling away from him.</p>\n</section>\n";
   return html;
 }
 

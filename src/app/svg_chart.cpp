@@ -14,7 +14,7 @@ namespace walker::app::report {
 namespace {
 
 // Room for the tick labels left and below, and for the last tick label's overhang right.
-constexpr double kLeft = 72.0;
+constexpr double kLeft = 86.0;
 constexpr double kRight = 24.0;
 constexpr double kTop = 16.0;
 constexpr double kBottom = 56.0;
@@ -125,7 +125,7 @@ Frame frameOf(const Chart& c) {
     f.y.add(c.y_min);
     f.y.add(c.y_max);
   }
-  f.x.settle(c.equal_scale ? 0.05 : 0.0);
+  f.x.settle(c.equal_scale || c.x_counts ? 0.05 : 0.0);
   f.y.settle(0.05);
   if (c.equal_scale) {  // the same metres per pixel on both axes: widen the tighter one
     const double per_px = std::max(f.x.span() / f.width, f.y.span() / f.height);
@@ -137,7 +137,7 @@ Frame frameOf(const Chart& c) {
 
 void appendAxes(std::string& svg, const Chart& c, const Frame& f) {
   char buf[256];
-  const double x_step = niceStep(f.x.span());
+  const double x_step = c.x_counts ? std::max(1.0, niceStep(f.x.span())) : niceStep(f.x.span());
   for (double v = std::ceil(f.x.lo / x_step) * x_step; v <= f.x.hi + 1e-9 * x_step; v += x_step) {
     std::snprintf(buf, sizeof buf,
                   "<line class=\"grid\" x1=\"%s\" y1=\"%s\" x2=\"%s\" y2=\"%s\"/>"

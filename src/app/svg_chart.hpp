@@ -54,6 +54,8 @@ struct Chart {
   std::vector<ChartRule> rules;
   std::vector<ChartMarker> markers;
   bool equal_scale = false;  // one metre is as long on x as on y (a path)
+  bool x_counts = false;     // x counts things (repetitions): whole-number ticks, and a margin so
+                             // that the first and last point are drawn whole
   double y_min = 0.0;        // the y range includes [y_min, y_max] when y_min < y_max
   double y_max = 0.0;
   int width = 800;

@@ -232,7 +232,7 @@ Recording activeSession(const std::vector<double>& error_m) {
 }
 
 TEST(SessionReport, EachActiveRepetitionHasItsRmsTrackingError) {
-  const SessionReport r = sessionReport(activeSession({0.30, 0.20, 0.10}));
+  const SessionReport r = sessionReport(activeSession({0.08, 0.05, 0.02}));
   const auto& reps = r.figures.repetitions;
   ASSERT_EQ(reps.size(), 3U);
   for (std::size_t k = 0; k < 3; ++k) {
@@ -240,10 +240,10 @@ TEST(SessionReport, EachActiveRepetitionHasItsRmsTrackingError) {
     EXPECT_TRUE(reps[k].learned) << k;
     EXPECT_NEAR(reps[k].t1_s - reps[k].t0_s, 5.0, 1e-6);
   }
-  EXPECT_NEAR(reps[0].rms_error_m, 0.30, 1e-12);
-  EXPECT_NEAR(reps[2].rms_error_m, 0.10, 1e-12);
+  EXPECT_NEAR(reps[0].rms_error_m, 0.08, 1e-12);
+  EXPECT_NEAR(reps[2].rms_error_m, 0.02, 1e-12);
   EXPECT_NE(r.html.find("Tracking error per ACTIVE repetition"), std::string::npos);
-  EXPECT_NE(r.html.find("0.100 m"), std::string::npos);
+  EXPECT_NE(r.html.find("0.020 m"), std::string::npos);
 }
 
 TEST(SessionReport, ALearnedEventInsideActiveSplitsTheRepetitions) {
