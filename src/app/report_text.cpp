@@ -41,7 +41,8 @@ std::string number(double value, int decimals) {
   char buf[64];
   std::snprintf(buf, sizeof buf, "%.*f", decimals, value);
   std::string s = buf;
-  if (s.starts_with("-") && s.find_first_not_of("-0.") == std::string::npos) s.erase(0, 1);  // "-0.0"
+  if (s.starts_with("-") && s.find_first_not_of("-0.") == std::string::npos)
+    s.erase(0, 1);  // "-0.0"
   return s;
 }
 
@@ -80,6 +81,8 @@ std::string duration(double t) {
   return buf;
 }
 
-std::string probability(double p) { return number(p, 2); }
+std::string probability(double p) {
+  return number(p, 2);
+}
 
 }  // namespace walker::app::report

@@ -16,9 +16,9 @@ std::string escapeHtml(std::string_view text);
 std::string number(double value, int decimals);
 std::string metres(double m);  // "10.0 m", "0.42 m", "0.042 m", "0.0042 m" (tracking errors)
 std::string metresPerSecond(double v);  // "0.50 m/s"
-std::string newtons(double f);        // "58.2 N"
-std::string seconds(double t);        // a moment on the loop clock: "12.3 s"
-std::string duration(double t);       // a length of time: "42 s", "3 min 05 s", "1 h 02 min"
-std::string probability(double p);    // P(fall): "0.87"
+std::string newtons(double f);          // "58.2 N"
+std::string seconds(double t);          // a moment on the loop clock: "12.3 s"
+std::string duration(double t);         // a length of time: "42 s", "3 min 05 s", "1 h 02 min"
+std::string probability(double p);      // P(fall): "0.87"
 
 }  // namespace walker::app::report

@@ -17,8 +17,8 @@ namespace walker::app {
 
 namespace {
 
-using report::CycleColumn;
 using control::Mode;
+using report::CycleColumn;
 
 /// The record's mode; IDLE for a value that is not one (a damaged or foreign record).
 Mode modeOf(double v) {
@@ -27,7 +27,9 @@ Mode modeOf(double v) {
   return static_cast<Mode>(static_cast<int>(v));
 }
 
-bool isMoving(Mode m) { return m == Mode::kTrack || m == Mode::kFallGuard || m == Mode::kActive; }
+bool isMoving(Mode m) {
+  return m == Mode::kTrack || m == Mode::kFallGuard || m == Mode::kActive;
+}
 
 const char* tierName(double tier) {  // as the events channel and docs/supervisor.md name them
   if (tier == 1.0) return "CAUTION";
@@ -60,7 +62,7 @@ double distanceWalked(const Recording& rec) {
   const CycleColumn x(rec, "meas_x"), y(rec, "meas_y");
   double total = 0.0;
   double ax = std::nan(""), ay = std::nan("");  // the last counted point
-  double last = 0.0;                             // from it to the newest point
+  double last = 0.0;                            // from it to the newest point
   for (std::size_t i = 0; i < rec.cycles; ++i) {
     if (!std::isfinite(x[i]) || !std::isfinite(y[i])) continue;
     if (!std::isfinite(ax)) {
@@ -137,8 +139,8 @@ std::string rowText(Mode from, Mode to, double tier_from, double tier_to, double
 }
 
 std::vector<SessionEvent> riskEvents(const Recording& rec) {
-  const CycleColumn t(rec, "t_s"), mode(rec, "mode"), tier(rec, "risk_tier"),
-      cause(rec, "cause"), p(rec, "fall_probability");
+  const CycleColumn t(rec, "t_s"), mode(rec, "mode"), tier(rec, "risk_tier"), cause(rec, "cause"),
+      p(rec, "fall_probability");
   std::vector<SessionEvent> events;
   double prev_tier = 0.0;
   Mode prev_mode = Mode::kIdle;

@@ -63,33 +63,39 @@ std::string figure(const std::string& name, const std::string& value) {
   return "<div><dt>" + escapeHtml(name) + "</dt><dd>" + escapeHtml(value) + "</dd></div>\n";
 }
 
-std::string orUnknown(const std::string& s) { return s.empty() ? "\u2013" : s; }
+std::string orUnknown(const std::string& s) {
+  return s.empty() ? "\u2013" : s;
+}
 
 }  // namespace
 
 std::vector<double> pageTimes(const Recording& rec, const SessionFigures& f) {
   std::vector<double> t = columnValues(rec, "t_s");
-  for (double& v : t) v -= f.start_s;
+  for (double& v : t)
+    v -= f.start_s;
   return t;
 }
 
 std::vector<double> columnValues(const Recording& rec, std::string_view name) {
   const CycleColumn col(rec, name);
   std::vector<double> values(rec.cycles);
-  for (std::size_t i = 0; i < rec.cycles; ++i) values[i] = col[i];
+  for (std::size_t i = 0; i < rec.cycles; ++i)
+    values[i] = col[i];
   return values;
 }
 
 std::vector<double> magnitudes(const Recording& rec, std::string_view x, std::string_view y) {
   const CycleColumn cx(rec, x), cy(rec, y);
   std::vector<double> values(rec.cycles);
-  for (std::size_t i = 0; i < rec.cycles; ++i) values[i] = std::hypot(cx[i], cy[i]);
+  for (std::size_t i = 0; i < rec.cycles; ++i)
+    values[i] = std::hypot(cx[i], cy[i]);
   return values;
 }
 
 std::string summarySection(const SessionFigures& f) {
   std::string html = "<section id=\"summary\">\n<h1>" + escapeHtml(heading(f)) + "</h1>\n";
-  for (const auto& note : f.notes) html += "<p class=\"note\">" + escapeHtml(note) + "</p>\n";
+  for (const auto& note : f.notes)
+    html += "<p class=\"note\">" + escapeHtml(note) + "</p>\n";
   html += "<dl class=\"figures\">\n";
   html += figure("Duration", duration(f.duration_s()));
   html += figure("Walking (TRACK, ACTIVE, FALL_GUARD)", duration(f.moving_s));
@@ -97,15 +103,17 @@ std::string summarySection(const SessionFigures& f) {
   html += figure("Mean speed while moving", metresPerSecond(f.mean_speed_mps));
   html += figure("Peak speed", metresPerSecond(f.peak_speed_mps));
   std::size_t entries = 0;
-  for (const auto& e : f.events) entries += e.fall_guard_entry ? 1 : 0;
+  for (const auto& e : f.events)
+    entries += e.fall_guard_entry ? 1 : 0;
   html += figure("FALL_GUARD entries", std::to_string(entries));
   html += figure("Patient", orUnknown(f.patient_id));
   html += figure("Walker", orUnknown(f.walker_id));
   html += figure("Started (UTC)", orUnknown(f.started_utc));
   html += figure("walkerd version", orUnknown(f.version));
-  html += "</dl>\n<p class=\"quiet\">Times on this page are seconds from the recording's start. "
-          "The mean speed leaves out the moments the walker stood (below " +
-          escapeHtml(metresPerSecond(kMovingSpeedMps)) + ").</p>\n</section>\n";
+  html +=
+      "</dl>\n<p class=\"quiet\">Times on this page are seconds from the recording's start. "
+      "The mean speed leaves out the moments the walker stood (below " +
+      escapeHtml(metresPerSecond(kMovingSpeedMps)) + ").</p>\n</section>\n";
   return html;
 }
 
@@ -117,10 +125,11 @@ SessionReport sessionReport(const Recording& rec) {
   if (!r.figures.has_session) return r;
   const SessionFigures& f = r.figures;
   std::string& html = r.html;
-  html = "<!DOCTYPE html>\n<html lang=\"en\">\n<head>\n<meta charset=\"utf-8\">\n"
-         "<meta name=\"viewport\" content=\"width=device-width, initial-scale=1\">\n<title>" +
-         report::escapeHtml(report::heading(f)) + "</title>\n<style>" + report::kStyle +
-         "</style>\n</head>\n<body>\n";
+  html =
+      "<!DOCTYPE html>\n<html lang=\"en\">\n<head>\n<meta charset=\"utf-8\">\n"
+      "<meta name=\"viewport\" content=\"width=device-width, initial-scale=1\">\n<title>" +
+      report::escapeHtml(report::heading(f)) + "</title>\n<style>" + report::kStyle +
+      "</style>\n</head>\n<body>\n";
   html += report::summarySection(f);
   html += report::pathSection(rec, f);
   html += report::speedSection(rec, f);

@@ -56,13 +56,16 @@ std::string entryChart(const Recording& rec, const SessionFigures& f, const Sess
 std::string eventsSection(const Recording& rec, const SessionFigures& f) {
   std::string html = "<section id=\"events\">\n<h2>Events</h2>\n";
   if (f.events.empty()) {
-    return html + "<p>No risk-tier change, no FALL_GUARD entry and no mark in this session.</p>\n"
-                  "</section>\n";
+    return html +
+           "<p>No risk-tier change, no FALL_GUARD entry and no mark in this session.</p>\n"
+           "</section>\n";
   }
-  html += "<div class=\"scroll\"><table>\n<tr><th class=\"num\">time</th><th>what</th>"
-          "<th class=\"num\">P(fall)</th><th>sources (\u00b1" +
-          escapeHtml(seconds(kSourceWindowS)) + ")</th></tr>\n";
-  for (const auto& e : f.events) html += eventRow(e, f);
+  html +=
+      "<div class=\"scroll\"><table>\n<tr><th class=\"num\">time</th><th>what</th>"
+      "<th class=\"num\">P(fall)</th><th>sources (\u00b1" +
+      escapeHtml(seconds(kSourceWindowS)) + ")</th></tr>\n";
+  for (const auto& e : f.events)
+    html += eventRow(e, f);
   html += "</table></div>\n";
   std::size_t charts = 0, entries = 0;
   for (const auto& e : f.events) {
@@ -73,8 +76,9 @@ std::string eventsSection(const Recording& rec, const SessionFigures& f) {
   if (entries > charts)
     html += "<p class=\"quiet\">P(fall) is drawn for the first " + std::to_string(charts) +
             " of the " + std::to_string(entries) + " FALL_GUARD entries.</p>\n";
-  html += "<p class=\"quiet\">Sources: what the fall trigger saw \u2014 fall predicted (the fall "
-          "model), lag (the patient behind the walker), speed gap, lean (the chest's tilt).</p>\n";
+  html +=
+      "<p class=\"quiet\">Sources: what the fall trigger saw \u2014 fall predicted (the fall "
+      "model), lag (the patient behind the walker), speed gap, lean (the chest's tilt).</p>\n";
   return html + "</section>\n";
 }
 
@@ -98,18 +102,20 @@ std::string learningSection(const SessionFigures& f) {
   }
   c.series.push_back(std::move(s));
   html += svgChart(c);
-  html += "<div class=\"scroll\"><table>\n<tr><th class=\"num\">repetition</th><th "
-          "class=\"num\">start</th><th class=\"num\">length</th><th class=\"num\">RMS error</th>"
-          "<th>learned</th></tr>\n";
+  html +=
+      "<div class=\"scroll\"><table>\n<tr><th class=\"num\">repetition</th><th "
+      "class=\"num\">start</th><th class=\"num\">length</th><th class=\"num\">RMS error</th>"
+      "<th>learned</th></tr>\n";
   for (const auto& r : f.repetitions)
     html += "<tr><td class=\"num\">" + std::to_string(r.number) + "</td><td class=\"num\">" +
             escapeHtml(seconds(r.t0_s - f.start_s)) + "</td><td class=\"num\">" +
             escapeHtml(duration(r.t1_s - r.t0_s)) + "</td><td class=\"num\">" +
             escapeHtml(metres(r.rms_error_m)) + "</td><td>" +
             (r.learned ? "yes" : "no (abandoned)") + "</td></tr>\n";
-  html += "</table></div>\n<p class=\"quiet\">The error is the distance between where the "
-          "prescription was and where the walker was, as a root mean square over the "
-          "repetition: a falling line is the learning at work.</p>\n</section>\n";
+  html +=
+      "</table></div>\n<p class=\"quiet\">The error is the distance between where the "
+      "prescription was and where the walker was, as a root mean square over the "
+      "repetition: a falling line is the learning at work.</p>\n</section>\n";
   return html;
 }
 

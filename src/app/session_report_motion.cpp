@@ -36,8 +36,8 @@ std::vector<ChartBand> modeBands(const SessionFigures& f) {
   std::vector<ChartBand> bands;
   for (const auto& s : f.modes)
     if (s.mode != Mode::kIdle)
-      bands.push_back({s.t0_s - f.start_s, s.t1_s - f.start_s, control::toString(s.mode),
-                       bandColor(s.mode)});
+      bands.push_back(
+          {s.t0_s - f.start_s, s.t1_s - f.start_s, control::toString(s.mode), bandColor(s.mode)});
   return bands;
 }
 
@@ -53,7 +53,9 @@ std::vector<double> prescribed(const Recording& rec, std::string_view field) {
   return v;
 }
 
-std::string chartWithLegend(const Chart& c) { return svgChart(c) + chartLegend(c); }
+std::string chartWithLegend(const Chart& c) {
+  return svgChart(c) + chartLegend(c);
+}
 
 }  // namespace
 
@@ -65,21 +67,21 @@ std::string pathSection(const Recording& rec, const SessionFigures& f) {
   c.y_label = "y (m)";
   c.equal_scale = true;
   c.height = 560;
-  c.series.push_back(
-      {"prescribed path", kPrescriptionColor, prescribed(rec, "ref_x"), prescribed(rec, "ref_y"),
-       true, false});
+  c.series.push_back({"prescribed path", kPrescriptionColor, prescribed(rec, "ref_x"),
+                      prescribed(rec, "ref_y"), true, false});
   c.series.push_back({"walked (measured)", kWalkerColor, columnValues(rec, "meas_x"),
                       columnValues(rec, "meas_y"), false, false});
   const CycleColumn x(rec, "meas_x"), y(rec, "meas_y");
   c.markers.push_back({x[0], y[0], "start", "#2e7d32"});
   for (const auto& e : f.events)
     if (e.fall_guard_entry)
-      c.markers.push_back({x[e.cycle], y[e.cycle], "FALL_GUARD at " + seconds(e.t_s - f.start_s),
-                           kFallGuardColor});
+      c.markers.push_back(
+          {x[e.cycle], y[e.cycle], "FALL_GUARD at " + seconds(e.t_s - f.start_s), kFallGuardColor});
   std::string html = "<section id=\"path\">\n<h2>Path</h2>\n" + chartWithLegend(c);
-  html += "<p class=\"quiet\">Seen from above, one metre as long across as up. Green: the start; "
-          "red: where FALL_GUARD took over. The prescription is drawn where the walker followed "
-          "it (TRACK, ACTIVE).</p>\n</section>\n";
+  html +=
+      "<p class=\"quiet\">Seen from above, one metre as long across as up. Green: the start; "
+      "red: where FALL_GUARD took over. The prescription is drawn where the walker followed "
+      "it (TRACK, ACTIVE).</p>\n</section>\n";
   return html;
 }
 
@@ -98,8 +100,9 @@ std::string speedSection(const Recording& rec, const SessionFigures& f) {
       {"walker (measured)", kWalkerColor, t, magnitudes(rec, "meas_vx", "meas_vy"), false, false});
   c.bands = modeBands(f);
   std::string html = "<section id=\"speed\">\n<h2>Speed</h2>\n" + chartWithLegend(c);
-  html += "<p class=\"quiet\">The walker's mode is shaded behind. Where the patient's speed falls "
-          "below the walker's, the walker is pulling away from him.</p>\n</section>\n";
+  html +=
+      "<p class=\"quiet\">The walker's mode is shaded behind. Where the patient's speed falls "
+      "below the walker's, the walker is pulling away from him.</p>\n</section>\n";
   return html;
 }
 
@@ -127,8 +130,9 @@ std::string forcesSection(const Recording& rec, const SessionFigures& f) {
               : "The recording's configuration names no force limit: the lines show the largest "
                 "commanded force instead, " +
                     escapeHtml(newtons(limit)) + ".";
-  html += "</p>\n<div class=\"scroll\"><table>\n<tr><th>wheel</th><th class=\"num\">largest "
-          "|force|</th><th class=\"num\">of the limit</th></tr>\n";
+  html +=
+      "</p>\n<div class=\"scroll\"><table>\n<tr><th>wheel</th><th class=\"num\">largest "
+      "|force|</th><th class=\"num\">of the limit</th></tr>\n";
   for (std::size_t w = 0; w < f.peak_wheel_force_n.size(); ++w) {
     const double peak = f.peak_wheel_force_n[w];
     html += "<tr><td>" + std::to_string(w + 1) + "</td><td class=\"num\">" +

@@ -67,14 +67,17 @@ std::string tickLabel(double v, double step) {
   return number(v, decimals);
 }
 
-std::string coord(double v) { return number(v, 1); }
+std::string coord(double v) {
+  return number(v, 1);
+}
 
 /// Each bucket's lowest and highest point, in the order they came (see the header).
 std::vector<std::pair<double, double>> reduce(const ChartSeries& s, std::size_t max_points) {
   std::vector<std::pair<double, double>> out;
   const std::size_t n = std::min(s.x.size(), s.y.size());
   if (n <= max_points) {
-    for (std::size_t i = 0; i < n; ++i) out.emplace_back(s.x[i], s.y[i]);
+    for (std::size_t i = 0; i < n; ++i)
+      out.emplace_back(s.x[i], s.y[i]);
     return out;
   }
   const std::size_t buckets = max_points / 2;
@@ -113,14 +116,17 @@ Frame frameOf(const Chart& c) {
   f.width = c.width - kLeft - kRight;
   f.height = c.height - kTop - kBottom;
   for (const auto& s : c.series) {
-    for (const double v : s.x) f.x.add(v);
-    for (const double v : s.y) f.y.add(v);
+    for (const double v : s.x)
+      f.x.add(v);
+    for (const double v : s.y)
+      f.y.add(v);
   }
   for (const auto& m : c.markers) {
     f.x.add(m.x);
     f.y.add(m.y);
   }
-  for (const auto& r : c.rules) (r.vertical ? f.x : f.y).add(r.at);
+  for (const auto& r : c.rules)
+    (r.vertical ? f.x : f.y).add(r.at);
   if (c.y_min < c.y_max) {
     f.y.add(c.y_min);
     f.y.add(c.y_max);
@@ -135,10 +141,19 @@ Frame frameOf(const Chart& c) {
   return f;
 }
 
+/// The multiples of `step` in the range (counted, not summed: no drift over many ticks).
+std::vector<double> ticks(const Range& r, double step) {
+  std::vector<double> at;
+  const auto first = static_cast<long long>(std::ceil(r.lo / step - 1e-9));
+  for (long long k = first; static_cast<double>(k) * step <= r.hi + 1e-9 * step; ++k)
+    at.push_back(static_cast<double>(k) * step);
+  return at;
+}
+
 void appendAxes(std::string& svg, const Chart& c, const Frame& f) {
   char buf[256];
   const double x_step = c.x_counts ? std::max(1.0, niceStep(f.x.span())) : niceStep(f.x.span());
-  for (double v = std::ceil(f.x.lo / x_step) * x_step; v <= f.x.hi + 1e-9 * x_step; v += x_step) {
+  for (const double v : ticks(f.x, x_step)) {
     std::snprintf(buf, sizeof buf,
                   "<line class=\"grid\" x1=\"%s\" y1=\"%s\" x2=\"%s\" y2=\"%s\"/>"
                   "<text class=\"tick\" x=\"%s\" y=\"%s\" text-anchor=\"middle\">%s</text>\n",
@@ -148,7 +163,7 @@ void appendAxes(std::string& svg, const Chart& c, const Frame& f) {
     svg += buf;
   }
   const double y_step = niceStep(f.y.span());
-  for (double v = std::ceil(f.y.lo / y_step) * y_step; v <= f.y.hi + 1e-9 * y_step; v += y_step) {
+  for (const double v : ticks(f.y, y_step)) {
     std::snprintf(buf, sizeof buf,
                   "<line class=\"grid\" x1=\"%s\" y1=\"%s\" x2=\"%s\" y2=\"%s\"/>"
                   "<text class=\"tick\" x=\"%s\" y=\"%s\" text-anchor=\"end\">%s</text>\n",
@@ -160,8 +175,7 @@ void appendAxes(std::string& svg, const Chart& c, const Frame& f) {
   svg += "<rect class=\"frame\" x=\"" + coord(f.left) + "\" y=\"" + coord(f.top) + "\" width=\"" +
          coord(f.width) + "\" height=\"" + coord(f.height) + "\"/>\n";
   svg += "<text class=\"axis\" x=\"" + coord(f.left + f.width / 2) + "\" y=\"" +
-         coord(c.height - 8.0) + "\" text-anchor=\"middle\">" + escapeHtml(c.x_label) +
-         "</text>\n";
+         coord(c.height - 8.0) + "\" text-anchor=\"middle\">" + escapeHtml(c.x_label) + "</text>\n";
   svg += "<text class=\"axis\" transform=\"translate(18 " + coord(f.top + f.height / 2) +
          ") rotate(-90)\" text-anchor=\"middle\">" + escapeHtml(c.y_label) + "</text>\n";
 }
@@ -178,7 +192,7 @@ void appendBands(std::string& svg, const Chart& c, const Frame& f) {
 }
 
 void appendSeries(std::string& svg, const Chart& c, const Frame& f) {
-  const auto max_points = static_cast<std::size_t>(2 * c.width);
+  const std::size_t max_points = 2 * static_cast<std::size_t>(c.width);
   for (const auto& s : c.series) {
     std::string d;
     bool pen_down = false;
@@ -189,16 +203,31 @@ void appendSeries(std::string& svg, const Chart& c, const Frame& f) {
         continue;
       }
       d += pen_down ? 'L' : 'M';
-      d += coord(f.px(x)) + " " + coord(f.py(y)) + " ";
+      d += coord(f.px(x));
+      d += ' ';
+      d += coord(f.py(y));
+      d += ' ';
       pen_down = true;
-      if (s.points)
-        dots += "<circle cx=\"" + coord(f.px(x)) + "\" cy=\"" + coord(f.py(y)) +
-                "\" r=\"5\" fill=\"" + escapeHtml(s.color) + "\"/>";
+      if (s.points) {
+        dots += "<circle cx=\"";
+        dots += coord(f.px(x));
+        dots += "\" cy=\"";
+        dots += coord(f.py(y));
+        dots += "\" r=\"5\" fill=\"";
+        dots += escapeHtml(s.color);
+        dots += "\"/>";
+      }
     }
     if (d.empty()) continue;
-    svg += "<path class=\"series\" d=\"" + d + "\" stroke=\"" + escapeHtml(s.color) + "\"" +
-           (s.dashed ? " stroke-dasharray=\"8 6\"" : "") + "><title>" + escapeHtml(s.label) +
-           "</title></path>\n" + dots;
+    svg += "<path class=\"series\" d=\"";
+    svg += d;
+    svg += "\" stroke=\"";
+    svg += escapeHtml(s.color);
+    svg += s.dashed ? "\" stroke-dasharray=\"8 6\">" : "\">";
+    svg += "<title>";
+    svg += escapeHtml(s.label);
+    svg += "</title></path>\n";
+    svg += dots;
   }
 }
 
@@ -259,7 +288,8 @@ std::string chartLegend(const Chart& chart) {
             "\" style=\"background:" + escapeHtml(color) + "\"></span>" + escapeHtml(label) +
             "</span> ";
   };
-  for (const auto& s : chart.series) swatch(s.color, s.label, s.dashed ? "swatch dashed" : "swatch");
+  for (const auto& s : chart.series)
+    swatch(s.color, s.label, s.dashed ? "swatch dashed" : "swatch");
   std::set<std::string> shown;
   for (const auto& b : chart.bands)
     if (!b.label.empty() && shown.insert(b.label).second) swatch(b.color, b.label, "swatch band");

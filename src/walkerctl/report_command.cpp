@@ -52,10 +52,11 @@ int runCommand(Options o) {
     std::cerr << "walkerctl report: " << error->message() << "\n";
     return kExitFailure;
   }
-  for (const std::string& note : report.figures.notes) std::cerr << o.file << ": " << note << "\n";
-  std::cerr << o.output << ": session report of " << o.file << " ("
-            << report.figures.cycles << " cycles, " << report.figures.events.size()
-            << " events, " << report.figures.repetitions.size() << " ACTIVE repetitions)\n";
+  for (const std::string& note : report.figures.notes)
+    std::cerr << o.file << ": " << note << "\n";
+  std::cerr << o.output << ": session report of " << o.file << " (" << report.figures.cycles
+            << " cycles, " << report.figures.events.size() << " events, "
+            << report.figures.repetitions.size() << " ACTIVE repetitions)\n";
   return kExitOk;
 }
 
@@ -64,7 +65,8 @@ int runCommand(Options o) {
 void addReportCommand(CLI::App& app, Action& run) {
   auto o = std::make_shared<Options>();
   CLI::App* cmd = app.add_subcommand(
-      "report", "The therapist's session report of an MCAP recording: one self-contained HTML page");
+      "report",
+      "The therapist's session report of an MCAP recording: one self-contained HTML page");
   cmd->add_option("file", o->file, "MCAP recording written by walkerd or --telemetry FILE.mcap")
       ->required();
   cmd->add_option("-o,--output", o->output,

@@ -17,11 +17,26 @@ namespace {
 class RecordingBuilder {
  public:
   RecordingBuilder() {
-    rec_.cycle_fields = {"t_s",         "mode",        "phase",   "risk_tier",
-                         "risk_sources", "fall_alarm", "fall_probability", "cause",
-                         "ref_x",       "ref_y",       "meas_x",  "meas_y",
-                         "meas_vx",     "meas_vy",     "patient_meas_vx", "patient_meas_vy",
-                         "f1_cmd",      "f2_cmd",      "f3_cmd",  "f4_cmd"};
+    rec_.cycle_fields = {"t_s",
+                         "mode",
+                         "phase",
+                         "risk_tier",
+                         "risk_sources",
+                         "fall_alarm",
+                         "fall_probability",
+                         "cause",
+                         "ref_x",
+                         "ref_y",
+                         "meas_x",
+                         "meas_y",
+                         "meas_vx",
+                         "meas_vy",
+                         "patient_meas_vx",
+                         "patient_meas_vy",
+                         "f1_cmd",
+                         "f2_cmd",
+                         "f3_cmd",
+                         "f4_cmd"};
   }
   void cycle(const std::map<std::string, double>& values) {
     for (const auto& name : rec_.cycle_fields) {
@@ -44,8 +59,14 @@ Recording straightWalk(double v, double seconds) {
   const int n = static_cast<int>(std::lround(seconds / kDt));
   for (int i = 0; i <= n; ++i) {
     const double t = i * kDt;
-    b.cycle({{"t_s", t}, {"mode", 1}, {"ref_x", v * t}, {"meas_x", v * t}, {"meas_vx", v},
-             {"patient_meas_vx", v}, {"f1_cmd", 10.0}, {"f2_cmd", -20.0}});
+    b.cycle({{"t_s", t},
+             {"mode", 1},
+             {"ref_x", v * t},
+             {"meas_x", v * t},
+             {"meas_vx", v},
+             {"patient_meas_vx", v},
+             {"f1_cmd", 10.0},
+             {"f2_cmd", -20.0}});
   }
   Recording rec = b.recording();
   rec.file.metadata["walkerd"] = {{"walker_id", "W-7"},
@@ -129,7 +150,8 @@ TEST(SessionReport, ARecordingWithoutCyclesHasNoSession) {
 
 TEST(SessionReport, ARecordingThatNeverLeftIdleHasNoSession) {
   RecordingBuilder b;
-  for (int i = 0; i < 100; ++i) b.cycle({{"t_s", i * kDt}, {"mode", i < 50 ? 0 : 4}});
+  for (int i = 0; i < 100; ++i)
+    b.cycle({{"t_s", i * kDt}, {"mode", i < 50 ? 0 : 4}});
   const SessionFigures f = sessionFigures(b.recording());
   EXPECT_FALSE(f.has_session);
   EXPECT_NE(f.no_session.find("never walked"), std::string::npos);
@@ -144,12 +166,20 @@ Recording sessionWithAFallGuard() {
     const bool caution = t >= 3.0 - 1e-9 && t < 5.0 - 1e-9;
     const bool guard = t >= 5.0 - 1e-9 && t < 8.0 - 1e-9;
     b.cycle({{"t_s", t},
-             {"mode", guard ? 2 : t >= 8.0 - 1e-9 ? 0 : 1},
-             {"risk_tier", guard ? 2 : caution ? 1 : 0},
-             {"risk_sources", guard ? 1 : caution ? 2 : 0},
+             {"mode", guard             ? 2
+                      : t >= 8.0 - 1e-9 ? 0
+                                        : 1},
+             {"risk_tier", guard     ? 2
+                           : caution ? 1
+                                     : 0},
+             {"risk_sources", guard     ? 1
+                              : caution ? 2
+                                        : 0},
              {"fall_alarm", guard ? 1 : 0},
              {"fall_probability", guard ? 0.9 : 0.1},
-             {"cause", guard ? 7 : t >= 8.0 - 1e-9 ? 8 : 0},  // kFallAlarm, kSessionEnded
+             {"cause", guard             ? 7
+                       : t >= 8.0 - 1e-9 ? 8
+                                         : 0},  // kFallAlarm, kSessionEnded
              {"meas_vx", 0.4}});
   }
   return b.recording();
@@ -165,8 +195,7 @@ TEST(SessionReport, EveryTierChangeAndFallGuardEntryIsAnEvent) {
   EXPECT_EQ(events[0].sources, 2);  // the lag; fall predicted comes later than 3 s + 1 s
   EXPECT_NEAR(events[1].t_s, 5.0, 1e-9);
   EXPECT_TRUE(events[1].fall_guard_entry);
-  EXPECT_EQ(events[1].what,
-            "FALL_GUARD entered from TRACK; tier CAUTION \u2192 FALL_GUARD");
+  EXPECT_EQ(events[1].what, "FALL_GUARD entered from TRACK; tier CAUTION \u2192 FALL_GUARD");
   EXPECT_DOUBLE_EQ(events[1].p_fall, 0.9);
   EXPECT_EQ(events[1].sources, 3);  // the lag before it, fall predicted after
   EXPECT_EQ(events[2].what,
@@ -220,7 +249,8 @@ Recording activeSession(const std::vector<double>& error_m) {
   for (const double e : error_m) {
     for (int i = 0; i < 500; ++i, t += kDt)
       b.cycle({{"t_s", t}, {"mode", 3}, {"ref_x", t}, {"meas_x", t}, {"meas_y", e}});
-    for (int i = 0; i < 100; ++i, t += kDt) b.cycle({{"t_s", t}, {"mode", 0}});
+    for (int i = 0; i < 100; ++i, t += kDt)
+      b.cycle({{"t_s", t}, {"mode", 0}});
     RecordedEvent learned;
     learned.kind = "learned";
     learned.t_s = t - 0.5;
@@ -248,7 +278,8 @@ TEST(SessionReport, EachActiveRepetitionHasItsRmsTrackingError) {
 
 TEST(SessionReport, ALearnedEventInsideActiveSplitsTheRepetitions) {
   RecordingBuilder b;
-  for (int i = 0; i < 1000; ++i) b.cycle({{"t_s", i * kDt}, {"mode", 3}});
+  for (int i = 0; i < 1000; ++i)
+    b.cycle({{"t_s", i * kDt}, {"mode", 3}});
   Recording rec = b.recording();
   RecordedEvent learned;
   learned.kind = "learned";

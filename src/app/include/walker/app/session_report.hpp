@@ -48,9 +48,9 @@ struct ModeSpan {
 struct SessionEvent {
   double t_s = 0.0;
   std::size_t cycle = 0;  // the cycle it happened at (a mark: the cycle nearest the moment)
-  std::string what;  // "tier none → CAUTION", "FALL_GUARD entered from TRACK (fall predicted)"
-  double p_fall = 0.0;        // fall_probability at the cycle; NaN without one
-  std::uint8_t sources = 0;   // control::FallSource bits within ±kSourceWindowS
+  std::string what;     // "tier none → CAUTION", "FALL_GUARD entered from TRACK (fall predicted)"
+  double p_fall = 0.0;  // fall_probability at the cycle; NaN without one
+  std::uint8_t sources = 0;  // control::FallSource bits within ±kSourceWindowS
   bool fall_guard_entry = false;
 };
 
@@ -77,10 +77,10 @@ struct SessionFigures {
   std::string no_session;
   std::string walker_id, patient_id, started_utc, version;  // "" where the metadata lacks it
   std::size_t cycles = 0;
-  double start_s = 0.0;     // first cycle's t_s
-  double end_s = 0.0;       // last cycle's t_s
-  double moving_s = 0.0;    // time in TRACK, FALL_GUARD and ACTIVE
-  double distance_m = 0.0;  // path length of meas_x, meas_y
+  double start_s = 0.0;         // first cycle's t_s
+  double end_s = 0.0;           // last cycle's t_s
+  double moving_s = 0.0;        // time in TRACK, FALL_GUARD and ACTIVE
+  double distance_m = 0.0;      // path length of meas_x, meas_y
   double mean_speed_mps = 0.0;  // |meas_vx, meas_vy| over the moving cycles (kMovingSpeedMps)
   double peak_speed_mps = 0.0;
   std::vector<ModeSpan> modes;
@@ -89,7 +89,7 @@ struct SessionFigures {
   ForceLimit force_limit;
   double guard_threshold = 0.0;  // the fall model's FALL_GUARD threshold; NaN without one
   std::array<double, 4> peak_wheel_force_n{};  // largest commanded |f1| … |f4|
-  double peak_force_n = 0.0;                    // the largest of them
+  double peak_force_n = 0.0;                   // the largest of them
   /// What the reader could not read (a truncated or damaged file, messages against their
   /// schema), for a visible note on the page.
   std::vector<std::string> notes;
