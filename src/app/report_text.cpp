@@ -85,4 +85,12 @@ std::string probability(double p) {
   return number(p, 2);
 }
 
+std::string utcTime(const std::string& iso) {
+  // YYYY-MM-DDTHH:MM at its start and a Z at its end: the minute is what a session needs.
+  const bool iso_utc = iso.size() >= 17 && iso[4] == '-' && iso[7] == '-' && iso[10] == 'T' &&
+                       iso[13] == ':' && iso.back() == 'Z';
+  if (!iso_utc) return iso;
+  return iso.substr(0, 10) + " " + iso.substr(11, 5) + " UTC";
+}
+
 }  // namespace walker::app::report

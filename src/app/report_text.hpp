@@ -20,5 +20,8 @@ std::string newtons(double f);          // "58.2 N"
 std::string seconds(double t);          // a moment on the loop clock: "12.3 s"
 std::string duration(double t);         // a length of time: "42 s", "3 min 05 s", "1 h 02 min"
 std::string probability(double p);      // P(fall): "0.87"
+/// An ISO 8601 UTC time ("2026-12-25T05:07:43Z") as "2026-12-25 05:07 UTC"; anything else as it
+/// is (a walker's clock that wrote another form is still shown).
+std::string utcTime(const std::string& iso);
 
 }  // namespace walker::app::report

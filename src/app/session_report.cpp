@@ -55,7 +55,7 @@ svg.chart .rule { stroke-width: 2; stroke-dasharray: 6 4; }
 std::string heading(const SessionFigures& f) {
   std::string title = "Walking session";
   if (!f.patient_id.empty()) title += " \u2014 patient " + f.patient_id;
-  if (!f.started_utc.empty()) title += ", " + f.started_utc;
+  if (!f.started_utc.empty()) title += ", " + utcTime(f.started_utc);
   return title;
 }
 
@@ -108,7 +108,7 @@ std::string summarySection(const SessionFigures& f) {
   html += figure("FALL_GUARD entries", std::to_string(entries));
   html += figure("Patient", orUnknown(f.patient_id));
   html += figure("Walker", orUnknown(f.walker_id));
-  html += figure("Started (UTC)", orUnknown(f.started_utc));
+  html += figure("Started", orUnknown(utcTime(f.started_utc)));
   html += figure("walkerd version", orUnknown(f.version));
   html +=
       "</dl>\n<p class=\"quiet\">Times on this page are seconds from the recording's start. "

@@ -123,6 +123,9 @@ TEST(SessionReport, ThePageHasEverySectionAndLoadsNothing) {
   EXPECT_NE(r.html.find("0.50 m/s"), std::string::npos);
   EXPECT_NE(r.html.find("20 s"), std::string::npos);
   EXPECT_NE(r.html.find("<svg"), std::string::npos);
+  EXPECT_NE(
+      r.html.find("<title>Walking session \u2014 patient P-0042, 2025-03-04 09:30 UTC</title>"),
+      std::string::npos);
 }
 
 TEST(SessionReport, TextFromTheRecordingIsEscaped) {
