@@ -117,13 +117,13 @@ train:
 # Issue 23: the walkers' own recordings in the fall model's training (docs/fall_predictor.md,
 # "Retraining on the walkers' own recordings"). sim-recordings: SIM_TRIALS MCAP recordings made
 # by `walkerd --sim` playing SisFall trials (training and validation subjects, falls and
-# activities) as the chest IMU, with `walkerctl mark` marks, in $(RECORDINGS) (a few minutes).
+# activities) as the chest IMU, with `walkerctl mark` marks, in $(RECORDINGS) (~30 s here).
 # train-recordings: a short retraining on RECORDINGS (any folder of *.mcap) together with SisFall
-# — one member, a few epochs — printing the validation figures per source (SisFall, recordings);
+# — one member, 6 epochs, ~4 min — printing the validation figures per source (SisFall, recordings);
 # its model, vectors and report go to build/fall-train-recordings/, never config/fall_model.bin.
 # Neither is part of `make test`.
 RECORDINGS ?= $(BUILD)/sim-recordings
-SIM_TRIALS ?= 16
+SIM_TRIALS ?= 20
 RECORDINGS_EPOCHS ?= 6
 .PHONY: sim-recordings train-recordings
 sim-recordings: build

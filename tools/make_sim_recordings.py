@@ -3,7 +3,7 @@
 therapist's marks — what `tools/train_fall.py --recordings` learns from (issue 23; docs/
 fall_predictor.md, "Retraining on the walkers' own recordings").
 
-    /usr/bin/python3 tools/make_sim_recordings.py build/sim-recordings [--trials 16]
+    /usr/bin/python3 tools/make_sim_recordings.py build/sim-recordings [--trials 20]
         [--walkerd build/bin/walkerd --walkerctl build/bin/walkerctl] [--data ../shared/data/sisfall]
 
 Per recording, one SisFall trial of one subject:
@@ -58,7 +58,7 @@ from fall import mcap, sisfall  # noqa: E402
 
 # Training and validation subjects of the fall model (tools/fall/dataset.py); the SE subjects
 # did no falls.
-DEFAULT_SUBJECTS = "SA01,SA06,SA10,SE03,SA04,SA08,SA13,SE02"
+DEFAULT_SUBJECTS = "SA01,SA04,SA06,SA08,SA10,SA13,SE03,SE02"  # training and validation in turn
 # (axis_map, mount_rpy_rad): the walker's IMU as mounted, one per recording in turn.
 MOUNTINGS = [("x y z", [0.0, 0.0, 0.0]), ("y -x z", [0.05, -0.1, 0.2]),
              ("z -x -y", [0.0, 0.0, 0.0])]
@@ -302,7 +302,7 @@ def config_keys(walkerctl: str, config: str) -> dict:
 def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("out_dir")
-    ap.add_argument("--trials", type=int, default=16)
+    ap.add_argument("--trials", type=int, default=20)
     ap.add_argument("--walkerd", default=os.path.join(ROOT, "build", "bin", "walkerd"))
     ap.add_argument("--walkerctl", default=os.path.join(ROOT, "build", "bin", "walkerctl"))
     ap.add_argument("--config", default=os.path.join(ROOT, "config", "walkerd.toml"))
