@@ -144,11 +144,11 @@ TEST(WalkerConfig, EveryRelativePathKeyIsTakenFromTheConfigurationsFolder) {
         "daemon.telemetry_file", "active.learning_file", "path.csv.file", "daemon.control_socket",
         "daemon.lock_dir", "hal.imu.device", "hal.can.device", "walkersim.imu_link",
         "walkersim.can_link", "daemon.metrics.textfile_dir", "daemon.flight_recorder",
-        "daemon.flight_recorder_copy"}) {
+        "daemon.flight_recorder_copy", "daemon.recording.dir", "sim.playback.data"}) {
     ASSERT_NE(t.find(name), nullptr) << name;
     EXPECT_TRUE(t.find(name)->path) << name;
   }
-  EXPECT_EQ(paths, 15u);
+  EXPECT_EQ(paths, 17u);
   // Absolute paths are kept; so is "" (none).
   const WalkerConfig a =
       loadConfig(kShipped, {"hal.udp.hmac_key_file=\"/etc/k\"", "daemon.telemetry_file=\"\""});

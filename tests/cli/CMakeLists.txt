@@ -388,7 +388,7 @@ add_test(NAME cli.daemon_second_server_on_the_socket_names_the_holder
          COMMAND ${EXPECT} 1 "held.sock is held by control_test_se \\(pid [0-9]+\\)" -- ${CTLSRV}
                  ${SOCKDIR}/held.sock -- ${CTLSRV} ${SOCKDIR}/held.sock -- true)
 add_test(NAME cli.daemon_socket_option_with_another_command_exits_2
-         COMMAND ${EXPECT} 2 "--socket: can-frame does not take it \\(status, ping, arm, disarm, reset-fault, mode, inject, request, monitor, telemetry do\\)"
+         COMMAND ${EXPECT} 2 "--socket: can-frame does not take it \\(status, ping, arm, disarm, reset-fault, mode, inject, mark, request, monitor, telemetry do\\)"
                  -- ${CTL} --socket /tmp/x.sock can-frame encode WheelCommand 1 2 3 4)
 # Issue 20: the global options (--config, --socket, --timeout, --json) before the command's name
 # as after it — each in both places, reaching the command's own option (its checks too).
@@ -429,7 +429,7 @@ add_test(NAME cli.global_option_timeout_before_the_command_waits_that_long
          COMMAND ${EXPECT} 0 "^pong: true$" -- ${CTLSRV} ${SOCKDIR}/global_timeout.sock -- ${CTL}
                  --timeout 5000 ping --socket ${SOCKDIR}/global_timeout.sock)
 add_test(NAME cli.global_option_a_command_does_not_take_is_refused_naming_who_does
-         COMMAND ${EXPECT} 2 "--json: udp-key does not take it \\(scenario, qp-solve, psr, eval-fall, hal-check, status, ping, arm, disarm, reset-fault, mode, inject, request, monitor do\\)"
+         COMMAND ${EXPECT} 2 "--json: udp-key does not take it \\(scenario, qp-solve, psr, eval-fall, hal-check, status, ping, arm, disarm, reset-fault, mode, inject, mark, request, monitor do\\)"
                  -- ${CTL} --json udp-key global_refused.key)
 add_test(NAME cli.global_option_a_nested_command_does_not_take_is_refused
          COMMAND ${EXPECT} 2 "--config: config check does not take it" -- ${CTL} --config ${CFG}
