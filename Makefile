@@ -64,13 +64,16 @@ DEMO_SIM   = --set sim.incoordination.enabled=true --set sim.randomize_cog=true 
 demo: build
 	@mkdir -p $(DEMO_DIR)
 	$(BUILD)/bin/walkerd --config $(CONFIG) --sim $(DEMO_FLAGS) --duration 60 \
-	  --control-socket $(DEMO_DIR)/walkerd.sock --telemetry $(DEMO_DIR)/run.csv $(DEMO_SIM) \
+	  --control-socket $(DEMO_DIR)/walkerd.sock --telemetry $(DEMO_DIR)/run.mcap $(DEMO_SIM) \
 	  --set supervisor.auto_arm=true --set 'supervisor.start_mode="track"' \
 	  --set 'daemon.metrics.textfile_dir="$(abspath $(DEMO_DIR))"'
+	$(BUILD)/bin/walkerctl telemetry $(DEMO_DIR)/run.mcap -o $(DEMO_DIR)/run.csv
+	$(BUILD)/bin/walkerctl report $(DEMO_DIR)/run.mcap -o $(DEMO_DIR)/report.html
 	$(PYTHON) tools/plot_run.py $(DEMO_DIR)/run.csv -o $(DEMO_DIR)/run.png
 	$(BUILD)/bin/walkerctl scenario incoordination --config $(CONFIG) --runs 1 --seed $(SEED) \
 	  --baseline tracking --plot $(DEMO_DIR)/fall
-	@echo "demo: telemetry $(DEMO_DIR)/run.csv (+ run.truth.csv, the simulator's truth), plot $(DEMO_DIR)/run.png;"
+	@echo "demo: the recording $(DEMO_DIR)/run.mcap (Foxglove, PlotJuggler; docs/telemetry.md), its CSV run.csv"
+	@echo "      (+ run.truth.csv, the simulator's truth), the session report $(DEMO_DIR)/report.html, plot $(DEMO_DIR)/run.png;"
 	@echo "      paper 000 Fig. 11-12 and the displacement against tracking-only: $(DEMO_DIR)/fall/*.png;"
 	@echo "      the Prometheus metrics walkerd wrote last: $(DEMO_DIR)/walkerd.prom (docs/metrics.md)"
 

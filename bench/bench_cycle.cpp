@@ -21,6 +21,12 @@
 // cycles beyond the acceptance's p99 bound. The per-cycle time includes the clock reads
 // around it.
 //
+// BM_WholeCycleRecording (issue 23): the same replay while an MCAP recording is written as the
+// daemon writes it — the loop pushes its record and its raw IMU samples into the lock-free
+// queues (timed, inside the cycle, as LoopRunner::after() does) and a thread of its own drains
+// them into a McapTelemetryWriter (zstd, a chunk per second), as the housekeeping thread does.
+// Compared side by side with BM_WholeCycle in one run, it is what recording costs the loop.
+//
 // Not here: the stages timed apart. ControlLoop::runCycle() drains, steps and writes in one
 // call; timing its stages apart would mean a second copy of its body in the benchmark (one that
 // could drift from the product) or timing hooks in the product's real-time path. The stages
@@ -38,9 +44,15 @@
 #include <string>
 #include <thread>
 
+#include <atomic>
+#include <cstdio>
+#include <filesystem>
+
 #include "call_times.hpp"
 #include "cycle_replay.hpp"
+#include "walker/app/mcap_telemetry.hpp"
 #include "walker/control/mode.hpp"
+#include "walker/util/spsc_queue.hpp"
 
 namespace walker::bench {
 
@@ -77,9 +89,62 @@ struct CycleFigures {
   std::string error;   // the replay diverged: no figures
 };
 
+/// The daemon's recording path: the loop's queues and a writer thread draining them to MCAP.
+class Recorder {
+ public:
+  explicit Recorder(const std::string& path)
+      : path_(path), writer_(path, app::TelemetryFileOptions{}), thread_([this] { drain(); }) {}
+  ~Recorder() {
+    stop_.store(true);
+    thread_.join();
+    writer_.close();
+    std::filesystem::remove(path_);
+  }
+  Recorder(const Recorder&) = delete;
+  Recorder& operator=(const Recorder&) = delete;
+  /// The loop's part (LoopRunner::after()): two lock-free pushes, nothing else.
+  void push(const telemetry::TelemetryRecord& r, std::span<const msg::ImuSample> imu) noexcept {
+    records_.tryPush(r);
+    for (const msg::ImuSample& s : imu)
+      imu_.tryPush(s);
+  }
+  std::uint64_t bytes() const noexcept { return bytes_.load(); }
+  std::uint64_t dropped() const noexcept { return records_.refused() + imu_.refused(); }
+
+ private:
+  void drain() {
+    telemetry::TelemetryRecord r;
+    msg::ImuSample s;
+    std::uint64_t n = 0;
+    for (bool last = false; !last;) {
+      last = stop_.load();  // one more pass after the stop: nothing pushed is left behind
+      bool busy = false;
+      while (imu_.tryPop(s)) {
+        writer_.writeImu({&s, 1});
+        busy = true;
+      }
+      while (records_.tryPop(r)) {
+        writer_.write(r);
+        if (++n % 100 == 0) writer_.flush();  // the housekeeping thread's second
+        busy = true;
+      }
+      bytes_.store(writer_.bytes());
+      if (!busy) std::this_thread::sleep_for(std::chrono::milliseconds(5));
+    }
+  }
+  std::string path_;
+  app::McapTelemetryWriter writer_;
+  util::SpscQueue<telemetry::TelemetryRecord, 1024> records_;
+  util::SpscQueue<msg::ImuSample, 4096> imu_;
+  std::atomic<bool> stop_{false};
+  std::atomic<std::uint64_t> bytes_{0};
+  std::thread thread_;
+};
+
 /// Replays `r` on a fresh loop, timing each cycle from `first` on. The replayed cycle's mode
 /// and force command are checked against the recording's (outside the timed part).
-CycleFigures replayTimed(const replay::Recording& r, std::size_t first) {
+CycleFigures replayTimed(const replay::Recording& r, std::size_t first,
+                         Recorder* recorder = nullptr) {
   CycleFigures f;
   f.all.us.reserve(r.cycles.size());
   for (Samples& s : f.by_mode)
@@ -96,6 +161,7 @@ CycleFigures replayTimed(const replay::Recording& r, std::size_t first) {
         fall != nullptr ? fall->counters() : predict::FallCounters{};
     const auto t0 = SteadyClock::now();
     const cycle::CycleOutput& out = replay.runNextCycle();
+    if (recorder != nullptr) recorder->push(out.record, replay.rig().loop().imuSamples());
     const auto t1 = SteadyClock::now();
     const double us = std::chrono::duration<double, std::micro>(t1 - t0).count();
 
@@ -122,7 +188,7 @@ CycleFigures replayTimed(const replay::Recording& r, std::size_t first) {
   return f;
 }
 
-void BM_WholeCycle(benchmark::State& state, const std::string& sequence) {
+void BM_WholeCycle(benchmark::State& state, const std::string& sequence, bool record = false) {
   const replay::Recording* r = nullptr;
   try {
     r = &recording(sequence);
@@ -137,7 +203,16 @@ void BM_WholeCycle(benchmark::State& state, const std::string& sequence) {
   // it; a pause between replays (untimed) keeps it out of the figures here too.
   std::this_thread::sleep_for(std::chrono::milliseconds(200));
   for (auto _ : state) {
-    const CycleFigures f = replayTimed(*r, first);
+    std::unique_ptr<Recorder> recorder;
+    if (record)
+      recorder = std::make_unique<Recorder>(
+          (std::filesystem::temp_directory_path() / ("bench_cycle_" + sequence + ".mcap"))
+              .string());
+    const CycleFigures f = replayTimed(*r, first, recorder.get());
+    if (recorder) {
+      state.counters["queue_refused"] = static_cast<double>(recorder->dropped());
+      recorder.reset();  // joins the writer: untimed
+    }
     if (!f.error.empty() || f.all.us.empty()) {
       state.SkipWithError(f.error.empty() ? "no cycle in TRACK" : f.error.c_str());
       break;
@@ -174,6 +249,14 @@ BENCHMARK_CAPTURE(BM_WholeCycle, ellipse, std::string("ellipse"))
     ->UseManualTime()
     ->Unit(benchmark::kMicrosecond);
 BENCHMARK_CAPTURE(BM_WholeCycle, fall, std::string("fall"))
+    ->Iterations(1)
+    ->UseManualTime()
+    ->Unit(benchmark::kMicrosecond);
+BENCHMARK_CAPTURE(BM_WholeCycle, ellipse_recording, std::string("ellipse"), true)
+    ->Iterations(1)
+    ->UseManualTime()
+    ->Unit(benchmark::kMicrosecond);
+BENCHMARK_CAPTURE(BM_WholeCycle, fall_recording, std::string("fall"), true)
     ->Iterations(1)
     ->UseManualTime()
     ->Unit(benchmark::kMicrosecond);
