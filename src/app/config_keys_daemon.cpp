@@ -298,7 +298,8 @@ void processKeys(Builder& b) {
       .unit("MiB")
       .doc("the oldest recordings are removed (counted, logged) to keep dir under this");
   rec.key("zstd_level", &Rec::zstd_level).closed(1, 19).doc("chunk compression (zstd's level)");
-  rec.key("walker_id", &Rec::walker_id).doc("this walker's name in the recordings (\"\" = the host's)");
+  rec.key("walker_id", &Rec::walker_id)
+      .doc("this walker's name in the recordings (\"\" = the host's)");
   rec.key("patient_id", &Rec::patient_id)
       .doc("who walks: the recordings' patient (the trainer splits by it; \"\" = unknown)");
 }

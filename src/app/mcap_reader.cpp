@@ -83,17 +83,28 @@ class Parser {
   static bool known(std::uint8_t op) { return (op >= 0x01 && op <= 0x0F) || op >= 0x80; }
   static const char* name(Op op) {
     switch (op) {
-      case Op::kHeader: return "Header";
-      case Op::kFooter: return "Footer";
-      case Op::kSchema: return "Schema";
-      case Op::kChannel: return "Channel";
-      case Op::kMessage: return "Message";
-      case Op::kChunk: return "Chunk";
-      case Op::kMessageIndex: return "Message Index";
-      case Op::kChunkIndex: return "Chunk Index";
-      case Op::kMetadata: return "Metadata";
-      case Op::kDataEnd: return "Data End";
-      default: return "summary";
+      case Op::kHeader:
+        return "Header";
+      case Op::kFooter:
+        return "Footer";
+      case Op::kSchema:
+        return "Schema";
+      case Op::kChannel:
+        return "Channel";
+      case Op::kMessage:
+        return "Message";
+      case Op::kChunk:
+        return "Chunk";
+      case Op::kMessageIndex:
+        return "Message Index";
+      case Op::kChunkIndex:
+        return "Chunk Index";
+      case Op::kMetadata:
+        return "Metadata";
+      case Op::kDataEnd:
+        return "Data End";
+      default:
+        return "summary";
     }
   }
 
@@ -188,9 +199,9 @@ class Parser {
       if (ZSTD_isError(got) != 0U || got != size) {
         stop(McapProblem::Kind::kCorrupt, at,
              where + ": zstd data damaged (" +
-                 (ZSTD_isError(got) != 0U ? std::string(ZSTD_getErrorName(got))
-                                          : std::to_string(got) + " bytes, not " +
-                                                std::to_string(size)) +
+                 (ZSTD_isError(got) != 0U
+                      ? std::string(ZSTD_getErrorName(got))
+                      : std::to_string(got) + " bytes, not " + std::to_string(size)) +
                  ")");
         return false;
       }

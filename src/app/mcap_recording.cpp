@@ -29,8 +29,12 @@ bool hasType(const Json& value, const std::string& type) {
 }
 
 std::string kindOf(const Json& v) {
-  return v.is_null() ? "null" : v.is_number() ? "a number" : v.is_string() ? "a string"
-         : v.is_array() ? "an array" : v.is_object() ? "an object" : "a boolean";
+  return v.is_null()     ? "null"
+         : v.is_number() ? "a number"
+         : v.is_string() ? "a string"
+         : v.is_array()  ? "an array"
+         : v.is_object() ? "an object"
+                         : "a boolean";
 }
 
 /// "" when `m` fits `schema`, else what does not.
@@ -141,8 +145,8 @@ Recording readRecording(const std::string& path) {
       char when[48];
       std::snprintf(when, sizeof when, " (log time %.3f s)",
                     static_cast<double>(msg.log_time_ns) * 1e-9);
-      rec.schema_errors.push_back("channel " + t + ": message " + std::to_string(n) + when +
-                                  ": " + bad);
+      rec.schema_errors.push_back("channel " + t + ": message " + std::to_string(n) + when + ": " +
+                                  bad);
       if (m.is_discarded() || !m.is_object()) continue;
     }
     if (msg.channel_id == cycle_channel) {
@@ -156,9 +160,8 @@ Recording readRecording(const std::string& path) {
       s.gyro_rps = {number(m, "gx"), number(m, "gy"), number(m, "gz")};
       s.angle_rad = {number(m, "roll"), number(m, "pitch"), number(m, "yaw")};
       rec.imu.push_back(s);
-      rec.imu_seq.push_back(m.contains("seq") && m["seq"].is_number_unsigned()
-                                ? m["seq"].get<std::uint64_t>()
-                                : 0);
+      rec.imu_seq.push_back(
+          m.contains("seq") && m["seq"].is_number_unsigned() ? m["seq"].get<std::uint64_t>() : 0);
     } else if (t == topic::kEvents) {
       rec.events.push_back(eventOf(m, "event"));
     } else if (t == topic::kCommands) {

@@ -60,8 +60,8 @@ std::string cycleSchema(const std::vector<std::string>& names) {
 }
 
 std::string imuSchema() {
-  const std::vector<std::string> n = {"seq", "t_s", "ax", "ay", "az", "gx",
-                                      "gy", "gz", "roll", "pitch", "yaw"};
+  const std::vector<std::string> n = {"seq", "t_s", "ax",   "ay",    "az", "gx",
+                                      "gy",  "gz",  "roll", "pitch", "yaw"};
   std::vector<std::pair<std::string, std::string>> p;
   p.emplace_back("seq", R"({"type":"integer","minimum":0})");
   for (std::size_t i = 1; i < n.size(); ++i)
@@ -245,8 +245,8 @@ void McapTelemetryWriter::writeImu(std::span<const msg::ImuSample> samples) {
       json_ = R"({"seq":)" + std::to_string(imu_seq_++) + R"(,"t_s":)";
       appendJsonNumber(json_, t_s);
       const std::pair<const char*, double> v[] = {
-          {"ax", s.accel_mps2.x()}, {"ay", s.accel_mps2.y()}, {"az", s.accel_mps2.z()},
-          {"gx", s.gyro_rps.x()},   {"gy", s.gyro_rps.y()},   {"gz", s.gyro_rps.z()},
+          {"ax", s.accel_mps2.x()},  {"ay", s.accel_mps2.y()},   {"az", s.accel_mps2.z()},
+          {"gx", s.gyro_rps.x()},    {"gy", s.gyro_rps.y()},     {"gz", s.gyro_rps.z()},
           {"roll", s.angle_rad.x()}, {"pitch", s.angle_rad.y()}, {"yaw", s.angle_rad.z()}};
       for (const auto& [name, value] : v) {
         json_ += ",\"";

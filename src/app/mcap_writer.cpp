@@ -152,9 +152,8 @@ void McapWriter::closeChunk() noexcept {
       const std::size_t bound = ZSTD_compressBound(chunk_records_.size());
       const std::size_t at = out_.size();
       out_.resize(at + 8 + bound);
-      const std::size_t n =
-          ZSTD_compress2(static_cast<ZSTD_CCtx*>(zstd_), out_.data() + at + 8, bound,
-                         chunk_records_.data(), chunk_records_.size());
+      const std::size_t n = ZSTD_compress2(static_cast<ZSTD_CCtx*>(zstd_), out_.data() + at + 8,
+                                           bound, chunk_records_.data(), chunk_records_.size());
       if (ZSTD_isError(n) != 0U) throw std::runtime_error(ZSTD_getErrorName(n));
       out_.resize(at + 8 + n);
       for (int i = 0; i < 8; ++i)

@@ -255,9 +255,9 @@ std::optional<RecordedCase> applyPlayback(WalkerConfig& config) {
   playback.any_subject = true;
   std::string notes;
   int skipped = 0;
-  std::vector<RecordedCase> cases =
-      loadRecordedCases(p.data, {p.subject}, {p.activity}, p.walk_s,
-                        [&](const std::string& n) { notes += "; " + n; }, skipped, playback);
+  std::vector<RecordedCase> cases = loadRecordedCases(
+      p.data, {p.subject}, {p.activity}, p.walk_s, [&](const std::string& n) { notes += "; " + n; },
+      skipped, playback);
   for (RecordedCase& c : cases)
     if (c.trial == p.trial) {
       applyRecorded(c, config.sim);

@@ -42,15 +42,16 @@ RecordingFolder::RecordingFolder(RecordingFolderOptions options)
     throw std::invalid_argument("recording folder: the quota, file size and file time must be > 0");
   std::error_code ec;
   fs::create_directories(options_.dir, ec);
-  if (ec) throw std::runtime_error(options_.dir + ": cannot create the recordings folder: " +
-                                   ec.message());
+  if (ec)
+    throw std::runtime_error(options_.dir +
+                             ": cannot create the recordings folder: " + ec.message());
   const fs::path probe = fs::path(options_.dir) / ".walkerd-write-test";
   if (FILE* f = std::fopen(probe.c_str(), "w"); f != nullptr) {
     std::fclose(f);
     fs::remove(probe, ec);
   } else {
-    throw std::runtime_error(options_.dir + ": the recordings folder is not writable: " +
-                             std::strerror(errno));
+    throw std::runtime_error(options_.dir +
+                             ": the recordings folder is not writable: " + std::strerror(errno));
   }
 }
 
@@ -77,10 +78,10 @@ std::string RecordingFolder::currentFile() const {
 void RecordingFolder::begin(double t_s) {
   std::string name;
   do {  // two files begun in one second (a short max_file_s) still sort in order
-    name = (fs::path(options_.dir) / (kPrefix + utcStamp() + "-" +
-                                      std::to_string(sequence_++ % 10000 + 10000).substr(1) +
-                                      kSuffix))
-               .string();
+    name =
+        (fs::path(options_.dir) / (kPrefix + utcStamp() + "-" +
+                                   std::to_string(sequence_++ % 10000 + 10000).substr(1) + kSuffix))
+            .string();
   } while (fs::exists(name));
   TelemetryFileOptions o;
   o.on_error = options_.on_error;
@@ -157,8 +158,8 @@ void RecordingFolder::drainNotes() {
 
 void RecordingFolder::write(const telemetry::TelemetryRecord& record) {
   if (closed_) return;
-  if (current_ && (current_->bytes() >= file_limit_ ||
-                   record.t_s - begun_t_s_ >= options_.max_file_s)) {
+  if (current_ &&
+      (current_->bytes() >= file_limit_ || record.t_s - begun_t_s_ >= options_.max_file_s)) {
     finishCurrent();
   }
   if (!current_) begin(record.t_s);

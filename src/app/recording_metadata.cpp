@@ -51,10 +51,10 @@ McapMetadata fallModelRecord(const WalkerConfig& c) {
   try {
     const predict::FallModel model = parseFallModel(bytes, c.fall.model_file);
     m["model_rate_hz"] = number(model.rate_hz);
-    m["guard_threshold"] = number(c.fall.guard_threshold > 0.0 ? c.fall.guard_threshold
-                                                               : model.guard.threshold);
-    m["caution_threshold"] = number(c.fall.caution_threshold > 0.0 ? c.fall.caution_threshold
-                                                                   : model.caution.threshold);
+    m["guard_threshold"] =
+        number(c.fall.guard_threshold > 0.0 ? c.fall.guard_threshold : model.guard.threshold);
+    m["caution_threshold"] =
+        number(c.fall.caution_threshold > 0.0 ? c.fall.caution_threshold : model.caution.threshold);
   } catch (const FallModelError& e) {
     m["error"] = e.what();
   }
@@ -107,10 +107,9 @@ std::map<std::string, McapMetadata> recordingMetadata(const WalkerConfig& c,
   out["config"] = {{"toml", effectiveConfigText(c)}};
   out["fall_model"] = fallModelRecord(c);
   const Vec3& rpy = c.fall.mount_rpy_rad;
-  out["imu_mounting"] = {
-      {"axis_map", c.fall.axis_map},
-      {"mount_rpy_rad", "[" + number(rpy.x()) + ", " + number(rpy.y()) + ", " + number(rpy.z()) +
-                            "]"}};
+  out["imu_mounting"] = {{"axis_map", c.fall.axis_map},
+                         {"mount_rpy_rad", "[" + number(rpy.x()) + ", " + number(rpy.y()) + ", " +
+                                               number(rpy.z()) + "]"}};
   if (s.playback != nullptr) {
     const RecordedCase& p = *s.playback;
     out["sim_playback"] = {{"subject", p.subject},

@@ -240,7 +240,8 @@ void addDaemonCommands(CLI::App& app, Action& run) {
         std::snprintf(t, sizeof t, " %.6f", *at);
         line += t;
       }
-      return withSocket(*o, [&](const std::string& socket) { return requestOnce(*o, socket, line); });
+      return withSocket(*o,
+                        [&](const std::string& socket) { return requestOnce(*o, socket, line); });
     };
   });
 

@@ -1,12 +1,12 @@
 // walkerctl telemetry [FILE] [-o OUT.csv] [--socket PATH]: an MCAP recording, a binary telemetry
-// file or the flight recorder's ring (docs/telemetry.md) as the CSV that `--telemetry run.csv` would have
-// written, on stdout or in OUT; without FILE, the file the running walkerd writes (asked over its
-// control socket; a CSV file is copied as it is). What was read and anything the reader had to skip
-// go to stderr, naming the file. Exit codes: 0 converted (an unfinished last block — the writer was
-// killed — is ignored and said so); 1 damaged blocks were skipped (the CSV holds every intact
-// record) or the output could not be written; 2 not a telemetry file this reader can read
-// (signature, version, header), unreadable, or bad usage. An MCAP recording that ends without its
-// summary (killed, a power cut), is damaged, or has messages that do not fit their channel's
+// file or the flight recorder's ring (docs/telemetry.md) as the CSV that `--telemetry run.csv`
+// would have written, on stdout or in OUT; without FILE, the file the running walkerd writes (asked
+// over its control socket; a CSV file is copied as it is). What was read and anything the reader
+// had to skip go to stderr, naming the file. Exit codes: 0 converted (an unfinished last block —
+// the writer was killed — is ignored and said so); 1 damaged blocks were skipped (the CSV holds
+// every intact record) or the output could not be written; 2 not a telemetry file this reader can
+// read (signature, version, header), unreadable, or bad usage. An MCAP recording that ends without
+// its summary (killed, a power cut), is damaged, or has messages that do not fit their channel's
 // schema is converted as far as it reads and exits 1, naming the byte offset or the channel.
 #include <filesystem>
 #include <fstream>
@@ -121,11 +121,11 @@ int convertMcap(const Options& o) {
   const app::McapFile& f = rec.file;
   std::cerr << o.file << ": " << rec.cycles << " records (" << fields << " fields), "
             << rec.imu.size() << " raw IMU samples, " << rec.events.size() << " events, "
-            << rec.commands.size() << " commands, " << rec.marks.size() << " marks in "
-            << f.chunks << " chunks; " << f.bytes << " bytes ("
-            << (f.bytes > 0 ? static_cast<double>(f.uncompressed_bytes) /
-                                  static_cast<double>(f.bytes)
-                            : 0.0)
+            << rec.commands.size() << " commands, " << rec.marks.size() << " marks in " << f.chunks
+            << " chunks; " << f.bytes << " bytes ("
+            << (f.bytes > 0
+                    ? static_cast<double>(f.uncompressed_bytes) / static_cast<double>(f.bytes)
+                    : 0.0)
             << "x compressed), " << (f.complete ? "closed by its writer" : "not closed") << "\n";
   for (const std::string& e : rec.schema_errors)
     std::cerr << o.file << ": schema mismatch: " << e << "\n";

@@ -62,13 +62,13 @@ std::string CommandHandler::status() const {
                            {"errors", c.errors}};
   }
   if (!info_.telemetry_file.empty())
-    j["telemetry"] = {{"records_written", ch_.telemetry_written.load(std::memory_order_relaxed)},
-                      {"records_lost", ch_.telemetry_lost.load(std::memory_order_relaxed)},
-                      {"imu_samples_lost", ch_.imu.refused()},
-                      {"file", info_.recording != nullptr ? info_.recording->currentFile()
-                                                          : info_.telemetry_file},
-                      {"recordings_removed",
-                       ch_.recordings_removed.load(std::memory_order_relaxed)}};
+    j["telemetry"] = {
+        {"records_written", ch_.telemetry_written.load(std::memory_order_relaxed)},
+        {"records_lost", ch_.telemetry_lost.load(std::memory_order_relaxed)},
+        {"imu_samples_lost", ch_.imu.refused()},
+        {"file",
+         info_.recording != nullptr ? info_.recording->currentFile() : info_.telemetry_file},
+        {"recordings_removed", ch_.recordings_removed.load(std::memory_order_relaxed)}};
   if (!info_.metrics_file.empty())
     j["metrics"] = {{"textfile", info_.metrics_file},
                     {"written", ch_.metrics_written.load(std::memory_order_relaxed)},
@@ -206,7 +206,8 @@ std::string CommandHandler::handle(const app::ControlRequest& request,
     case app::ControlCommand::kTelemetry: {
       nlohmann::ordered_json j;
       j["ok"] = true;
-      j["file"] = info_.recording != nullptr ? info_.recording->currentFile() : info_.telemetry_file;
+      j["file"] =
+          info_.recording != nullptr ? info_.recording->currentFile() : info_.telemetry_file;
       return j.dump();
     }
     case app::ControlCommand::kInjectQpFailure:

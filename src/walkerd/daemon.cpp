@@ -255,8 +255,7 @@ std::function<void()> learningSaver(const app::WalkerConfig& c, cycle::ControlCy
   };
 }
 
-int runSimulated(const app::WalkerConfig& loaded, const DaemonOptions& o,
-                 const DaemonSettings& s) {
+int runSimulated(const app::WalkerConfig& loaded, const DaemonOptions& o, const DaemonSettings& s) {
   Run run;
   app::WalkerConfig cfg = loaded;
   const std::optional<app::RecordedCase> played = app::applyPlayback(cfg);

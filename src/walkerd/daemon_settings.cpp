@@ -49,8 +49,8 @@ namespace {
 
 /// {"t_s":…,"result":…,"applied":[…],"needs_restart":[…],"error":…} for /walker/reloads.
 void noteReload(app::TelemetryFileWriter* recording, Channels& ch, const char* result,
-                const std::vector<std::string>& applied,
-                const std::vector<std::string>& restart, const std::string& error) {
+                const std::vector<std::string>& applied, const std::vector<std::string>& restart,
+                const std::string& error) {
   if (recording == nullptr) return;
   StatusSnapshot s;
   const double t_s = ch.status.tryLoad(s) ? s.t_s : 0.0;
@@ -66,8 +66,8 @@ void noteReload(app::TelemetryFileWriter* recording, Channels& ch, const char* r
   app::appendJsonNumber(json, t_s);
   json += R"(,"result":)";
   app::appendJsonString(json, result);
-  json += R"(,"applied":)" + list(applied) + R"(,"needs_restart":)" + list(restart) +
-          R"(,"error":)";
+  json +=
+      R"(,"applied":)" + list(applied) + R"(,"needs_restart":)" + list(restart) + R"(,"error":)";
   app::appendJsonString(json, error);
   json += '}';
   recording->note(app::RecordingNote::kReload, t_s, std::move(json));

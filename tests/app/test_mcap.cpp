@@ -117,7 +117,7 @@ TEST(Mcap, RoundTripGivesEveryChannelBack) {
   EXPECT_EQ(rec.marks[0].fields.at("label"), "fall");
   EXPECT_DOUBLE_EQ(rec.marks[0].at_s, 1.5);
   EXPECT_EQ(rec.meta("walkerd", "patient_id"), "P01");
-  EXPECT_EQ(rec.file.chunks, 3U);  // a chunk per second of log time
+  EXPECT_EQ(rec.file.chunks, 3U);                          // a chunk per second of log time
   EXPECT_GT(rec.file.uncompressed_bytes, rec.file.bytes);  // zstd did compress
 }
 
@@ -258,7 +258,7 @@ TEST(RecordingFolder, RotatesBySizeAndTimeAndKeepsTheQuota) {
   RecordingFolderOptions o;
   o.dir = (dir.path() / "rec").string();
   o.max_file_bytes = 1 << 30;
-  o.max_file_s = 2.0;        // a file per 2 s of the loop clock
+  o.max_file_s = 2.0;         // a file per 2 s of the loop clock
   o.quota_bytes = 3 * 30000;  // ~3 files of this test's size
   std::vector<std::string> warnings;
   o.on_warning = [&](const std::string& w) { warnings.push_back(w); };

@@ -56,12 +56,12 @@ struct McapProblem {
 
 struct McapFile {
   std::map<std::uint16_t, McapChannel> channels;
-  std::vector<McapMessage> messages;  // in file order
+  std::vector<McapMessage> messages;                                   // in file order
   std::map<std::string, std::map<std::string, std::string>> metadata;  // by record name
-  std::uint64_t chunks = 0;           // complete, intact chunks read
-  std::uint64_t bytes = 0;            // file size
+  std::uint64_t chunks = 0;              // complete, intact chunks read
+  std::uint64_t bytes = 0;               // file size
   std::uint64_t uncompressed_bytes = 0;  // of the chunks' records
-  bool complete = false;  // a data end, summary and footer: the writer closed it
+  bool complete = false;                 // a data end, summary and footer: the writer closed it
   std::optional<McapProblem> problem;
 };
 
@@ -75,16 +75,16 @@ struct RecordedEvent {
   std::string kind;  // the event's kind; "command", "reload", "mark" for the other channels
   std::string text;
   std::map<std::string, std::string> fields;  // from, to, cause, tier, label, result, ...
-  double p_fall = 0.0;                         // risk_tier events; NaN when absent
-  double at_s = 0.0;                           // marks: the moment marked
+  double p_fall = 0.0;                        // risk_tier events; NaN when absent
+  double at_s = 0.0;                          // marks: the moment marked
 };
 
 struct Recording {
-  McapFile file;  // the raw file (messages left in it)
+  McapFile file;                          // the raw file (messages left in it)
   std::vector<std::string> cycle_fields;  // /walker/cycle's field names, in schema order
   std::vector<double> cycle_values;       // records × fields, row by row (null → NaN)
   std::size_t cycles = 0;
-  std::vector<msg::ImuSample> imu;    // /walker/imu (t_ns from t_s), seq order as in the file
+  std::vector<msg::ImuSample> imu;  // /walker/imu (t_ns from t_s), seq order as in the file
   std::vector<std::uint64_t> imu_seq;
   std::vector<RecordedEvent> events;    // /walker/events
   std::vector<RecordedEvent> commands;  // /walker/commands

@@ -105,9 +105,9 @@ class McapWriter {
  private:
   struct Channel {
     std::uint16_t id;
-    std::vector<std::uint8_t> record;          // its Channel record, for the summary
-    std::vector<std::uint64_t> index;          // this chunk's (log time, offset) pairs
-    std::uint64_t count = 0;                   // messages in the file
+    std::vector<std::uint8_t> record;  // its Channel record, for the summary
+    std::vector<std::uint64_t> index;  // this chunk's (log time, offset) pairs
+    std::uint64_t count = 0;           // messages in the file
     std::uint64_t lost = 0;
     std::uint64_t in_chunk = 0;
     std::uint32_t sequence = 0;
@@ -119,7 +119,7 @@ class McapWriter {
   std::string path_;
   McapWriterOptions options_;
   std::unique_ptr<CommittedFile> file_;
-  std::uint32_t data_crc_ = 0;  // of every byte before Data End
+  std::uint32_t data_crc_ = 0;                      // of every byte before Data End
   std::vector<std::vector<std::uint8_t>> schemas_;  // their records, for the summary
   std::vector<Channel> channels_;
   std::vector<std::vector<std::uint8_t>> metadata_index_;

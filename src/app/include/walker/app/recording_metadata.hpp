@@ -13,8 +13,8 @@ struct WalkerConfig;
 struct RecordedCase;
 
 struct RecordingSource {
-  std::string source;       // "devices" or "sim"
-  std::string config_path;  // the file the configuration was read from
+  std::string source;                      // "devices" or "sim"
+  std::string config_path;                 // the file the configuration was read from
   const RecordedCase* playback = nullptr;  // [sim.playback]'s trial, when one is played
 };
 

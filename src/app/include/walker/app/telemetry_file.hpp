@@ -75,8 +75,8 @@ class TelemetryFileWriter : public telemetry::TelemetrySink {
 };
 
 /// ".csv" (any case) → CsvTelemetryWriter, ".mcap" → McapTelemetryWriter, anything else →
-/// BinaryTelemetryWriter (recommended suffix ".wtl"). Throws std::runtime_error naming the path when it cannot be created, and
-/// std::invalid_argument for a block_records of 0.
+/// BinaryTelemetryWriter (recommended suffix ".wtl"). Throws std::runtime_error naming the path
+/// when it cannot be created, and std::invalid_argument for a block_records of 0.
 std::unique_ptr<TelemetryFileWriter> openTelemetryFile(const std::string& path,
                                                        TelemetryFileOptions options = {});
 

@@ -63,11 +63,11 @@ struct MismatchConfig {
 /// [sim.playback]: `walkerd --sim` plays one SisFall trial as the chest IMU (the `recorded`
 /// scenario's playback, docs/simulator.md), e.g. to make recordings from real falls.
 struct SimPlaybackConfig {
-  std::string data;        // the SisFall folder ("" = the synthetic IMU)
-  std::string subject;     // "SA04"
-  std::string activity;    // "F01" … "D19"
-  int trial = 1;           // R01 …
-  double walk_s = 20.0;    // the subject's own walking before the event trial
+  std::string data;      // the SisFall folder ("" = the synthetic IMU)
+  std::string subject;   // "SA04"
+  std::string activity;  // "F01" … "D19"
+  int trial = 1;         // R01 …
+  double walk_s = 20.0;  // the subject's own walking before the event trial
 };
 
 struct WalkerConfig {
