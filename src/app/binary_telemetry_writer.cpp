@@ -126,7 +126,7 @@ std::unique_ptr<TelemetryFileWriter> openTelemetryFile(const std::string& path,
   std::string suffix = path.size() >= 4 ? path.substr(path.size() - 4) : "";
   std::transform(suffix.begin(), suffix.end(), suffix.begin(),
                  [](unsigned char c) { return static_cast<char>(std::tolower(c)); });
-  if (suffix == ".csv") return std::make_unique<CsvTelemetryWriter>(path, std::move(options));
+  if (suffix == ".csv") return std::make_unique<CsvTelemetryWriter>(path, options);
   std::string mcap = path.size() >= 5 ? path.substr(path.size() - 5) : "";
   std::transform(mcap.begin(), mcap.end(), mcap.begin(),
                  [](unsigned char c) { return static_cast<char>(std::tolower(c)); });

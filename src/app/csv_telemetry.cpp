@@ -57,8 +57,8 @@ std::string telemetryCsvRow(const telemetry::TelemetryRecord& record) {
   return out;
 }
 
-CsvTelemetryWriter::CsvTelemetryWriter(const std::string& path, TelemetryFileOptions options)
-    : path_(path), file_(std::make_unique<CommittedFile>(path, std::move(options.on_error))) {
+CsvTelemetryWriter::CsvTelemetryWriter(const std::string& path, const TelemetryFileOptions& options)
+    : path_(path), file_(std::make_unique<CommittedFile>(path, options.on_error)) {
   const std::string header = telemetryCsvHeader() + "\n";
   file_->append(header.data(), header.size());  // a failure is reported like any later one
   pending_.reserve(kChunkBytes + 4096);

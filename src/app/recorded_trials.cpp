@@ -261,7 +261,7 @@ std::optional<RecordedCase> applyPlayback(WalkerConfig& config) {
   for (RecordedCase& c : cases)
     if (c.trial == p.trial) {
       applyRecorded(c, config.sim);
-      return std::move(c);
+      return c;  // a copy: the track is shared, the rest is small
     }
   throw std::invalid_argument("sim.playback: no usable trial " + p.activity + " R" +
                               (p.trial < 10 ? "0" : "") + std::to_string(p.trial) + " of " +

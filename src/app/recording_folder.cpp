@@ -5,10 +5,11 @@
 
 #include <algorithm>
 #include <cstring>
-#include <ctime>
 #include <filesystem>
 #include <stdexcept>
 #include <system_error>
+
+#include "walker/app/recording_metadata.hpp"
 
 namespace walker::app {
 
@@ -22,15 +23,6 @@ constexpr const char* kSuffix = ".mcap";
 bool isRecording(const fs::path& p) {
   const std::string n = p.filename().string();
   return n.rfind(kPrefix, 0) == 0 && n.size() > 13 && n.ends_with(kSuffix);
-}
-
-std::string utcStamp() {
-  const std::time_t now = std::time(nullptr);
-  std::tm tm{};
-  gmtime_r(&now, &tm);
-  char buf[32];
-  std::strftime(buf, sizeof buf, "%Y%m%dT%H%M%SZ", &tm);
-  return buf;
 }
 
 }  // namespace
@@ -79,7 +71,7 @@ void RecordingFolder::begin(double t_s) {
   std::string name;
   do {  // two files begun in one second (a short max_file_s) still sort in order
     name =
-        (fs::path(options_.dir) / (kPrefix + utcStamp() + "-" +
+        (fs::path(options_.dir) / (kPrefix + utcNow("%Y%m%dT%H%M%SZ") + "-" +
                                    std::to_string(sequence_++ % 10000 + 10000).substr(1) + kSuffix))
             .string();
   } while (fs::exists(name));

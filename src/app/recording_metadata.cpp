@@ -24,15 +24,6 @@ std::string number(double v) {
   return buf;
 }
 
-std::string utcNow() {
-  const std::time_t now = std::time(nullptr);
-  std::tm tm{};
-  gmtime_r(&now, &tm);
-  char buf[32];
-  std::strftime(buf, sizeof buf, "%Y-%m-%dT%H:%M:%SZ", &tm);
-  return buf;
-}
-
 /// The model file's CRC and format, and the operating points it carries (or why not).
 McapMetadata fallModelRecord(const WalkerConfig& c) {
   McapMetadata m{{"file", c.fall.model_file}, {"enabled", c.fall.enabled ? "true" : "false"}};
@@ -62,6 +53,14 @@ McapMetadata fallModelRecord(const WalkerConfig& c) {
 }
 
 }  // namespace
+
+std::string utcNow(const char* format) {
+  const std::time_t now = std::time(nullptr);
+  std::tm tm{};
+  gmtime_r(&now, &tm);
+  char buf[64];
+  return std::strftime(buf, sizeof buf, format, &tm) > 0 ? buf : "";
+}
 
 std::string softwareVersion() {
   return WALKER_VERSION;
@@ -95,7 +94,7 @@ std::map<std::string, McapMetadata> recordingMetadata(const WalkerConfig& c,
   std::string patient = c.daemon.recording.patient_id;
   if (patient.empty() && s.playback != nullptr) patient = s.playback->subject;
   out["walkerd"] = {{"version", softwareVersion()},
-                    {"started_utc", utcNow()},
+                    {"started_utc", utcNow("%Y-%m-%dT%H:%M:%SZ")},
                     {"source", s.source},
                     {"config_path", s.config_path},
                     {"loop_rate_hz", number(c.loop.rate_hz)},

@@ -56,19 +56,14 @@ bool sameFile(const std::string& a, const std::string& b) {
   return std::filesystem::equivalent(a, b, ec);
 }
 
-/// The flight recorder's ring (daemon.flight_recorder) as CSV, oldest record first.
-int convertFlightRecorder(const Options& o) {
-  app::FlightRecording rec;
-  try {
-    rec = app::readFlightRecorder(o.file);
-  } catch (const std::runtime_error& e) {
-    std::cerr << "walkerctl telemetry: " << e.what() << "\n";
-    return kExitUsage;
-  }
-  std::string text = app::csvHeaderOf(rec.names) + "\n";
-  const std::size_t fields = rec.names.size();
-  for (std::size_t r = 0; r < rec.records; ++r) {
-    app::appendCsvRow(text, std::span<const double>(rec.values).subspan(r * fields, fields));
+/// `records` rows of `names.size()` values as CSV, to -o or stdout; false (said) when the
+/// output cannot be written.
+bool writeCsv(const Options& o, const std::vector<std::string>& names,
+              const std::vector<double>& values, std::size_t records) {
+  std::string text = app::csvHeaderOf(names) + "\n";
+  const std::size_t fields = names.size();
+  for (std::size_t r = 0; r < records; ++r) {
+    app::appendCsvRow(text, std::span<const double>(values).subspan(r * fields, fields));
     text += '\n';
   }
   std::ofstream file;
@@ -79,8 +74,21 @@ int convertFlightRecorder(const Options& o) {
   if (!out) {
     std::cerr << "walkerctl telemetry: " << (o.output.empty() ? "stdout" : o.output)
               << ": write failed\n";
-    return kExitFailure;
+    return false;
   }
+  return true;
+}
+
+/// The flight recorder's ring (daemon.flight_recorder) as CSV, oldest record first.
+int convertFlightRecorder(const Options& o) {
+  app::FlightRecording rec;
+  try {
+    rec = app::readFlightRecorder(o.file);
+  } catch (const std::runtime_error& e) {
+    std::cerr << "walkerctl telemetry: " << e.what() << "\n";
+    return kExitUsage;
+  }
+  if (!writeCsv(o, rec.names, rec.values, rec.records)) return kExitFailure;
   std::cerr << o.file << ": flight recorder, " << rec.records << " records";
   if (rec.records > 0)
     std::cerr << " (cycles " << rec.first_sequence << " to " << rec.last_sequence << ")";
@@ -102,22 +110,8 @@ int convertMcap(const Options& o) {
     std::cerr << "walkerctl telemetry: " << e.what() << "\n";
     return kExitUsage;
   }
-  std::string text = app::csvHeaderOf(rec.cycle_fields) + "\n";
+  if (!writeCsv(o, rec.cycle_fields, rec.cycle_values, rec.cycles)) return kExitFailure;
   const std::size_t fields = rec.cycle_fields.size();
-  for (std::size_t r = 0; r < rec.cycles; ++r) {
-    app::appendCsvRow(text, std::span<const double>(rec.cycle_values).subspan(r * fields, fields));
-    text += '\n';
-  }
-  std::ofstream file;
-  if (!o.output.empty()) file.open(o.output, std::ios::binary | std::ios::trunc);
-  std::ostream& out = o.output.empty() ? std::cout : file;
-  out << text;
-  out.flush();
-  if (!out) {
-    std::cerr << "walkerctl telemetry: " << (o.output.empty() ? "stdout" : o.output)
-              << ": write failed\n";
-    return kExitFailure;
-  }
   const app::McapFile& f = rec.file;
   std::cerr << o.file << ": " << rec.cycles << " records (" << fields << " fields), "
             << rec.imu.size() << " raw IMU samples, " << rec.events.size() << " events, "

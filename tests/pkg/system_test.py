@@ -317,6 +317,24 @@ class SystemTest:
                 f"{sum(r[1] for r in stopping[1:released + 1]):.0f} commands later, and so to "
                 f"the last")
 
+    def check_recording(self):
+        """Issue 23: the service recorded the session as walkerd, into its StateDirectory; the
+        closed file reads back whole (walkerctl telemetry, as alice of group walkerd)."""
+        rec_dir = "/var/lib/walkerd/recordings"
+        listing = self.c.run("stat", "-c", "%U:%G %a %s %n", rec_dir, check=False).stdout.strip()
+        files = self.c.run("sh", "-c", f"ls -1 {rec_dir}/walkerd-*.mcap", check=False).stdout.split()
+        if not files:
+            raise CheckFailed(f"no recording in {rec_dir}: {listing}")
+        newest = sorted(files)[-1]
+        owner = self.c.run("stat", "-c", "%U %a %s", newest).stdout.split()
+        if owner[0] != "walkerd":
+            raise CheckFailed(f"{newest} is {owner[0]}'s, not walkerd's")
+        r = self.c.run("walkerctl", "telemetry", newest, "-o", "/tmp/recording.csv", check=False)
+        if r.returncode != 0 or "closed by its writer" not in r.stderr:
+            raise CheckFailed(f"walkerctl telemetry {newest}: exit {r.returncode}: {r.stderr}")
+        return (f"{len(files)} recording(s) in {rec_dir} ({listing.split()[0]}), the newest "
+                f"{owner[2]} bytes, walkerd's, mode {owner[1]}: {r.stderr.strip()[:220]}")
+
     def check_sigsegv(self):
         self.start()
         self.track()
@@ -599,6 +617,7 @@ def main():
             trace.stop()
         allowed = set(t.props("SystemCallFilter")["SystemCallFilter"].split())
         t.result("syscalls", True, lambda: trace.verdict(allowed))
+        t.result("recording", True, t.check_recording)
         t.result("sigsegv", True, t.check_sigsegv)
         t.result("watchdog", True, t.check_watchdog)
         t.result("exit2", True, t.check_exit2)

@@ -21,7 +21,7 @@ class CommittedFile;
 class CsvTelemetryWriter final : public TelemetryFileWriter {
  public:
   /// Throws std::runtime_error naming the path when the file cannot be created.
-  explicit CsvTelemetryWriter(const std::string& path, TelemetryFileOptions options = {});
+  explicit CsvTelemetryWriter(const std::string& path, const TelemetryFileOptions& options = {});
   ~CsvTelemetryWriter() override;
   CsvTelemetryWriter(const CsvTelemetryWriter&) = delete;
   CsvTelemetryWriter& operator=(const CsvTelemetryWriter&) = delete;

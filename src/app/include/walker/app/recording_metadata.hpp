@@ -25,6 +25,9 @@ std::string effectiveConfigText(const WalkerConfig& c);
 std::map<std::string, McapMetadata> recordingMetadata(const WalkerConfig& c,
                                                       const RecordingSource& source);
 
+/// The time now in UTC, formatted by strftime(3) (`format` e.g. "%Y%m%dT%H%M%SZ").
+std::string utcNow(const char* format);
+
 /// The project's version (the recordings' "walkerd" metadata).
 std::string softwareVersion();
 
