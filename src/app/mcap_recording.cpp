@@ -61,7 +61,13 @@ std::string mismatch(const Json& m, const Json& schema) {
         if (!said.empty()) said += " or ";
         said += one.get<std::string>();
       }
-      if (!ok) return "field '" + k + "' is " + kindOf(v) + ", the schema says " + said;
+      if (!ok) {
+        std::string why = "field '" + k + "' is ";
+        why += kindOf(v);
+        why += ", the schema says ";
+        why += said;
+        return why;
+      }
     }
     if (p.contains("enum") && std::find(p["enum"].begin(), p["enum"].end(), v) == p["enum"].end())
       return "field '" + k + "' = " + v.dump() + " is not one of " + p["enum"].dump();
@@ -145,8 +151,13 @@ Recording readRecording(const std::string& path) {
       char when[48];
       std::snprintf(when, sizeof when, " (log time %.3f s)",
                     static_cast<double>(msg.log_time_ns) * 1e-9);
-      rec.schema_errors.push_back("channel " + t + ": message " + std::to_string(n) + when + ": " +
-                                  bad);
+      std::string line = "channel " + t;
+      line += ": message ";
+      line += std::to_string(n);
+      line += when;
+      line += ": ";
+      line += bad;
+      rec.schema_errors.push_back(std::move(line));
       if (m.is_discarded() || !m.is_object()) continue;
     }
     if (msg.channel_id == cycle_channel) {

@@ -1,6 +1,8 @@
 // McapTelemetryWriter: walkerd's channels and their JSON Schemas (docs/telemetry.md).
 #include "walker/app/mcap_telemetry.hpp"
 
+#include <spdlog/spdlog.h>
+
 #include <charconv>
 #include <cmath>
 #include <cstdio>
@@ -51,6 +53,7 @@ const std::string kStrings = R"({"type":"array","items":{"type":"string"}})";
 
 std::string cycleSchema(const std::vector<std::string>& names) {
   std::vector<std::pair<std::string, std::string>> p;
+  p.reserve(names.size());
   for (const std::string& n : names)
     p.emplace_back(n, kNumberOrNull);
   return objectSchema("walker.CycleRecord",
@@ -286,10 +289,15 @@ void McapTelemetryWriter::writeEvent(const SessionEvent& e) {
   }
 }
 
-void McapTelemetryWriter::note(RecordingNote kind, double t_s, std::string json) {
+void McapTelemetryWriter::note(RecordingNote kind, double t_s, const std::string& json) {
   try {
     const std::lock_guard<std::mutex> lock(notes_mutex_);
-    if (notes_.size() < 1024) notes_.push_back({kind, t_s, std::move(json)});  // bounded
+    if (notes_.size() < kMaxNotes) {
+      notes_.push_back({kind, t_s, json});
+    } else if (notes_dropped_++ == 0) {  // bounded: a flood of requests cannot grow it
+      spdlog::warn("{}: more than {} commands and marks waiting; the rest are not recorded", path(),
+                   kMaxNotes);
+    }
   } catch (...) {
   }
 }

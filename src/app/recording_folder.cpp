@@ -145,7 +145,7 @@ void RecordingFolder::drainNotes() {
   }
   if (current_)
     for (Note& n : notes)
-      current_->note(n.kind, n.t_s, std::move(n.json));
+      current_->note(n.kind, n.t_s, n.json);
 }
 
 void RecordingFolder::write(const telemetry::TelemetryRecord& record) {
@@ -167,10 +167,15 @@ void RecordingFolder::writeEvent(const SessionEvent& event) {
   if (current_) current_->writeEvent(event);
 }
 
-void RecordingFolder::note(RecordingNote kind, double t_s, std::string json) {
+void RecordingFolder::note(RecordingNote kind, double t_s, const std::string& json) {
   try {
     const std::lock_guard<std::mutex> lock(mutex_);
-    if (notes_.size() < 1024) notes_.push_back({kind, t_s, std::move(json)});
+    if (notes_.size() < kMaxNotes) {
+      notes_.push_back({kind, t_s, json});
+    } else if (notes_dropped_++ == 0) {  // bounded: a flood of requests cannot grow it
+      spdlog::warn("{}: more than {} commands and marks waiting; the rest are not recorded", path(),
+                   kMaxNotes);
+    }
   } catch (...) {
   }
 }

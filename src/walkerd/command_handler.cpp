@@ -172,7 +172,7 @@ std::string CommandHandler::ask(CommandRequest request, const char* name) {
         json += R"(,"refused_by":)";
         app::appendJsonString(json, control::toString(r.refused_by));
         json += '}';
-        info_.recording->note(app::RecordingNote::kCommand, r.t_s, std::move(json));
+        info_.recording->note(app::RecordingNote::kCommand, r.t_s, json);
       }
       if (r.result == control::CommandResult::kAccepted) {
         nlohmann::ordered_json j;

@@ -70,7 +70,7 @@ void noteReload(app::TelemetryFileWriter* recording, Channels& ch, const char* r
       R"(,"applied":)" + list(applied) + R"(,"needs_restart":)" + list(restart) + R"(,"error":)";
   app::appendJsonString(json, error);
   json += '}';
-  recording->note(app::RecordingNote::kReload, t_s, std::move(json));
+  recording->note(app::RecordingNote::kReload, t_s, json);
 }
 
 }  // namespace

@@ -45,7 +45,7 @@ class McapTelemetryWriter final : public TelemetryFileWriter {
   void write(const telemetry::TelemetryRecord& record) override;
   void writeImu(std::span<const msg::ImuSample> samples) override;
   void writeEvent(const SessionEvent& event) override;
-  void note(RecordingNote kind, double t_s, std::string json) override;
+  void note(RecordingNote kind, double t_s, const std::string& json) override;
   void flush() override;
   void close() override;
   std::uint64_t recordsWritten() const override { return mcap_->written(cycle_); }
@@ -79,6 +79,8 @@ class McapTelemetryWriter final : public TelemetryFileWriter {
   bool closed_ = false;
   std::mutex notes_mutex_;  // the control thread's notes; never the loop's
   std::vector<Note> notes_;
+  static constexpr std::size_t kMaxNotes = 1024;
+  std::uint64_t notes_dropped_ = 0;  // under the mutex
 };
 
 }  // namespace walker::app

@@ -43,7 +43,7 @@ class RecordingFolder final : public TelemetryFileWriter {
   void write(const telemetry::TelemetryRecord& record) override;
   void writeImu(std::span<const msg::ImuSample> samples) override;
   void writeEvent(const SessionEvent& event) override;
-  void note(RecordingNote kind, double t_s, std::string json) override;
+  void note(RecordingNote kind, double t_s, const std::string& json) override;
   void flush() override;
   void close() override;
   std::uint64_t recordsWritten() const override;
@@ -81,6 +81,8 @@ class RecordingFolder final : public TelemetryFileWriter {
     std::string json;
   };
   std::vector<Note> notes_;
+  static constexpr std::size_t kMaxNotes = 1024;
+  std::uint64_t notes_dropped_ = 0;  // under the mutex
 };
 
 }  // namespace walker::app

@@ -54,7 +54,7 @@ class TelemetryFileWriter : public telemetry::TelemetrySink {
   /// An operator's command, a reload, a mark: `json` is the message's object (with its "t_s").
   /// Thread-safe — the control socket's thread calls it while the writer's thread writes;
   /// written with the next write() or flush(). Ignored by CSV and .wtl. Never throws.
-  virtual void note(RecordingNote /*kind*/, double /*t_s*/, std::string /*json*/) {}
+  virtual void note(RecordingNote /*kind*/, double /*t_s*/, const std::string& /*json*/) {}
   /// Everything queued goes to the file now (a short binary block). Never throws.
   virtual void flush() = 0;
   /// flush(), fsync, close. Throws std::runtime_error naming the file and the count of lost
