@@ -40,7 +40,7 @@ done
 # decoders run ~10⁵ inputs/s, the config loader ~10³ (it reads the whole configuration table).
 declare -A kShortRuns=(
   [witmotion]=60000 [slcan]=60000 [wheel_frames]=200000 [speed_datagram]=100000
-  [control_request]=20000 [learning]=8000 [fall_model]=3000 [qp_json]=20000 [config]=3000
+  [control_request]=20000 [learning]=8000 [fall_model]=3000 [qp_json]=20000 [config]=3000 [mcap]=20000
 )
 
 if [[ ${#names[@]} -eq 0 ]]; then

@@ -36,13 +36,10 @@ class Parser {
     bool seen_header = false;
     bool data_end = false;
     while (at < file.size()) {
-      if (file.size() - at < mcap::kRecordHeaderBytes) {
-        if (!seen_header || !data_end || !isMagic(file, at))
-          return stop(McapProblem::Kind::kTruncated, at,
-                      "the file ends inside a record header (" + std::to_string(file.size() - at) +
-                          " bytes)");
-        return;
-      }
+      if (file.size() - at < mcap::kRecordHeaderBytes)  // a closed file ends in its Footer
+        return stop(McapProblem::Kind::kTruncated, at,
+                    "the file ends inside a record header (" + std::to_string(file.size() - at) +
+                        " bytes)");
       const auto op = static_cast<Op>(file[at]);
       const std::uint64_t length = FieldReader(file.subspan(at + 1, 8)).u64();
       const std::uint64_t left = file.size() - at - mcap::kRecordHeaderBytes;
@@ -63,7 +60,9 @@ class Parser {
         const std::size_t end = at + mcap::kRecordHeaderBytes + length;
         if (!isMagic(file, end) || end + sizeof mcap::kMagic != file.size())
           return stop(McapProblem::Kind::kCorrupt, end, "no closing magic after the Footer");
-        f_.complete = data_end;
+        if (!data_end)
+          return stop(McapProblem::Kind::kCorrupt, at, "a Footer without a Data End before it");
+        f_.complete = true;
         return;
       }
       at += mcap::kRecordHeaderBytes + length;
@@ -254,19 +253,23 @@ class Parser {
 
 }  // namespace
 
+McapFile parseMcap(std::span<const std::uint8_t> bytes, const std::string& source) {
+  if (bytes.empty()) throw McapFormatError(source + ": empty file: not an MCAP recording");
+  if (bytes.size() < sizeof mcap::kMagic ||
+      std::memcmp(bytes.data(), mcap::kMagic, sizeof mcap::kMagic) != 0)
+    throw McapFormatError(source + ": not an MCAP recording (no MCAP magic at its start)");
+  McapFile f;
+  f.bytes = bytes.size();
+  Parser(source, f).run(bytes);
+  return f;
+}
+
 McapFile readMcap(const std::string& path) {
   std::ifstream in(path, std::ios::binary);
   if (!in) throw McapFormatError(path + ": cannot open: " + std::strerror(errno));
   const std::vector<std::uint8_t> bytes((std::istreambuf_iterator<char>(in)),
                                         std::istreambuf_iterator<char>());
-  if (bytes.empty()) throw McapFormatError(path + ": empty file: not an MCAP recording");
-  if (bytes.size() < sizeof mcap::kMagic ||
-      std::memcmp(bytes.data(), mcap::kMagic, sizeof mcap::kMagic) != 0)
-    throw McapFormatError(path + ": not an MCAP recording (no MCAP magic at its start)");
-  McapFile f;
-  f.bytes = bytes.size();
-  Parser(path, f).run(bytes);
-  return f;
+  return parseMcap(bytes, path);
 }
 
 }  // namespace walker::app

@@ -47,7 +47,8 @@ std::string mismatch(const Json& m, const Json& schema) {
         return "field '" + r.get<std::string>() + "' is missing";
   for (const auto& [k, v] : m.items()) {
     if (!props.contains(k)) {
-      if (schema.value("additionalProperties", true) == false)
+      const auto closed = schema.find("additionalProperties");
+      if (closed != schema.end() && closed->is_boolean() && !closed->get<bool>())
         return "field '" + k + "' is not in the schema";
       continue;
     }
@@ -57,11 +58,12 @@ std::string mismatch(const Json& m, const Json& schema) {
       bool ok = false;
       std::string said;
       for (const auto& one : t.is_array() ? t : Json::array({t})) {
+        if (!one.is_string()) continue;  // not a type name: says nothing
         ok = ok || hasType(v, one.get<std::string>());
         if (!said.empty()) said += " or ";
         said += one.get<std::string>();
       }
-      if (!ok) {
+      if (!ok && !said.empty()) {
         std::string why = "field '" + k + "' is ";
         why += kindOf(v);
         why += ", the schema says ";
@@ -83,7 +85,7 @@ RecordedEvent eventOf(const Json& m, const std::string& kind) {
   RecordedEvent e;
   e.t_s = number(m, "t_s");
   e.kind = m.contains("kind") && m["kind"].is_string() ? m["kind"].get<std::string>() : kind;
-  e.text = m.value("text", "");
+  e.text = m.contains("text") && m["text"].is_string() ? m["text"].get<std::string>() : "";
   for (const auto& [k, v] : m.items()) {
     if (v.is_string()) e.fields[k] = v.get<std::string>();
     if (v.is_array()) {
@@ -118,8 +120,12 @@ std::string Recording::meta(const std::string& record, const std::string& key) c
 }
 
 Recording readRecording(const std::string& path) {
+  return decodeRecording(readMcap(path));
+}
+
+Recording decodeRecording(McapFile file) {
   Recording rec;
-  rec.file = readMcap(path);
+  rec.file = std::move(file);
   std::map<std::uint16_t, Json> schemas;
   std::map<std::uint16_t, std::uint64_t> counts;
   std::uint16_t cycle_channel = 0;
@@ -145,42 +151,52 @@ Recording readRecording(const std::string& path) {
     if (ch == rec.file.channels.end() || schema == schemas.end()) continue;
     const std::string& t = ch->second.topic;
     const std::uint64_t n = counts[msg.channel_id]++;
-    const Json m = Json::parse(msg.data, nullptr, false);
-    std::string bad = m.is_discarded() ? "not valid JSON" : mismatch(m, schema->second);
-    if (!bad.empty()) {
-      char when[48];
-      std::snprintf(when, sizeof when, " (log time %.3f s)",
-                    static_cast<double>(msg.log_time_ns) * 1e-9);
+    try {
+      const Json m = Json::parse(msg.data, nullptr, false);
+      std::string bad = m.is_discarded() ? "not valid JSON" : mismatch(m, schema->second);
+      if (!bad.empty()) {
+        char when[48];
+        std::snprintf(when, sizeof when, " (log time %.3f s)",
+                      static_cast<double>(msg.log_time_ns) * 1e-9);
+        std::string line = "channel " + t;
+        line += ": message ";
+        line += std::to_string(n);
+        line += when;
+        line += ": ";
+        line += bad;
+        rec.schema_errors.push_back(std::move(line));
+        if (m.is_discarded() || !m.is_object()) continue;
+      }
+      if (msg.channel_id == cycle_channel) {
+        for (const std::string& f : rec.cycle_fields)
+          rec.cycle_values.push_back(number(m, f.c_str()));
+        ++rec.cycles;
+      } else if (t == topic::kImu) {
+        msg::ImuSample s;
+        const double t_s = number(m, "t_s");
+        s.t_ns = std::isfinite(t_s) && std::abs(t_s) < 9e9 ? std::llround(t_s * 1e9) : 0;
+        s.accel_mps2 = {number(m, "ax"), number(m, "ay"), number(m, "az")};
+        s.gyro_rps = {number(m, "gx"), number(m, "gy"), number(m, "gz")};
+        s.angle_rad = {number(m, "roll"), number(m, "pitch"), number(m, "yaw")};
+        rec.imu.push_back(s);
+        rec.imu_seq.push_back(
+            m.contains("seq") && m["seq"].is_number_unsigned() ? m["seq"].get<std::uint64_t>() : 0);
+      } else if (t == topic::kEvents) {
+        rec.events.push_back(eventOf(m, "event"));
+      } else if (t == topic::kCommands) {
+        rec.commands.push_back(eventOf(m, "command"));
+      } else if (t == topic::kReloads) {
+        rec.reloads.push_back(eventOf(m, "reload"));
+      } else if (t == topic::kMarks) {
+        rec.marks.push_back(eventOf(m, "mark"));
+      }
+    } catch (const nlohmann::json::exception& e) {  // a schema this reader cannot follow
       std::string line = "channel " + t;
       line += ": message ";
       line += std::to_string(n);
-      line += when;
       line += ": ";
-      line += bad;
+      line += e.what();
       rec.schema_errors.push_back(std::move(line));
-      if (m.is_discarded() || !m.is_object()) continue;
-    }
-    if (msg.channel_id == cycle_channel) {
-      for (const std::string& f : rec.cycle_fields)
-        rec.cycle_values.push_back(number(m, f.c_str()));
-      ++rec.cycles;
-    } else if (t == topic::kImu) {
-      msg::ImuSample s;
-      s.t_ns = std::llround(number(m, "t_s") * 1e9);
-      s.accel_mps2 = {number(m, "ax"), number(m, "ay"), number(m, "az")};
-      s.gyro_rps = {number(m, "gx"), number(m, "gy"), number(m, "gz")};
-      s.angle_rad = {number(m, "roll"), number(m, "pitch"), number(m, "yaw")};
-      rec.imu.push_back(s);
-      rec.imu_seq.push_back(
-          m.contains("seq") && m["seq"].is_number_unsigned() ? m["seq"].get<std::uint64_t>() : 0);
-    } else if (t == topic::kEvents) {
-      rec.events.push_back(eventOf(m, "event"));
-    } else if (t == topic::kCommands) {
-      rec.commands.push_back(eventOf(m, "command"));
-    } else if (t == topic::kReloads) {
-      rec.reloads.push_back(eventOf(m, "reload"));
-    } else if (t == topic::kMarks) {
-      rec.marks.push_back(eventOf(m, "mark"));
     }
   }
   // Decoded: only the raw messages of other channels stay (an hour is ~700 MB of JSON text).

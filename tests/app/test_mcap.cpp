@@ -237,6 +237,42 @@ TEST(Mcap, AMessageThatDoesNotFitItsSchemaNamesTheChannel) {
   EXPECT_TRUE(std::isnan(rec.value(1, "mode")));
 }
 
+// Found by fuzz_mcap (tests/fuzz/corpus/mcap/crash-end-without-footer): a Footer and the closing
+// magic without a Data End before them was neither complete nor a problem.
+TEST(Mcap, AFooterWithoutItsDataEndIsNamed) {
+  std::vector<std::uint8_t> b(std::begin(mcap::kMagic), std::end(mcap::kMagic));
+  const std::uint8_t header[] = {0x01, 8, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0};
+  b.insert(b.end(), std::begin(header), std::end(header));
+  b.push_back(0x02);
+  b.push_back(20);
+  b.insert(b.end(), 7 + 20, 0);
+  b.insert(b.end(), std::begin(mcap::kMagic), std::end(mcap::kMagic));
+  const McapFile f = parseMcap(b, "no-end.mcap");
+  EXPECT_FALSE(f.complete);
+  ASSERT_TRUE(f.problem.has_value());
+  EXPECT_EQ(f.problem->what, "a Footer without a Data End before it");
+  EXPECT_EQ(f.problem->offset, 25U);
+}
+
+// Found by fuzz_mcap (crash-text-a-number): an event whose "text" was a number threw
+// nlohmann's type_error out of readRecording.
+TEST(Mcap, AFieldOfTheWrongTypeIsAMismatchNotAnException) {
+  test::TempFolder dir("mcap");
+  const std::string path = (dir.path() / "odd_event.mcap").string();
+  {
+    McapWriter w(path, {});
+    const auto c = w.addChannel(w.addSchema("walker.Event", "jsonschema",
+                                            R"({"type":"object","properties":{"text":{"type":5}}})"),
+                                "/walker/events", "json");
+    w.message(c, 0, R"({"t_s":0,"kind":"transition","text":5})");
+    ASSERT_TRUE(w.close());
+  }
+  Recording rec;
+  ASSERT_NO_THROW(rec = readRecording(path));
+  ASSERT_EQ(rec.events.size(), 1U);
+  EXPECT_EQ(rec.events[0].text, "");
+}
+
 TEST(Mcap, AFullDiskLosesCountedMessagesAndKeepsTheFileWhole) {
   McapWriterOptions o;
   std::string reported;

@@ -13,6 +13,7 @@ find_package(nlohmann_json 3 REQUIRED)
 find_package(ZLIB REQUIRED)
 find_package(PkgConfig REQUIRED)
 pkg_check_modules(SODIUM REQUIRED IMPORTED_TARGET libsodium)
+pkg_check_modules(ZSTD REQUIRED IMPORTED_TARGET libzstd)
 
 # -fno-sanitize-recover: an undefined-behaviour report must stop the run (libFuzzer then saves
 # the input), not scroll past. -gline-tables-only: file:line in the reports at a fraction of -g's
@@ -77,7 +78,10 @@ set(WALKER_FUZZ_SOURCES
     src/app/fall_model_file.cpp
     src/app/ilc_store.cpp
     src/app/replace_file.cpp
-    src/app/qp_json.cpp)
+    src/app/qp_json.cpp
+    src/app/mcap_reader.cpp
+    src/app/mcap_records.cpp
+    src/app/mcap_recording.cpp)
 list(TRANSFORM WALKER_FUZZ_SOURCES PREPEND ${PROJECT_SOURCE_DIR}/)
 add_library(walker_fuzz_code STATIC ${WALKER_FUZZ_SOURCES})
 target_include_directories(walker_fuzz_code PUBLIC ${PROJECT_SOURCE_DIR}/include
@@ -86,7 +90,7 @@ target_include_directories(walker_fuzz_code PUBLIC ${PROJECT_SOURCE_DIR}/include
 target_compile_definitions(walker_fuzz_code PUBLIC EIGEN_MPL2_ONLY)
 target_link_libraries(walker_fuzz_code PUBLIC Eigen3::Eigen tomlplusplus::tomlplusplus
                                               nlohmann_json::nlohmann_json ZLIB::ZLIB
-                                              PkgConfig::SODIUM)
+                                              PkgConfig::SODIUM PkgConfig::ZSTD)
 target_compile_options(walker_fuzz_code PRIVATE -fsanitize=fuzzer-no-link,address,undefined
                                                 ${WALKER_FUZZ_FLAGS})
 

@@ -147,6 +147,60 @@ def qp_json():
     return seeds
 
 
+def mcap_record(op, body):
+    return bytes([op]) + struct.pack("<Q", len(body)) + body
+
+
+def mcap_str(text):
+    b = text.encode()
+    return struct.pack("<I", len(b)) + b
+
+
+def mcap():
+    """Recordings after their magic (fuzz_mcap.cpp puts it in front): walkerd's channels with
+    small schemas, a chunk with its CRC and one with CRC 0 (not checked), a closed file and one
+    cut off. Uncompressed chunks: the fuzzer can mutate their records directly."""
+    cycle_schema = ('{"type":"object","properties":{"t_s":{"type":["number","null"]},'
+                    '"mode":{"type":"number"}},"required":["t_s","mode"],'
+                    '"additionalProperties":false}')
+    imu_schema = ('{"type":"object","properties":{"seq":{"type":"integer"},'
+                  '"t_s":{"type":"number"},"az":{"type":"number"}},"required":["seq"]}')
+    mark_schema = ('{"type":"object","properties":{"t_s":{"type":"number"},'
+                   '"at_s":{"type":"number"},"label":{"enum":["fall","near-fall","no-fall"]}}}')
+    head = mcap_record(0x01, mcap_str("") + mcap_str("walkerd"))
+    meta = mcap_record(0x0C, mcap_str("walkerd") + struct.pack("<I", 0))
+    defs = b""
+    for sid, (name, schema, topic) in enumerate(
+            [("walker.CycleRecord", cycle_schema, "/walker/cycle"),
+             ("walker.ImuSample", imu_schema, "/walker/imu"),
+             ("walker.Mark", mark_schema, "/walker/marks")], start=1):
+        defs += mcap_record(0x03, struct.pack("<H", sid) + mcap_str(name) +
+                            mcap_str("jsonschema") + mcap_str(schema))
+        defs += mcap_record(0x04, struct.pack("<HH", sid, sid) + mcap_str(topic) +
+                            mcap_str("json") + struct.pack("<I", 0))
+
+    def message(channel, seq, t_ns, data):
+        return mcap_record(0x05, struct.pack("<HIQQ", channel, seq, t_ns, t_ns) + data.encode())
+
+    records = (message(1, 0, 0, '{"t_s":0,"mode":1}') +
+               message(2, 0, 2500000, '{"seq":0,"t_s":0.0025,"az":9.81}') +
+               message(1, 1, 10000000, '{"t_s":0.01,"mode":"TRACK"}') +
+               message(3, 0, 10000000, '{"t_s":0.01,"at_s":0,"label":"fall"}'))
+
+    def chunk(crc):
+        return mcap_record(0x06, struct.pack("<QQQI", 0, 10000000, len(records), crc) +
+                           mcap_str("") + struct.pack("<Q", len(records)) + records)
+
+    data = head + meta + defs + chunk(zlib.crc32(records))
+    end = mcap_record(0x0F, struct.pack("<I", 0))
+    footer = mcap_record(0x02, struct.pack("<QQI", 0, 0, 0))
+    magic = b"\x89MCAP0\r\n"
+    return {"closed.bin": data + end + footer + magic,
+            "killed.bin": data,
+            "crc0.bin": head + defs + chunk(0) + end + footer + magic,
+            "torn.bin": data[:-7]}
+
+
 def write_dict(name, tokens):
     """A libFuzzer dictionary, tests/fuzz/NAME.dict: one quoted token a line."""
     def quote(t):
@@ -181,6 +235,7 @@ def main():
     write("config", config())
     write("control_request", control_request())
     write("qp_json", qp_json())
+    write("mcap", mcap())
     write_dict("config", config_tokens())
     write_dict("qp_json", {'"H"', '"g"', '"A"', '"lbA"', '"ubA"', '"lb"', '"ub"', '"working_set"',
                            "null", "true", "false", "[", "]", "{", "}", ":", ",", "-1", "1e999",

@@ -12,6 +12,7 @@
 #include <cstdint>
 #include <map>
 #include <optional>
+#include <span>
 #include <stdexcept>
 #include <string>
 #include <vector>
@@ -67,6 +68,8 @@ struct McapFile {
 
 /// Throws McapFormatError naming the file when it is not an MCAP file (or cannot be opened).
 McapFile readMcap(const std::string& path);
+/// The same on a file's bytes; `source` names them in messages.
+McapFile parseMcap(std::span<const std::uint8_t> bytes, const std::string& source);
 
 /// A supervisor event, a command, a reload or a mark: its channel's JSON, parsed into the fields
 /// the report and the trainer use; `fields` keeps every string-valued field by name.
@@ -101,5 +104,7 @@ struct Recording {
 
 /// readMcap(), then decodes walkerd's channels (unknown channels are left in file.messages).
 Recording readRecording(const std::string& path);
+/// decodeRecording(parseMcap(...)) is readRecording without the file.
+Recording decodeRecording(McapFile file);
 
 }  // namespace walker::app
