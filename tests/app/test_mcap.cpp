@@ -261,9 +261,10 @@ TEST(Mcap, AFieldOfTheWrongTypeIsAMismatchNotAnException) {
   const std::string path = (dir.path() / "odd_event.mcap").string();
   {
     McapWriter w(path, {});
-    const auto c = w.addChannel(w.addSchema("walker.Event", "jsonschema",
-                                            R"({"type":"object","properties":{"text":{"type":5}}})"),
-                                "/walker/events", "json");
+    const auto c =
+        w.addChannel(w.addSchema("walker.Event", "jsonschema",
+                                 R"({"type":"object","properties":{"text":{"type":5}}})"),
+                     "/walker/events", "json");
     w.message(c, 0, R"({"t_s":0,"kind":"transition","text":5})");
     ASSERT_TRUE(w.close());
   }
