@@ -50,6 +50,15 @@ bool CommittedFile::append(const void* data, std::size_t size) noexcept {
   return true;
 }
 
+bool CommittedFile::sync() noexcept {
+  if (failed_ || fd_ < 0) return false;
+  if (regular_ && fdatasync(fd_) != 0) {
+    fail("fdatasync failed", errno);
+    return false;
+  }
+  return true;
+}
+
 bool CommittedFile::close() noexcept {
   if (fd_ < 0) return !failed_;
   // Special files (/dev/null, /dev/full, pipes) cannot be synchronised: not a failure.

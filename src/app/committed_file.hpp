@@ -24,6 +24,9 @@ class CommittedFile {
 
   /// Appends `size` bytes as one unit. False — and nothing of it in the file — once failed.
   bool append(const void* data, std::size_t size) noexcept;
+  /// fdatasync: what was appended is on the disk (a power cut keeps it). False when that fails
+  /// (reported like a failed write; writing stops). A no-op for special files.
+  bool sync() noexcept;
   /// fsync (where the file supports it) and close. False when that (or anything earlier)
   /// failed. Later calls are no-ops.
   bool close() noexcept;

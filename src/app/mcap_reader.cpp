@@ -5,6 +5,7 @@
 
 #include <zstd.h>
 
+#include <algorithm>
 #include <cstring>
 #include <fstream>
 #include <iterator>
@@ -43,6 +44,12 @@ class Parser {
       const auto op = static_cast<Op>(file[at]);
       const std::uint64_t length = FieldReader(file.subspan(at + 1, 8)).u64();
       const std::uint64_t left = file.size() - at - mcap::kRecordHeaderBytes;
+      if (file[at] == 0 && std::all_of(file.begin() + static_cast<std::ptrdiff_t>(at), file.end(),
+                                       [](std::uint8_t b) { return b == 0; }))
+        return stop(McapProblem::Kind::kTruncated, at,
+                    "the file ends in " + std::to_string(file.size() - at) +
+                        " zero bytes: blocks the file system allocated and a power cut kept "
+                        "from being written; everything before is intact");
       if (!known(file[at]))
         return stop(McapProblem::Kind::kCorrupt, at,
                     "unknown record opcode " + hex32(file[at]) + " (not an MCAP record)");

@@ -177,6 +177,8 @@ void McapWriter::closeChunk() noexcept {
       mi.finish();
     }
     if (!append(out_)) throw std::runtime_error("write failed");
+    // The chunk is complete in the file whatever the sync says: a failed sync stops what follows.
+    if (options_.sync_chunks) file_->sync();
     std::vector<std::uint8_t> ci;
     RecordBuilder index(ci, Op::kChunkIndex);
     index.u64(chunk_start_ns_).u64(chunk_end_ns_).u64(chunk_offset).u64(chunk_length);

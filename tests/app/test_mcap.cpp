@@ -156,6 +156,28 @@ TEST(Mcap, EveryTruncationKeepsTheCompleteChunksBeforeIt) {
   EXPECT_EQ(previous, 300U);  // cut inside the summary: every message is there
 }
 
+// A power cut can leave a file's last blocks allocated but never written: zeros after the last
+// chunk that reached the disk.
+TEST(Mcap, ZerosAfterTheLastChunkAreATruncationNotDamage) {
+  test::TempFolder dir("mcap");
+  std::vector<std::uint8_t> bytes = bytesOf(writeRecording(dir.path()));
+  std::size_t at = 8;  // the Data End: everything before it is the data section
+  while (bytes[at] != 0x0F) {
+    std::uint64_t len = 0;
+    for (int i = 0; i < 8; ++i)
+      len |= static_cast<std::uint64_t>(bytes[at + 1 + i]) << (8 * i);
+    at += 9 + len;
+  }
+  bytes.resize(at);
+  bytes.insert(bytes.end(), 8192, 0);
+  const McapFile f = parseMcap(bytes, "power-cut.mcap");
+  ASSERT_TRUE(f.problem.has_value());
+  EXPECT_EQ(f.problem->kind, McapProblem::Kind::kTruncated);
+  EXPECT_EQ(f.problem->offset, at);
+  EXPECT_NE(f.problem->what.find("8192 zero bytes"), std::string::npos) << f.problem->what;
+  EXPECT_EQ(f.chunks, 3U);
+}
+
 TEST(Mcap, EveryDamagedByteOfAChunkIsNamedWithItsOffset) {
   test::TempFolder dir("mcap");
   const std::vector<std::uint8_t> bytes = bytesOf(writeRecording(dir.path()));

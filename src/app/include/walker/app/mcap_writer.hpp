@@ -57,6 +57,9 @@ struct McapWriterOptions {
   /// chunk_ns of log time, or flush() is called: the most a crash can cost.
   std::size_t chunk_bytes = std::size_t{1} << 20;
   std::uint64_t chunk_ns = 1'000'000'000;
+  /// fdatasync after every chunk: a power cut then loses at most the chunk being filled (and
+  /// what the disk itself had not stored), not everything still in the page cache.
+  bool sync_chunks = true;
   std::string profile;  // "" : no ROS profile (the messages are JSON)
   std::string library = "walkerd";
   /// Called once with the reason at the first failure; empty: spdlog::error.
