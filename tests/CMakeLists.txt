@@ -31,7 +31,8 @@ walker_target_defaults(walker_cycle_replay)
 # system-call probe's, which skips itself under a sanitizer (tests/support/rt_probe.cpp), and the
 # rest of it is single-threaded (its 100 000-cycle test alone takes over 4 min under TSan).
 set(WALKER_THREADED_TESTS test_seqlock test_spsc_queue test_psr_reestimator test_control_server
-                          test_logging test_loop_runner test_realtime test_udp_receiver)
+                          test_logging test_loop_runner test_realtime test_udp_receiver
+                          test_mcap)
 
 file(GLOB_RECURSE WALKER_TESTS CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*/test_*.cpp)
 foreach(test_source ${WALKER_TESTS})

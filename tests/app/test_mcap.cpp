@@ -5,11 +5,14 @@
 // files in tests/cli (cli.mcap_*).
 #include <gtest/gtest.h>
 
+#include <atomic>
+#include <chrono>
 #include <cmath>
 #include <filesystem>
 #include <fstream>
 #include <iterator>
 #include <limits>
+#include <thread>
 
 #include "temp_folder.hpp"
 #include "walker/app/csv_telemetry.hpp"
@@ -310,6 +313,38 @@ TEST(Mcap, AFullDiskLosesCountedMessagesAndKeepsTheFileWhole) {
   EXPECT_EQ(w.messagesWritten(), 0U);
   EXPECT_EQ(w.messagesLost(), 10U);
   EXPECT_EQ(w.lost(c), 10U);
+}
+
+// The control socket's thread notes commands and marks while the writer's thread writes (make
+// tsan runs this): every note lands, in order, none lost.
+TEST(Mcap, NotesFromAnotherThreadWhileWritingAllLand) {
+  test::TempFolder dir("mcap");
+  const std::string path = (dir.path() / "notes.mcap").string();
+  {
+    McapTelemetryWriter w(path, {});
+    std::atomic<bool> go{false};
+    std::thread control([&] {
+      while (!go.load())
+        std::this_thread::yield();
+      for (int i = 0; i < 500; ++i) {
+        w.note(RecordingNote::kMark, 0.01 * i,
+               R"({"t_s":)" + std::to_string(0.01 * i) + R"(,"at_s":0,"label":"no-fall"})");
+        if (i % 50 == 0) std::this_thread::sleep_for(std::chrono::milliseconds(1));
+      }
+    });
+    go.store(true);
+    for (int k = 0; k < 1000; ++k) {
+      w.write(recordAt(k));
+      if (k % 100 == 99) w.flush();
+    }
+    control.join();
+    w.close();
+  }
+  const Recording rec = readRecording(path);
+  EXPECT_TRUE(rec.schema_errors.empty());
+  ASSERT_EQ(rec.marks.size(), 500U);
+  for (std::size_t i = 0; i < rec.marks.size(); ++i)
+    EXPECT_DOUBLE_EQ(rec.marks[i].t_s, 0.01 * static_cast<double>(i));
 }
 
 TEST(RecordingFolder, RotatesBySizeAndTimeAndKeepsTheQuota) {
