@@ -92,7 +92,7 @@ asan: deps
 # ThreadSanitizer over every test that runs more than one thread (label `threaded`,
 # tests/CMakeLists.txt) and walkerd / walkerctl runs with their threads: only those targets are
 # built, at -O1 -g (docs/daemon.md, "ThreadSanitizer"). The first report ends the test.
-TSAN_OPTIONS ?= halt_on_error=1 second_deadlock_stack=1
+TSAN_OPTIONS ?= halt_on_error=1 second_deadlock_stack=1 suppressions=$(abspath tests/tsan.supp)
 tsan: deps
 	cmake -S . -B build-tsan -G Ninja -DCMAKE_BUILD_TYPE=RelWithDebInfo -DWALKER_TSAN=ON \
 	  -DCMAKE_CXX_FLAGS_RELWITHDEBINFO="-O1 -g -DNDEBUG"
