@@ -10,6 +10,7 @@
 #include <system_error>
 
 #include "walker/app/recording_metadata.hpp"
+#include "walker/app/sim_session.hpp"
 
 namespace walker::app {
 
@@ -159,11 +160,17 @@ void RecordingFolder::write(const telemetry::TelemetryRecord& record) {
   if (current_) current_->write(record);
 }
 
+// The daemon drains a cycle's IMU samples and events before its record: the first file begins
+// with whichever comes first, so nothing of the first cycle is left out.
 void RecordingFolder::writeImu(std::span<const msg::ImuSample> samples) {
+  if (closed_ || samples.empty()) return;
+  if (!current_) begin(static_cast<double>(samples.front().t_ns) * 1e-9);
   if (current_) current_->writeImu(samples);
 }
 
 void RecordingFolder::writeEvent(const SessionEvent& event) {
+  if (closed_) return;
+  if (!current_) begin(event.t_s);
   if (current_) current_->writeEvent(event);
 }
 

@@ -363,7 +363,9 @@ TEST(RecordingFolder, RotatesBySizeAndTimeAndKeepsTheQuota) {
   };
   {
     RecordingFolder f(o);
-    for (int k = 0; k < 2000; ++k) {  // 20 s at 100 Hz: 10 files
+    for (int k = 0; k < 2000; ++k) {             // 20 s at 100 Hz: 10 files
+      const msg::ImuSample s = sampleAt(4 * k);  // before its record, as the daemon drains
+      f.writeImu({&s, 1});
       f.write(recordAt(k));
       if (k % 100 == 99) f.flush();
     }
@@ -373,6 +375,17 @@ TEST(RecordingFolder, RotatesBySizeAndTimeAndKeepsTheQuota) {
     EXPECT_EQ(f.filesRemoved(), warnings.size());
     EXPECT_EQ(f.recordsWritten(), 2000U);
     EXPECT_EQ(f.recordsLost(), 0U);
+  }
+  {  // the first cycle's IMU sample, drained before any record, begins the first file
+    RecordingFolderOptions first = o;
+    first.dir = (dir.path() / "first").string();
+    RecordingFolder f(first);
+    const msg::ImuSample s = sampleAt(0);
+    f.writeImu({&s, 1});
+    f.write(recordAt(0));
+    f.close();
+    const auto e = *fs::directory_iterator(first.dir);
+    EXPECT_EQ(readRecording(e.path().string()).imu.size(), 1U);
   }
   std::uint64_t total = 0;
   std::vector<std::string> left;
@@ -390,6 +403,8 @@ TEST(RecordingFolder, RotatesBySizeAndTimeAndKeepsTheQuota) {
   EXPECT_TRUE(last.file.complete);
   EXPECT_EQ(last.cycles, 200U);
   EXPECT_EQ(last.meta("walkerd", "file"), "10");
+  // A file begins with a record: the sample drained just before it closed the file before.
+  EXPECT_EQ(last.imu.size(), 199U);
 }
 
 TEST(RecordingFolder, AFolderThatCannotBeMadeIsNamed) {
