@@ -45,7 +45,15 @@ def check_mcap(path, *args):
     return summary
 
 
-def walkerd(bin_dir, config, *args, **kw):
+STARTED = [0]
+
+
+def walkerd(bin_dir, config, work, *args, **kw):
+    # A control socket of its own always: the configuration's (/run/walkerd/control.sock) is
+    # one per machine, and CTest runs these beside other walkerds.
+    if "--control-socket" not in args:
+        STARTED[0] += 1
+        args = (*args, "--control-socket", os.path.join(work, f"walkerd-{STARTED[0]}.sock"))
     return subprocess.Popen([os.path.join(bin_dir, "walkerd"), "--config", config, "--sim",
                              "--set", "supervisor.auto_arm=true",
                              "--set", 'supervisor.start_mode="track"', *args],
@@ -77,7 +85,7 @@ def export_csv(bin_dir, mcap, csv, expect_rc=0):
 
 def recording(bin_dir, config, work):
     mcap = os.path.join(work, "run.mcap")
-    d = walkerd(bin_dir, config, "--fast", "--duration", "60", "--telemetry", mcap)
+    d = walkerd(bin_dir, config, work, "--fast", "--duration", "60", "--telemetry", mcap)
     out, _ = d.communicate(timeout=300)
     if d.returncode != 0:
         fail("walkerd --sim: " + out[-2000:])
@@ -96,7 +104,7 @@ def recording(bin_dir, config, work):
         fail("the closed recording has no summary")
     # The same run written directly as CSV: the export equals it (an age's +inf is nan there).
     direct = os.path.join(work, "direct.csv")
-    d = walkerd(bin_dir, config, "--fast", "--duration", "60", "--telemetry", direct)
+    d = walkerd(bin_dir, config, work, "--fast", "--duration", "60", "--telemetry", direct)
     d.communicate(timeout=300)
     with open(direct) as a, open(csv) as b:
         want = re.sub(r"-?inf", "nan", a.read())
@@ -115,7 +123,7 @@ def recording(bin_dir, config, work):
 def sigkill(bin_dir, config, work):
     mcap = os.path.join(work, "killed.mcap")
     sock = os.path.join(work, "k.sock")
-    d = walkerd(bin_dir, config, "--duration", "60", "--telemetry", mcap,
+    d = walkerd(bin_dir, config, work, "--duration", "60", "--telemetry", mcap,
                 "--control-socket", sock)
     wait_for_socket(sock, d)
     time.sleep(4.0)
@@ -148,7 +156,7 @@ def sigkill(bin_dir, config, work):
 
 def corrupt(bin_dir, config, work):
     mcap = os.path.join(work, "good.mcap")
-    d = walkerd(bin_dir, config, "--fast", "--duration", "5", "--telemetry", mcap)
+    d = walkerd(bin_dir, config, work, "--fast", "--duration", "5", "--telemetry", mcap)
     d.communicate(timeout=120)
     data = bytearray(open(mcap, "rb").read())
     # The third chunk: its offset from walkerctl's own reading of the good file is not needed:
@@ -184,7 +192,7 @@ def corrupt(bin_dir, config, work):
 def marks(bin_dir, config, work):
     mcap = os.path.join(work, "marked.mcap")
     sock = os.path.join(work, "m.sock")
-    d = walkerd(bin_dir, config, "--duration", "4", "--telemetry", mcap, "--control-socket", sock)
+    d = walkerd(bin_dir, config, work, "--duration", "4", "--telemetry", mcap, "--control-socket", sock)
     wait_for_socket(sock, d)
     time.sleep(1.0)
     for args in (["fall", "--at", "0.5"], ["near-fall"], ["no-fall", "--at", "2"]):
@@ -200,7 +208,7 @@ def marks(bin_dir, config, work):
         fail(f"3 marks sent, the recording has {s['counts']}")
     # No recording: the mark is refused, not lost silently.
     sock2 = os.path.join(work, "n.sock")
-    d = walkerd(bin_dir, config, "--duration", "3", "--control-socket", sock2)
+    d = walkerd(bin_dir, config, work, "--duration", "3", "--control-socket", sock2)
     wait_for_socket(sock2, d)
     r = ctl(bin_dir, "mark", "fall", "--socket", sock2)
     d.communicate(timeout=60)
