@@ -1,8 +1,6 @@
 // McapTelemetryWriter: walkerd's channels and their JSON Schemas (docs/telemetry.md).
 #include "walker/app/mcap_telemetry.hpp"
 
-#include <spdlog/spdlog.h>
-
 #include <charconv>
 #include <cmath>
 #include <cstdio>
@@ -290,25 +288,11 @@ void McapTelemetryWriter::writeEvent(const SessionEvent& e) {
 }
 
 void McapTelemetryWriter::note(RecordingNote kind, double t_s, const std::string& json) {
-  try {
-    const std::lock_guard<std::mutex> lock(notes_mutex_);
-    if (notes_.size() < kMaxNotes) {
-      notes_.push_back({kind, t_s, json});
-    } else if (notes_dropped_++ == 0) {  // bounded: a flood of requests cannot grow it
-      spdlog::warn("{}: more than {} commands and marks waiting; the rest are not recorded", path(),
-                   kMaxNotes);
-    }
-  } catch (...) {
-  }
+  notes_.push(kind, t_s, json, path());
 }
 
 void McapTelemetryWriter::drainNotes() noexcept {
-  std::vector<Note> notes;
-  {
-    const std::lock_guard<std::mutex> lock(notes_mutex_);
-    notes.swap(notes_);
-  }
-  for (const Note& n : notes) {
+  for (const RecordingNoteEntry& n : notes_.take()) {
     const std::uint16_t channel = n.kind == RecordingNote::kCommand  ? commands_
                                   : n.kind == RecordingNote::kReload ? reloads_
                                                                      : marks_;

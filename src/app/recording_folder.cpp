@@ -139,13 +139,9 @@ void RecordingFolder::enforceQuota() {
 }
 
 void RecordingFolder::drainNotes() {
-  std::vector<Note> notes;
-  {
-    const std::lock_guard<std::mutex> lock(mutex_);
-    notes.swap(notes_);
-  }
+  std::vector<RecordingNoteEntry> notes = notes_.take();
   if (current_)
-    for (Note& n : notes)
+    for (const RecordingNoteEntry& n : notes)
       current_->note(n.kind, n.t_s, n.json);
 }
 
@@ -175,16 +171,7 @@ void RecordingFolder::writeEvent(const SessionEvent& event) {
 }
 
 void RecordingFolder::note(RecordingNote kind, double t_s, const std::string& json) {
-  try {
-    const std::lock_guard<std::mutex> lock(mutex_);
-    if (notes_.size() < kMaxNotes) {
-      notes_.push_back({kind, t_s, json});
-    } else if (notes_dropped_++ == 0) {  // bounded: a flood of requests cannot grow it
-      spdlog::warn("{}: more than {} commands and marks waiting; the rest are not recorded", path(),
-                   kMaxNotes);
-    }
-  } catch (...) {
-  }
+  notes_.push(kind, t_s, json, path());
 }
 
 void RecordingFolder::flush() {

@@ -7,11 +7,11 @@
 // fall_probability), so the loop has nothing more to send for them.
 #include <cstdint>
 #include <memory>
-#include <mutex>
 #include <string>
 #include <vector>
 
 #include "walker/app/mcap_writer.hpp"
+#include "walker/app/recording_notes.hpp"
 #include "walker/app/telemetry_file.hpp"
 
 namespace walker::app {
@@ -61,11 +61,6 @@ class McapTelemetryWriter final : public TelemetryFileWriter {
   std::uint64_t imuSamples() const noexcept { return imu_seq_; }
 
  private:
-  struct Note {
-    RecordingNote kind;
-    double t_s;
-    std::string json;
-  };
   void send(std::uint16_t channel, double t_s, const std::string& json) noexcept;
   void drainNotes() noexcept;
 
@@ -77,10 +72,7 @@ class McapTelemetryWriter final : public TelemetryFileWriter {
   std::uint64_t imu_seq_ = 0;
   int tier_ = 0;
   bool closed_ = false;
-  std::mutex notes_mutex_;  // the control thread's notes; never the loop's
-  std::vector<Note> notes_;
-  static constexpr std::size_t kMaxNotes = 1024;
-  std::uint64_t notes_dropped_ = 0;  // under the mutex
+  RecordingNotes notes_;  // the control thread's; never the loop's
 };
 
 }  // namespace walker::app

@@ -73,16 +73,9 @@ class RecordingFolder final : public TelemetryFileWriter {
   std::uint64_t files_ = 0, removed_ = 0, removed_bytes_ = 0, sequence_ = 0;
   std::string error_;
   bool closed_ = false;
-  mutable std::mutex mutex_;  // current_name_ and the notes (the control thread's)
+  mutable std::mutex mutex_;  // current_name_ (the control thread reads it)
   std::string current_name_;
-  struct Note {
-    RecordingNote kind;
-    double t_s;
-    std::string json;
-  };
-  std::vector<Note> notes_;
-  static constexpr std::size_t kMaxNotes = 1024;
-  std::uint64_t notes_dropped_ = 0;  // under the mutex
+  RecordingNotes notes_;  // the control thread's, until a file takes them
 };
 
 }  // namespace walker::app
