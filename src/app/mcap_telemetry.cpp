@@ -206,6 +206,7 @@ void McapTelemetryWriter::send(std::uint16_t channel, double t_s,
 
 void McapTelemetryWriter::write(const telemetry::TelemetryRecord& record) {
   drainNotes();
+  bool sent = false;
   try {
     telemetryValues(record, values_);
     json_ = '{';
@@ -217,6 +218,7 @@ void McapTelemetryWriter::write(const telemetry::TelemetryRecord& record) {
     }
     json_ += '}';
     send(cycle_, record.t_s, json_);
+    sent = true;
     if (record.risk_tier != tier_) {  // the graded response changed: an event of its own
       tier_ = record.risk_tier;
       static constexpr const char* kTier[] = {"none", "CAUTION", "FALL_GUARD"};
@@ -234,8 +236,8 @@ void McapTelemetryWriter::write(const telemetry::TelemetryRecord& record) {
       json_ += R"(,"sources":)" + fallSourcesJson(record.risk_sources) + '}';
       send(events_, record.t_s, json_);
     }
-  } catch (...) {  // out of memory formatting: counted like any lost message
-    mcap_->message(0, 0, {});
+  } catch (...) {  // out of memory formatting: the record, or after it the tier's event, lost
+    mcap_->lose(sent ? events_ : cycle_);
   }
 }
 
@@ -259,7 +261,7 @@ void McapTelemetryWriter::writeImu(std::span<const msg::ImuSample> samples) {
       send(imu_, t_s, json_);
     }
   } catch (...) {
-    mcap_->message(0, 0, {});
+    mcap_->lose(imu_);
   }
 }
 
@@ -283,7 +285,7 @@ void McapTelemetryWriter::writeEvent(const SessionEvent& e) {
     json_ += '}';
     send(events_, e.t_s, json_);
   } catch (...) {
-    mcap_->message(0, 0, {});
+    mcap_->lose(events_);
   }
 }
 

@@ -133,6 +133,11 @@ void McapWriter::message(std::uint16_t channel, std::uint64_t log_time_ns,
   }
 }
 
+void McapWriter::lose(std::uint16_t channel) noexcept {
+  ++lost_;
+  if (channel != 0 && channel <= channels_.size()) ++channels_[channel - 1].lost;
+}
+
 void McapWriter::flush() noexcept {
   if (chunk_messages_ > 0) closeChunk();
 }

@@ -86,6 +86,9 @@ class McapWriter {
 
   /// Into the open chunk (closed first when it is full or spans chunk_ns). Never throws.
   void message(std::uint16_t channel, std::uint64_t log_time_ns, std::string_view data) noexcept;
+  /// A message of `channel` that could not be made (the caller ran out of memory formatting
+  /// it): counted as lost like one the file refused. Never throws.
+  void lose(std::uint16_t channel) noexcept;
   /// The open chunk to the file now.
   void flush() noexcept;
   /// flush(), Data End, summary, Footer, magic, fsync, close. False when anything failed;
